@@ -1,0 +1,58 @@
+# skillweave: the two commands of the README.
+#   make demo   - build everything into .venv and run the main demo (writes into out/demo/)
+#   make test   - format, lint, Rust tests and the Python test suite
+# Both start from a fresh clone with only the toolchains present; a second run reuses .venv.
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.skillweave-deps
+OUT    ?= out
+
+.PHONY: demo test develop system-deps lint rust-test py-test bench clean
+
+# System tools used by the tests (MONA for the LTL oracle, Graphviz for DFA drawings).
+# Installed with apt-get when missing and we are root; otherwise the tests that need them say so.
+system-deps:
+	@if ! command -v mona >/dev/null 2>&1 || ! command -v dot >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing mona and graphviz with apt-get"; \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mona graphviz >/dev/null) \
+	      || echo "warning: apt-get could not install mona/graphviz"; \
+	  else echo "warning: mona/graphviz missing and not root: install them for the LTL oracle tests"; fi; \
+	fi
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip 'maturin>=1.9,<2'
+	$(BIN)/python scripts/install_deps.py
+	touch $(STAMP)
+
+# Incremental: re-links the extension only when the Rust sources changed.
+develop: $(STAMP) system-deps
+	$(BIN)/maturin develop --release --quiet --skip-install
+	@$(BIN)/python -c "import skillweave, envs, agents; print('skillweave', skillweave.__version__, 'ready')"
+
+demo: develop
+	$(BIN)/python scripts/demo.py --out $(OUT)/demo
+
+lint: $(STAMP)
+	cargo fmt --all --check
+	cargo clippy --all-targets -- -D warnings
+	cargo clippy --all-targets --features python -- -D warnings
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+rust-test:
+	cargo test --quiet
+
+py-test: develop
+	$(BIN)/pytest -q
+
+test: develop lint rust-test py-test
+
+bench: develop
+	$(BIN)/python scripts/bench_env.py
+
+clean:
+	rm -rf $(VENV) target $(OUT)

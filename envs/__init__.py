@@ -1,0 +1,1 @@
+"""Gymnasium environments for the skillweave unicycle (TurtleBot3) simulator."""

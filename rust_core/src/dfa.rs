@@ -1,0 +1,1 @@
+//! Placeholder for the `dfa` module; see `shared/notes/architecture.md`.

@@ -1,0 +1,1 @@
+//! Placeholder for the `dynamics` module; see `shared/notes/architecture.md`.

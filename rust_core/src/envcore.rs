@@ -1,0 +1,1 @@
+//! Placeholder for the `envcore` module; see `shared/notes/architecture.md`.

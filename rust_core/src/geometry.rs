@@ -1,0 +1,1 @@
+//! Placeholder for the `geometry` module; see `shared/notes/architecture.md`.

@@ -1,0 +1,29 @@
+//! skillweave core: certified temporal composition of neural-network skills.
+//!
+//! The crate owns every computation of the method in `shared/paper.tex`; the Python packages only
+//! orchestrate. Data flows one way through the modules below:
+//!
+//! - [`dynamics`]: the exact-discretised unicycle (TurtleBot3) step, input projection, bounded noise,
+//!   batched stepping.
+//! - [`geometry`]: workspace, regions, labelling, robot-radius shrink/inflate; every geometric
+//!   predicate lives here, once.
+//! - [`scenario`]: the TOML scenario schema, its validation, and the built-in scenarios.
+//! - [`observation`]: the observation transform shared by the Gymnasium envs and the verifier.
+//! - [`envcore`]: the batched reach/task environment logic (reward, termination, autoreset) that the
+//!   Gymnasium envs wrap.
+//! - [`ltl`]: co-safe LTL syntax, parser, printer and co-safety classification.
+//! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
+//!
+//! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
+#![warn(missing_docs)]
+
+pub mod dfa;
+pub mod dynamics;
+pub mod envcore;
+pub mod geometry;
+pub mod ltl;
+pub mod observation;
+pub mod scenario;
+
+#[cfg(feature = "python")]
+pub mod python;

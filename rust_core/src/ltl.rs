@@ -1,0 +1,1 @@
+//! Placeholder for the `ltl` module; see `shared/notes/architecture.md`.

@@ -1,0 +1,1 @@
+//! Placeholder for the `observation` module; see `shared/notes/architecture.md`.

@@ -1,0 +1,48 @@
+//! Typed Python exceptions for every core error family. All subclass `SkillweaveError`, which
+//! subclasses `ValueError`, so `except ValueError` keeps working for callers that do not care.
+
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+create_exception!(
+    _core,
+    SkillweaveError,
+    PyValueError,
+    "Base class of every error raised by the skillweave core."
+);
+create_exception!(
+    _core,
+    ScenarioError,
+    SkillweaveError,
+    "A scenario file or value is malformed; the message names the file, field and value."
+);
+create_exception!(
+    _core,
+    FormulaError,
+    SkillweaveError,
+    "An LTL formula does not parse, is not co-safe, or names an unknown proposition."
+);
+create_exception!(
+    _core,
+    ShapeError,
+    SkillweaveError,
+    "An array argument has the wrong shape or contains non-finite values."
+);
+create_exception!(
+    _core,
+    GeometryError,
+    SkillweaveError,
+    "A region or set is geometrically invalid (empty, inverted, non-convex, ...)."
+);
+
+/// Adds the exception classes to the extension module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("SkillweaveError", py.get_type::<SkillweaveError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("FormulaError", py.get_type::<FormulaError>())?;
+    m.add("ShapeError", py.get_type::<ShapeError>())?;
+    m.add("GeometryError", py.get_type::<GeometryError>())?;
+    Ok(())
+}

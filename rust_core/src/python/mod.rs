@@ -1,0 +1,29 @@
+//! The pyo3 binding layer: thin conversions between numpy/Python values and the core, the GIL
+//! released around every batch computation, and each core error mapped to a typed Python exception.
+//! One file per core module; this file only assembles the `skillweave._core` extension module.
+
+use pyo3::prelude::*;
+
+pub mod dfa;
+pub mod dynamics;
+pub mod envcore;
+pub mod errors;
+pub mod geometry;
+pub mod ltl;
+pub mod observation;
+pub mod scenario;
+
+/// The compiled extension module, imported as `skillweave._core`.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    dynamics::register(m)?;
+    geometry::register(m)?;
+    scenario::register(m)?;
+    observation::register(m)?;
+    envcore::register(m)?;
+    ltl::register(m)?;
+    dfa::register(m)?;
+    Ok(())
+}

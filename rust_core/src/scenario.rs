@@ -1,0 +1,1 @@
+//! Placeholder for the `scenario` module; see `shared/notes/architecture.md`.

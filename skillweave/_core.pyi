@@ -1,0 +1,237 @@
+"""Type stubs for the compiled extension module ``skillweave._core``.
+
+Arrays are float64 numpy arrays unless stated; shapes are given as ``(N, 3)`` etc. A wrong shape or
+a non-finite value raises :class:`ShapeError` naming the argument and the shape received.
+"""
+
+from collections.abc import Sequence
+from os import PathLike
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+F64 = npt.NDArray[np.float64]
+
+# ---------------------------------------------------------------------------------------------
+# errors (src/python/errors.rs)
+class SkillweaveError(ValueError): ...
+class ScenarioError(SkillweaveError): ...
+class FormulaError(SkillweaveError): ...
+class ShapeError(SkillweaveError): ...
+class GeometryError(SkillweaveError): ...
+
+# ---------------------------------------------------------------------------------------------
+# dynamics (src/python/dynamics.rs)
+class RobotParams:
+    """Unicycle parameters: input bounds, sampling time, noise bound V, robot radius."""
+
+    u1_max: float
+    u2_max: float
+    tau: float
+    noise_bound: float
+    radius: float
+    def __init__(
+        self,
+        u1_max: float = 0.22,
+        u2_max: float = 0.15,
+        tau: float = 1.0,
+        noise_bound: float = 0.002,
+        radius: float = 0.0,
+    ) -> None: ...
+
+def sinc(z: float) -> float: ...
+def project_inputs(actions: F64, params: RobotParams) -> F64:
+    """Proj_U: clip (N, 2) inputs (u1, u2) to the bounds."""
+
+def step(states: F64, inputs: F64, noise: F64 | None, params: RobotParams) -> F64:
+    """One exact-discretised unicycle step for (N, 3) states and (N, 2) physical inputs
+    (projected first); ``noise`` is (N, 3) or None for noise-free. Returns new (N, 3) states."""
+
+class Simulator:
+    """N robots with their own seeded noise stream (ChaCha), stepped in one call."""
+
+    def __init__(self, params: RobotParams, num_robots: int, seed: int = 0) -> None: ...
+    @property
+    def num_robots(self) -> int: ...
+    @property
+    def states(self) -> F64: ...
+    def set_states(self, states: F64) -> None: ...
+    def reseed(self, seed: int) -> None: ...
+    def step(self, inputs: F64, noise: bool = True) -> F64:
+        """Steps every robot with (N, 2) physical inputs; returns the new (N, 3) states."""
+
+# ---------------------------------------------------------------------------------------------
+# geometry / scenario (src/python/geometry.rs, src/python/scenario.rs)
+class Region:
+    name: str
+    kind: str | None  # "target", "obstacle" or None
+    @property
+    def vertices(self) -> F64:
+        """(K, 2) counter-clockwise polygon vertices (a rectangle has 4)."""
+    @property
+    def centroid(self) -> tuple[float, float]: ...
+    def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
+        """Point in the region offset by ``margin`` (negative shrinks, positive inflates)."""
+    def signed_distance(self, x: float, y: float) -> float:
+        """Negative inside, positive outside (Euclidean)."""
+
+class InitialSet:
+    name: str
+    @property
+    def lower(self) -> F64: ...  # (3,)
+    @property
+    def upper(self) -> F64: ...  # (3,)
+    def sample(self, n: int, seed: int) -> F64:
+        """(n, 3) states uniform in the box."""
+
+class Task:
+    name: str
+    formula: str
+    init: str
+    description: str
+
+class Scenario:
+    """A validated scenario: workspace, regions, robot, initial sets, tasks, skills."""
+
+    @staticmethod
+    def builtin(name: str) -> Scenario: ...
+    @staticmethod
+    def builtin_names() -> list[str]: ...
+    @staticmethod
+    def load(path: str | PathLike[str]) -> Scenario: ...
+    @staticmethod
+    def from_toml(text: str, source: str = "<string>") -> Scenario: ...
+    def to_toml(self) -> str: ...
+    name: str
+    description: str
+    @property
+    def hash(self) -> str:
+        """Hex digest of the canonical scenario content (what skills are bound to)."""
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Workspace (xmin, xmax, ymin, ymax)."""
+    @property
+    def robot(self) -> RobotParams: ...
+    @property
+    def outside_is_collision(self) -> bool: ...
+    @property
+    def regions(self) -> list[Region]: ...
+    @property
+    def region_names(self) -> list[str]: ...
+    def region(self, name: str) -> Region: ...
+    @property
+    def initial_sets(self) -> dict[str, InitialSet]: ...
+    @property
+    def tasks(self) -> dict[str, Task]: ...
+    @property
+    def skills(self) -> dict[str, str]:
+        """Skill name -> path of its exported weights (relative paths resolved to the file)."""
+    def label(self, x: float, y: float, rule: str = "exact") -> frozenset[str]:
+        """L(x): regions containing the point. ``rule``: "exact" (no radius), "reach" (regions
+        shrunk by the robot radius) or "avoid" (inflated by it)."""
+    def label_matrix(self, positions: F64, rule: str = "exact") -> npt.NDArray[np.bool_]:
+        """(N, 2) positions -> (N, R) membership, columns in ``region_names`` order."""
+    def in_collision(self, positions: F64, avoid: Sequence[str] | None = None) -> npt.NDArray[np.bool_]:
+        """(N,) collision flags: inside an avoided region inflated by the radius (default: the
+        regions of kind "obstacle"), or outside the workspace when that counts as a collision."""
+    def sample_free(self, n: int, seed: int, avoid: Sequence[str] | None = None,
+                    exclude: Sequence[str] = ()) -> F64:
+        """(n, 3) states uniform over the free workspace (not in collision, not in ``exclude``
+        regions shrunk by the radius), heading uniform in [-pi, pi)."""
+    def realisable_labels(self) -> list[frozenset[str]]:
+        """Every set of regions for which some point of the workspace lies in exactly those."""
+
+# ---------------------------------------------------------------------------------------------
+# observation (src/python/observation.rs)
+class ObservationTransform:
+    """The skill observation, computed identically for training, inference and verification.
+
+    id "goal_relative_v1": [x1, x2, cos(theta), sin(theta), gx_body, gy_body] where (gx, gy)_body
+    is the goal region's centroid minus the position, rotated into the robot frame (by -theta)."""
+
+    id: str
+    dim: int
+    def __init__(self, scenario: Scenario, goal: str, id: str = "goal_relative_v1") -> None: ...
+    @property
+    def goal(self) -> str: ...
+    @property
+    def params(self) -> dict[str, float]: ...
+    def __call__(self, states: F64) -> F64:
+        """(N, 3) states -> (N, dim) observations."""
+
+# ---------------------------------------------------------------------------------------------
+# envcore (src/python/envcore.rs)
+class RewardConfig:
+    """Shaped reward of the reach env, per step:
+    progress * (d_prev - d) + reach_bonus on reaching, - collision_penalty on collision,
+    - time_penalty always, + stay_bonus per step inside the goal when not terminating on goal."""
+
+    progress: float
+    reach_bonus: float
+    collision_penalty: float
+    time_penalty: float
+    stay_bonus: float
+    terminate_on_goal: bool
+    def __init__(
+        self,
+        progress: float = 10.0,
+        reach_bonus: float = 10.0,
+        collision_penalty: float = 10.0,
+        time_penalty: float = 0.01,
+        stay_bonus: float = 0.0,
+        terminate_on_goal: bool = True,
+    ) -> None: ...
+
+class ReachCore:
+    """N reach-a-goal episodes stepped together in Rust (same-step autoreset).
+
+    Actions are in [-1, 1]^2 (clipped) and scaled to the input bounds: u = a * (u1_max, u2_max).
+    Start states: uniform over the free workspace outside the goal, or from ``init_set``."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        goal: str,
+        num_envs: int,
+        seed: int = 0,
+        max_steps: int = 200,
+        avoid: Sequence[str] | None = None,
+        reward: RewardConfig | None = None,
+        noise: bool = True,
+        init_set: str | None = None,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def transform(self) -> ObservationTransform: ...
+    @property
+    def states(self) -> F64: ...
+    @property
+    def elapsed(self) -> npt.NDArray[np.int64]: ...
+    def seed(self, seed: int) -> None:
+        """Reseeds both the start-state and the noise streams."""
+    def reset(self, states: F64 | None = None) -> F64:
+        """Resets every episode (to the given (N, 3) states if any); returns (N, obs_dim)."""
+    def reset_one(self, index: int, state: F64 | None = None) -> F64: ...
+    def step(self, actions: F64) -> tuple[F64, F64, npt.NDArray[np.bool_], npt.NDArray[np.bool_], F64,
+                                          npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """Steps all episodes. Returns (obs, reward, terminated, truncated, final_obs, reached,
+        collided). Finished episodes are reset in the same call: ``obs`` holds their new first
+        observation and ``final_obs`` (N, obs_dim) their last one (zeros elsewhere)."""
+
+class TaskCore:
+    """One robot in the scenario with no built-in goal: the Task env's stepping and labelling.
+
+    Actions in [-1, 1]^2 scaled as in ReachCore. ``step`` returns (state (3,), label bitmask as a
+    list of region names, collided)."""
+
+    def __init__(self, scenario: Scenario, seed: int = 0, noise: bool = True) -> None: ...
+    @property
+    def state(self) -> F64: ...
+    def seed(self, seed: int) -> None: ...
+    def reset(self, state: F64) -> F64: ...
+    def step(self, action: F64) -> tuple[F64, list[str], bool]: ...
