@@ -26,9 +26,11 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip 'maturin>=1.9,<2'
 	$(BIN)/python scripts/install_deps.py
+	$(BIN)/maturin develop --release --quiet
 	touch $(STAMP)
 
-# Incremental: re-links the extension only when the Rust sources changed.
+# Incremental: re-links the extension in place only when the Rust sources changed (the editable
+# install made once above points the venv at this checkout, console script included).
 develop: $(STAMP) system-deps
 	$(BIN)/maturin develop --release --quiet --skip-install
 	@$(BIN)/python -c "import skillweave, envs, agents; print('skillweave', skillweave.__version__, 'ready')"
