@@ -13,6 +13,7 @@
 //!   Gymnasium envs wrap.
 //! - [`ltl`]: co-safe LTL syntax, parser, printer and co-safety classification.
 //! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
+//! - [`policy`]: the skill file format, validated loading, batched MLP inference, Lipschitz bounds.
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -23,6 +24,7 @@ pub mod envcore;
 pub mod geometry;
 pub mod ltl;
 pub mod observation;
+pub mod policy;
 pub mod scenario;
 
 #[cfg(feature = "python")]

@@ -1,0 +1,244 @@
+//! The seam between skills and the observation transform: the [`ObservationFn`] trait (state to
+//! observation, plus a Lipschitz bound of that map over a position box) and the stand-in
+//! implementation of `goal_relative_v1` used until `crate::observation` provides the shared one.
+//!
+//! `goal_relative_v1` maps the unicycle state `(x, y, θ)` to
+//! `[x, y, cos θ, sin θ, gx_b, gy_b]` with `(gx_b, gy_b) = R(−θ) (g − p)`, the goal point `g`
+//! relative to the position `p = (x, y)` in the robot frame.
+
+use super::error::PolicyError;
+use super::format::ObservationSpec;
+
+/// Axis-aligned box of positions `[xmin, xmax] × [ymin, ymax]` (heading unrestricted): the state
+/// domain over which Lipschitz bounds of state-dependent maps are taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionBox {
+    /// Smallest x.
+    pub xmin: f64,
+    /// Largest x.
+    pub xmax: f64,
+    /// Smallest y.
+    pub ymin: f64,
+    /// Largest y.
+    pub ymax: f64,
+}
+
+impl PositionBox {
+    /// A box from `(xmin, xmax, ymin, ymax)`; the bounds must be finite and ordered.
+    pub fn new(xmin: f64, xmax: f64, ymin: f64, ymax: f64) -> Result<Self, PolicyError> {
+        let ok =
+            [xmin, xmax, ymin, ymax].iter().all(|v| v.is_finite()) && xmin <= xmax && ymin <= ymax;
+        if !ok {
+            return Err(PolicyError::BadArgument {
+                argument: "position box".into(),
+                value: format!("({xmin}, {xmax}, {ymin}, {ymax})"),
+                expected: "finite bounds with xmin <= xmax and ymin <= ymax".into(),
+            });
+        }
+        Ok(PositionBox {
+            xmin,
+            xmax,
+            ymin,
+            ymax,
+        })
+    }
+
+    /// The largest Euclidean distance from `point` to the box (attained at a corner, since the
+    /// distance is convex).
+    pub fn max_distance_from(&self, point: [f64; 2]) -> f64 {
+        let dx = (point[0] - self.xmin)
+            .abs()
+            .max((point[0] - self.xmax).abs());
+        let dy = (point[1] - self.ymin)
+            .abs()
+            .max((point[1] - self.ymax).abs());
+        dx.hypot(dy)
+    }
+}
+
+/// A state-to-observation map as the skills consume it. Implementations must be deterministic and
+/// thread-safe; inference calls [`ObservationFn::observe`] from several threads.
+pub trait ObservationFn: Send + Sync {
+    /// The transform's id, as stored in skill metadata (`observation.id`).
+    fn id(&self) -> &str;
+    /// Observation size.
+    fn dim(&self) -> usize;
+    /// Writes the observation of `state = (x, y, θ)` into `out` (length [`ObservationFn::dim`]).
+    fn observe(&self, state: [f64; 3], out: &mut [f64]);
+    /// An upper bound on the Lipschitz constant (Euclidean norms) of `state ↦ observation` over
+    /// states whose position lies in `domain` (any heading).
+    fn lipschitz_bound(&self, domain: &PositionBox) -> f64;
+}
+
+/// The id of [`GoalRelativeV1`].
+pub const GOAL_RELATIVE_V1: &str = "goal_relative_v1";
+
+/// `goal_relative_v1`: `[x, y, cos θ, sin θ, R(−θ)(g − p)]`, dimension 6.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalRelativeV1 {
+    /// The goal point `g` (the goal region's centroid).
+    pub goal: [f64; 2],
+}
+
+impl ObservationFn for GoalRelativeV1 {
+    fn id(&self) -> &str {
+        GOAL_RELATIVE_V1
+    }
+
+    fn dim(&self) -> usize {
+        6
+    }
+
+    fn observe(&self, state: [f64; 3], out: &mut [f64]) {
+        let [x, y, th] = state;
+        let (s, c) = th.sin_cos();
+        let (dx, dy) = (self.goal[0] - x, self.goal[1] - y);
+        out[0] = x;
+        out[1] = y;
+        out[2] = c;
+        out[3] = s;
+        out[4] = c * dx + s * dy;
+        out[5] = -s * dx + c * dy;
+    }
+
+    /// The Jacobian `J` satisfies `JᵀJ = [[2I, −v], [−vᵀ, 1 + d²]]` with `|v| = d = |g − p|`,
+    /// whose largest eigenvalue is `2 + d²` (docs/lipschitz.md). The domain is convex, so the
+    /// Lipschitz constant is the supremum of `‖J‖₂ = sqrt(2 + d²)`, at the farthest corner.
+    fn lipschitz_bound(&self, domain: &PositionBox) -> f64 {
+        let d = domain.max_distance_from(self.goal);
+        (2.0 + d * d).sqrt()
+    }
+}
+
+/// Builds the stand-in transform a skill's metadata names.
+pub fn transform_for(spec: &ObservationSpec) -> Result<Box<dyn ObservationFn>, PolicyError> {
+    match spec.id.as_str() {
+        GOAL_RELATIVE_V1 => Ok(Box::new(GoalRelativeV1 { goal: spec.goal })),
+        other => Err(PolicyError::UnknownObservation {
+            found: other.to_string(),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn goal_relative_matches_definition() {
+        let t = GoalRelativeV1 { goal: [3.0, 1.0] };
+        let mut o = [0.0; 6];
+        // Facing +y at the origin: the goal (3, 1) is 1 ahead and 3 to the right (negative y_b).
+        t.observe([0.0, 0.0, std::f64::consts::FRAC_PI_2], &mut o);
+        let want = [0.0, 0.0, 0.0, 1.0, 1.0, -3.0];
+        for (a, b) in o.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{o:?}");
+        }
+    }
+
+    /// Finite-difference Jacobian norm (power iteration on JᵀJ) equals sqrt(2 + d²).
+    #[test]
+    fn jacobian_norm_is_the_closed_form() {
+        let t = GoalRelativeV1 { goal: [1.0, 2.0] };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..20 {
+            let s = [
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            ];
+            let h = 1e-6;
+            let mut jac = [[0.0; 3]; 6];
+            for k in 0..3 {
+                let (mut sp, mut sm) = (s, s);
+                sp[k] += h;
+                sm[k] -= h;
+                let (mut op, mut om) = ([0.0; 6], [0.0; 6]);
+                t.observe(sp, &mut op);
+                t.observe(sm, &mut om);
+                for i in 0..6 {
+                    jac[i][k] = (op[i] - om[i]) / (2.0 * h);
+                }
+            }
+            let mut jtj = nalgebra::Matrix3::<f64>::zeros();
+            for row in &jac {
+                let r = nalgebra::Vector3::new(row[0], row[1], row[2]);
+                jtj += r * r.transpose();
+            }
+            let top = jtj.symmetric_eigenvalues().max();
+            let d = ((t.goal[0] - s[0]).powi(2) + (t.goal[1] - s[1]).powi(2)).sqrt();
+            assert!(
+                (top - (2.0 + d * d)).abs() < 1e-6 * (1.0 + d * d),
+                "{top} vs {}",
+                2.0 + d * d
+            );
+        }
+    }
+
+    #[test]
+    fn bound_holds_on_random_pairs() {
+        let t = GoalRelativeV1 { goal: [0.5, 0.5] };
+        let domain = PositionBox::new(0.0, 4.0, -1.0, 2.0).unwrap();
+        let l = t.lipschitz_bound(&domain);
+        assert!((l - (2.0f64 + 3.5 * 3.5 + 1.5 * 1.5).sqrt()).abs() < 1e-12);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut worst: f64 = 0.0;
+        for _ in 0..20_000 {
+            let a = [
+                rng.random_range(0.0..4.0),
+                rng.random_range(-1.0..2.0),
+                rng.random_range(-4.0..4.0),
+            ];
+            let b = [
+                (a[0] + rng.random_range(-0.01..0.01f64)).clamp(0.0, 4.0),
+                (a[1] + rng.random_range(-0.01..0.01f64)).clamp(-1.0, 2.0),
+                a[2] + rng.random_range(-0.01..0.01),
+            ];
+            let (mut oa, mut ob) = ([0.0; 6], [0.0; 6]);
+            t.observe(a, &mut oa);
+            t.observe(b, &mut ob);
+            let num: f64 = oa
+                .iter()
+                .zip(&ob)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let den: f64 = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if den > 0.0 {
+                worst = worst.max(num / den);
+            }
+        }
+        assert!(worst <= l, "{worst} > {l}");
+        // Tight: some pair near the far corner gets close.
+        assert!(worst > 0.9 * l, "{worst} vs {l}");
+    }
+
+    #[test]
+    fn unknown_id_is_typed() {
+        let spec = ObservationSpec {
+            id: "lidar_v9".into(),
+            dim: 6,
+            goal: [0.0, 0.0],
+            normalize: None,
+        };
+        assert_eq!(
+            transform_for(&spec).err(),
+            Some(PolicyError::UnknownObservation {
+                found: "lidar_v9".into()
+            })
+        );
+    }
+
+    #[test]
+    fn bad_box_is_rejected() {
+        assert!(PositionBox::new(1.0, 0.0, 0.0, 1.0).is_err());
+        assert!(PositionBox::new(0.0, f64::NAN, 0.0, 1.0).is_err());
+    }
+}

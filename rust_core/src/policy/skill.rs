@@ -1,0 +1,262 @@
+//! A loaded skill and its batched evaluation: observation (→ normalisation) → MLP →
+//! post-processing (→ scaling to physical inputs), plus its Lipschitz bounds and re-encoding.
+
+use rayon::prelude::*;
+
+use super::action::{check_input_bounds, scale_to_inputs, ActionMap};
+use super::container::{self, Container, Dtype, RawTensor};
+use super::error::{check_finite_input, PolicyError};
+use super::format::{SkillMetadata, METADATA_KEY};
+use super::lipschitz::{network_bound, NetworkBound};
+use super::mlp::{Mlp, BLOCK_ROWS};
+use super::normalize::Normalizer;
+use super::observation::{ObservationFn, PositionBox};
+
+/// A validated skill: metadata, network, normaliser, action map and observation transform.
+pub struct Skill {
+    metadata: SkillMetadata,
+    mlp: Mlp,
+    normalizer: Option<Normalizer>,
+    action: ActionMap,
+    observation: Box<dyn ObservationFn>,
+}
+
+impl std::fmt::Debug for Skill {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Skill")
+            .field("goal", &self.metadata.goal)
+            .field("layer_sizes", &self.mlp.layer_sizes())
+            .field("activation", &self.mlp.activation())
+            .field("observation", &self.observation.id())
+            .field("action", &self.action.kind())
+            .finish()
+    }
+}
+
+/// Lipschitz bound of `state ↦ physical input` and its factors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkillLipschitz {
+    /// Bound of the observation transform over the position box.
+    pub observation: f64,
+    /// Bound of `observation ↦ physical input` (normalisation, MLP, post-processing, scaling).
+    pub network: NetworkBound,
+    /// `observation * network.product`.
+    pub total: f64,
+}
+
+impl Skill {
+    /// Assembles a skill from validated parts (see [`super::load::skill_from_container`]).
+    pub(crate) fn new(
+        metadata: SkillMetadata,
+        mlp: Mlp,
+        observation: Box<dyn ObservationFn>,
+    ) -> Self {
+        let normalizer = metadata.observation.normalize.as_ref().map(Normalizer::new);
+        let action = ActionMap::new(&metadata.action);
+        Skill {
+            metadata,
+            mlp,
+            normalizer,
+            action,
+            observation,
+        }
+    }
+
+    /// The metadata document.
+    pub fn metadata(&self) -> &SkillMetadata {
+        &self.metadata
+    }
+
+    /// The network.
+    pub fn mlp(&self) -> &Mlp {
+        &self.mlp
+    }
+
+    /// The built-in observation transform named by the metadata.
+    pub fn observation(&self) -> &dyn ObservationFn {
+        self.observation.as_ref()
+    }
+
+    /// Observation size.
+    pub fn obs_dim(&self) -> usize {
+        self.mlp.input_dim()
+    }
+
+    /// Action size (2).
+    pub fn action_dim(&self) -> usize {
+        self.mlp.output_dim()
+    }
+
+    /// Actions in the action box for row-major `(M, obs_dim)` raw (unnormalised) observations,
+    /// exactly what SB3's `predict(normalize_obs(obs), deterministic=True)` returns. Returns
+    /// row-major `(M, 2)`.
+    pub fn evaluate(&self, observations: &[f64]) -> Result<Vec<f64>, PolicyError> {
+        let d = self.obs_dim();
+        if observations.len() % d != 0 {
+            return Err(PolicyError::InputShape {
+                argument: "observations".into(),
+                expected: format!("(M, {d})"),
+                found: vec![observations.len()],
+            });
+        }
+        check_finite_input("observations", observations, d)?;
+        Ok(self.run(observations, d, None, |x, obs| obs.copy_from_slice(x)))
+    }
+
+    /// Physical inputs `u = a ⊙ (u1_max, u2_max)` for row-major `(M, 3)` states, through the
+    /// built-in observation transform. Returns row-major `(M, 2)`.
+    pub fn skill_action(&self, states: &[f64], u_max: [f64; 2]) -> Result<Vec<f64>, PolicyError> {
+        self.skill_action_with(self.observation.as_ref(), states, u_max)
+    }
+
+    /// As [`Skill::skill_action`] with an external observation transform, which must have the id
+    /// and dimension the skill was trained with.
+    pub fn skill_action_with(
+        &self,
+        obs_fn: &dyn ObservationFn,
+        states: &[f64],
+        u_max: [f64; 2],
+    ) -> Result<Vec<f64>, PolicyError> {
+        self.check_transform(obs_fn)?;
+        check_input_bounds(u_max)?;
+        if states.len() % 3 != 0 {
+            return Err(PolicyError::InputShape {
+                argument: "states".into(),
+                expected: "(M, 3)".into(),
+                found: vec![states.len()],
+            });
+        }
+        check_finite_input("states", states, 3)?;
+        let d = self.obs_dim();
+        Ok(self.run(states, 3, Some(u_max), |x, obs| {
+            for (s, o) in x.chunks_exact(3).zip(obs.chunks_exact_mut(d)) {
+                obs_fn.observe([s[0], s[1], s[2]], o);
+            }
+        }))
+    }
+
+    fn check_transform(&self, obs_fn: &dyn ObservationFn) -> Result<(), PolicyError> {
+        if obs_fn.id() != self.metadata.observation.id {
+            return Err(PolicyError::BadArgument {
+                argument: "observation transform".into(),
+                value: obs_fn.id().to_string(),
+                expected: format!("the skill's transform `{}`", self.metadata.observation.id),
+            });
+        }
+        if obs_fn.dim() != self.obs_dim() {
+            return Err(PolicyError::ObservationDim {
+                transform: obs_fn.id().to_string(),
+                field: "network input (layer_sizes[0])".into(),
+                expected: obs_fn.dim(),
+                found: self.obs_dim(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The pipeline over row blocks (parallel when there are several): `prep` fills the
+    /// observation block from an input block of `width` columns.
+    fn run<F>(&self, inputs: &[f64], width: usize, u_max: Option<[f64; 2]>, prep: F) -> Vec<f64>
+    where
+        F: Fn(&[f64], &mut [f64]) + Sync,
+    {
+        let m = inputs.len() / width;
+        let (d, o) = (self.obs_dim(), self.action_dim());
+        let mut out = vec![0.0; m * o];
+        let block = |x: &[f64], y: &mut [f64]| {
+            let rows = x.len() / width;
+            let mut obs = vec![0.0; rows * d];
+            prep(x, &mut obs);
+            if let Some(n) = &self.normalizer {
+                obs.chunks_exact_mut(d).for_each(|r| n.apply(r));
+            }
+            self.mlp.forward_into(&obs, y);
+            y.chunks_exact_mut(o).for_each(|r| self.action.apply(r));
+            if let Some(u) = u_max {
+                scale_to_inputs(y, u);
+            }
+        };
+        if m <= BLOCK_ROWS {
+            block(inputs, &mut out);
+        } else {
+            inputs
+                .par_chunks(BLOCK_ROWS * width)
+                .zip(out.par_chunks_mut(BLOCK_ROWS * o))
+                .for_each(|(x, y)| block(x, y));
+        }
+        out
+    }
+
+    /// Lipschitz bound of `raw observation ↦ action` (normalisation, MLP, post-processing).
+    pub fn lipschitz_observation_to_action(&self) -> NetworkBound {
+        network_bound(&self.mlp, &self.in_scales(), &self.action.scales())
+    }
+
+    /// Lipschitz bound of `state ↦ physical input` over states with positions in `domain`,
+    /// through the built-in observation transform.
+    pub fn lipschitz_state_to_input(
+        &self,
+        domain: &PositionBox,
+        u_max: [f64; 2],
+    ) -> Result<SkillLipschitz, PolicyError> {
+        self.lipschitz_state_to_input_with(self.observation.as_ref(), domain, u_max)
+    }
+
+    /// As [`Skill::lipschitz_state_to_input`] with an external observation transform.
+    pub fn lipschitz_state_to_input_with(
+        &self,
+        obs_fn: &dyn ObservationFn,
+        domain: &PositionBox,
+        u_max: [f64; 2],
+    ) -> Result<SkillLipschitz, PolicyError> {
+        self.check_transform(obs_fn)?;
+        check_input_bounds(u_max)?;
+        let out: Vec<f64> = self
+            .action
+            .scales()
+            .iter()
+            .zip(u_max)
+            .map(|(a, u)| a * u)
+            .collect();
+        let network = network_bound(&self.mlp, &self.in_scales(), &out);
+        let observation = obs_fn.lipschitz_bound(domain);
+        Ok(SkillLipschitz {
+            observation,
+            total: observation * network.product,
+            network,
+        })
+    }
+
+    fn in_scales(&self) -> Vec<f64> {
+        match &self.normalizer {
+            Some(n) => n.scales(),
+            None => vec![1.0; self.obs_dim()],
+        }
+    }
+
+    /// The skill as a safetensors file (weights as `F32`, rounding any value not representable).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut c = Container::default();
+        c.metadata
+            .insert(METADATA_KEY.into(), self.metadata.to_json().to_string());
+        for (i, l) in self.mlp.layers().iter().enumerate() {
+            c.tensors.insert(
+                SkillMetadata::weight_name(i),
+                RawTensor {
+                    dtype: Dtype::F32,
+                    shape: vec![l.out_dim(), l.in_dim()],
+                    values: l.weight().to_vec(),
+                },
+            );
+            c.tensors.insert(
+                SkillMetadata::bias_name(i),
+                RawTensor {
+                    dtype: Dtype::F32,
+                    shape: vec![l.out_dim()],
+                    values: l.bias().to_vec(),
+                },
+            );
+        }
+        container::write(&c)
+    }
+}
