@@ -13,7 +13,10 @@ from skillweave._core import (
     GeometryError,
     ScenarioError,
     ShapeError,
+    Skill,
+    SkillError,
     SkillweaveError,
+    load_skill,
 )
 
 __version__: str = _core.__version__
@@ -23,6 +26,9 @@ __all__ = [
     "GeometryError",
     "ScenarioError",
     "ShapeError",
+    "Skill",
+    "SkillError",
     "SkillweaveError",
     "__version__",
+    "load_skill",
 ]

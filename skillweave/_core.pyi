@@ -133,11 +133,14 @@ class Scenario:
         shrunk by the robot radius) or "avoid" (inflated by it)."""
     def label_matrix(self, positions: F64, rule: str = "exact") -> npt.NDArray[np.bool_]:
         """(N, 2) positions -> (N, R) membership, columns in ``region_names`` order."""
-    def in_collision(self, positions: F64, avoid: Sequence[str] | None = None) -> npt.NDArray[np.bool_]:
+    def in_collision(
+        self, positions: F64, avoid: Sequence[str] | None = None
+    ) -> npt.NDArray[np.bool_]:
         """(N,) collision flags: inside an avoided region inflated by the radius (default: the
         regions of kind "obstacle"), or outside the workspace when that counts as a collision."""
-    def sample_free(self, n: int, seed: int, avoid: Sequence[str] | None = None,
-                    exclude: Sequence[str] = ()) -> F64:
+    def sample_free(
+        self, n: int, seed: int, avoid: Sequence[str] | None = None, exclude: Sequence[str] = ()
+    ) -> F64:
         """(n, 3) states uniform over the free workspace (not in collision, not in ``exclude``
         regions shrunk by the radius), heading uniform in [-pi, pi)."""
     def realisable_labels(self) -> list[frozenset[str]]:
@@ -217,8 +220,17 @@ class ReachCore:
     def reset(self, states: F64 | None = None) -> F64:
         """Resets every episode (to the given (N, 3) states if any); returns (N, obs_dim)."""
     def reset_one(self, index: int, state: F64 | None = None) -> F64: ...
-    def step(self, actions: F64) -> tuple[F64, F64, npt.NDArray[np.bool_], npt.NDArray[np.bool_], F64,
-                                          npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    def step(
+        self, actions: F64
+    ) -> tuple[
+        F64,
+        F64,
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        F64,
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+    ]:
         """Steps all episodes. Returns (obs, reward, terminated, truncated, final_obs, reached,
         collided). Finished episodes are reset in the same call: ``obs`` holds their new first
         observation and ``final_obs`` (N, obs_dim) their last one (zeros elsewhere)."""
@@ -235,3 +247,63 @@ class TaskCore:
     def seed(self, seed: int) -> None: ...
     def reset(self, state: F64) -> F64: ...
     def step(self, action: F64) -> tuple[F64, list[str], bool]: ...
+
+# ---- policy (src/python/policy.rs)
+class SkillError(SkillweaveError): ...
+
+class Skill:
+    """A validated skill file (safetensors weights + metadata), evaluated in Rust in float64.
+
+    Loading raises :class:`SkillError` naming the tensor or metadata field at fault (unknown
+    activation, layer shapes that do not chain, a missing tensor, NaN/inf weights, an observation
+    size that does not fit the transform, another scenario's hash, a truncated file, ...)."""
+
+    @staticmethod
+    def load(path: str | PathLike[str], scenario_hash: str | None = None) -> Skill: ...
+    @staticmethod
+    def from_bytes(data: bytes, scenario_hash: str | None = None) -> Skill: ...
+    def to_bytes(self) -> bytes:
+        """The skill re-encoded as a .safetensors file (float32 weights)."""
+    @property
+    def metadata(self) -> dict[str, object]:
+        """The metadata document (format_version, activation, layer_sizes, observation, action,
+        goal, scenario_hash, training)."""
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def action_dim(self) -> int: ...
+    @property
+    def layer_sizes(self) -> list[int]: ...
+    @property
+    def activation(self) -> str: ...  # "relu" | "tanh"
+    @property
+    def action_kind(self) -> str: ...  # "clip" | "tanh_squash"
+    @property
+    def observation_id(self) -> str: ...
+    @property
+    def goal(self) -> str: ...
+    @property
+    def scenario_hash(self) -> str: ...
+    def evaluate(self, observations: npt.ArrayLike) -> F64:
+        """(M, obs_dim) raw observations -> (M, 2) actions in the action box, equal to SB3's
+        ``predict(normalize_obs(obs), deterministic=True)``. GIL released."""
+    def skill_action(self, states: npt.ArrayLike, u_max: tuple[float, float]) -> F64:
+        """(M, 3) states -> (M, 2) physical inputs ``a * u_max`` through the skill's observation
+        transform (goal_relative_v1 with the goal point in the metadata). GIL released."""
+    def lipschitz_bound(
+        self,
+        workspace: tuple[float, float, float, float] | None = None,
+        u_max: tuple[float, float] | None = None,
+    ) -> float:
+        """Sound Lipschitz upper bound (Euclidean norms) of observation -> action; with
+        ``workspace`` (xmin, xmax, ymin, ymax) the domain is states with positions in that box, with
+        ``u_max`` the codomain is physical inputs. Derivation: docs/lipschitz.md."""
+    def lipschitz_report(
+        self,
+        workspace: tuple[float, float, float, float] | None = None,
+        u_max: tuple[float, float] | None = None,
+    ) -> dict[str, float | list[float]]:
+        """The factors: observation, layers (per-layer norm bounds), network, total."""
+
+def load_skill(path: str | PathLike[str], scenario_hash: str | None = None) -> Skill:
+    """``Skill.load``."""

@@ -192,6 +192,28 @@ impl Skill {
         network_bound(&self.mlp, &self.in_scales(), &self.action.scales())
     }
 
+    /// Lipschitz bound of `raw observation ↦ physical input` (`u = a ⊙ u_max`).
+    pub fn lipschitz_observation_to_input(
+        &self,
+        u_max: [f64; 2],
+    ) -> Result<NetworkBound, PolicyError> {
+        check_input_bounds(u_max)?;
+        Ok(network_bound(
+            &self.mlp,
+            &self.in_scales(),
+            &self.out_scales(u_max),
+        ))
+    }
+
+    fn out_scales(&self, u_max: [f64; 2]) -> Vec<f64> {
+        self.action
+            .scales()
+            .iter()
+            .zip(u_max)
+            .map(|(a, u)| a * u)
+            .collect()
+    }
+
     /// Lipschitz bound of `state ↦ physical input` over states with positions in `domain`,
     /// through the built-in observation transform.
     pub fn lipschitz_state_to_input(
@@ -211,14 +233,7 @@ impl Skill {
     ) -> Result<SkillLipschitz, PolicyError> {
         self.check_transform(obs_fn)?;
         check_input_bounds(u_max)?;
-        let out: Vec<f64> = self
-            .action
-            .scales()
-            .iter()
-            .zip(u_max)
-            .map(|(a, u)| a * u)
-            .collect();
-        let network = network_bound(&self.mlp, &self.in_scales(), &out);
+        let network = network_bound(&self.mlp, &self.in_scales(), &self.out_scales(u_max));
         let observation = obs_fn.lipschitz_bound(domain);
         Ok(SkillLipschitz {
             observation,

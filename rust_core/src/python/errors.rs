@@ -36,6 +36,13 @@ create_exception!(
     "A region or set is geometrically invalid (empty, inverted, non-convex, ...)."
 );
 
+create_exception!(
+    _core,
+    SkillError,
+    SkillweaveError,
+    "A skill file is malformed or does not fit (tensor shapes, metadata fields, scenario hash)."
+);
+
 /// Adds the exception classes to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -44,5 +51,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FormulaError", py.get_type::<FormulaError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("GeometryError", py.get_type::<GeometryError>())?;
+    m.add("SkillError", py.get_type::<SkillError>())?;
     Ok(())
 }

@@ -11,6 +11,7 @@ pub mod errors;
 pub mod geometry;
 pub mod ltl;
 pub mod observation;
+pub mod policy;
 pub mod scenario;
 
 /// The compiled extension module, imported as `skillweave._core`.
@@ -25,5 +26,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     envcore::register(m)?;
     ltl::register(m)?;
     dfa::register(m)?;
+    policy::register(m)?;
     Ok(())
 }

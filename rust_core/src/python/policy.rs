@@ -1,0 +1,273 @@
+//! Python bindings for [`crate::policy`]: `Skill` (load, evaluate, physical inputs, Lipschitz
+//! bounds, metadata) and `load_skill`. Batches cross as float64 numpy arrays; every computation runs
+//! with the GIL released. Skill errors raise `SkillError`, bad arrays or arguments `ShapeError`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{IntoPyDict, PyBytes, PyDict};
+
+use super::errors::{ShapeError, SkillError};
+use crate::policy::{self, PolicyError, PositionBox};
+
+fn to_py(e: PolicyError) -> PyErr {
+    if e.is_input_error() {
+        ShapeError::new_err(e.to_string())
+    } else {
+        SkillError::new_err(e.to_string())
+    }
+}
+
+/// Reads a 2-D array-like with `cols` columns as a row-major float64 buffer and its row count.
+fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(Vec<f64>, usize)> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = [("dtype", "float64")].into_py_dict(py)?;
+    let arr = np
+        .getattr("ascontiguousarray")?
+        .call((obj,), Some(&kwargs))
+        .map_err(|e| ShapeError::new_err(format!("`{name}` is not a numeric array: {e}")))?;
+    let arr = arr.cast::<PyArrayDyn<f64>>()?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != cols {
+        return Err(ShapeError::new_err(format!(
+            "`{name}` has shape {shape:?}, expected (M, {cols})"
+        )));
+    }
+    let ro = arr.readonly();
+    let data = ro
+        .as_slice()
+        .map_err(|e| ShapeError::new_err(format!("`{name}`: {e}")))?
+        .to_vec();
+    Ok((data, shape[0]))
+}
+
+fn rows_to_array<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_vec(py, data)
+        .reshape([rows, cols])?
+        .into_any())
+}
+
+fn position_box(b: (f64, f64, f64, f64)) -> PyResult<PositionBox> {
+    PositionBox::new(b.0, b.1, b.2, b.3).map_err(to_py)
+}
+
+/// A validated skill (network + observation normalisation + action post-processing).
+#[pyclass(frozen, name = "Skill", module = "skillweave._core")]
+pub struct PySkill {
+    inner: Arc<policy::Skill>,
+}
+
+impl PySkill {
+    /// The core skill (for other binding modules).
+    pub fn inner(&self) -> &Arc<policy::Skill> {
+        &self.inner
+    }
+}
+
+#[pymethods]
+impl PySkill {
+    /// Reads and validates a skill file; with `scenario_hash`, rejects a skill trained elsewhere.
+    #[staticmethod]
+    #[pyo3(signature = (path, scenario_hash=None))]
+    fn load(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> PyResult<Self> {
+        let skill = py
+            .detach(|| policy::load_skill(&path, scenario_hash.as_deref()))
+            .map_err(to_py)?;
+        Ok(PySkill {
+            inner: Arc::new(skill),
+        })
+    }
+
+    /// Validates a skill from the bytes of a `.safetensors` file.
+    #[staticmethod]
+    #[pyo3(signature = (data, scenario_hash=None))]
+    fn from_bytes(py: Python<'_>, data: Vec<u8>, scenario_hash: Option<String>) -> PyResult<Self> {
+        let skill = py
+            .detach(|| policy::skill_from_bytes(&data, scenario_hash.as_deref()))
+            .map_err(to_py)?;
+        Ok(PySkill {
+            inner: Arc::new(skill),
+        })
+    }
+
+    /// The skill re-encoded as a `.safetensors` file.
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let bytes = py.detach(|| self.inner.to_bytes());
+        PyBytes::new(py, &bytes)
+    }
+
+    /// The metadata document as a dict.
+    #[getter]
+    fn metadata<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let text = self.inner.metadata().to_json().to_string();
+        let v = py.import("json")?.call_method1("loads", (text,))?;
+        Ok(v.cast_into::<PyDict>()?)
+    }
+
+    /// Observation size.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// Action size (2).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.inner.action_dim()
+    }
+
+    /// `[input, hidden..., output]`.
+    #[getter]
+    fn layer_sizes(&self) -> Vec<usize> {
+        self.inner.mlp().layer_sizes()
+    }
+
+    /// `"relu"` or `"tanh"`.
+    #[getter]
+    fn activation(&self) -> &'static str {
+        self.inner.mlp().activation().name()
+    }
+
+    /// `"clip"` or `"tanh_squash"`.
+    #[getter]
+    fn action_kind(&self) -> &'static str {
+        self.inner.metadata().action.kind.name()
+    }
+
+    /// The observation transform id.
+    #[getter]
+    fn observation_id(&self) -> String {
+        self.inner.metadata().observation.id.clone()
+    }
+
+    /// Name of the goal region.
+    #[getter]
+    fn goal(&self) -> String {
+        self.inner.metadata().goal.clone()
+    }
+
+    /// Hash of the scenario the skill was trained in.
+    #[getter]
+    fn scenario_hash(&self) -> String {
+        self.inner.metadata().scenario_hash.clone()
+    }
+
+    /// Actions in the action box for raw (M, obs_dim) observations (as SB3's deterministic
+    /// `predict` on the VecNormalize-normalised observations).
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        observations: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (data, rows) = matrix(observations, "observations", self.inner.obs_dim())?;
+        let out = py.detach(|| self.inner.evaluate(&data)).map_err(to_py)?;
+        rows_to_array(py, out, rows, self.inner.action_dim())
+    }
+
+    /// Physical inputs u = a * (u1_max, u2_max) for (M, 3) states through the skill's
+    /// observation transform.
+    fn skill_action<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+        u_max: (f64, f64),
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (data, rows) = matrix(states, "states", 3)?;
+        let out = py
+            .detach(|| self.inner.skill_action(&data, [u_max.0, u_max.1]))
+            .map_err(to_py)?;
+        rows_to_array(py, out, rows, 2)
+    }
+
+    /// A sound Lipschitz upper bound (Euclidean norms). Domain: observations, or with `workspace`
+    /// = (xmin, xmax, ymin, ymax) states whose position lies in that box. Codomain: actions, or
+    /// with `u_max` = (u1_max, u2_max) physical inputs.
+    #[pyo3(signature = (workspace=None, u_max=None))]
+    fn lipschitz_bound(
+        &self,
+        py: Python<'_>,
+        workspace: Option<(f64, f64, f64, f64)>,
+        u_max: Option<(f64, f64)>,
+    ) -> PyResult<f64> {
+        Ok(py.detach(|| self.bound(workspace, u_max))?.total)
+    }
+
+    /// The factors of `lipschitz_bound`: `observation` (1 without a workspace), `layers`
+    /// (per-layer norm bounds with the scalings folded in), `network` (their product) and `total`.
+    #[pyo3(signature = (workspace=None, u_max=None))]
+    fn lipschitz_report<'py>(
+        &self,
+        py: Python<'py>,
+        workspace: Option<(f64, f64, f64, f64)>,
+        u_max: Option<(f64, f64)>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let b = py.detach(|| self.bound(workspace, u_max))?;
+        let d = PyDict::new(py);
+        d.set_item("observation", b.observation)?;
+        d.set_item("layers", b.network.layer_norms)?;
+        d.set_item("network", b.network.product)?;
+        d.set_item("total", b.total)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let m = self.inner.metadata();
+        format!(
+            "Skill(goal={:?}, layer_sizes={:?}, activation={:?}, action={:?}, algorithm={:?})",
+            m.goal,
+            m.layer_sizes,
+            m.activation.name(),
+            m.action.kind.name(),
+            m.training.algorithm
+        )
+    }
+}
+
+impl PySkill {
+    fn bound(
+        &self,
+        workspace: Option<(f64, f64, f64, f64)>,
+        u_max: Option<(f64, f64)>,
+    ) -> PyResult<policy::SkillLipschitz> {
+        let u = u_max.map_or([1.0, 1.0], |u| [u.0, u.1]);
+        match workspace {
+            Some(b) => self
+                .inner
+                .lipschitz_state_to_input(&position_box(b)?, u)
+                .map_err(to_py),
+            None => {
+                let network = self
+                    .inner
+                    .lipschitz_observation_to_input(u)
+                    .map_err(to_py)?;
+                Ok(policy::SkillLipschitz {
+                    observation: 1.0,
+                    total: network.product,
+                    network,
+                })
+            }
+        }
+    }
+}
+
+/// Reads and validates a skill file (`Skill.load`).
+#[pyfunction]
+#[pyo3(signature = (path, scenario_hash=None))]
+fn load_skill(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> PyResult<PySkill> {
+    PySkill::load(py, path, scenario_hash)
+}
+
+/// Adds this module's classes and functions to the extension module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySkill>()?;
+    m.add_function(wrap_pyfunction!(load_skill, m)?)?;
+    Ok(())
+}
