@@ -461,3 +461,28 @@ def test_lipschitz_bound_is_exact_for_a_linear_skill(tmp_path: Path) -> None:
     x0 = np.array(norm["mean"])[None, :]
     ratio = _pair_ratios(skill.evaluate, x0, 1e-3 * v[None, :])[0]
     assert ratio == pytest.approx(exact, rel=1e-9)
+
+
+def test_evaluate_releases_the_gil(relu_skill: Any) -> None:
+    """While a long evaluate runs in another thread, this thread keeps running Python code: the
+    longest pause it sees is a fraction of the evaluate's duration (it would be all of it if the
+    GIL were held)."""
+    import threading
+    import time
+
+    skill = skillweave.load_skill(relu_skill[0])
+    obs = random_obs(1_500_000, 0)
+    t0 = time.perf_counter()
+    skill.evaluate(obs)
+    duration = time.perf_counter() - t0
+    worker = threading.Thread(target=skill.evaluate, args=(obs,))
+    worker.start()
+    gaps, last = [], time.perf_counter()
+    while worker.is_alive():
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    worker.join()
+    # The input conversion (GIL held) is a small part; the Rust work itself is GIL-free.
+    print(f"longest pause {max(gaps) * 1e3:.1f} ms, evaluate {duration * 1e3:.1f} ms")
+    assert max(gaps) < 0.5 * duration, (max(gaps), duration)
