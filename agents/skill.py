@@ -88,5 +88,11 @@ class SkillPolicy:
         -> physical input when ``workspace`` and ``u_max`` are given (docs/lipschitz.md)."""
         return self.skill.lipschitz_bound(workspace, u_max)
 
+    def lipschitz_in(self, scenario: Any) -> float:
+        """State -> physical input bound over a scenario's workspace box (``scenario.bounds``)
+        with its robot's input bounds (``scenario.robot.u1_max``, ``u2_max``)."""
+        robot = scenario.robot
+        return self.skill.lipschitz_bound(tuple(scenario.bounds), (robot.u1_max, robot.u2_max))
+
     def __repr__(self) -> str:
         return f"SkillPolicy({self.skill!r})"

@@ -264,6 +264,8 @@ class Skill:
     def from_bytes(data: bytes, scenario_hash: str | None = None) -> Skill: ...
     def to_bytes(self) -> bytes:
         """The skill re-encoded as a .safetensors file (float32 weights)."""
+    def __reduce__(self) -> tuple[object, tuple[bytes]]:
+        """Pickles as the file bytes."""
     @property
     def metadata(self) -> dict[str, object]:
         """The metadata document (format_version, activation, layer_sizes, observation, action,

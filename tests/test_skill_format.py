@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import copy
 import json
+import pickle
 import re
 import struct
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -219,6 +221,13 @@ def test_skill_policy_wrapper(relu_skill: Any) -> None:
     single, _ = pol.predict(obs[3])
     np.testing.assert_array_equal(single, actions[3])
     assert pol.goal == "xi1" and pol.obs_dim == 6 and pol.metadata == meta
+    fake = SimpleNamespace(
+        bounds=(0.0, 5.0, 0.0, 5.0), robot=SimpleNamespace(u1_max=0.22, u2_max=0.15)
+    )
+    assert pol.lipschitz_in(fake) == pol.lipschitz_bound((0.0, 5.0, 0.0, 5.0), U_MAX)
+    restored = pickle.loads(pickle.dumps(pol.skill))
+    np.testing.assert_array_equal(restored.evaluate(obs), actions)
+    assert restored.metadata == meta
     with pytest.raises(ValueError, match="deterministic"):
         pol.predict(obs, deterministic=False)
     with pytest.raises(SkillError, match="expected scenario hash ffff"):

@@ -104,6 +104,14 @@ impl PySkill {
         PyBytes::new(py, &bytes)
     }
 
+    /// Pickling support: a skill travels as its file bytes (`Skill.from_bytes`).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let ctor = slf.get_type().getattr("from_bytes")?;
+        Ok((ctor, (slf.get().to_bytes(slf.py()),)))
+    }
+
     /// The metadata document as a dict.
     #[getter]
     fn metadata<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
