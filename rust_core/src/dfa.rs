@@ -1,1 +1,0 @@
-//! Placeholder for the `dfa` module; see `shared/notes/architecture.md`.

@@ -1,1 +1,0 @@
-//! Placeholder for the `ltl` module; see `shared/notes/architecture.md`.
