@@ -174,7 +174,10 @@ impl Formula {
 
     /// `a op b`.
     pub fn binary(op: Binary, a: Formula, b: Formula) -> Self {
-        Formula::new(FormulaKind::Binary(op, Box::new(a), Box::new(b)), Span::default())
+        Formula::new(
+            FormulaKind::Binary(op, Box::new(a), Box::new(b)),
+            Span::default(),
+        )
     }
 
     /// Height of the tree (a leaf has height 1).

@@ -64,7 +64,12 @@ pub struct NnfArena {
 impl NnfArena {
     /// An empty arena over `props` (indices follow this order).
     pub fn new(props: Vec<String>) -> Self {
-        NnfArena { nodes: Vec::new(), index: HashMap::new(), props, origin: HashMap::new() }
+        NnfArena {
+            nodes: Vec::new(),
+            index: HashMap::new(),
+            props,
+            origin: HashMap::new(),
+        }
     }
 
     /// The propositions, indexed by [`Nnf::Lit::prop`].
@@ -156,7 +161,8 @@ impl NnfArena {
                     .props
                     .iter()
                     .position(|q| q == p)
-                    .expect("arena built over the formula's propositions") as u32;
+                    .expect("arena built over the formula's propositions")
+                    as u32;
                 Lit { prop, positive }
             }
             FormulaKind::Unary(op, a) => match (op, positive) {
@@ -222,7 +228,10 @@ impl NnfArena {
 
     /// Remembers `f` as the source of safety node `id`, preferring the outermost enclosing text.
     fn note_origin(&mut self, id: NodeId, f: &Formula) {
-        if !matches!(self.node(id), Nnf::Globally(_) | Nnf::Release(..) | Nnf::WeakUntil(..)) {
+        if !matches!(
+            self.node(id),
+            Nnf::Globally(_) | Nnf::Release(..) | Nnf::WeakUntil(..)
+        ) {
             return;
         }
         let replace = match self.origin.get(&id) {
@@ -241,9 +250,9 @@ impl NnfArena {
             True | False | Lit { .. } => None,
             Globally(_) | Release(..) | WeakUntil(..) => Some(root),
             Next(a) | Finally(a) => self.first_safety_node(a),
-            And(a, b) | Or(a, b) | Until(a, b) | StrongRelease(a, b) => {
-                self.first_safety_node(a).or_else(|| self.first_safety_node(b))
-            }
+            And(a, b) | Or(a, b) | Until(a, b) | StrongRelease(a, b) => self
+                .first_safety_node(a)
+                .or_else(|| self.first_safety_node(b)),
         }
     }
 
@@ -290,9 +299,11 @@ impl CoSafe {
         let mut arena = NnfArena::new(props);
         let root = arena.from_formula(f, true);
         if let Some(bad) = arena.first_safety_node(root) {
-            let (text, span) = arena.origin.get(&bad).cloned().unwrap_or_else(|| {
-                (arena.to_formula(bad).to_string(), f.span)
-            });
+            let (text, span) = arena
+                .origin
+                .get(&bad)
+                .cloned()
+                .unwrap_or_else(|| (arena.to_formula(bad).to_string(), f.span));
             let nnf = arena.to_formula(bad).to_string();
             let reason = match arena.node(bad) {
                 Nnf::Globally(_) => "it requires something to hold forever (G)",
@@ -304,7 +315,11 @@ impl CoSafe {
             } else {
                 format!("it means '{nnf}' once negations are pushed inward, and {reason}")
             };
-            return Err(LtlError::NotCoSafe { subformula: text, span, reason });
+            return Err(LtlError::NotCoSafe {
+                subformula: text,
+                span,
+                reason,
+            });
         }
         Ok(CoSafe { arena, root })
     }
@@ -336,12 +351,19 @@ mod tests {
     use crate::ltl::parse;
 
     fn nnf(s: &str) -> String {
-        CoSafe::new(&parse(s).unwrap()).unwrap().to_formula().to_string()
+        CoSafe::new(&parse(s).unwrap())
+            .unwrap()
+            .to_formula()
+            .to_string()
     }
 
     fn rejects(s: &str) -> (String, Span, String) {
         match CoSafe::new(&parse(s).unwrap()) {
-            Err(LtlError::NotCoSafe { subformula, span, reason }) => (subformula, span, reason),
+            Err(LtlError::NotCoSafe {
+                subformula,
+                span,
+                reason,
+            }) => (subformula, span, reason),
             other => panic!("{s}: expected NotCoSafe, got {other:?}"),
         }
     }
@@ -381,8 +403,20 @@ mod tests {
 
     #[test]
     fn guarantee_forms_are_accepted() {
-        for s in ["F a", "a U b", "a M b", "X a", "!G a", "!(a W b)", "!(a R b)", "G a -> F b",
-                  "(a <-> b) U c", "true", "false", "F (a & X F b)"] {
+        for s in [
+            "F a",
+            "a U b",
+            "a M b",
+            "X a",
+            "!G a",
+            "!(a W b)",
+            "!(a R b)",
+            "G a -> F b",
+            "(a <-> b) U c",
+            "true",
+            "false",
+            "F (a & X F b)",
+        ] {
             assert!(CoSafe::new(&parse(s).unwrap()).is_ok(), "{s}");
         }
     }

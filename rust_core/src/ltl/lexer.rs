@@ -107,7 +107,10 @@ pub fn tokenize(text: &str) -> Result<Vec<Token>, LtlError> {
         }
         for (sym, tok) in SYMBOLS {
             if rest.starts_with(sym) {
-                out.push(Token { tok: tok.clone(), span: Span::new(pos, pos + sym.len()) });
+                out.push(Token {
+                    tok: tok.clone(),
+                    span: Span::new(pos, pos + sym.len()),
+                });
                 pos += sym.len();
                 continue 'outer;
             }
@@ -117,15 +120,23 @@ pub fn tokenize(text: &str) -> Result<Vec<Token>, LtlError> {
                 span: Span::new(pos, text.len()),
             })?;
             if name.is_empty() {
-                return Err(LtlError::EmptyProposition { span: Span::new(pos, pos + len) });
+                return Err(LtlError::EmptyProposition {
+                    span: Span::new(pos, pos + len),
+                });
             }
-            out.push(Token { tok: Tok::Ident(name), span: Span::new(pos, pos + len) });
+            out.push(Token {
+                tok: Tok::Ident(name),
+                span: Span::new(pos, pos + len),
+            });
             pos += len;
             continue;
         }
         if c == '0' || c == '1' {
             let tok = if c == '1' { Tok::True } else { Tok::False };
-            out.push(Token { tok, span: Span::new(pos, pos + 1) });
+            out.push(Token {
+                tok,
+                span: Span::new(pos, pos + 1),
+            });
             pos += 1;
             continue;
         }
@@ -151,7 +162,10 @@ pub fn tokenize(text: &str) -> Result<Vec<Token>, LtlError> {
                         'G' => Tok::Globally,
                         _ => Tok::Next,
                     };
-                    out.push(Token { tok, span: Span::new(pos, pos + 1) });
+                    out.push(Token {
+                        tok,
+                        span: Span::new(pos, pos + 1),
+                    });
                     pos += 1;
                     continue;
                 }
@@ -161,7 +175,10 @@ pub fn tokenize(text: &str) -> Result<Vec<Token>, LtlError> {
             pos += len;
             continue;
         }
-        return Err(LtlError::UnexpectedChar { ch: c, span: Span::new(pos, pos + c.len_utf8()) });
+        return Err(LtlError::UnexpectedChar {
+            ch: c,
+            span: Span::new(pos, pos + c.len_utf8()),
+        });
     }
     Ok(out)
 }
@@ -187,7 +204,9 @@ fn quoted(s: &str) -> Option<(String, usize)> {
 /// Whether `name` can be printed without quotes and read back as the same single proposition.
 pub fn is_bare_ident(name: &str) -> bool {
     let mut chars = name.chars();
-    let Some(first) = chars.next() else { return false };
+    let Some(first) = chars.next() else {
+        return false;
+    };
     ident_start(first)
         && chars.all(ident_char)
         && !matches!(first, 'F' | 'G' | 'X')
@@ -211,12 +230,18 @@ mod tests {
         assert_eq!(toks("[]a"), toks("G a"));
         assert_eq!(toks("a <=> b"), toks("a <-> b"));
         assert_eq!(toks("a → b"), toks("a -> b"));
-        assert_eq!(toks("¬○a"), vec![Tok::Not, Tok::Next, Tok::Ident("a".into())]);
+        assert_eq!(
+            toks("¬○a"),
+            vec![Tok::Not, Tok::Next, Tok::Ident("a".into())]
+        );
     }
 
     #[test]
     fn glued_prefix_operators_split() {
-        assert_eq!(toks("GFa"), vec![Tok::Globally, Tok::Finally, Tok::Ident("a".into())]);
+        assert_eq!(
+            toks("GFa"),
+            vec![Tok::Globally, Tok::Finally, Tok::Ident("a".into())]
+        );
         assert_eq!(toks("Fl1"), vec![Tok::Finally, Tok::Ident("l1".into())]);
         assert_eq!(toks("\"Fridge\""), vec![Tok::Ident("Fridge".into())]);
         assert_eq!(toks("aUb"), vec![Tok::Ident("aUb".into())]);
@@ -227,8 +252,12 @@ mod tests {
         let t = tokenize("x & \"a \\\"b\\\\\"").unwrap();
         assert_eq!(t[2].tok, Tok::Ident("a \"b\\".into()));
         assert_eq!(t[2].span, Span::new(4, 13));
-        assert!(matches!(tokenize("a & \"open"), Err(LtlError::UnterminatedString { span }) if span == Span::new(4, 9)));
-        assert!(matches!(tokenize("a $ b"), Err(LtlError::UnexpectedChar { ch: '$', span }) if span == Span::new(2, 3)));
+        assert!(
+            matches!(tokenize("a & \"open"), Err(LtlError::UnterminatedString { span }) if span == Span::new(4, 9))
+        );
+        assert!(
+            matches!(tokenize("a $ b"), Err(LtlError::UnexpectedChar { ch: '$', span }) if span == Span::new(2, 3))
+        );
     }
 
     #[test]

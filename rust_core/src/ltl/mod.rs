@@ -10,7 +10,7 @@ pub mod parser;
 pub mod printer;
 
 pub use ast::{Binary, Formula, FormulaKind, Span, Unary};
-pub use cosafe::{CoSafe, NnfArena, Nnf, NodeId};
+pub use cosafe::{CoSafe, Nnf, NnfArena, NodeId};
 pub use parser::{parse, parse_with_propositions, MAX_DEPTH};
 
 use thiserror::Error;

@@ -15,10 +15,17 @@ pub const MAX_DEPTH: usize = 256;
 /// Parses `text` into a formula.
 pub fn parse(text: &str) -> Result<Formula, LtlError> {
     let tokens = tokenize(text)?;
-    let mut p = Parser { text, tokens, pos: 0 };
+    let mut p = Parser {
+        text,
+        tokens,
+        pos: 0,
+    };
     let (f, _) = p.level0(0)?;
     if let Some(t) = p.peek() {
-        return Err(LtlError::TrailingInput { found: p.describe(t), span: t.span });
+        return Err(LtlError::TrailingInput {
+            found: p.describe(t),
+            span: t.span,
+        });
     }
     Ok(f)
 }
@@ -66,7 +73,10 @@ impl Parser<'_> {
 
     fn check_depth(&self, depth: usize, span: Span) -> Result<(), LtlError> {
         if depth > MAX_DEPTH {
-            Err(LtlError::TooDeep { limit: MAX_DEPTH, span })
+            Err(LtlError::TooDeep {
+                limit: MAX_DEPTH,
+                span,
+            })
         } else {
             Ok(())
         }
@@ -76,7 +86,10 @@ impl Parser<'_> {
         let span = a.0.span.join(b.0.span);
         let h = 1 + a.1.max(b.1);
         self.check_depth(h, span)?;
-        Ok((Formula::new(FormulaKind::Binary(op, Box::new(a.0), Box::new(b.0)), span), h))
+        Ok((
+            Formula::new(FormulaKind::Binary(op, Box::new(a.0), Box::new(b.0)), span),
+            h,
+        ))
     }
 
     /// Parses an operand after operator token `after` (or at the start when `None`).
@@ -184,7 +197,10 @@ impl Parser<'_> {
             let (a, h) = self.operand(Some(&t), depth + 1, Self::unary)?;
             let span = t.span.join(a.span);
             self.check_depth(h + 1, span)?;
-            return Ok((Formula::new(FormulaKind::Unary(op, Box::new(a)), span), h + 1));
+            return Ok((
+                Formula::new(FormulaKind::Unary(op, Box::new(a)), span),
+                h + 1,
+            ));
         }
         self.primary(depth, t)
     }
@@ -200,7 +216,10 @@ impl Parser<'_> {
                 self.check_depth(depth + 1, t.span)?;
                 let (mut inner, h) = self.operand(Some(&t), depth + 1, Self::level0)?;
                 match self.peek().cloned() {
-                    Some(Token { tok: Tok::RParen, span }) => {
+                    Some(Token {
+                        tok: Tok::RParen,
+                        span,
+                    }) => {
                         self.pos += 1;
                         inner.span = t.span.join(span);
                         Ok((inner, h))
@@ -210,18 +229,29 @@ impl Parser<'_> {
                             Some(o) => (self.describe(&o), o.span),
                             None => ("end of input".to_string(), self.end_span()),
                         };
-                        Err(LtlError::UnclosedParen { open: t.span, found, span })
+                        Err(LtlError::UnclosedParen {
+                            open: t.span,
+                            found,
+                            span,
+                        })
                     }
                 }
             }
             _ => {
                 // A binary operator or ')' where an operand was expected.
-                let before = self.pos.checked_sub(2).and_then(|i| self.tokens.get(i).cloned());
+                let before = self
+                    .pos
+                    .checked_sub(2)
+                    .and_then(|i| self.tokens.get(i).cloned());
                 let after = match before {
                     Some(b) => self.describe(&b),
                     None => "the start of the input".to_string(),
                 };
-                Err(LtlError::ExpectedFormula { after, found: self.describe(&t), span: t.span })
+                Err(LtlError::ExpectedFormula {
+                    after,
+                    found: self.describe(&t),
+                    span: t.span,
+                })
             }
         }
     }
@@ -285,21 +315,35 @@ mod tests {
     fn spans_point_at_the_text() {
         let f = parse("  F (a & b)").unwrap();
         assert_eq!(f.span, Span::new(2, 11));
-        let FormulaKind::Unary(_, inner) = &f.kind else { panic!("not unary") };
+        let FormulaKind::Unary(_, inner) = &f.kind else {
+            panic!("not unary")
+        };
         assert_eq!(inner.span, Span::new(4, 11));
     }
 
     #[test]
     fn errors_say_what_was_expected() {
         let e = parse("F a & G b &").unwrap_err();
-        assert_eq!(e.to_string(), "expected a formula after '&' at 11, found end of input");
+        assert_eq!(
+            e.to_string(),
+            "expected a formula after '&' at 11, found end of input"
+        );
         assert_eq!(e.span(), Some(Span::new(11, 11)));
         let e = parse("a & | b").unwrap_err();
-        assert!(matches!(&e, LtlError::ExpectedFormula { span, .. } if *span == Span::new(4, 5)), "{e}");
+        assert!(
+            matches!(&e, LtlError::ExpectedFormula { span, .. } if *span == Span::new(4, 5)),
+            "{e}"
+        );
         let e = parse("(a & b").unwrap_err();
-        assert!(matches!(&e, LtlError::UnclosedParen { open, .. } if *open == Span::new(0, 1)), "{e}");
+        assert!(
+            matches!(&e, LtlError::UnclosedParen { open, .. } if *open == Span::new(0, 1)),
+            "{e}"
+        );
         let e = parse("a b").unwrap_err();
-        assert!(matches!(&e, LtlError::TrailingInput { span, .. } if *span == Span::new(2, 3)), "{e}");
+        assert!(
+            matches!(&e, LtlError::TrailingInput { span, .. } if *span == Span::new(2, 3)),
+            "{e}"
+        );
         assert!(matches!(parse(""), Err(LtlError::ExpectedFormula { .. })));
         assert!(matches!(parse("()"), Err(LtlError::ExpectedFormula { .. })));
     }

@@ -24,7 +24,9 @@ pub fn write_prop(f: &mut fmt::Formatter<'_>, name: &str) -> fmt::Result {
 
 /// Whether `child` must be parenthesised as operand of `parent` on the given side.
 fn needs_parens(parent: Binary, child: &Formula, left: bool) -> bool {
-    let FormulaKind::Binary(op, ..) = &child.kind else { return false };
+    let FormulaKind::Binary(op, ..) = &child.kind else {
+        return false;
+    };
     let (pp, cp) = (parent.precedence(), op.precedence());
     if cp != pp {
         return cp < pp;
@@ -93,7 +95,10 @@ mod tests {
             ("a -> (b -> c)", "a -> b -> c"),
             ("a | b & c", "a | b & c"),
             ("(a | b) & c", "(a | b) & c"),
-            ("\"Fridge\" & \"x y\" & \"q\\\"\"", "\"Fridge\" & \"x y\" & \"q\\\"\""),
+            (
+                "\"Fridge\" & \"x y\" & \"q\\\"\"",
+                "\"Fridge\" & \"x y\" & \"q\\\"\"",
+            ),
             ("1 & 0", "true & false"),
         ] {
             let f = parse(src).unwrap();
