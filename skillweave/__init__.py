@@ -9,20 +9,30 @@ from __future__ import annotations
 
 from skillweave import _core
 from skillweave._core import (
+    Dfa,
+    Formula,
     FormulaError,
     GeometryError,
+    Guard,
+    ReachAvoidEdge,
     ScenarioError,
     ShapeError,
     SkillweaveError,
+    Unrolled,
 )
 
 __version__: str = _core.__version__
 
 __all__ = [
+    "Dfa",
+    "Formula",
     "FormulaError",
     "GeometryError",
+    "Guard",
+    "ReachAvoidEdge",
     "ScenarioError",
     "ShapeError",
     "SkillweaveError",
+    "Unrolled",
     "__version__",
 ]

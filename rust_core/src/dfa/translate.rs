@@ -44,6 +44,10 @@ struct Progress<'a> {
     cache: HashMap<(NodeId, u64), Pdnf>,
 }
 
+fn is_true(p: &Pdnf) -> bool {
+    p.len() == 1 && p[0].is_empty()
+}
+
 fn is_subset(a: &[NodeId], b: &[NodeId]) -> bool {
     let mut j = 0;
     for x in a {
@@ -107,7 +111,7 @@ impl Progress<'_> {
     }
 
     fn or(&self, mut a: Pdnf, b: Pdnf) -> Pdnf {
-        if a == [vec![]] || b == [vec![]] {
+        if is_true(&a) || is_true(&b) {
             return vec![vec![]];
         }
         a.extend(b);
@@ -198,7 +202,7 @@ impl Progress<'_> {
                 }
             }
             out = self.or(out, acc);
-            if out == [vec![]] {
+            if is_true(&out) {
                 break;
             }
         }
@@ -279,7 +283,7 @@ pub(crate) fn progression(f: &CoSafe) -> Result<Raw, DfaError> {
         edges.push(out);
         s += 1;
     }
-    let accepting = states.iter().map(|p| *p == [vec![]]).collect();
+    let accepting = states.iter().map(is_true).collect();
     Ok(Raw {
         bdd,
         initial: 0,
