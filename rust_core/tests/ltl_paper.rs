@@ -10,10 +10,8 @@ use skillweave_core::dfa::{Dfa, Guard};
 
 const EXAMPLE2: &str = "(◇ l1) ∧ (◇ l2) ∧ (¬ l1 U l2) ∧ (¬ (l3 ∨ l4 ∨ l5) U l1)";
 const SEC5: &str = "F l1 & F l3 & (!(l4 | l5) U l1) & (!(l4 | l5) U l3)";
-const HARDWARE: &str =
-    "F l1 & F l2 & (!l1 U l2) & (!(l4 | l5 | l6) U l1) & (!(l4 | l5 | l6) U l2)";
-const APPENDIX_B: &str =
-    "F l1 & F l2 & F l3 & (!l2 U l3) & (!l1 U l2) & (!l4 U l1) & (!l5 U l1)";
+const HARDWARE: &str = "F l1 & F l2 & (!l1 U l2) & (!(l4 | l5 | l6) U l1) & (!(l4 | l5 | l6) U l2)";
+const APPENDIX_B: &str = "F l1 & F l2 & F l3 & (!l2 U l3) & (!l1 U l2) & (!l4 U l1) & (!l5 U l1)";
 
 /// ∅ and the singletons: pairwise disjoint regions.
 fn disjoint(regions: &[&str]) -> Vec<BTreeSet<String>> {
@@ -48,7 +46,9 @@ fn accepting(d: &Dfa) -> usize {
 
 /// The target of q's edge whose guard contains the label `regions`.
 fn via(d: &Dfa, q: usize, regions: &[&str]) -> usize {
-    d.step(q, d.letter(regions.iter().copied())).unwrap().unwrap()
+    d.step(q, d.letter(regions.iter().copied()))
+        .unwrap()
+        .unwrap()
 }
 
 #[test]
@@ -59,20 +59,36 @@ fn example2_reach_avoid_sets() {
     let q1 = via(&d, q0, &["l2"]);
     assert!(q1 != q0 && q1 != qf);
     assert_eq!(d.num_states() - usize::from(d.sink().is_some()), 3);
-    assert_eq!(d.successors(q0).unwrap().into_iter().filter(|&q| Some(q) != d.sink()).collect::<Vec<_>>().len(), 3);
+    assert_eq!(
+        d.successors(q0)
+            .unwrap()
+            .into_iter()
+            .filter(|&q| Some(q) != d.sink())
+            .collect::<Vec<_>>()
+            .len(),
+        3
+    );
     // X_{q0→q0} = X \ (l1 ∪ ... ∪ l5)
     let g = d.guard(q0, q0).unwrap().unwrap();
-    assert!(same_function(&d, g, |h| !(h("l1") || h("l2") || h("l3") || h("l4") || h("l5"))));
+    assert!(same_function(&d, g, |h| !(h("l1")
+        || h("l2")
+        || h("l3")
+        || h("l4")
+        || h("l5"))));
     // X_{q0→q1} = (X \ (l1 ∪ l3 ∪ l4 ∪ l5)) ∩ l2
     let g = d.guard(q0, q1).unwrap().unwrap();
-    assert!(same_function(&d, g, |h| h("l2") && !(h("l1") || h("l3") || h("l4") || h("l5"))));
+    assert!(same_function(&d, g, |h| h("l2")
+        && !(h("l1") || h("l3") || h("l4") || h("l5"))));
     // X_{q0→qF} = l2 ∩ l1
     let g = d.guard(q0, qf).unwrap().unwrap();
     assert!(same_function(&d, g, |h| h("l1") && h("l2")));
     assert_eq!(g.to_string(), "l1 & l2");
     // R_{q1} = {q1, qF}; X_{q1→q1} = X \ (l1 ∪ l3 ∪ l4 ∪ l5); X_{q1→qF} = l1
     let g = d.guard(q1, q1).unwrap().unwrap();
-    assert!(same_function(&d, g, |h| !(h("l1") || h("l3") || h("l4") || h("l5"))));
+    assert!(same_function(&d, g, |h| !(h("l1")
+        || h("l3")
+        || h("l4")
+        || h("l5"))));
     let g = d.guard(q1, qf).unwrap().unwrap();
     assert_eq!(g.to_string(), "l1");
     // Ξ sets of Example 3 on the edges: Ξ_{q0→q1} = {ξ2}, Ξ_{q1→qF} = {ξ1}.
@@ -80,7 +96,10 @@ fn example2_reach_avoid_sets() {
     let find = |s, t| ra.iter().find(|e| e.source == s && e.target == t).unwrap();
     assert_eq!(find(q0, q1).candidates, ["l2".to_string()].into());
     assert_eq!(find(q1, qf).candidates, ["l1".to_string()].into());
-    assert_eq!(find(q0, qf).candidates, ["l1".to_string(), "l2".to_string()].into());
+    assert_eq!(
+        find(q0, qf).candidates,
+        ["l1".to_string(), "l2".to_string()].into()
+    );
     assert!(ra.iter().all(|e| e.has_self_loop()));
 }
 
@@ -101,9 +120,15 @@ fn section5_four_states_five_moves_and_pruning() {
     // The decomposition of the pruned DFA: q0→q1 (reach l1), q0→q2 (reach l3), then qF.
     let ra = p.decompose();
     assert_eq!(ra.len(), 4);
-    let from0: BTreeSet<BTreeSet<String>> =
-        ra.iter().filter(|e| e.source == p0).map(|e| e.candidates.clone()).collect();
-    assert_eq!(from0, [["l1".to_string()].into(), ["l3".to_string()].into()].into());
+    let from0: BTreeSet<BTreeSet<String>> = ra
+        .iter()
+        .filter(|e| e.source == p0)
+        .map(|e| e.candidates.clone())
+        .collect();
+    assert_eq!(
+        from0,
+        [["l1".to_string()].into(), ["l3".to_string()].into()].into()
+    );
     // Unrolled D': two simple paths to qF, each with its own replica.
     let u = p.unroll(1000).unwrap();
     assert_eq!(u.nodes.iter().filter(|n| n.state == pf).count(), 2);
@@ -123,7 +148,11 @@ fn hardware_task_is_a_chain_after_pruning() {
     assert_eq!(ra[0].candidates, ["l2".to_string()].into());
     assert_eq!(ra[1].candidates, ["l1".to_string()].into());
     let stay = ra[0].stay.as_ref().unwrap();
-    assert!(same_function(&p, stay, |h| !(h("l1") || h("l2") || h("l4") || h("l5") || h("l6"))));
+    assert!(same_function(&p, stay, |h| !(h("l1")
+        || h("l2")
+        || h("l4")
+        || h("l5")
+        || h("l6"))));
 }
 
 #[test]
@@ -144,13 +173,21 @@ fn appendix_b_pruned_edges() {
     // State numbers survive pruning here (all four stay reachable).
     assert_eq!(p.num_states(), d.num_states());
     let after = moves(&p);
-    assert_eq!(after, vec![(q0, q1), (q1, q2), (q2, qf)], "q0→qF, q1→qF and q0→q2 pruned");
+    assert_eq!(
+        after,
+        vec![(q0, q1), (q1, q2), (q2, qf)],
+        "q0→qF, q1→qF and q0→q2 pruned"
+    );
     // Ξ_{q0→q1} = {ξ3}, Ξ_{q1→q2} = {ξ2}, and q0's stay set avoids l1, l2, l4, l5 (and l3).
     let ra = p.decompose();
     assert_eq!(ra[0].candidates, ["l3".to_string()].into());
     assert_eq!(ra[1].candidates, ["l2".to_string()].into());
     let stay = ra[0].stay.as_ref().unwrap();
-    assert!(same_function(&p, stay, |h| !(h("l1") || h("l2") || h("l3") || h("l4") || h("l5"))));
+    assert!(same_function(&p, stay, |h| !(h("l1")
+        || h("l2")
+        || h("l3")
+        || h("l4")
+        || h("l5"))));
 }
 
 #[test]

@@ -13,23 +13,27 @@ use skillweave_core::ltl::{parse, Binary, CoSafe, Formula, LtlError, Unary};
 
 const TOKENS: &[&str] = &[
     "a", "b", "l1", "goal_a", "(", ")", "!", "&", "|", "->", "<->", "U", "R", "W", "M", "X", "F",
-    "G", "true", "false", "0", "1", "\"q r\"", "\"", "\\", " ", "  ", "¬", "∧", "∨", "→", "↔",
-    "◇", "□", "○", "<>", "[]", "&&", "||", "/\\", "\\/", "=>", "<=>", "$", "é", "Fa", "GFb", "2",
-    "-", "<", "\"\"",
+    "G", "true", "false", "0", "1", "\"q r\"", "\"", "\\", " ", "  ", "¬", "∧", "∨", "→", "↔", "◇",
+    "□", "○", "<>", "[]", "&&", "||", "/\\", "\\/", "=>", "<=>", "$", "é", "Fa", "GFb", "2", "-",
+    "<", "\"\"",
 ];
 
 fn check_parse(text: &str) {
     match parse(text) {
         Ok(f) => {
             let printed = f.to_string();
-            let back = parse(&printed).unwrap_or_else(|e| panic!("{text:?} printed as {printed:?}: {e}"));
+            let back =
+                parse(&printed).unwrap_or_else(|e| panic!("{text:?} printed as {printed:?}: {e}"));
             assert_eq!(back, f, "{text:?} printed as {printed:?}");
             // Classification never panics either.
             let _ = f.is_cosafe();
         }
         Err(e) => {
             let span = e.span().expect("every error has a span");
-            assert!(span.start <= span.end && span.end <= text.len(), "{e:?} in {text:?}");
+            assert!(
+                span.start <= span.end && span.end <= text.len(),
+                "{e:?} in {text:?}"
+            );
             assert!(text.is_char_boundary(span.start) && text.is_char_boundary(span.end));
             assert!(!e.to_string().is_empty());
         }
@@ -64,7 +68,10 @@ fn gen(rng: &mut ChaCha8Rng, props: &[&str], depth: u32, guarantee: bool) -> For
         return match rng.random_range(0..10) {
             0 => Formula::tt(),
             1 => Formula::ff(),
-            2 | 3 => Formula::unary(Unary::Not, Formula::prop(props[rng.random_range(0..props.len())])),
+            2 | 3 => Formula::unary(
+                Unary::Not,
+                Formula::prop(props[rng.random_range(0..props.len())]),
+            ),
             _ => Formula::prop(props[rng.random_range(0..props.len())]),
         };
     }
@@ -135,18 +142,30 @@ fn random_formulas_structure_and_eval_agreement() {
         // Deterministic and complete: every letter takes exactly one edge.
         for q in 0..d.num_states() {
             for l in 0..letters {
-                let hits = d.edges(q).unwrap().iter().filter(|e| e.guard.holds(l)).count();
+                let hits = d
+                    .edges(q)
+                    .unwrap()
+                    .iter()
+                    .filter(|e| e.guard.holds(l))
+                    .count();
                 assert_eq!(hits, 1, "{text}: state {q} letter {l}");
             }
             if d.is_accepting(q) {
-                assert_eq!(d.successors(q).unwrap(), vec![q], "{text}: accepting not absorbing");
+                assert_eq!(
+                    d.successors(q).unwrap(),
+                    vec![q],
+                    "{text}: accepting not absorbing"
+                );
             }
         }
         assert!(d.accepting_states().len() <= 1, "{text}");
         // Minimal: every pair of states is distinguishable.
         for p in 0..d.num_states() {
             for q in p + 1..d.num_states() {
-                assert!(distinguishable(&d, p, q), "{text}: states {p} and {q} equivalent");
+                assert!(
+                    distinguishable(&d, p, q),
+                    "{text}: states {p} and {q} equivalent"
+                );
             }
         }
         // Words: accepts(w) iff every 4-letter continuation satisfies the strong finite-trace
@@ -165,7 +184,10 @@ fn random_formulas_structure_and_eval_agreement() {
         }
     }
     // The sample must exercise both outcomes.
-    assert!(accepted > words / 10 && accepted < words * 9 / 10, "{accepted}/{words}");
+    assert!(
+        accepted > words / 10 && accepted < words * 9 / 10,
+        "{accepted}/{words}"
+    );
 }
 
 #[test]
@@ -179,7 +201,9 @@ fn three_props_all_short_words() {
         let letters = 1u64 << cs.props().len();
         for len in 0..3usize {
             for code in 0..letters.pow(len as u32) {
-                let w: Vec<u64> = (0..len).map(|i| (code / letters.pow(i as u32)) % letters).collect();
+                let w: Vec<u64> = (0..len)
+                    .map(|i| (code / letters.pow(i as u32)) % letters)
+                    .collect();
                 assert_eq!(d.accepts(&w), good_within(&cs, &w, 3), "{f}: {w:?}");
             }
         }
@@ -190,7 +214,9 @@ fn three_props_all_short_words() {
 fn not_cosafe_errors_name_the_subformula() {
     let text = "F l1 & (l2 R l3)";
     match Formula::parse(text).unwrap().cosafe() {
-        Err(LtlError::NotCoSafe { subformula, span, .. }) => {
+        Err(LtlError::NotCoSafe {
+            subformula, span, ..
+        }) => {
             assert_eq!(subformula, "l2 R l3");
             assert_eq!(&text[span.start..span.end], "(l2 R l3)");
         }
