@@ -204,3 +204,18 @@ fn paper_formulas_translate_in_well_under_10ms() {
         assert!(best.as_secs_f64() < 0.010, "{f}: {best:?}");
     }
 }
+
+#[test]
+fn overlapping_regions_keep_simultaneous_edges() {
+    // If l1 and l3 overlap, q0→qF (both at once) is realisable and stays.
+    let d = Dfa::parse(SEC5).unwrap();
+    let mut labels = disjoint(&["l1", "l2", "l3", "l4", "l5"]);
+    labels.push(["l1".to_string(), "l3".to_string()].into());
+    let p = d.prune(&labels);
+    assert!(moves(&p).contains(&(p.initial(), accepting(&p))));
+    assert_eq!(moves(&p).len(), 5);
+    // An overlap of a target with an obstacle keeps the sink edges but no new moves.
+    let mut labels = disjoint(&["l1", "l2", "l3", "l4", "l5"]);
+    labels.push(["l1".to_string(), "l4".to_string()].into());
+    assert_eq!(moves(&d.prune(&labels)).len(), 4);
+}

@@ -223,3 +223,78 @@ fn not_cosafe_errors_name_the_subformula() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Random proposition names, including ones that need quoting.
+const NAMES: &[&str] = &[
+    "a",
+    "l1",
+    "goal_a",
+    "Fridge",
+    "x y",
+    "true",
+    "U",
+    "q\"t",
+    "back\\slash",
+    "é",
+];
+
+fn gen_any(rng: &mut ChaCha8Rng, depth: u32) -> Formula {
+    if depth == 0 || rng.random_bool(0.2) {
+        return match rng.random_range(0..8) {
+            0 => Formula::tt(),
+            1 => Formula::ff(),
+            _ => Formula::prop(NAMES[rng.random_range(0..NAMES.len())]),
+        };
+    }
+    let unary = [Unary::Not, Unary::Next, Unary::Finally, Unary::Globally];
+    let binary = [
+        Binary::And,
+        Binary::Or,
+        Binary::Implies,
+        Binary::Equiv,
+        Binary::Until,
+        Binary::Release,
+        Binary::WeakUntil,
+        Binary::StrongRelease,
+    ];
+    if rng.random_bool(0.35) {
+        let op = unary[rng.random_range(0..unary.len())];
+        Formula::unary(op, gen_any(rng, depth - 1))
+    } else {
+        let op = binary[rng.random_range(0..binary.len())];
+        Formula::binary(op, gen_any(rng, depth - 1), gen_any(rng, depth - 1))
+    }
+}
+
+#[test]
+fn printing_round_trips_on_random_trees() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..20_000 {
+        let f = gen_any(&mut rng, 6);
+        let text = f.to_string();
+        let back = parse(&text).unwrap_or_else(|e| panic!("{text}: {e}"));
+        assert_eq!(back, f, "{text}");
+    }
+}
+
+#[test]
+fn printed_guards_parse_back_to_the_same_function() {
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let props = ["a", "b", "c"];
+    for _ in 0..300 {
+        let f = gen(&mut rng, &props, 3, true);
+        let d = Dfa::from_formula(&f).unwrap();
+        for (_, _, g) in d.transitions() {
+            let gf = CoSafe::new(&parse(&g.to_string()).unwrap()).unwrap();
+            for l in 0..1u64 << d.props().len() {
+                // Re-index the letter onto the guard formula's own proposition order.
+                let names: Vec<&str> = (0..d.props().len())
+                    .filter(|i| (l >> i) & 1 == 1)
+                    .map(|i| d.props()[i].as_str())
+                    .collect();
+                let m = skillweave_core::dfa::letter_of(gf.props(), names.iter().copied());
+                assert_eq!(holds_finite(&gf, &[m]), g.holds(l), "{f}: guard {g}");
+            }
+        }
+    }
+}
