@@ -31,8 +31,8 @@ fn needs_parens(parent: Binary, child: &Formula, left: bool) -> bool {
     if cp != pp {
         return cp < pp;
     }
-    // Same level: only the associativity side may go bare, and only for the same operator
-    // (`a -> b <-> c` would regroup differently otherwise is fine, but keep it explicit).
+    // Same level: only the same operator on its associativity side may go bare; mixed operators
+    // of one level (`->` under `<->`, `U` under `R`) are always parenthesised, for readability.
     if *op != parent {
         return true;
     }
@@ -50,10 +50,9 @@ impl fmt::Display for Formula {
             FormulaKind::False => f.write_str("false"),
             FormulaKind::Prop(p) => write_prop(f, p),
             FormulaKind::Unary(op, a) => {
+                // "!a", "!(a & b)", "!F a" but "F a", "X (a U b)".
                 f.write_str(op.symbol())?;
-                if matches!(op, super::ast::Unary::Not) {
-                    // "!a", "!(a & b)", "!F a"
-                } else {
+                if !matches!(op, super::ast::Unary::Not) {
                     f.write_str(" ")?;
                 }
                 if matches!(a.kind, FormulaKind::Binary(..)) {
