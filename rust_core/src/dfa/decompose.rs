@@ -1,5 +1,6 @@
 //! The reach-avoid decomposition of paper Sec. III-B: for each state q and each successor
-//! q' ≠ q that is not the sink, the self-loop guard X_{q→q} (the labels that keep the automaton
+//! q' ≠ q from which acceptance is still reachable (not the sink, nor a state that pruning cut
+//! off from acceptance), the self-loop guard X_{q→q} (the labels that keep the automaton
 //! in q), the edge guard X_{q→q'}, the candidate skills Ξ_{q→q'} (the regions occurring positively
 //! in the edge guard's DNF) and whether q has a self-loop at all (if not, the edge must be taken
 //! in one step, H = 1).
@@ -32,11 +33,11 @@ impl ReachAvoid {
 
 impl Dfa {
     /// Every reach-avoid edge, by source state then edge order. Accepting states (absorbing) and
-    /// the sink contribute none.
+    /// dead states (see [`Dfa::is_live`]) contribute none, and no edge leads into a dead state.
     pub fn decompose(&self) -> Vec<ReachAvoid> {
         let mut out = Vec::new();
         for q in 0..self.num_states() {
-            if self.accepting[q] || Some(q) == self.sink {
+            if self.accepting[q] || !self.live[q] {
                 continue;
             }
             let stay = self.edges[q]
@@ -44,7 +45,7 @@ impl Dfa {
                 .find(|e| e.target == q)
                 .map(|e| e.guard.clone());
             for e in &self.edges[q] {
-                if e.target == q || Some(e.target) == self.sink {
+                if e.target == q || !self.live[e.target] {
                     continue;
                 }
                 out.push(ReachAvoid {

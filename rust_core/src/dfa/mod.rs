@@ -109,6 +109,7 @@ pub struct Dfa {
     initial: usize,
     accepting: Vec<bool>,
     sink: Option<usize>,
+    live: Vec<bool>,
     edges: Vec<Vec<Edge>>,
     pruned: bool,
 }
@@ -167,6 +168,7 @@ impl Dfa {
             initial,
             accepting,
             sink,
+            live,
             edges,
             pruned,
         }
@@ -202,6 +204,12 @@ impl Dfa {
     /// The rejecting sink, if the automaton has one.
     pub fn sink(&self) -> Option<usize> {
         self.sink
+    }
+
+    /// Whether an accepting state is reachable from `q` (out of range: false). In a minimal
+    /// automaton only the sink is dead; pruning can leave further dead states.
+    pub fn is_live(&self, q: usize) -> bool {
+        self.live.get(q).copied().unwrap_or(false)
     }
 
     /// Whether [`Dfa::prune`] produced this automaton (then some letters have no edge).

@@ -103,5 +103,22 @@ mod tests {
         assert_eq!(p.num_states(), 1);
         assert_eq!(p.transitions().len(), 1);
         assert_eq!(p.sink(), Some(0));
+        assert!(p.decompose().is_empty());
+    }
+
+    #[test]
+    fn states_cut_off_by_pruning_are_dead() {
+        // a U (b & X c): after "a & b" the automaton waits for c (state w). If c is never
+        // realisable, w is dead although it is not the sink, and q0 -> w is no task.
+        let d = Dfa::parse("a U (b & X c)").unwrap();
+        let w = d.step(0, d.letter(["b"])).unwrap().unwrap();
+        assert!(d.is_live(w));
+        assert!(d.decompose().iter().any(|e| e.target == w));
+        let labels: Vec<BTreeSet<&str>> = vec![BTreeSet::new(), ["a"].into(), ["b"].into()];
+        let p = d.prune(&labels);
+        let pw = p.step(0, p.letter(["b"])).unwrap().unwrap();
+        assert!(!p.is_live(pw));
+        assert!(p.decompose().is_empty());
+        assert!(p.unroll(10).unwrap().nodes.len() == 1);
     }
 }

@@ -4,7 +4,8 @@
 //! Co-safe automata can have cycles through non-accepting states (e.g. `F(a & X b)`), on which
 //! the paper's "one copy per incoming edge" construction does not terminate. We therefore unroll
 //! along *simple paths*: D' is the tree of all paths from q0 that repeat no automaton state,
-//! over the reach-avoid edges of [`Dfa::decompose`] (self-loops and edges into the sink left out).
+//! over the reach-avoid edges of [`Dfa::decompose`] (self-loops and edges into dead states left
+//! out).
 //! On an acyclic automaton this is exactly the paper's D'. Edges that would revisit a state on the
 //! current path are dropped: a path that returns to a state can be shortened to a simple one
 //! that reaches the same states.

@@ -309,6 +309,11 @@ impl PyDfa {
         self.inner.props().to_vec()
     }
 
+    /// Whether an accepting state is reachable from q (pruning can leave dead states).
+    fn is_live(&self, q: usize) -> bool {
+        self.inner.is_live(q)
+    }
+
     /// Whether infeasible edges were pruned (then the DFA is not complete).
     #[getter]
     fn is_pruned(&self) -> bool {
@@ -359,7 +364,7 @@ impl PyDfa {
         })
     }
 
-    /// The reach-avoid edges (q, q') with q' != q and q' not the sink.
+    /// The reach-avoid edges (q, q') with q' != q and acceptance still reachable from q'.
     fn decompose(&self) -> Vec<PyReachAvoid> {
         self.inner
             .decompose()
