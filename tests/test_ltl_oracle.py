@@ -36,7 +36,7 @@ import pytest
 from skillweave import ltl
 
 SEED = 20261213
-NUM_FORMULAS = 500
+NUM_FORMULAS = 1000
 PROPS = ["a", "b", "c", "d"]
 
 Ast = tuple
@@ -266,7 +266,7 @@ def test_against_ltlf2dfa_and_mona() -> None:
     programs: list[str] = []
     while len(formulas) < NUM_FORMULAS:
         props = PROPS[: rng.randint(1, 4)]
-        f = gen(rng, props, rng.randint(1, 5), True)
+        f = gen(rng, props, rng.randint(1, 6), True)
         if not props_of(f):
             continue  # MONA needs a variable to print a transition table we can read
         parsed = ltl.parse(spot(f))
