@@ -9,26 +9,36 @@ from __future__ import annotations
 
 from skillweave import _core
 from skillweave._core import (
+    Dfa,
+    Formula,
     FormulaError,
     GeometryError,
+    Guard,
+    ReachAvoidEdge,
     ScenarioError,
     ShapeError,
     Skill,
     SkillError,
     SkillweaveError,
+    Unrolled,
     load_skill,
 )
 
 __version__: str = _core.__version__
 
 __all__ = [
+    "Dfa",
+    "Formula",
     "FormulaError",
     "GeometryError",
+    "Guard",
+    "ReachAvoidEdge",
     "ScenarioError",
     "ShapeError",
     "Skill",
     "SkillError",
     "SkillweaveError",
+    "Unrolled",
     "__version__",
     "load_skill",
 ]
