@@ -1,0 +1,135 @@
+"""Native vector env of ``skillweave/UnicycleReach-v0`` over the Rust batch ``ReachCore``.
+
+Owns the ``gymnasium.vector.VectorEnv`` face of N reach episodes stepped together in Rust (GIL
+released, numpy in and out, no Python loop over robots). Autoreset is ``SAME_STEP``: a finished
+episode is reset inside the same ``step``; its last observation is in ``infos["final_obs"]`` (rows
+selected by ``infos["_final_obs"]``) and the returned observation is the new episode's first.
+Created by ``gymnasium.make_vec("skillweave/UnicycleReach-v0", num_envs=N,
+vectorization_mode="vector_entry_point")``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from envs.scenarios import (
+    ScenarioLike,
+    as_states,
+    check_init_set,
+    draw_seed,
+    parse_reset_options,
+    resolve_scenario,
+)
+from envs.spaces import action_space, reach_observation_space
+from envs.unicycle_reach import resolve_reward
+from skillweave._core import ReachCore, RewardConfig, Scenario
+
+F64: TypeAlias = npt.NDArray[np.float64]
+Bools: TypeAlias = npt.NDArray[np.bool_]
+
+
+class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
+    """N independent ``UnicycleReach-v0`` episodes in one Rust ``ReachCore``.
+
+    Same observation, action, reward, start states and termination as
+    :class:`envs.unicycle_reach.UnicycleReachEnv`; truncation after ``max_episode_steps`` steps is
+    done by the core (a vector env has no ``TimeLimit`` wrapper).
+
+    ``step`` returns ``infos`` with, per robot, ``reached`` and ``collided`` (this step) and, for
+    the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs``.
+    ``reset(seed=s)`` seeds all robots' start and noise streams from ``self.np_random``;
+    ``options={"state": (3,) or (N, 3)}`` or ``{"init_set": name}`` choose the start states.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: ScenarioLike = "paper",
+        goal: str = "l1",
+        avoid: Sequence[str] | None = None,
+        reward_config: RewardConfig | Mapping[str, Any] | None = None,
+        noise: bool = True,
+        init_set: str | None = None,
+        max_episode_steps: int = 200,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(
+                f"the native vector env does not render, got render_mode={render_mode!r}"
+            )
+        if int(num_envs) < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        if int(max_episode_steps) < 1:
+            raise ValueError(f"max_episode_steps must be at least 1, got {max_episode_steps}")
+        self.scenario: Scenario = resolve_scenario(scenario)
+        if init_set is not None:
+            check_init_set(self.scenario, init_set)
+        self.num_envs = int(num_envs)
+        self.goal = goal
+        self.max_episode_steps = int(max_episode_steps)
+        self.render_mode = None
+        self.core = ReachCore(
+            self.scenario,
+            goal,
+            self.num_envs,
+            seed=0,
+            max_steps=self.max_episode_steps,
+            avoid=None if avoid is None else list(avoid),
+            reward=resolve_reward(reward_config),
+            noise=noise,
+            init_set=init_set,
+        )
+        self.single_observation_space = reach_observation_space(self.scenario, self.core.transform)
+        self.single_action_space = action_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._all = np.ones(self.num_envs, dtype=np.bool_)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[F64, dict[str, Any]]:
+        """Resets every episode; ``seed`` (an int) reseeds the generator behind all robots."""
+        if seed is not None and not isinstance(seed, int | np.integer):
+            raise TypeError(f"seed must be an int or None (one seed for all robots), got {seed!r}")
+        super().reset(seed=None if seed is None else int(seed))
+        state, init_set = parse_reset_options(self.scenario, options)
+        self.core.seed(draw_seed(self.np_random))
+        if state is not None:
+            obs = self.core.reset(as_states(state, self.num_envs))
+        elif init_set is not None:
+            starts = self.scenario.initial_sets[init_set].sample(
+                self.num_envs, draw_seed(self.np_random)
+            )
+            obs = self.core.reset(starts)
+        else:
+            obs = self.core.reset()
+        return obs, {}
+
+    def step(self, actions: npt.ArrayLike) -> tuple[F64, F64, Bools, Bools, dict[str, Any]]:
+        """Steps every robot with (N, 2) normalised actions (same-step autoreset)."""
+        acts = np.asarray(actions, dtype=np.float64)
+        obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(acts)
+        done = terminated | truncated
+        infos: dict[str, Any] = {
+            "reached": reached,
+            "_reached": self._all,
+            "collided": collided,
+            "_collided": self._all,
+        }
+        if done.any():
+            infos["final_obs"] = final_obs
+            infos["_final_obs"] = done
+        return obs, reward, terminated, truncated, infos
+
+    @property
+    def states(self) -> F64:
+        """Current (N, 3) unwrapped states (after the same-step resets)."""
+        return self.core.states
