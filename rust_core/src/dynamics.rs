@@ -1,1 +1,0 @@
-//! Placeholder for the `dynamics` module; see `shared/notes/architecture.md`.
