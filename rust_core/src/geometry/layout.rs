@@ -114,6 +114,24 @@ impl Layout {
         label
     }
 
+    /// `L(p)` with the radius applied by kind, as in the paper's experiments: targets shrunk by
+    /// the radius (`Reach`), obstacles inflated by it (`Avoid`), regions without a kind exact.
+    #[inline]
+    pub fn label_by_kind(&self, p: Point, radius: f64) -> Label {
+        let mut label = 0;
+        for (i, r) in self.regions.iter().enumerate() {
+            let rule = match r.kind() {
+                Some(RegionKind::Target) => LabelRule::Reach,
+                Some(RegionKind::Obstacle) => LabelRule::Avoid,
+                None => LabelRule::Exact,
+            };
+            if r.contains(p, rule.margin(radius)) {
+                label |= 1 << i;
+            }
+        }
+        label
+    }
+
     /// Collision of a robot of radius `radius` at `p`: inside a region of `avoid` inflated by the
     /// radius, or (when `outside_is_collision`) outside the workspace shrunk by the radius.
     #[inline]
@@ -227,6 +245,10 @@ mod tests {
             Err(GeometryError::UnknownRegion { .. })
         ));
         assert_eq!(l.kind_mask(RegionKind::Obstacle), 0b110);
+        // By kind: target a shrunk, obstacle b inflated.
+        assert_eq!(l.label_by_kind([0.55, 1.0], 0.1), 0);
+        assert_eq!(l.label_by_kind([0.65, 1.0], 0.1), 0b001);
+        assert_eq!(l.label_by_kind([0.95, 1.2], 0.1), 0b011);
     }
 
     #[test]

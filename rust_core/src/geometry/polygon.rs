@@ -163,18 +163,19 @@ impl ConvexPolygon {
             .sum::<f64>()
     }
 
-    /// Area centroid.
+    /// Area centroid (computed relative to the first vertex to limit cancellation).
     pub fn centroid(&self) -> Point {
         let n = self.vertices.len();
+        let o = self.vertices[0];
         let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
         for i in 0..n {
-            let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
+            let (p, q) = (sub(self.vertices[i], o), sub(self.vertices[(i + 1) % n], o));
             let w = cross(p, q);
             cx += (p[0] + q[0]) * w;
             cy += (p[1] + q[1]) * w;
             a2 += w;
         }
-        [cx / (3.0 * a2), cy / (3.0 * a2)]
+        [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)]
     }
 
     /// Bounding box `[xmin, xmax, ymin, ymax]`.

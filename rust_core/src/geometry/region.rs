@@ -96,9 +96,12 @@ impl Region {
         self.polygon.contains(p, margin)
     }
 
-    /// The area centroid.
+    /// The area centroid (exactly the midpoint for a rectangle).
     pub fn centroid(&self) -> Point {
-        self.polygon.centroid()
+        match self.shape {
+            Shape::Rect([x0, x1, y0, y1]) => [0.5 * (x0 + x1), 0.5 * (y0 + y1)],
+            Shape::Polygon(_) => self.polygon.centroid(),
+        }
     }
 }
 
