@@ -229,5 +229,5 @@ def save_trajectory_png(
     ax.set_ylabel("x2 [m]")
     if title:
         ax.set_title(title, fontsize=10)
-    figure.savefig(out)
+    figure.savefig(out, bbox_inches="tight")
     return out

@@ -28,8 +28,18 @@ from skillweave._core import Scenario, TaskCore
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
-LABEL_RULE = "exact"
-"""Labelling rule of ``info["label"]`` at reset, the one ``TaskCore.step`` applies."""
+KIND_RULES: dict[str | None, str] = {"target": "reach", "obstacle": "avoid", None: "exact"}
+"""How the robot radius enters the label, by region kind (as in ``TaskCore.step``): targets
+shrunk by it, obstacles inflated by it, regions without a kind exact."""
+
+
+def label_by_kind(scenario: Scenario, x: float, y: float) -> frozenset[str]:
+    """``L(x)`` with the radius applied by region kind (see :data:`KIND_RULES`)."""
+    by_rule = {rule: scenario.label(x, y, rule=rule) for rule in set(KIND_RULES.values())}
+    return frozenset(
+        r.name for r in scenario.regions if r.name in by_rule[KIND_RULES.get(r.kind, "exact")]
+    )
+
 
 TASK_RESET_OPTION_KEYS: frozenset[str] = frozenset({"state", "init_set", "task"})
 """Reset options of the task env: a start (``state`` or ``init_set``) and/or a ``task``."""
@@ -49,7 +59,8 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
     robot with bounded noise), in a scenario with named regions, but with no goal of its own: the
     task is a co-safe LTL formula over the region names, either a named task of the scenario
     (``task="sec5"``) or LTL text. The env reports, at every step, the set of regions the robot is
-    in (its label ``L(x)``), from which a monitor of the formula decides progress.
+    in (its label ``L(x)``: targets shrunk and obstacles inflated by the robot radius), from which
+    a monitor of the formula decides progress.
 
     ## Action Space
 
@@ -171,7 +182,7 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
         start = self._start_state(state, init_set)
         self._state = np.array(self.core.reset(start), dtype=np.float64)
         self._trajectory = [self._state.copy()]
-        label = self.scenario.label(float(self._state[0]), float(self._state[1]), rule=LABEL_RULE)
+        label = label_by_kind(self.scenario, float(self._state[0]), float(self._state[1]))
         # LTL-HOOK: reset the DFA to its initial state and advance it on this first label.
         info = {"state": self._state.copy(), "label": frozenset(label), "collided": False}
         if self.render_mode == "human":
