@@ -1,1 +1,0 @@
-//! Placeholder for the `envcore` module; see `shared/notes/architecture.md`.

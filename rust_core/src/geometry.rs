@@ -1,1 +1,0 @@
-//! Placeholder for the `geometry` module; see `shared/notes/architecture.md`.

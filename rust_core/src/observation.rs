@@ -1,1 +1,0 @@
-//! Placeholder for the `observation` module; see `shared/notes/architecture.md`.

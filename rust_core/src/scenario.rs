@@ -1,1 +1,0 @@
-//! Placeholder for the `scenario` module; see `shared/notes/architecture.md`.
