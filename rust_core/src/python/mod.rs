@@ -4,6 +4,7 @@
 
 use pyo3::prelude::*;
 
+pub mod arrays;
 pub mod dfa;
 pub mod dynamics;
 pub mod envcore;

@@ -1,0 +1,157 @@
+//! Shared numpy conversions for the binding files: any array-like in (converted to a contiguous
+//! float64 array by numpy), shape and finiteness checked with a [`ShapeError`] naming the argument
+//! and the shape received; float64 / bool arrays out.
+
+use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::errors::ShapeError;
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// `numpy.ascontiguousarray(obj, dtype=float64)`, its shape and data.
+fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let arr = np
+        .getattr("ascontiguousarray")?
+        .call((obj,), Some(&kwargs))
+        .map_err(|e| ShapeError::new_err(format!("{name} must be a float array: {e}")))?;
+    let arr = arr
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| ShapeError::new_err(format!("{name} must be a float64 array")))?;
+    let ro = arr.readonly();
+    let shape = ro.shape().to_vec();
+    let data = ro
+        .as_slice()
+        .map_err(|e| ShapeError::new_err(format!("{name}: {e}")))?
+        .to_vec();
+    Ok((shape, data))
+}
+
+fn check_finite(name: &str, data: &[f64], width: usize) -> PyResult<()> {
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        let row = i / width.max(1);
+        let start = row * width;
+        let end = (start + width).min(data.len());
+        return Err(ShapeError::new_err(format!(
+            "{name} must be finite, got {:?} in row {row}",
+            &data[start..end]
+        )));
+    }
+    Ok(())
+}
+
+/// Reads an `(N, K)` array of finite values as rows.
+pub fn rows<const K: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; K]>> {
+    let (shape, data) = float_array(obj, name)?;
+    if shape.len() != 2 || shape[1] != K {
+        return Err(ShapeError::new_err(format!(
+            "{name} must have shape (N, {K}), got {}",
+            shape_text(&shape)
+        )));
+    }
+    check_finite(name, &data, K)?;
+    Ok(data
+        .chunks_exact(K)
+        .map(|c| {
+            let mut r = [0.0; K];
+            r.copy_from_slice(c);
+            r
+        })
+        .collect())
+}
+
+/// Reads an `(N, K)` array with exactly `n` rows.
+pub fn rows_n<const K: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    n: usize,
+) -> PyResult<Vec<[f64; K]>> {
+    let r = rows::<K>(obj, name)?;
+    if r.len() != n {
+        return Err(ShapeError::new_err(format!(
+            "{name} must have shape ({n}, {K}), got ({}, {K})",
+            r.len()
+        )));
+    }
+    Ok(r)
+}
+
+/// Reads a `(K,)` array of finite values.
+pub fn vector<const K: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; K]> {
+    let (shape, data) = float_array(obj, name)?;
+    if shape != [K] {
+        return Err(ShapeError::new_err(format!(
+            "{name} must have shape ({K},), got {}",
+            shape_text(&shape)
+        )));
+    }
+    check_finite(name, &data, K)?;
+    let mut r = [0.0; K];
+    r.copy_from_slice(&data);
+    Ok(r)
+}
+
+/// A `(len / k, k)` float64 array from row-major data.
+pub fn matrix<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    k: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let n = data.len() / k.max(1);
+    let a = Array2::from_shape_vec((n, k), data)
+        .map_err(|e| ShapeError::new_err(format!("internal shape error: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// A `(N, K)` float64 array from rows.
+pub fn from_rows<'py, const K: usize>(
+    py: Python<'py>,
+    rows: &[[f64; K]],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    matrix(py, rows.iter().flatten().copied().collect(), K)
+}
+
+/// A `(K,)` float64 array.
+pub fn from_vector<'py, const K: usize>(py: Python<'py>, v: [f64; K]) -> Bound<'py, PyArray1<f64>> {
+    Array1::from_vec(v.to_vec()).into_pyarray(py)
+}
+
+/// A 1-D float64 array.
+pub fn floats<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    Array1::from_vec(v).into_pyarray(py)
+}
+
+/// A 1-D bool array.
+pub fn bools<'py>(py: Python<'py>, v: Vec<bool>) -> Bound<'py, PyArray1<bool>> {
+    Array1::from_vec(v).into_pyarray(py)
+}
+
+/// An `(n, k)` bool array from row-major data.
+pub fn bool_matrix<'py>(
+    py: Python<'py>,
+    data: Vec<bool>,
+    n: usize,
+    k: usize,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let a = Array2::from_shape_vec((n, k), data)
+        .map_err(|e| ShapeError::new_err(format!("internal shape error: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
