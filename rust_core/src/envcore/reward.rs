@@ -3,7 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 /// Per-step reward: `progress·(d_prev − d)` (d: distance to the goal centroid), `+ reach_bonus`
-/// on entering the goal (shrunk by the radius), `− collision_penalty` on collision,
+/// on reaching the goal (shrunk by the radius): on the terminating step when `terminate_on_goal`
+/// (also for an episode started inside), else on entering it; `− collision_penalty` on collision,
 /// `− time_penalty` always, `+ stay_bonus` per step inside the goal when not terminating on it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RewardConfig {
@@ -68,7 +69,7 @@ impl RewardConfig {
         collided: bool,
     ) -> f64 {
         let mut r = self.progress * (d_prev - d) - self.time_penalty;
-        if inside && !was_inside {
+        if inside && (self.terminate_on_goal || !was_inside) {
             r += self.reach_bonus;
         }
         if inside && !self.terminate_on_goal {
@@ -91,6 +92,8 @@ mod tests {
         assert!((c.reward(1.0, 0.8, false, false, false) - (2.0 - 0.01)).abs() < 1e-12);
         assert!((c.reward(1.0, 0.8, true, false, false) - (12.0 - 0.01)).abs() < 1e-12);
         assert!((c.reward(1.0, 1.0, false, false, true) - (-10.01)).abs() < 1e-12);
+        // Terminating on the goal: the bonus even when the episode started inside.
+        assert!((c.reward(0.0, 0.0, true, true, false) - (10.0 - 0.01)).abs() < 1e-12);
         let stay = RewardConfig {
             stay_bonus: 0.5,
             terminate_on_goal: false,
