@@ -7,6 +7,7 @@ collision; this class adds Gymnasium seeding, reset options and rendering.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, SupportsFloat, TypeAlias
 
@@ -41,13 +42,12 @@ def resolve_reward(reward_config: RewardConfig | Mapping[str, Any] | None) -> Re
     return RewardConfig(**dict(reward_config))
 
 
-def unwrap_heading(previous: float, cos_sin: F64) -> float:
-    """The unwrapped heading nearest to ``previous`` whose (cos, sin) is ``cos_sin``.
+def unwrap_heading(previous: float, cos: float, sin: float) -> float:
+    """The unwrapped heading nearest to ``previous`` whose (cos, sin) is given.
 
-    One step turns by at most ``u2_max * tau + V`` (far below pi), so this recovers the exact
-    unwrapped state from an observation."""
-    observed = float(np.arctan2(cos_sin[1], cos_sin[0]))
-    delta = (observed - previous + np.pi) % (2.0 * np.pi) - np.pi
+    One step turns by at most ``u2_max * tau + V`` (far below pi), so this recovers the unwrapped
+    state from an observation (to within rounding)."""
+    delta = (math.atan2(sin, cos) - previous + math.pi) % (2.0 * math.pi) - math.pi
     return previous + delta
 
 
@@ -158,6 +158,7 @@ class UnicycleReachEnv(gym.Env[F64, npt.NDArray[np.float32]]):
         self.observation_space = reach_observation_space(self.scenario, self.core.transform)
         self.action_space = action_space()
         self._state: F64 = np.zeros(3)
+        self._action: F64 = np.zeros((1, 2))
         self._trajectory: list[F64] = []
         self._renderer: ScenarioRenderer | None = None
 
@@ -180,33 +181,33 @@ class UnicycleReachEnv(gym.Env[F64, npt.NDArray[np.float32]]):
             obs = self.core.reset(start)
         else:
             obs = self.core.reset()
-        self._state = np.array(self.core.states[0], dtype=np.float64)
-        self._trajectory = [self._state.copy()]
+        self._state = self.core.states[0]
+        self._trajectory = [self._state]
         if self.render_mode == "human":
             self.render()
         return obs[0], {"state": self._state.copy(), "reached": False, "collided": False}
 
     def step(self, action: npt.ArrayLike) -> tuple[F64, SupportsFloat, bool, bool, dict[str, Any]]:
         """Applies one normalised action; returns the Gymnasium 5-tuple."""
-        actions = np.asarray(action, dtype=np.float64).reshape(1, 2)
-        obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(actions)
-        done = bool(terminated[0] or truncated[0])
-        if done:  # the core has already started its next episode: report the final one
+        self._action[0] = action  # cast into the (1, 2) float64 buffer the core reads
+        obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(
+            self._action
+        )
+        term, trunc = bool(terminated[0]), bool(truncated[0])
+        if term or trunc:  # the core has already started its next episode: report the final one
             observation = final_obs[0]
-            heading = unwrap_heading(float(self._state[2]), observation[2:4])
-            self._state = np.array([observation[0], observation[1], heading])
+            x, y, c, s = observation[:4].tolist()
+            state = np.array([x, y, unwrap_heading(float(self._state[2]), c, s)])
         else:
             observation = obs[0]
-            self._state = np.array(self.core.states[0], dtype=np.float64)
-        self._trajectory.append(self._state.copy())
-        info = {
-            "state": self._state.copy(),
-            "reached": bool(reached[0]),
-            "collided": bool(collided[0]),
-        }
+            state = self.core.states[0]
+        self._state = state
+        if self.render_mode is not None:
+            self._trajectory.append(state)
+        info = {"state": state.copy(), "reached": bool(reached[0]), "collided": bool(collided[0])}
         if self.render_mode == "human":
             self.render()
-        return observation, float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+        return observation, float(reward[0]), term, trunc, info
 
     def render(self) -> npt.NDArray[np.uint8] | None:
         """The scene with the robot and this episode's trajectory (see ``render_mode``)."""

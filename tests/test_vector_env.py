@@ -1,0 +1,204 @@
+"""The native vector env and the SB3 adapter against the single env (the oracle).
+
+With noise off, N robots stepped together must follow exactly the trajectories of N single envs
+started in the same states under the same actions; finished episodes are reset in the same step
+(``SAME_STEP``) with their last observation in ``infos["final_obs"]``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import envs
+from envs.sb3 import ReachVecEnv, make_reach_vec_env
+from envs.vector import UnicycleReachVectorEnv
+from skillweave._core import ObservationTransform, Scenario
+
+
+def free_starts(scenario: Scenario, n: int, seed: int, goal: str = "l1") -> np.ndarray:
+    return scenario.sample_free(n, seed, exclude=[goal])
+
+
+def make_vec(num_envs: int, **kwargs: Any) -> UnicycleReachVectorEnv:
+    env = gymnasium.make_vec(
+        envs.REACH_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+    )
+    assert isinstance(env, UnicycleReachVectorEnv)
+    return env
+
+
+def test_make_vec_builds_the_native_env_with_the_registered_limit() -> None:
+    env = make_vec(8)
+    assert env.num_envs == 8
+    assert env.max_episode_steps == envs.REACH_MAX_EPISODE_STEPS
+    assert env.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    assert env.observation_space.shape == (8, *env.single_observation_space.shape)
+    assert env.action_space.shape == (8, 2)
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (8, 6) and obs in env.observation_space
+
+
+def test_vector_env_matches_single_envs_without_noise() -> None:
+    n, horizon = 6, 120
+    vec = make_vec(n, noise=False, goal="l3")
+    scenario: Scenario = vec.scenario
+    starts = free_starts(scenario, n, 17, goal="l3")
+    actions = np.random.default_rng(0).uniform(-1, 1, (horizon, n, 2)).astype(np.float32)
+    # steer everyone roughly forward so some episodes end inside the horizon
+    actions[:, :, 0] = np.abs(actions[:, :, 0])
+    vec_obs, _ = vec.reset(seed=0, options={"state": starts})
+    singles = [gymnasium.make(envs.REACH_ID, noise=False, goal="l3") for _ in range(n)]
+    single_obs = np.array(
+        [e.reset(seed=0, options={"state": s})[0] for e, s in zip(singles, starts, strict=True)]
+    )
+    np.testing.assert_array_equal(vec_obs, single_obs)
+    alive = np.ones(n, dtype=bool)
+    ended = 0
+    for t in range(horizon):
+        vec_obs, vec_rew, vec_term, vec_trunc, infos = vec.step(actions[t])
+        for i in np.flatnonzero(alive):
+            obs, rew, term, trunc, info = singles[i].step(actions[t, i])
+            assert vec_rew[i] == pytest.approx(rew, abs=1e-12), (t, i)
+            assert vec_term[i] == term and info["collided"] == infos["collided"][i], (t, i)
+            if term:
+                assert infos["_final_obs"][i]
+                np.testing.assert_allclose(infos["final_obs"][i], obs, rtol=0, atol=1e-12)
+                alive[i] = False
+                ended += 1
+            else:
+                np.testing.assert_allclose(vec_obs[i], obs, rtol=0, atol=1e-12)
+                assert not vec_trunc[i]
+        if not alive.any():
+            break
+    assert ended > 0, "the test must exercise at least one termination"
+
+
+def test_same_step_autoreset_semantics() -> None:
+    n = 64
+    vec = make_vec(n, max_episode_steps=7)
+    scenario: Scenario = vec.scenario
+    transform = ObservationTransform(scenario, "l1")
+    vec.reset(seed=3)
+    rng = np.random.default_rng(1)
+    finished_any = False
+    for _ in range(14):
+        before = vec.core.elapsed.copy()
+        obs, _, terminated, truncated, infos = vec.step(rng.uniform(-1, 1, (n, 2)))
+        done = terminated | truncated
+        # truncation exactly when the episode reaches max_episode_steps without terminating
+        np.testing.assert_array_equal(truncated, (before + 1 >= 7) & ~terminated)
+        assert not np.any(terminated & truncated)
+        if done.any():
+            finished_any = True
+            np.testing.assert_array_equal(infos["_final_obs"], done)
+            # finished episodes restart: elapsed back to 0, obs is the new start's observation
+            np.testing.assert_array_equal(vec.core.elapsed[done], 0)
+            np.testing.assert_allclose(obs[done], transform(vec.states[done]), atol=1e-12)
+            assert not np.allclose(infos["final_obs"][done], obs[done])
+        else:
+            assert "final_obs" not in infos
+        np.testing.assert_array_equal(vec.core.elapsed[~done], before[~done] + 1)
+        np.testing.assert_allclose(obs[~done], transform(vec.states[~done]), atol=1e-12)
+    assert finished_any
+
+
+def test_vector_seeding_is_reproducible() -> None:
+    def run(seed: int) -> np.ndarray:
+        vec = make_vec(16)
+        obs, _ = vec.reset(seed=seed)
+        actions = np.random.default_rng(9).uniform(-1, 1, (20, 16, 2))
+        out = [obs]
+        for a in actions:
+            out.append(vec.step(a)[0])
+        return np.array(out)
+
+    np.testing.assert_array_equal(run(5), run(5))
+    assert not np.allclose(run(5), run(6))
+
+
+def test_vector_reset_options() -> None:
+    vec = make_vec(10)
+    scenario: Scenario = vec.scenario
+    box = scenario.initial_sets["sec5"]
+    vec.reset(seed=0, options={"init_set": "sec5"})
+    assert np.all(vec.states >= box.lower) and np.all(vec.states <= box.upper)
+    start = np.array([1.0, 1.0, 0.5])
+    vec.reset(seed=0, options={"state": start})
+    np.testing.assert_array_equal(vec.states, np.tile(start, (10, 1)))
+    with pytest.raises(ValueError, match="bogus"):
+        vec.reset(options={"bogus": 0})
+    with pytest.raises(TypeError, match="seed"):
+        vec.reset(seed=[1, 2])  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------------------------------
+# SB3 adapter
+
+
+def test_sb3_adapter_matches_the_vector_env_and_reports_sb3_infos() -> None:
+    n = 8
+    vec = make_vec(n, noise=False, max_episode_steps=30)
+    sb3 = ReachVecEnv(n, noise=False, max_episode_steps=30, seed=0)
+    starts = free_starts(vec.scenario, n, 4)
+    obs_v, _ = vec.reset(seed=0, options={"state": starts})
+    sb3.seed(0)  # the same generator as the vector env's reset(seed=0): same autoreset starts
+    sb3.set_options({"state": starts})
+    obs_s = sb3.reset()
+    np.testing.assert_array_equal(obs_v, obs_s)
+    rng = np.random.default_rng(2)
+    saw_truncation = False
+    for _ in range(35):
+        a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+        obs_v, rew_v, term_v, trunc_v, info_v = vec.step(a)
+        obs_s, rew_s, done_s, infos = sb3.step(a)
+        np.testing.assert_array_equal(obs_v, obs_s)
+        np.testing.assert_allclose(rew_v, rew_s, rtol=1e-6)
+        np.testing.assert_array_equal(done_s, term_v | trunc_v)
+        assert len(infos) == n
+        for i in range(n):
+            if done_s[i]:
+                np.testing.assert_array_equal(
+                    infos[i]["terminal_observation"], info_v["final_obs"][i]
+                )
+                assert infos[i]["TimeLimit.truncated"] == bool(trunc_v[i])
+                assert infos[i]["is_success"] == bool(info_v["reached"][i])
+                saw_truncation |= bool(trunc_v[i])
+            else:
+                assert infos[i] == {}
+    assert saw_truncation
+
+
+def test_sb3_seed_applies_at_next_reset() -> None:
+    sb3 = ReachVecEnv(4)
+
+    def run() -> np.ndarray:
+        out = [sb3.reset()]
+        for _ in range(10):
+            out.append(sb3.step(np.full((4, 2), 0.5, dtype=np.float32))[0])
+        return np.array(out)
+
+    sb3.seed(123)
+    first = run()
+    sb3.seed(123)
+    np.testing.assert_array_equal(run(), first)
+    sb3.seed(124)
+    assert not np.allclose(run(), first)
+    assert sb3.get_attr("render_mode") == [None] * 4
+    assert sb3.env_is_wrapped(gymnasium.Wrapper, indices=[0, 2]) == [False, False]
+
+
+def test_sb3_ppo_trains_on_the_adapter() -> None:
+    from stable_baselines3 import PPO
+
+    env = make_reach_vec_env(8, seed=0, goal="l3")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu")
+    model.learn(2000)
+    assert model.num_timesteps >= 2000
+    action, _ = model.predict(env.reset(), deterministic=True)
+    assert action.shape == (8, 2)
+    assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
