@@ -7,10 +7,15 @@ white background, the robot disc and heading arrow appear at the robot's pose.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 from typing import Any
 
 import matplotlib
+import matplotlib.image
 
 matplotlib.use("Agg")
 
@@ -25,6 +30,7 @@ from envs.rendering import (
     KIND_COLOURS,
     REGION_ALPHA,
     ROBOT_COLOUR,
+    TRAJECTORY_COLOUR,
     ScenarioRenderer,
     drawn_radius,
     region_colour,
@@ -348,3 +354,25 @@ def test_human_render_returns_none_and_draws_a_figure() -> None:
     env.close()
     assert figure.number not in plt.get_fignums()
     env.close()
+
+
+def test_demo_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run(
+        [sys.executable, "scripts/demo.py", "--out", str(tmp_path)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "l3 (step" in run.stdout and "l1 (step" in run.stdout
+    assert run.stdout.index("l3 (step") < run.stdout.index("l1 (step")
+    assert "collisions     : 0" in run.stdout
+    image = (matplotlib.image.imread(tmp_path / "trajectory.png")[..., :3] * 255).round()
+    for colour in (KIND_COLOURS["target"], KIND_COLOURS["obstacle"]):
+        expected = composite(colour, REGION_ALPHA)
+        assert (np.abs(image - expected).max(axis=-1) <= 4).sum() > 1000, colour
+    orange = 255.0 * np.array(to_rgb(TRAJECTORY_COLOUR))
+    assert (np.abs(image - orange).max(axis=-1) <= 10).sum() > 50  # the trajectory line

@@ -7,6 +7,11 @@ started in the same states under the same actions; finished episodes are reset i
 
 from __future__ import annotations
 
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import gymnasium
@@ -202,3 +207,57 @@ def test_sb3_ppo_trains_on_the_adapter() -> None:
     action, _ = model.predict(env.reset(), deterministic=True)
     assert action.shape == (8, 2)
     assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
+
+
+# ---------------------------------------------------------------------------------------------
+# the benchmark's NumPy baseline must do the same work as the core (a fair comparison)
+
+
+def load_script(name: str) -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_script_{name}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_numpy_baseline_matches_the_core() -> None:
+    bench = load_script("bench_env")
+    n = 512
+    vec = make_vec(n, noise=False, max_episode_steps=1000)
+    baseline = bench.NumpyReach(vec.scenario, "l1", n, 1000, seed=0)
+    baseline.noise_bound = 0.0
+    vec.reset(seed=0)
+    baseline.states = vec.states.copy()
+    baseline.dist = np.linalg.norm(baseline.states[:, :2] - baseline.goal_centroid, axis=1)
+    rng = np.random.default_rng(3)
+    compared = ended = 0
+    for _ in range(30):
+        actions = rng.uniform(-1.2, 1.2, (n, 2))
+        obs_c, rew_c, term_c, trunc_c, _ = vec.step(actions)
+        obs_b, rew_b, term_b, trunc_b = baseline.step(actions)
+        np.testing.assert_array_equal(term_b, term_c)
+        np.testing.assert_allclose(rew_b, rew_c, atol=1e-9)
+        live = ~(term_c | trunc_c)
+        np.testing.assert_allclose(obs_b[live], obs_c[live], atol=1e-9)
+        compared += int(live.sum())
+        ended += int((~live).sum())
+        baseline.states[~live] = vec.states[~live]  # follow the core's restarts
+        baseline.dist[~live] = np.linalg.norm(
+            baseline.states[~live, :2] - baseline.goal_centroid, axis=1
+        )
+    assert compared > 0 and ended > 0
+
+
+def test_bench_script_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, "scripts/bench_env.py", "--robots", "64", "--seconds", "0.05"],
+        cwd=Path(__file__).resolve().parents[1],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    ).stdout
+    for needle in ("CartPole-v1", "native vector env", "NumPy-vectorised", "aim >= 3x"):
+        assert needle in out
