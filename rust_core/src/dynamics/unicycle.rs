@@ -38,16 +38,18 @@ use nalgebra::{Matrix3, Matrix3x2, Vector3};
 
 use super::{project_input, Input, RobotParams, State};
 
-/// Below this `|z|`, [`sinc`] uses its Taylor polynomial (the direct quotient loses accuracy).
-const SINC_TAYLOR_BELOW: f64 = 1e-4;
+/// Below this `|z|`, [`sinc`] uses its Taylor polynomial instead of `sin z / z`.
+const SINC_TAYLOR_BELOW: f64 = 0.1;
 
-/// `sinc z = sin z / z`, with `sinc 0 = 1`; for `|z| < 1e-4` the Taylor polynomial
-/// `1 − z²/6 + z⁴/120` (truncation error below `z⁶/5040 < 2e-28`).
+/// `sinc z = sin z / z`, with `sinc 0 = 1`. For `|z| < 0.1` (every physical input: `|u2·τ/2| ≤
+/// 0.075` for the paper's robot) the Taylor polynomial `1 − z²/6 + z⁴/120 − z⁶/5040 + z⁸/362880`,
+/// whose truncation error is below `z¹⁰/11! < 2.6e-18`, i.e. below half an ulp of 1: exact to
+/// machine precision, stable at 0, and cheaper than a `sin` call in the simulator's hot loop.
 #[inline]
 pub fn sinc(z: f64) -> f64 {
     if z.abs() < SINC_TAYLOR_BELOW {
         let z2 = z * z;
-        1.0 - z2 / 6.0 + z2 * z2 / 120.0
+        1.0 + z2 * (-1.0 / 6.0 + z2 * (1.0 / 120.0 + z2 * (-1.0 / 5040.0 + z2 * (1.0 / 362_880.0))))
     } else {
         z.sin() / z
     }
@@ -152,7 +154,9 @@ mod tests {
     #[test]
     fn sinc_is_accurate_across_the_taylor_switch() {
         assert_eq!(sinc(0.0), 1.0);
-        for z in [1e-8, 5e-5, 9.99e-5, 1.0001e-4, 1e-3, 0.5, 2.0, -3.0] {
+        for z in [
+            1e-8, 5e-5, 1e-3, 0.05, 0.0999, -0.0999, 0.1, 0.1001, 0.5, 2.0, -3.0,
+        ] {
             // Reference: the Taylor series to high order (converges for every z).
             let mut term = 1.0;
             let mut sum = 1.0;

@@ -8,10 +8,15 @@ use rayon::prelude::*;
 
 use super::{action_to_input, noise_stream, start_stream, EnvError, RewardConfig};
 use crate::dynamics::noise::seeded_rng;
-use crate::dynamics::{step_projected, NoiseSource, RobotParams, State, PAR_THRESHOLD};
+use crate::dynamics::{step_projected, NoiseSource, RobotParams, State};
 use crate::geometry::{Label, Region};
 use crate::observation::{ObservationTransform, GOAL_RELATIVE_V1};
 use crate::scenario::{InitialSet, Scenario};
+
+/// Batches of at least this many episodes are stepped in parallel: an episode step (noise,
+/// dynamics, goal and collision tests, observation, reward) costs far more than a bare dynamics
+/// step, so parallelism pays off earlier than [`crate::dynamics::PAR_THRESHOLD`].
+pub const ENV_PAR_THRESHOLD: usize = 512;
 
 /// Candidates drawn for one free start before falling back to the start found at construction.
 const START_TRIES: usize = 100_000;
@@ -96,7 +101,8 @@ struct Config {
 
 impl Config {
     fn goal_distance(&self, x: &State) -> f64 {
-        (x[0] - self.transform.goal_x).hypot(x[1] - self.transform.goal_y)
+        let (dx, dy) = (x[0] - self.transform.goal_x, x[1] - self.transform.goal_y);
+        (dx * dx + dy * dy).sqrt()
     }
 
     fn sample_start(&self, rng: &mut ChaCha8Rng) -> State {
@@ -320,7 +326,7 @@ impl ReachCore {
     }
 
     /// Steps every episode with its action (see the module docs); finished episodes restart in
-    /// the same call. Parallel above [`PAR_THRESHOLD`] episodes.
+    /// the same call. Parallel above [`ENV_PAR_THRESHOLD`] episodes.
     pub fn step(&mut self, actions: &[[f64; 2]]) -> Result<Vec<StepRow>, EnvError> {
         let mut rows = vec![StepRow::default(); self.slots.len()];
         self.step_into(actions, &mut rows)?;
@@ -344,7 +350,7 @@ impl ReachCore {
             }
         }
         let config = &self.config;
-        if n >= PAR_THRESHOLD {
+        if n >= ENV_PAR_THRESHOLD {
             self.slots
                 .par_iter_mut()
                 .zip(actions.par_iter())
@@ -438,7 +444,7 @@ mod tests {
     #[test]
     fn seeding_reproduces_runs_serial_and_parallel() {
         let s = paper();
-        for n in [3, PAR_THRESHOLD] {
+        for n in [3, ENV_PAR_THRESHOLD + 1] {
             let opts = ReachOptions {
                 num_envs: n,
                 seed: 9,

@@ -19,6 +19,15 @@ pub struct Layout {
     workspace: Workspace,
     regions: Vec<Region>,
     outside_is_collision: bool,
+    /// Bounding boxes `[xmin, xmax, ymin, ymax]` of the regions, for quick rejection.
+    boxes: Vec<[f64; 4]>,
+}
+
+/// Whether `p` lies in the box `b` grown by `margin` on every side (a superset of the region
+/// offset by `margin`, so `false` proves the point is outside it).
+#[inline]
+fn in_box(b: &[f64; 4], p: Point, margin: f64) -> bool {
+    p[0] >= b[0] - margin && p[0] <= b[1] + margin && p[1] >= b[2] - margin && p[1] <= b[3] + margin
 }
 
 impl Layout {
@@ -34,10 +43,12 @@ impl Layout {
                 max: MAX_REGIONS,
             });
         }
+        let boxes = regions.iter().map(|r| r.polygon().bounding_box()).collect();
         Ok(Self {
             workspace,
             regions,
             outside_is_collision,
+            boxes,
         })
     }
 
@@ -106,8 +117,8 @@ impl Layout {
     pub fn label(&self, p: Point, rule: LabelRule, radius: f64) -> Label {
         let margin = rule.margin(radius);
         let mut label = 0;
-        for (i, r) in self.regions.iter().enumerate() {
-            if r.contains(p, margin) {
+        for (i, (r, b)) in self.regions.iter().zip(&self.boxes).enumerate() {
+            if in_box(b, p, margin) && r.contains(p, margin) {
                 label |= 1 << i;
             }
         }
@@ -141,8 +152,9 @@ impl Layout {
         }
         self.regions
             .iter()
+            .zip(&self.boxes)
             .enumerate()
-            .any(|(i, r)| avoid >> i & 1 == 1 && r.contains(p, radius))
+            .any(|(i, (r, b))| avoid >> i & 1 == 1 && in_box(b, p, radius) && r.contains(p, radius))
     }
 
     /// Whether `p` is free: not in collision and not in an `exclude` region shrunk by the radius.

@@ -28,10 +28,11 @@ pub fn orient(a: Point, b: Point, c: Point) -> f64 {
     cross(sub(b, a), sub(c, a))
 }
 
-/// Euclidean norm.
+/// Euclidean norm (plain `sqrt(x² + y²)`: coordinates are metres, far from overflow, and this is
+/// several times faster than `hypot` in the hot loops).
 #[inline]
 pub fn norm(a: Point) -> f64 {
-    a[0].hypot(a[1])
+    (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
 
 /// Euclidean distance.

@@ -209,7 +209,7 @@ impl PyReachCore {
         let n = self.inner.num_envs();
         let a = rows_n::<2>(actions, "actions", n)?;
         let (core, rows) = (&mut self.inner, &mut self.rows);
-        if n >= crate::dynamics::PAR_THRESHOLD {
+        if n >= crate::envcore::reach::ENV_PAR_THRESHOLD {
             py.detach(|| core.step_into(&a, rows)).map_err(to_py)?;
         } else {
             core.step_into(&a, rows).map_err(to_py)?;
