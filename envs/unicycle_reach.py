@@ -51,7 +51,7 @@ def unwrap_heading(previous: float, cos: float, sin: float) -> float:
     return previous + delta
 
 
-class UnicycleReachEnv(gym.Env[F64, npt.NDArray[np.float32]]):
+class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     """Drive a TurtleBot3-like unicycle into a goal region of a skillweave scenario while avoiding
     the obstacle regions.
 

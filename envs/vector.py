@@ -31,10 +31,9 @@ from envs.unicycle_reach import resolve_reward
 from skillweave._core import ReachCore, RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
-Bools: TypeAlias = npt.NDArray[np.bool_]
 
 
-class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
+class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]]):
     """N independent ``UnicycleReach-v0`` episodes in one Rust ``ReachCore``.
 
     Same observation, action, reward, start states and termination as
@@ -113,7 +112,9 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
             obs = self.core.reset()
         return obs, {}
 
-    def step(self, actions: npt.ArrayLike) -> tuple[F64, F64, Bools, Bools, dict[str, Any]]:
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[F64, npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any], dict[str, Any]]:
         """Steps every robot with (N, 2) normalised actions (same-step autoreset)."""
         acts = np.asarray(actions, dtype=np.float64)
         obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(acts)

@@ -23,6 +23,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any, cast
 
 import gymnasium
 import numpy as np
@@ -32,6 +33,7 @@ if __package__ in (None, ""):  # run as a file from a checkout: import the packa
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import envs
+from envs.vector import UnicycleReachVectorEnv
 from skillweave._core import Scenario
 
 F64 = npt.NDArray[np.float64]
@@ -52,7 +54,7 @@ def timed_rate(step_once: Callable[[], None], seconds: float, batch: int = 256) 
             return count / elapsed
 
 
-def single_env_rate(env_id: str, seconds: float, **kwargs: object) -> float:
+def single_env_rate(env_id: str, seconds: float, **kwargs: Any) -> float:
     """Steps/s of one env made with ``gymnasium.make`` (resetting when an episode ends)."""
     env = gymnasium.make(env_id, **kwargs)
     env.reset(seed=0)
@@ -175,7 +177,7 @@ def batch_rates(robots: int, seconds: float) -> tuple[float, float]:
         index = (index + 1) % len(actions)
 
     native = timed_rate(native_step, seconds, batch=64) * robots
-    scenario = vec.unwrapped.scenario
+    scenario = cast(UnicycleReachVectorEnv, vec.unwrapped).scenario
     baseline = NumpyReach(scenario, "l1", robots, envs.REACH_MAX_EPISODE_STEPS, seed=0)
 
     def numpy_step() -> None:

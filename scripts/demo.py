@@ -19,6 +19,7 @@ import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import gymnasium
 import numpy as np
@@ -30,6 +31,7 @@ if __package__ in (None, ""):  # run as a file from a checkout: import the packa
 import envs
 from envs.rendering import save_trajectory_png
 from envs.scenarios import resolve_scenario
+from envs.unicycle_task import UnicycleTaskEnv
 from skillweave._core import Region, Scenario
 
 F64 = npt.NDArray[np.float64]
@@ -195,7 +197,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.out / "trajectory.png", scenario, trajectory, title=title, marks=marks
     )
 
-    print(f"task           : {task or '(none)'}: {env.unwrapped.formula or '-'}")
+    formula = cast(UnicycleTaskEnv, env.unwrapped).formula
+    print(f"task           : {task or '(none)'}: {formula or '-'}")
     print(f"start          : {np.array2string(trajectory[0], precision=3)} from {args.init_set}")
     print(f"steps          : {steps}")
     print("regions entered: " + (", ".join(f"{n} (step {t})" for t, n in visits) or "none"))

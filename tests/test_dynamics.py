@@ -171,7 +171,7 @@ def test_batch_robots_are_independent_of_each_other() -> None:
 
 def test_single_env_follows_the_batch_step() -> None:
     env = gymnasium.make("skillweave/UnicycleReach-v0", noise=False)
-    scenario = env.unwrapped.scenario
+    scenario = env.unwrapped.scenario  # type: ignore[attr-defined]
     robot = scenario.robot
     start = scenario.sample_free(1, 5, exclude=["l1"])[0]
     _, info = env.reset(seed=0, options={"state": start})

@@ -62,6 +62,11 @@ def test_check_env_passes_without_warnings(env_id: str) -> None:
     env.close()
 
 
+def raw(env: gymnasium.Env[Any, Any]) -> Any:
+    """The unwrapped skillweave env (typed loosely: its attributes are the class's own)."""
+    return env.unwrapped
+
+
 def rollout(env: gymnasium.Env[Any, Any], seed: int, steps: int, **reset: Any) -> np.ndarray:
     """States visited under a fixed action sequence (independent of the env's seed)."""
     actions = np.random.default_rng(1234).uniform(-1, 1, (steps, 2)).astype(np.float32)
@@ -89,7 +94,7 @@ def test_same_seed_gives_the_same_trajectory(env_id: str) -> None:
 def test_different_seeds_give_different_noise(env_id: str) -> None:
     env = gymnasium.make(env_id)
     quiet = gymnasium.make(env_id, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 3, exclude=scenario.region_names)[0]
     options = {"state": start}
     a = rollout(env, 1, 5, options=options)
@@ -109,7 +114,7 @@ def test_different_seeds_give_different_noise(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_reset_to_an_exact_state(env_id: str) -> None:
     env = gymnasium.make(env_id)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 8)[0]
     start[2] = 7.5  # an unwrapped heading stays unwrapped in the state
     obs, info = env.reset(seed=0, options={"state": start.tolist()})
@@ -121,7 +126,7 @@ def test_reset_to_an_exact_state(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_reset_from_a_named_initial_set(env_id: str) -> None:
     env = gymnasium.make(env_id)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     for name, box in scenario.initial_sets.items():
         starts = np.array(
             [env.reset(seed=s, options={"init_set": name})[1]["state"] for s in range(20)]
@@ -151,7 +156,7 @@ def test_bad_reset_options_are_rejected(
 
 def test_reach_observation_is_the_rust_transform() -> None:
     env = gymnasium.make(envs.REACH_ID, goal="l3")
-    transform = ObservationTransform(env.unwrapped.scenario, "l3")
+    transform = ObservationTransform(raw(env).scenario, "l3")
     obs, info = env.reset(seed=5)
     np.testing.assert_array_equal(obs, transform(info["state"][None, :])[0])
     for _ in range(40):
@@ -163,7 +168,7 @@ def test_reach_observation_is_the_rust_transform() -> None:
 
 def test_reach_terminates_on_reaching_the_goal() -> None:
     env = gymnasium.make(envs.REACH_ID, goal="l1", noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     cx, cy = scenario.region("l1").centroid
     obs, _ = env.reset(seed=0, options={"state": [cx, cy, 0.0]})
     obs, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
@@ -178,7 +183,7 @@ def test_reach_terminates_on_reaching_the_goal() -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_entering_an_obstacle_terminates_with_collision(env_id: str) -> None:
     env = gymnasium.make(env_id, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     obstacle = next(r for r in scenario.regions if r.kind == "obstacle")
     cx, cy = obstacle.centroid
     env.reset(seed=0, options={"state": [cx, cy, 0.0]})
@@ -188,9 +193,9 @@ def test_entering_an_obstacle_terminates_with_collision(env_id: str) -> None:
 
 def test_task_env_reports_labels_and_uses_the_task_init_set() -> None:
     env = gymnasium.make(envs.TASK_ID, task="sec5", noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     task = scenario.tasks["sec5"]
-    assert env.unwrapped.formula == task.formula
+    assert raw(env).formula == task.formula
     box = scenario.initial_sets[task.init]
     obs, info = env.reset(seed=3)
     assert np.all(info["state"] >= box.lower) and np.all(info["state"] <= box.upper)
@@ -212,7 +217,7 @@ def test_task_labels_apply_the_radius_by_kind() -> None:
     """Targets count once the disc is inside, obstacles once it touches (signed-distance oracle);
     the label at reset (computed in Python) equals the core's label after a zero step."""
     env = gymnasium.make(envs.TASK_ID, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     radius = scenario.robot.radius
     assert radius > 0
     rng = np.random.default_rng(0)
@@ -248,10 +253,10 @@ def test_task_labels_apply_the_radius_by_kind() -> None:
 
 def test_task_env_accepts_ltl_text_and_switching_tasks() -> None:
     env = gymnasium.make(envs.TASK_ID, task="F l1 & F l3")
-    assert env.unwrapped.task_name is None and env.unwrapped.formula == "F l1 & F l3"
+    assert raw(env).task_name is None and raw(env).formula == "F l1 & F l3"
     env.reset(seed=0)
     env.reset(seed=0, options={"task": "sec5"})
-    assert env.unwrapped.task_name == "sec5"
+    assert raw(env).task_name == "sec5"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -289,13 +294,13 @@ def pixels_per_metre(renderer: ScenarioRenderer) -> float:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_rgb_array_shows_regions_in_their_kind_colours(env_id: str) -> None:
     env = gymnasium.make(env_id, render_mode="rgb_array")
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     env.reset(seed=0)
-    frame = env.render()
+    frame = np.asarray(env.render())
     assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8
     assert frame.ndim == 3 and frame.shape[2] == 3
-    renderer = env.unwrapped._renderer
-    robot_xy = env.unwrapped.state[:2]
+    renderer = raw(env)._renderer
+    robot_xy = raw(env).state[:2]
     kinds = set()
     for region in scenario.regions:
         expected = composite(region_colour(region.kind), REGION_ALPHA)
@@ -317,7 +322,7 @@ def test_rgb_array_shows_regions_in_their_kind_colours(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_rgb_array_shows_the_robot_pose(env_id: str) -> None:
     env = gymnasium.make(env_id, render_mode="rgb_array")
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 21, exclude=scenario.region_names)[0]
     radius = drawn_radius(scenario)
     # keep the start away from every region so the disc is drawn on white
@@ -326,8 +331,8 @@ def test_rgb_array_shows_the_robot_pose(env_id: str) -> None:
             break
         start = scenario.sample_free(1, seed, exclude=scenario.region_names)[0]
     env.reset(seed=0, options={"state": start})
-    frame = env.render()
-    renderer = env.unwrapped._renderer
+    frame = np.asarray(env.render())
+    renderer = raw(env)._renderer
     x, y, theta = start
     side = np.array([-np.sin(theta), np.cos(theta)])
     ahead = np.array([np.cos(theta), np.sin(theta)])
@@ -348,7 +353,7 @@ def test_human_render_returns_none_and_draws_a_figure() -> None:
 
     env = gymnasium.make(envs.TASK_ID, render_mode="human")
     env.reset(seed=0)  # human mode renders on reset and step
-    figure = env.unwrapped._renderer.figure
+    figure = raw(env)._renderer.figure
     assert figure.number in plt.get_fignums()
     assert env.render() is None
     env.close()

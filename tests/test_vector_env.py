@@ -42,7 +42,8 @@ def test_make_vec_builds_the_native_env_with_the_registered_limit() -> None:
     assert env.num_envs == 8
     assert env.max_episode_steps == envs.REACH_MAX_EPISODE_STEPS
     assert env.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
-    assert env.observation_space.shape == (8, *env.single_observation_space.shape)
+    assert env.single_observation_space.shape == (6,)
+    assert env.observation_space.shape == (8, 6)
     assert env.action_space.shape == (8, 2)
     obs, info = env.reset(seed=0)
     assert obs.shape == (8, 6) and obs in env.observation_space
@@ -160,7 +161,7 @@ def test_sb3_adapter_matches_the_vector_env_and_reports_sb3_infos() -> None:
     for _ in range(35):
         a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
         obs_v, rew_v, term_v, trunc_v, info_v = vec.step(a)
-        obs_s, rew_s, done_s, infos = sb3.step(a)
+        obs_s, rew_s, done_s, infos = sb3.step(a)  # type: ignore[assignment]
         np.testing.assert_array_equal(obs_v, obs_s)
         np.testing.assert_allclose(rew_v, rew_s, rtol=1e-6)
         np.testing.assert_array_equal(done_s, term_v | trunc_v)
@@ -182,7 +183,7 @@ def test_sb3_seed_applies_at_next_reset() -> None:
     sb3 = ReachVecEnv(4)
 
     def run() -> np.ndarray:
-        out = [sb3.reset()]
+        out: list[Any] = [sb3.reset()]
         for _ in range(10):
             out.append(sb3.step(np.full((4, 2), 0.5, dtype=np.float32))[0])
         return np.array(out)
@@ -204,9 +205,10 @@ def test_sb3_ppo_trains_on_the_adapter() -> None:
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu")
     model.learn(2000)
     assert model.num_timesteps >= 2000
-    action, _ = model.predict(env.reset(), deterministic=True)
+    action, _ = model.predict(np.asarray(env.reset()), deterministic=True)
     assert action.shape == (8, 2)
-    assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
+    # VecMonitor reported finished episodes
+    assert model.ep_info_buffer is not None and len(model.ep_info_buffer) > 0
 
 
 # ---------------------------------------------------------------------------------------------
