@@ -7,8 +7,9 @@ mod policy_common;
 use policy_common::{container, layers, meta, valid_bytes, GOAL};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use skillweave_core::observation::ObservationTransform;
 use skillweave_core::policy::{
-    skill_from_bytes, skill_from_container, GoalRelativeV1, ObservationFn, PolicyError,
+    goal_relative_v1, skill_from_bytes, skill_from_container, ObservationFn, PolicyError,
     PositionBox, Skill,
 };
 
@@ -120,7 +121,7 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(one, run(3));
 }
 
-struct Shifted(GoalRelativeV1);
+struct Shifted(ObservationTransform);
 
 impl ObservationFn for Shifted {
     fn id(&self) -> &str {
@@ -133,7 +134,7 @@ impl ObservationFn for Shifted {
         self.0.observe(state, out)
     }
     fn lipschitz_bound(&self, domain: &PositionBox) -> f64 {
-        self.0.lipschitz_bound(domain)
+        ObservationFn::lipschitz_bound(&self.0, domain)
     }
 }
 
@@ -158,7 +159,7 @@ impl ObservationFn for Other {
 fn external_transforms_plug_in_and_are_checked() {
     let skill = skill_from_bytes(&valid_bytes("relu", "clip", false), None).unwrap();
     let states = random_states(100, 6);
-    let ext = Shifted(GoalRelativeV1 { goal: GOAL });
+    let ext = Shifted(goal_relative_v1(GOAL));
     assert_eq!(
         skill.skill_action_with(&ext, &states, U_MAX).unwrap(),
         skill.skill_action(&states, U_MAX).unwrap()
@@ -221,7 +222,7 @@ fn state_to_input_bound_holds_by_brute_force() {
         let bytes = valid_bytes(act, kind, normalize);
         let skill = skill_from_bytes(&bytes, None).unwrap();
         let bound = skill.lipschitz_state_to_input(&domain, U_MAX).unwrap();
-        let obs = GoalRelativeV1 { goal: GOAL }.lipschitz_bound(&domain);
+        let obs = ObservationFn::lipschitz_bound(&goal_relative_v1(GOAL), &domain);
         assert_eq!(bound.observation, obs);
         assert!((bound.total - obs * bound.network.product).abs() <= 1e-12 * bound.total);
         for (seed, step) in [(1, 1e-4), (2, 1e-2), (3, 0.5)] {

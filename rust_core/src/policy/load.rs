@@ -58,7 +58,7 @@ pub fn skill_from_container(
         }
     }
 
-    let observation = transform_for(&meta.observation)?;
+    let observation = transform_for(&meta.observation, &meta.goal)?;
     let tid = meta.observation.id.clone();
     let obs_dim = observation.dim();
     for (field, found) in [

@@ -30,5 +30,5 @@ pub use format::{
     TrainingSummary, FORMAT_VERSION, METADATA_KEY,
 };
 pub use load::{load_skill, skill_from_bytes, skill_from_container, ACTION_DIM};
-pub use observation::{GoalRelativeV1, ObservationFn, PositionBox};
+pub use observation::{goal_relative_v1, ObservationFn, PositionBox};
 pub use skill::{Skill, SkillLipschitz};

@@ -1,6 +1,6 @@
 //! The seam between skills and the observation transform: the [`ObservationFn`] trait (state to
-//! observation, plus a Lipschitz bound of that map over a position box) and the stand-in
-//! implementation of `goal_relative_v1` used until `crate::observation` provides the shared one.
+//! observation, plus a Lipschitz bound of that map over a position box) and its implementation for
+//! the shared transform of [`crate::observation`].
 //!
 //! `goal_relative_v1` maps the unicycle state `(x, y, θ)` to
 //! `[x, y, cos θ, sin θ, gx_b, gy_b]` with `(gx_b, gy_b) = R(−θ) (g − p)`, the goal point `g`
@@ -70,50 +70,55 @@ pub trait ObservationFn: Send + Sync {
     fn lipschitz_bound(&self, domain: &PositionBox) -> f64;
 }
 
-/// The id of [`GoalRelativeV1`].
-pub const GOAL_RELATIVE_V1: &str = "goal_relative_v1";
+use crate::observation::ObservationTransform;
+pub use crate::observation::GOAL_RELATIVE_V1;
 
-/// `goal_relative_v1`: `[x, y, cos θ, sin θ, R(−θ)(g − p)]`, dimension 6.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalRelativeV1 {
-    /// The goal point `g` (the goal region's centroid).
-    pub goal: [f64; 2],
-}
-
-impl ObservationFn for GoalRelativeV1 {
+/// The shared transform of [`crate::observation`] is the one skills consume: training, inference
+/// and verification all evaluate the same code.
+impl ObservationFn for ObservationTransform {
     fn id(&self) -> &str {
-        GOAL_RELATIVE_V1
+        &self.id
     }
 
     fn dim(&self) -> usize {
-        6
+        ObservationTransform::dim(self)
     }
 
     fn observe(&self, state: [f64; 3], out: &mut [f64]) {
-        let [x, y, th] = state;
-        let (s, c) = th.sin_cos();
-        let (dx, dy) = (self.goal[0] - x, self.goal[1] - y);
-        out[0] = x;
-        out[1] = y;
-        out[2] = c;
-        out[3] = s;
-        out[4] = c * dx + s * dy;
-        out[5] = -s * dx + c * dy;
+        out.copy_from_slice(&self.apply(state));
     }
 
-    /// The Jacobian `J` satisfies `JᵀJ = [[2I, −v], [−vᵀ, 1 + d²]]` with `|v| = d = |g − p|`,
-    /// whose largest eigenvalue is `2 + d²` (docs/lipschitz.md). The domain is convex, so the
-    /// Lipschitz constant is the supremum of `‖J‖₂ = sqrt(2 + d²)`, at the farthest corner.
+    /// `‖J(x)‖₂ = sqrt(2 + |g − p|²)` (see [`crate::observation`]); the domain is convex, so the
+    /// Lipschitz constant is its supremum, at the corner farthest from the goal.
     fn lipschitz_bound(&self, domain: &PositionBox) -> f64 {
-        let d = domain.max_distance_from(self.goal);
-        (2.0 + d * d).sqrt()
+        ObservationTransform::lipschitz_bound(
+            self,
+            domain.max_distance_from([self.goal_x, self.goal_y]),
+        )
     }
 }
 
-/// Builds the stand-in transform a skill's metadata names.
-pub fn transform_for(spec: &ObservationSpec) -> Result<Box<dyn ObservationFn>, PolicyError> {
+/// `goal_relative_v1` toward the goal point `goal` (the goal region's name left empty).
+pub fn goal_relative_v1(goal: [f64; 2]) -> ObservationTransform {
+    ObservationTransform {
+        id: GOAL_RELATIVE_V1.to_string(),
+        goal: String::new(),
+        goal_x: goal[0],
+        goal_y: goal[1],
+    }
+}
+
+/// Builds the transform a skill's metadata names (`goal` is the skill's goal region).
+pub fn transform_for(
+    spec: &ObservationSpec,
+    goal: &str,
+) -> Result<Box<dyn ObservationFn>, PolicyError> {
     match spec.id.as_str() {
-        GOAL_RELATIVE_V1 => Ok(Box::new(GoalRelativeV1 { goal: spec.goal })),
+        GOAL_RELATIVE_V1 => {
+            let mut t = goal_relative_v1(spec.goal);
+            t.goal = goal.to_string();
+            Ok(Box::new(t))
+        }
         other => Err(PolicyError::UnknownObservation {
             found: other.to_string(),
         }),
@@ -128,7 +133,7 @@ mod tests {
 
     #[test]
     fn goal_relative_matches_definition() {
-        let t = GoalRelativeV1 { goal: [3.0, 1.0] };
+        let t = goal_relative_v1([3.0, 1.0]);
         let mut o = [0.0; 6];
         // Facing +y at the origin: the goal (3, 1) is 1 ahead and 3 to the right (negative y_b).
         t.observe([0.0, 0.0, std::f64::consts::FRAC_PI_2], &mut o);
@@ -141,7 +146,7 @@ mod tests {
     /// Finite-difference Jacobian norm (power iteration on JᵀJ) equals sqrt(2 + d²).
     #[test]
     fn jacobian_norm_is_the_closed_form() {
-        let t = GoalRelativeV1 { goal: [1.0, 2.0] };
+        let t = goal_relative_v1([1.0, 2.0]);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..20 {
             let s = [
@@ -168,7 +173,7 @@ mod tests {
                 jtj += r * r.transpose();
             }
             let top = jtj.symmetric_eigenvalues().max();
-            let d = ((t.goal[0] - s[0]).powi(2) + (t.goal[1] - s[1]).powi(2)).sqrt();
+            let d = ((t.goal_x - s[0]).powi(2) + (t.goal_y - s[1]).powi(2)).sqrt();
             assert!(
                 (top - (2.0 + d * d)).abs() < 1e-6 * (1.0 + d * d),
                 "{top} vs {}",
@@ -179,9 +184,9 @@ mod tests {
 
     #[test]
     fn bound_holds_on_random_pairs() {
-        let t = GoalRelativeV1 { goal: [0.5, 0.5] };
+        let t = goal_relative_v1([0.5, 0.5]);
         let domain = PositionBox::new(0.0, 4.0, -1.0, 2.0).unwrap();
-        let l = t.lipschitz_bound(&domain);
+        let l = ObservationFn::lipschitz_bound(&t, &domain);
         assert!((l - (2.0f64 + 3.5 * 3.5 + 1.5 * 1.5).sqrt()).abs() < 1e-12);
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let mut worst: f64 = 0.0;
@@ -229,7 +234,7 @@ mod tests {
             normalize: None,
         };
         assert_eq!(
-            transform_for(&spec).err(),
+            transform_for(&spec, "g").err(),
             Some(PolicyError::UnknownObservation {
                 found: "lidar_v9".into()
             })
