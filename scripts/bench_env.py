@@ -18,6 +18,7 @@ Usage: ``python scripts/bench_env.py [--robots 1024] [--seconds 2.0]``
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import sys
 import time
@@ -39,10 +40,8 @@ from skillweave._core import Scenario
 F64 = npt.NDArray[np.float64]
 
 
-def timed_rate(step_once: Callable[[], None], seconds: float, batch: int = 256) -> float:
+def timed_rate(step_once: Callable[[], None], seconds: float, batch: int) -> float:
     """Calls ``step_once`` in batches until ``seconds`` have passed; returns calls per second."""
-    for _ in range(batch):  # warm-up
-        step_once()
     count = 0
     start = time.perf_counter()
     while True:
@@ -54,8 +53,24 @@ def timed_rate(step_once: Callable[[], None], seconds: float, batch: int = 256) 
             return count / elapsed
 
 
-def single_env_rate(env_id: str, seconds: float, **kwargs: Any) -> float:
-    """Steps/s of one env made with ``gymnasium.make`` (resetting when an episode ends)."""
+def interleaved_rates(
+    contenders: dict[str, tuple[Callable[[], None], int]], seconds: float, rounds: int
+) -> dict[str, tuple[float, float]]:
+    """(best, median) calls/s of each contender, timed in alternating rounds of
+    ``seconds / rounds`` each, so that load from other processes hits all of them alike."""
+    for step_once, batch in contenders.values():  # warm-up
+        for _ in range(batch):
+            step_once()
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    for _ in range(rounds):
+        for name, (step_once, batch) in contenders.items():
+            samples[name].append(timed_rate(step_once, seconds / rounds, batch))
+    return {name: (max(r), float(np.median(r))) for name, r in samples.items()}
+
+
+def single_env_stepper(env_id: str, **kwargs: Any) -> Callable[[], None]:
+    """One ``step`` of an env made with ``gymnasium.make`` (resetting when an episode ends),
+    with actions drawn beforehand."""
     env = gymnasium.make(env_id, **kwargs)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -69,9 +84,7 @@ def single_env_rate(env_id: str, seconds: float, **kwargs: Any) -> float:
         if terminated or truncated:
             env.reset()
 
-    rate = timed_rate(step_once, seconds)
-    env.close()
-    return rate
+    return step_once
 
 
 class NumpyReach:
@@ -162,13 +175,15 @@ class NumpyReach:
         return obs, reward, terminated, truncated
 
 
-def batch_rates(robots: int, seconds: float) -> tuple[float, float]:
-    """Robot-steps/s of the native vector env and of the NumPy baseline."""
+def batch_steppers(robots: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    """One step of the native vector env and one of the NumPy baseline, both of ``robots``."""
     vec = gymnasium.make_vec(
         envs.REACH_ID, num_envs=robots, vectorization_mode="vector_entry_point"
     )
     vec.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-1.0, 1.0, (64, robots, 2))
+    scenario = cast(UnicycleReachVectorEnv, vec.unwrapped).scenario
+    baseline = NumpyReach(scenario, "l1", robots, envs.REACH_MAX_EPISODE_STEPS, seed=0)
     index = 0
 
     def native_step() -> None:
@@ -176,18 +191,12 @@ def batch_rates(robots: int, seconds: float) -> tuple[float, float]:
         vec.step(actions[index])
         index = (index + 1) % len(actions)
 
-    native = timed_rate(native_step, seconds, batch=64) * robots
-    scenario = cast(UnicycleReachVectorEnv, vec.unwrapped).scenario
-    baseline = NumpyReach(scenario, "l1", robots, envs.REACH_MAX_EPISODE_STEPS, seed=0)
-
     def numpy_step() -> None:
         nonlocal index
         baseline.step(actions[index])
         index = (index + 1) % len(actions)
 
-    numpy_rate = timed_rate(numpy_step, seconds, batch=16) * robots
-    vec.close()
-    return native, numpy_rate
+    return native_step, numpy_step
 
 
 def verdict(ok: bool) -> str:
@@ -197,23 +206,45 @@ def verdict(ok: bool) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", type=int, default=1024, help="robots in the batch (1024)")
-    parser.add_argument("--seconds", type=float, default=2.0, help="timing per measurement (2.0)")
+    parser.add_argument("--seconds", type=float, default=4.0, help="time per contender (4.0)")
+    parser.add_argument("--rounds", type=int, default=8, help="alternating rounds (8)")
     args = parser.parse_args()
 
+    cores = os.cpu_count()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
-        f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
+        f"machine: {platform.machine()}, {cores} logical CPUs, load {load:.2f}, "
+        f"python {platform.python_version()}, numpy {np.__version__}, "
+        f"gymnasium {gymnasium.__version__}"
     )
-    single = single_env_rate(envs.REACH_ID, args.seconds)
-    cartpole = single_env_rate("CartPole-v1", args.seconds)
-    print(f"single env  skillweave/UnicycleReach-v0 : {single:12,.0f} steps/s")
-    print(f"single env  CartPole-v1                 : {cartpole:12,.0f} steps/s")
-    print(
-        f"  ratio {single / cartpole:.2f}x CartPole-v1   aim >= 1x: {verdict(single >= cartpole)}"
+    print(f"rates: best (median) of {args.rounds} alternating rounds, {args.seconds:g} s each")
+    single = interleaved_rates(
+        {
+            envs.REACH_ID: (single_env_stepper(envs.REACH_ID), 256),
+            "CartPole-v1": (single_env_stepper("CartPole-v1"), 256),
+        },
+        args.seconds,
+        args.rounds,
     )
+    (ours, ours_med), (cart, cart_med) = single[envs.REACH_ID], single["CartPole-v1"]
+    print(f"single env  {envs.REACH_ID} : {ours:10,.0f} ({ours_med:,.0f}) steps/s")
+    print(f"single env  CartPole-v1                 : {cart:10,.0f} ({cart_med:,.0f}) steps/s")
+    print(f"  ratio {ours / cart:.2f}x CartPole-v1   aim >= 1x: {verdict(ours >= cart)}")
 
-    native, numpy_rate = batch_rates(args.robots, args.seconds)
-    print(f"batch {args.robots} robots  native vector env  : {native:14,.0f} robot-steps/s")
-    print(f"batch {args.robots} robots  NumPy-vectorised   : {numpy_rate:14,.0f} robot-steps/s")
+    native_step, numpy_step = batch_steppers(args.robots)
+    batch = interleaved_rates(
+        {"native": (native_step, 32), "numpy": (numpy_step, 4)}, args.seconds, args.rounds
+    )
+    native, native_med = (r * args.robots for r in batch["native"])
+    numpy_rate, numpy_med = (r * args.robots for r in batch["numpy"])
+    print(
+        f"batch {args.robots} robots  native vector env  : "
+        f"{native:12,.0f} ({native_med:,.0f}) robot-steps/s"
+    )
+    print(
+        f"batch {args.robots} robots  NumPy-vectorised   : "
+        f"{numpy_rate:12,.0f} ({numpy_med:,.0f}) robot-steps/s"
+    )
     print(
         f"  ratio {native / numpy_rate:.2f}x NumPy   aim >= 3x: {verdict(native >= 3 * numpy_rate)}"
     )
