@@ -47,7 +47,10 @@ def project_inputs(actions: F64, params: RobotParams) -> F64:
 
 def step(states: F64, inputs: F64, noise: F64 | None, params: RobotParams) -> F64:
     """One exact-discretised unicycle step for (N, 3) states and (N, 2) physical inputs
-    (projected first); ``noise`` is (N, 3) or None for noise-free. Returns new (N, 3) states."""
+    (projected first); ``noise`` is (N, 3) or None for noise-free. Returns new (N, 3) states.
+
+    The position increment is ``u1*tau*sinc(u2*tau/2)*(cos, sin)(theta + u2*tau/2)``: the paper's
+    equation for tau = 1 (the default), exact for any tau."""
 
 class Simulator:
     """N robots with their own seeded noise stream (ChaCha), stepped in one call."""
@@ -108,7 +111,10 @@ class Scenario:
     description: str
     @property
     def hash(self) -> str:
-        """Hex digest of the canonical scenario content (what skills are bound to)."""
+        """Hex digest of the canonical scenario content (what skills are bound to): SHA-256 (64
+        hex chars) of the workspace, outside_is_collision, robot parameters and regions (name,
+        kind, shape). Independent of TOML formatting; name, description, initial sets, tasks and
+        skills are not part of it."""
     @property
     def bounds(self) -> tuple[float, float, float, float]:
         """Workspace (xmin, xmax, ymin, ymax)."""
@@ -133,15 +139,19 @@ class Scenario:
         shrunk by the robot radius) or "avoid" (inflated by it)."""
     def label_matrix(self, positions: F64, rule: str = "exact") -> npt.NDArray[np.bool_]:
         """(N, 2) positions -> (N, R) membership, columns in ``region_names`` order."""
-    def in_collision(self, positions: F64, avoid: Sequence[str] | None = None) -> npt.NDArray[np.bool_]:
+    def in_collision(
+        self, positions: F64, avoid: Sequence[str] | None = None
+    ) -> npt.NDArray[np.bool_]:
         """(N,) collision flags: inside an avoided region inflated by the radius (default: the
         regions of kind "obstacle"), or outside the workspace when that counts as a collision."""
-    def sample_free(self, n: int, seed: int, avoid: Sequence[str] | None = None,
-                    exclude: Sequence[str] = ()) -> F64:
+    def sample_free(
+        self, n: int, seed: int, avoid: Sequence[str] | None = None, exclude: Sequence[str] = ()
+    ) -> F64:
         """(n, 3) states uniform over the free workspace (not in collision, not in ``exclude``
         regions shrunk by the radius), heading uniform in [-pi, pi)."""
     def realisable_labels(self) -> list[frozenset[str]]:
-        """Every set of regions for which some point of the workspace lies in exactly those."""
+        """Every set of regions for which some point of the workspace lies in exactly those
+        (exact rule, regions closed: regions that touch give their union). Sorted by bitmask."""
 
 # ---------------------------------------------------------------------------------------------
 # observation (src/python/observation.rs)
@@ -166,7 +176,11 @@ class ObservationTransform:
 class RewardConfig:
     """Shaped reward of the reach env, per step:
     progress * (d_prev - d) + reach_bonus on reaching, - collision_penalty on collision,
-    - time_penalty always, + stay_bonus per step inside the goal when not terminating on goal."""
+    - time_penalty always, + stay_bonus per step inside the goal when not terminating on goal.
+
+    d is the distance to the goal centroid; "reaching" = position in the goal shrunk by the
+    radius. With terminate_on_goal the bonus comes on the terminating step (also for an episode
+    started inside); without it, on entering the goal."""
 
     progress: float
     reach_bonus: float
@@ -217,8 +231,17 @@ class ReachCore:
     def reset(self, states: F64 | None = None) -> F64:
         """Resets every episode (to the given (N, 3) states if any); returns (N, obs_dim)."""
     def reset_one(self, index: int, state: F64 | None = None) -> F64: ...
-    def step(self, actions: F64) -> tuple[F64, F64, npt.NDArray[np.bool_], npt.NDArray[np.bool_], F64,
-                                          npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    def step(
+        self, actions: F64
+    ) -> tuple[
+        F64,
+        F64,
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        F64,
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+    ]:
         """Steps all episodes. Returns (obs, reward, terminated, truncated, final_obs, reached,
         collided). Finished episodes are reset in the same call: ``obs`` holds their new first
         observation and ``final_obs`` (N, obs_dim) their last one (zeros elsewhere)."""
@@ -227,7 +250,9 @@ class TaskCore:
     """One robot in the scenario with no built-in goal: the Task env's stepping and labelling.
 
     Actions in [-1, 1]^2 scaled as in ReachCore. ``step`` returns (state (3,), label bitmask as a
-    list of region names, collided)."""
+    list of region names, collided). The label applies the radius by kind: regions of kind
+    "target" shrunk, "obstacle" inflated, kind-less exact; ``collided`` = inside an obstacle
+    inflated by the radius, or outside the shrunk workspace when that counts."""
 
     def __init__(self, scenario: Scenario, seed: int = 0, noise: bool = True) -> None: ...
     @property
