@@ -1,5 +1,9 @@
 //! Three-valued tests of an ε-padded convex set against a convex region offset by a margin:
 //! the primitive of the reach-avoid checks (`hull(points) ⊕ B_ε` versus region `⊕ margin`).
+//! For ε-RandUP the padded hull lives in `(x1, x2, θ)`; its projection onto the plane is
+//! `conv(projected points) ⊕ B²_ε`, so passing the sampled positions and ε here is exact. Use
+//! margin `−r` for regions to reach, `+r` for regions to avoid, and the workspace polygon with
+//! margin `−r` for "inside the workspace".
 //!
 //! For a convex region `C` with signed distance `sd` (a convex function), and `K = conv(points)`:
 //!
