@@ -36,7 +36,7 @@ from envs.rendering import (
     region_colour,
 )
 from envs.unicycle_task import label_by_kind
-from skillweave._core import ObservationTransform, Scenario, ShapeError
+from skillweave._core import ObservationTransform, Scenario, ScenarioError, ShapeError
 
 SKILLWEAVE_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("skillweave/"))
 
@@ -152,6 +152,38 @@ def test_bad_reset_options_are_rejected(
     env = gymnasium.make(env_id)
     with pytest.raises(error, match=match):
         env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "error", "match"),
+    [
+        (envs.REACH_ID, {"goal": "nope"}, ScenarioError, "nope"),
+        (envs.REACH_ID, {"avoid": ["zz"]}, ScenarioError, "zz"),
+        (envs.REACH_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.REACH_ID, {"scenario": "no/such/file.toml"}, ScenarioError, "file.toml"),
+        (envs.REACH_ID, {"reward_config": {"bogus": 1.0}}, TypeError, "bogus"),
+        (envs.TASK_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.TASK_ID, {"render_mode": "ascii"}, ValueError, "ascii"),
+    ],
+)
+def test_bad_constructor_arguments_are_rejected(
+    env_id: str, kwargs: dict[str, Any], error: type[Exception], match: str
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium warns about unknown render modes first
+        with pytest.raises(error, match=match):
+            gymnasium.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
+def test_scenario_from_a_toml_path_or_object(env_id: str, tmp_path: Path) -> None:
+    paper = Scenario.builtin("paper")
+    path = tmp_path / "copy.toml"
+    path.write_text(paper.to_toml())
+    from_path = gymnasium.make(env_id, scenario=str(path))
+    from_object = gymnasium.make(env_id, scenario=paper)
+    assert raw(from_path).scenario.hash == paper.hash == raw(from_object).scenario.hash
+    np.testing.assert_array_equal(rollout(from_path, 4, 20), rollout(from_object, 4, 20))
 
 
 def test_reach_observation_is_the_rust_transform() -> None:
