@@ -146,6 +146,8 @@ impl Scenario {
             skills.insert(name.clone(), Value::Table(t));
         }
         doc.insert("skills".into(), Value::Table(skills));
+        // A table of strings, finite floats, booleans, arrays and tables always serialises; the
+        // fallback only keeps a panic impossible.
         toml::to_string(&doc).unwrap_or_default()
     }
 }
