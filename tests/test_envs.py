@@ -413,3 +413,42 @@ def test_demo_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
         assert (np.abs(image - expected).max(axis=-1) <= 4).sum() > 1000, colour
     orange = 255.0 * np.array(to_rgb(TRAJECTORY_COLOUR))
     assert (np.abs(image - orange).max(axis=-1) <= 10).sum() > 50  # the trajectory line
+
+
+def test_renderer_colours_every_kind_including_none() -> None:
+    scenario = Scenario.from_toml(
+        """
+[workspace]
+xmin = 0.0
+xmax = 4.0
+ymin = 0.0
+ymax = 4.0
+
+[[regions]]
+name = "goal"
+kind = "target"
+rect = [0.5, 1.5, 0.5, 1.5]
+
+[[regions]]
+name = "rock"
+kind = "obstacle"
+rect = [2.5, 3.5, 0.5, 1.5]
+
+[[regions]]
+name = "room"
+rect = [0.5, 1.5, 2.5, 3.5]
+""",
+        "kinds.toml",
+    )
+    renderer = ScenarioRenderer(scenario, "rgb_array", size=(400, 400))
+    frame = renderer.render(np.array([[3.0, 3.0, 0.0]]))
+    assert frame is not None and frame.shape == (400, 400, 3) and frame.dtype == np.uint8
+    for name, kind in (("goal", "target"), ("rock", "obstacle"), ("room", None)):
+        points = interior_points(scenario, name, renderer)
+        assert len(points) > 10
+        expected = composite(region_colour(kind), REGION_ALPHA)
+        for row, col in points:
+            np.testing.assert_allclose(frame[row, col], expected, atol=4, err_msg=name)
+    # free workspace far from the robot stays white
+    row, col = renderer.world_to_pixel(2.0, 2.0)
+    np.testing.assert_array_equal(frame[row, col], [255, 255, 255])
