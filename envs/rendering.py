@@ -16,17 +16,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, FancyArrowPatch, Polygon, Rectangle
 
 from skillweave._core import Scenario
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+# matplotlib is imported where a picture is made, so that importing the envs (e.g. in training
+# workers that never render) does not pay for it.
 
 KIND_COLOURS: dict[str | None, str] = {"target": "#2ca02c", "obstacle": "#d62728", None: "#8c8c8c"}
 """Fill colour of a region by its kind (any unknown kind is drawn like ``None``)."""
@@ -60,6 +62,8 @@ def drawn_radius(scenario: Scenario) -> float:
 
 def draw_scene(ax: Axes, scenario: Scenario, *, label_regions: bool = True) -> None:
     """Draws the static part of a picture: workspace border and regions (filled, named)."""
+    from matplotlib.patches import Polygon, Rectangle
+
     xmin, xmax, ymin, ymax = scenario.bounds
     ax.add_patch(
         Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, edgecolor="black", lw=1.5)
@@ -89,6 +93,8 @@ class RobotArtist:
     """The moving part of a picture: trajectory line, robot disc and heading arrow."""
 
     def __init__(self, ax: Axes, radius: float) -> None:
+        from matplotlib.patches import Circle, FancyArrowPatch
+
         self.radius = radius
         (self.line,) = ax.plot([], [], color=TRAJECTORY_COLOUR, lw=1.5, zorder=3)
         self.disc = Circle((0.0, 0.0), radius, facecolor=ROBOT_COLOUR, edgecolor="black", zorder=4)
@@ -129,6 +135,9 @@ class ScenarioRenderer:
     ) -> None:
         if render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be one of {RENDER_MODES}, got {render_mode!r}")
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
         self.render_mode = render_mode
         self.fps = fps
         figsize = (size[0] / dpi, size[1] / dpi)
@@ -207,6 +216,10 @@ def save_trajectory_png(
     ``marks`` are extra labelled points (x, y, text), e.g. where a region was first entered. The
     picture has axes in workspace units and an optional title.
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     figure = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
