@@ -4,6 +4,7 @@ and scalar APIs, geometry oracles through Python, and reproducible seeding."""
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -197,3 +198,11 @@ def test_round_trip_and_hash(paper: c.Scenario) -> None:
     assert set(paper.tasks) == {"sec5", "appendix_b", "hardware"}
     assert paper.tasks["sec5"].init == "sec5"
     assert "paper" in c.Scenario.builtin_names()
+
+
+def test_pickling(paper: c.Scenario) -> None:
+    back = pickle.loads(pickle.dumps(paper))
+    assert back.hash == paper.hash and back.name == paper.name
+    assert back.initial_sets["sec5"].lower.tolist() == [3.2, 3.2, 4.24]
+    params = c.RobotParams(u1_max=0.3, radius=0.05)
+    assert pickle.loads(pickle.dumps(params)) == params

@@ -96,6 +96,19 @@ impl PyRobotParams {
         self.inner == other.inner
     }
 
+    /// Pickling: rebuilt from its five parameters.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (f64, f64, f64, f64, f64))> {
+        let p = &self.inner;
+        Ok((
+            py.get_type::<PyRobotParams>().into_any(),
+            (p.u1_max, p.u2_max, p.tau, p.noise_bound, p.radius),
+        ))
+    }
+
     fn __repr__(&self) -> String {
         let p = &self.inner;
         format!(

@@ -324,6 +324,12 @@ impl PyScenario {
         labels.into_iter().map(|l| self.names(py, l)).collect()
     }
 
+    /// Pickling: rebuilt from its canonical TOML and source.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        let f = py.get_type::<PyScenario>().getattr("from_toml")?;
+        Ok((f, (self.inner.to_toml(), self.inner.source().to_string())))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, regions={:?}, source={:?})",
