@@ -41,7 +41,9 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
     done by the core (a vector env has no ``TimeLimit`` wrapper).
 
     ``step`` returns ``infos`` with, per robot, ``reached`` and ``collided`` (this step) and, for
-    the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs``.
+    the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs`` and
+    ``final_info`` (their ``reached``/``collided``) with mask ``_final_info``, as Gymnasium's
+    ``SyncVectorEnv`` reports them in ``SAME_STEP`` mode.
     ``reset(seed=s)`` seeds all robots' start and noise streams from ``self.np_random``;
     ``options={"state": (3,) or (N, 3)}`` or ``{"init_set": name}`` choose the start states.
     """
@@ -128,6 +130,13 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
         if done.any():
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done
+            infos["final_info"] = {
+                "reached": reached,
+                "_reached": done,
+                "collided": collided,
+                "_collided": done,
+            }
+            infos["_final_info"] = done
         return obs, reward, terminated, truncated, infos
 
     @property

@@ -102,6 +102,11 @@ def test_same_step_autoreset_semantics() -> None:
         if done.any():
             finished_any = True
             np.testing.assert_array_equal(infos["_final_obs"], done)
+            np.testing.assert_array_equal(infos["_final_info"], done)
+            final = infos["final_info"]
+            np.testing.assert_array_equal(
+                final["collided"][done] | final["reached"][done], terminated[done]
+            )
             # finished episodes restart: elapsed back to 0, obs is the new start's observation
             np.testing.assert_array_equal(vec.core.elapsed[done], 0)
             np.testing.assert_allclose(obs[done], transform(vec.states[done]), atol=1e-12)
@@ -111,6 +116,26 @@ def test_same_step_autoreset_semantics() -> None:
         np.testing.assert_array_equal(vec.core.elapsed[~done], before[~done] + 1)
         np.testing.assert_allclose(obs[~done], transform(vec.states[~done]), atol=1e-12)
     assert finished_any
+
+
+def test_record_episode_statistics_sees_same_step_episodes() -> None:
+    """Standing still without noise: every episode is truncated at the limit with return
+    -limit * time_penalty (no progress), as Gymnasium's statistics wrapper must report."""
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+    limit = 5
+    env = RecordEpisodeStatistics(make_vec(16, noise=False, max_episode_steps=limit))
+    env.reset(seed=0)
+    for t in range(1, 2 * limit + 1):
+        _, reward, terminated, truncated, infos = env.step(np.zeros((16, 2)))
+        np.testing.assert_allclose(reward, -0.01)
+        assert not terminated.any()
+        assert truncated.all() == (t % limit == 0)
+        if t % limit == 0:
+            np.testing.assert_array_equal(infos["episode"]["l"], limit)
+            np.testing.assert_allclose(infos["episode"]["r"], -0.01 * limit, atol=1e-9)
+        else:
+            assert "episode" not in infos
 
 
 def test_vector_seeding_is_reproducible() -> None:
