@@ -130,7 +130,7 @@ def test_record_episode_statistics_sees_same_step_episodes() -> None:
         _, reward, terminated, truncated, infos = env.step(np.zeros((16, 2)))
         np.testing.assert_allclose(reward, -0.01)
         assert not terminated.any()
-        assert truncated.all() == (t % limit == 0)
+        np.testing.assert_array_equal(truncated, t % limit == 0)
         if t % limit == 0:
             np.testing.assert_array_equal(infos["episode"]["l"], limit)
             np.testing.assert_allclose(infos["episode"]["r"], -0.01 * limit, atol=1e-9)
