@@ -62,6 +62,21 @@ def test_check_env_passes_without_warnings(env_id: str) -> None:
     env.close()
 
 
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        (envs.REACH_ID, {"goal": "l3", "init_set": "sec5", "noise": False}),
+        (envs.REACH_ID, {"goal": "l2", "reward_config": {"terminate_on_goal": False}}),
+        (envs.TASK_ID, {"task": "F l2", "init_set": "hardware"}),
+    ],
+)
+def test_check_env_passes_with_non_default_arguments(env_id: str, kwargs: dict[str, Any]) -> None:
+    env = gymnasium.make(env_id, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+
+
 def raw(env: gymnasium.Env[Any, Any]) -> Any:
     """The unwrapped skillweave env (typed loosely: its attributes are the class's own)."""
     return env.unwrapped
