@@ -47,7 +47,10 @@ def project_inputs(actions: F64, params: RobotParams) -> F64:
 
 def step(states: F64, inputs: F64, noise: F64 | None, params: RobotParams) -> F64:
     """One exact-discretised unicycle step for (N, 3) states and (N, 2) physical inputs
-    (projected first); ``noise`` is (N, 3) or None for noise-free. Returns new (N, 3) states."""
+    (projected first); ``noise`` is (N, 3) or None for noise-free. Returns new (N, 3) states.
+
+    The position increment is ``u1*tau*sinc(u2*tau/2)*(cos, sin)(theta + u2*tau/2)``: the paper's
+    equation for tau = 1 (the default), exact for any tau."""
 
 class Simulator:
     """N robots with their own seeded noise stream (ChaCha), stepped in one call."""
@@ -108,7 +111,10 @@ class Scenario:
     description: str
     @property
     def hash(self) -> str:
-        """Hex digest of the canonical scenario content (what skills are bound to)."""
+        """Hex digest of the canonical scenario content (what skills are bound to): SHA-256 (64
+        hex chars) of the workspace, outside_is_collision, robot parameters and regions (name,
+        kind, shape). Independent of TOML formatting; name, description, initial sets, tasks and
+        skills are not part of it."""
     @property
     def bounds(self) -> tuple[float, float, float, float]:
         """Workspace (xmin, xmax, ymin, ymax)."""
@@ -144,7 +150,8 @@ class Scenario:
         """(n, 3) states uniform over the free workspace (not in collision, not in ``exclude``
         regions shrunk by the radius), heading uniform in [-pi, pi)."""
     def realisable_labels(self) -> list[frozenset[str]]:
-        """Every set of regions for which some point of the workspace lies in exactly those."""
+        """Every set of regions for which some point of the workspace lies in exactly those
+        (exact rule, regions closed: regions that touch give their union). Sorted by bitmask."""
 
 # ---------------------------------------------------------------------------------------------
 # observation (src/python/observation.rs)
@@ -169,7 +176,11 @@ class ObservationTransform:
 class RewardConfig:
     """Shaped reward of the reach env, per step:
     progress * (d_prev - d) + reach_bonus on reaching, - collision_penalty on collision,
-    - time_penalty always, + stay_bonus per step inside the goal when not terminating on goal."""
+    - time_penalty always, + stay_bonus per step inside the goal when not terminating on goal.
+
+    d is the distance to the goal centroid; "reaching" = position in the goal shrunk by the
+    radius. With terminate_on_goal the bonus comes on the terminating step (also for an episode
+    started inside); without it, on entering the goal."""
 
     progress: float
     reach_bonus: float
@@ -239,7 +250,9 @@ class TaskCore:
     """One robot in the scenario with no built-in goal: the Task env's stepping and labelling.
 
     Actions in [-1, 1]^2 scaled as in ReachCore. ``step`` returns (state (3,), label bitmask as a
-    list of region names, collided)."""
+    list of region names, collided). The label applies the radius by kind: regions of kind
+    "target" shrunk, "obstacle" inflated, kind-less exact; ``collided`` = inside an obstacle
+    inflated by the radius, or outside the shrunk workspace when that counts."""
 
     def __init__(self, scenario: Scenario, seed: int = 0, noise: bool = True) -> None: ...
     @property

@@ -36,7 +36,7 @@ from envs.rendering import (
     region_colour,
 )
 from envs.unicycle_task import label_by_kind
-from skillweave._core import ObservationTransform, Scenario, ShapeError
+from skillweave._core import ObservationTransform, Scenario, ScenarioError, ShapeError
 
 SKILLWEAVE_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("skillweave/"))
 
@@ -60,6 +60,21 @@ def test_check_env_passes_without_warnings(env_id: str) -> None:
         warnings.simplefilter("error")
         check_env(env.unwrapped)
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        (envs.REACH_ID, {"goal": "l3", "init_set": "sec5", "noise": False}),
+        (envs.REACH_ID, {"goal": "l2", "reward_config": {"terminate_on_goal": False}}),
+        (envs.TASK_ID, {"task": "F l2", "init_set": "hardware"}),
+    ],
+)
+def test_check_env_passes_with_non_default_arguments(env_id: str, kwargs: dict[str, Any]) -> None:
+    env = gymnasium.make(env_id, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
 
 
 def raw(env: gymnasium.Env[Any, Any]) -> Any:
@@ -152,6 +167,38 @@ def test_bad_reset_options_are_rejected(
     env = gymnasium.make(env_id)
     with pytest.raises(error, match=match):
         env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "error", "match"),
+    [
+        (envs.REACH_ID, {"goal": "nope"}, ScenarioError, "nope"),
+        (envs.REACH_ID, {"avoid": ["zz"]}, ScenarioError, "zz"),
+        (envs.REACH_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.REACH_ID, {"scenario": "no/such/file.toml"}, ScenarioError, "file.toml"),
+        (envs.REACH_ID, {"reward_config": {"bogus": 1.0}}, TypeError, "bogus"),
+        (envs.TASK_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.TASK_ID, {"render_mode": "ascii"}, ValueError, "ascii"),
+    ],
+)
+def test_bad_constructor_arguments_are_rejected(
+    env_id: str, kwargs: dict[str, Any], error: type[Exception], match: str
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium warns about unknown render modes first
+        with pytest.raises(error, match=match):
+            gymnasium.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
+def test_scenario_from_a_toml_path_or_object(env_id: str, tmp_path: Path) -> None:
+    paper = Scenario.builtin("paper")
+    path = tmp_path / "copy.toml"
+    path.write_text(paper.to_toml())
+    from_path = gymnasium.make(env_id, scenario=str(path))
+    from_object = gymnasium.make(env_id, scenario=paper)
+    assert raw(from_path).scenario.hash == paper.hash == raw(from_object).scenario.hash
+    np.testing.assert_array_equal(rollout(from_path, 4, 20), rollout(from_object, 4, 20))
 
 
 def test_reach_observation_is_the_rust_transform() -> None:
@@ -381,3 +428,42 @@ def test_demo_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
         assert (np.abs(image - expected).max(axis=-1) <= 4).sum() > 1000, colour
     orange = 255.0 * np.array(to_rgb(TRAJECTORY_COLOUR))
     assert (np.abs(image - orange).max(axis=-1) <= 10).sum() > 50  # the trajectory line
+
+
+def test_renderer_colours_every_kind_including_none() -> None:
+    scenario = Scenario.from_toml(
+        """
+[workspace]
+xmin = 0.0
+xmax = 4.0
+ymin = 0.0
+ymax = 4.0
+
+[[regions]]
+name = "goal"
+kind = "target"
+rect = [0.5, 1.5, 0.5, 1.5]
+
+[[regions]]
+name = "rock"
+kind = "obstacle"
+rect = [2.5, 3.5, 0.5, 1.5]
+
+[[regions]]
+name = "room"
+rect = [0.5, 1.5, 2.5, 3.5]
+""",
+        "kinds.toml",
+    )
+    renderer = ScenarioRenderer(scenario, "rgb_array", size=(400, 400))
+    frame = renderer.render(np.array([[3.0, 3.0, 0.0]]))
+    assert frame is not None and frame.shape == (400, 400, 3) and frame.dtype == np.uint8
+    for name, kind in (("goal", "target"), ("rock", "obstacle"), ("room", None)):
+        points = interior_points(scenario, name, renderer)
+        assert len(points) > 10
+        expected = composite(region_colour(kind), REGION_ALPHA)
+        for row, col in points:
+            np.testing.assert_allclose(frame[row, col], expected, atol=4, err_msg=name)
+    # free workspace far from the robot stays white
+    row, col = renderer.world_to_pixel(2.0, 2.0)
+    np.testing.assert_array_equal(frame[row, col], [255, 255, 255])
