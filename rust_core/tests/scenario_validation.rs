@@ -312,3 +312,19 @@ fn builtin_paper_is_complete() {
     let labels = skillweave_core::geometry::realisable_labels(s.layout());
     assert_eq!(labels, vec![0, 1, 2, 4, 8, 16, 32]);
 }
+
+#[test]
+fn task_formulas_must_be_cosafe_over_the_regions() {
+    // An unknown proposition is named, with its byte position in the formula.
+    let e = err(&with("formula = \"F a\"", "formula = \"F a & F zz\""));
+    assert_path(&e, "tasks.t.formula");
+    let msg = e.to_string();
+    assert!(msg.contains("zz") && msg.contains('8'), "{msg}");
+    // A formula that is not co-safe (no finite prefix settles `G !b`) is rejected with a reason.
+    let e = err(&with("formula = \"F a\"", "formula = \"F a & G !b\""));
+    assert_path(&e, "tasks.t.formula");
+    assert!(e.to_string().contains("G"), "{e}");
+    // A syntax error carries the position of what was expected.
+    let e = err(&with("formula = \"F a\"", "formula = \"F a &\""));
+    assert_path(&e, "tasks.t.formula");
+}

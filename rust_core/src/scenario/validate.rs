@@ -251,6 +251,16 @@ pub fn build(raw: RawScenario, file: &str) -> Result<Scenario, ScenarioError> {
                 "empty formula",
             ));
         }
+        // The task must be a co-safe formula over this scenario's regions.
+        let checked = crate::ltl::parse_with_propositions(&t.formula, &layout.region_names())
+            .and_then(|f| f.cosafe().map(|_| ()));
+        if let Err(e) = checked {
+            return Err(ctx.invalid(
+                format!("{}.formula", t.path),
+                format!("{:?}", t.formula),
+                e.to_string(),
+            ));
+        }
         if !initial_sets.contains_key(&t.init) {
             return Err(ScenarioError::UnknownReference {
                 file: file.to_string(),
