@@ -116,7 +116,7 @@ class RobotArtist:
         if visible:
             x, y, theta = traj[-1]
             self.disc.center = (x, y)
-            tip = 2.0 * self.radius
+            tip = 2.5 * self.radius
             self.arrow.set_positions((x, y), (x + tip * np.cos(theta), y + tip * np.sin(theta)))
 
 
@@ -148,11 +148,12 @@ class ScenarioRenderer:
         else:
             self.figure = Figure(figsize=figsize, dpi=dpi)
             FigureCanvasAgg(self.figure)
-        self.ax = self.figure.add_axes((0.01, 0.01, 0.98, 0.98))
+        top = 0.94 if title else 0.98  # room for the title above the workspace
+        self.ax = self.figure.add_axes((0.01, 0.01, 0.98, top))
         self.ax.set_axis_off()
         draw_scene(self.ax, scenario)
         if title:
-            self.ax.text(0.01, 0.99, title, transform=self.ax.transAxes, va="top", fontsize=8)
+            self.figure.text(0.5, 0.99, title, ha="center", va="top", fontsize=9)
         self.robot = RobotArtist(self.ax, drawn_radius(scenario))
 
     def world_to_pixel(self, x: float, y: float) -> tuple[int, int]:

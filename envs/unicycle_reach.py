@@ -216,7 +216,10 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             return None
         if self._renderer is None:
             self._renderer = ScenarioRenderer(
-                self.scenario, self.render_mode, fps=self.metadata["render_fps"], title=self.goal
+                self.scenario,
+                self.render_mode,
+                fps=self.metadata["render_fps"],
+                title=f"reach {self.goal}",
             )
         return self._renderer.render(np.asarray(self._trajectory))
 

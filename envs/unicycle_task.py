@@ -209,7 +209,7 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             gym.logger.warn("render() called without a render_mode; pass one to gymnasium.make")
             return None
         if self._renderer is None:
-            title = self.task_name or self.formula
+            title = f"task {self.task_name}" if self.task_name else self.formula
             self._renderer = ScenarioRenderer(
                 self.scenario, self.render_mode, fps=self.metadata["render_fps"], title=title
             )
