@@ -220,6 +220,12 @@ def test_sb3_seed_applies_at_next_reset() -> None:
     sb3.seed(124)
     assert not np.allclose(run(), first)
     assert sb3.get_attr("render_mode") == [None] * 4
+    box = sb3.scenario.initial_sets["sec5"]
+    sb3.set_options({"init_set": "sec5"})
+    sb3.reset()
+    states = sb3.core.states
+    assert np.all(states >= box.lower) and np.all(states <= box.upper)
+    assert len(np.unique(states[:, 0])) == 4
     assert sb3.env_is_wrapped(gymnasium.Wrapper, indices=[0, 2]) == [False, False]
 
 
