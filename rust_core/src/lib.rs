@@ -13,6 +13,7 @@
 //!   Gymnasium envs wrap.
 //! - [`ltl`]: co-safe LTL syntax, parser, printer and co-safety classification.
 //! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
+//! - [`reach`]: the ε-RandUP reachability engine (sampling, hulls, padding, region checks, bounds).
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -23,6 +24,7 @@ pub mod envcore;
 pub mod geometry;
 pub mod ltl;
 pub mod observation;
+pub mod reach;
 pub mod scenario;
 
 #[cfg(feature = "python")]

@@ -1,0 +1,842 @@
+//! 3-D convex hulls of sample clouds, robust to every legitimate input.
+//!
+//! [`Hull::of_points`] never fails on a non-empty finite point set:
+//!
+//! 1. an Akl–Toussaint pre-filter drops points strictly inside the hull of the extreme points in
+//!    26 fixed directions (exact: those points cannot be hull vertices);
+//! 2. the affine dimension of the rest is read from the widths along the principal axes
+//!    (relative tolerance [`FLAT_TOLERANCE`]);
+//! 3. a full-dimensional cloud goes to parry3d's quickhull (`try_convex_hull`); a flat cloud
+//!    (all samples on a plane, a line or one point, e.g. when a coordinate collapses) becomes an
+//!    exact prism over its 2-D hull, of thickness equal to the measured residual width (zero for
+//!    an exactly flat cloud), and a cloud parry rejects becomes the same prism over the principal
+//!    frame, flagged [`Hull::approximate`] (a superset of the hull, so still sound);
+//! 4. the largest distance of any input point outside the computed hull (rounding only) is
+//!    measured and kept as [`Hull::slack`]; callers pad by `ε + slack` so nothing is lost.
+//!
+//! A hull is stored as faces (outward unit normal `n`, offset `b`: the face lies on
+//! `n·x = b` and the hull in `n·x ≤ b`) and the triangles that tile each face. Distances to the
+//! hull are exact: a point violating no face is inside; otherwise the nearest point lies on a
+//! face the point violates (its normal cone is spanned by the normals of the faces meeting there,
+//! at least one of which sees the point), so the distance is the minimum over the triangles of the
+//! violated faces ([`Hull::distance`]).
+
+use parry3d_f64::math::Vector3 as PVec;
+use parry3d_f64::transformation::try_convex_hull;
+use rayon::prelude::*;
+
+use super::error::{check_finite, ReachError};
+use super::vec3::{add, cross, dist2_triangle, dot, norm, scale, sub, V3};
+
+/// Widths below this fraction of the largest width count as zero when deciding whether a cloud
+/// is flat (see the module docs).
+pub const FLAT_TOLERANCE: f64 = 1e-9;
+
+/// Clouds smaller than this skip the pre-filter.
+const PREFILTER_MIN: usize = 2048;
+
+/// A planar face of a hull: `n·x ≤ b` on the hull, `n` a unit vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Face {
+    /// Outward unit normal.
+    pub normal: V3,
+    /// Offset: the face lies on `normal · x = offset`.
+    pub offset: f64,
+    /// The face's triangles: `triangles[first..first + count]`.
+    pub first: u32,
+    /// Number of triangles of the face.
+    pub count: u32,
+}
+
+/// How a hull was obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HullKind {
+    /// Full-dimensional, from parry's quickhull.
+    Solid,
+    /// A prism over the 2-D hull of a (numerically) planar cloud.
+    Flat,
+    /// A box around a (numerically) collinear cloud or a single point.
+    Linear,
+    /// parry rejected a full-dimensional cloud; a prism in the principal frame replaces it.
+    Fallback,
+}
+
+/// Intrinsic volumes of a convex body K, for Steiner's formula
+/// `vol(K ⊕ B(ε)) = volume + area·ε + curvature·ε² + (4π/3)·ε³`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steiner {
+    /// Volume of K.
+    pub volume: f64,
+    /// Surface area of K (twice the area for a flat K).
+    pub area: f64,
+    /// `½ Σ_edges length · exterior dihedral angle` (= ∫ support function over the sphere).
+    pub curvature: f64,
+}
+
+impl Steiner {
+    /// `vol(K ⊕ B(ε))`.
+    pub fn padded_volume(&self, eps: f64) -> f64 {
+        self.volume
+            + self.area * eps
+            + self.curvature * eps * eps
+            + 4.0 / 3.0 * std::f64::consts::PI * eps.powi(3)
+    }
+}
+
+/// A convex polytope in the (scaled) state space. See the module docs.
+#[derive(Debug, Clone)]
+pub struct Hull {
+    vertices: Vec<V3>,
+    faces: Vec<Face>,
+    triangles: Vec<[V3; 3]>,
+    kind: HullKind,
+    approximate: bool,
+    slack: f64,
+    steiner: Steiner,
+    lower: V3,
+    upper: V3,
+}
+
+impl Hull {
+    /// The convex hull of `points` (non-empty, finite). See the module docs for the method.
+    pub fn of_points(points: &[V3]) -> Result<Self, ReachError> {
+        if points.is_empty() {
+            return Err(ReachError::Empty { what: "points" });
+        }
+        check_finite("points", points)?;
+        let candidates = prefilter(points);
+        let frame = Frame::of(&candidates);
+        let wmax = frame.width[0].max(frame.width[1]).max(frame.width[2]);
+        let dims = frame
+            .width
+            .iter()
+            .filter(|w| **w > FLAT_TOLERANCE * wmax)
+            .count();
+        let mut hull = match dims {
+            3 => {
+                solid(&candidates).unwrap_or_else(|| prism(&frame, &candidates, HullKind::Fallback))
+            }
+            2 => prism(&frame, &candidates, HullKind::Flat),
+            _ => prism(&frame, &candidates, HullKind::Linear),
+        };
+        hull.slack = candidates
+            .par_iter()
+            .map(|p| hull.distance(*p))
+            .reduce(|| 0.0, f64::max);
+        Ok(hull)
+    }
+
+    /// The hull's vertices (deduplicated; for a prism, both layers).
+    pub fn vertices(&self) -> &[V3] {
+        &self.vertices
+    }
+
+    /// The faces (outward normals and offsets).
+    pub fn faces(&self) -> &[Face] {
+        &self.faces
+    }
+
+    /// The triangles tiling the boundary, grouped by face.
+    pub fn triangles(&self) -> &[[V3; 3]] {
+        &self.triangles
+    }
+
+    /// How the hull was obtained.
+    pub fn kind(&self) -> HullKind {
+        self.kind
+    }
+
+    /// Whether the hull is a (sound) superset of the exact hull: a thin cloud replaced by a prism
+    /// of its residual thickness, or the fallback after parry rejected the cloud.
+    pub fn approximate(&self) -> bool {
+        self.approximate
+    }
+
+    /// The largest distance of an input point outside the hull (rounding; usually 0 or ~1e-16).
+    pub fn slack(&self) -> f64 {
+        self.slack
+    }
+
+    /// Volume, surface area and edge-curvature term (Steiner's formula).
+    pub fn steiner(&self) -> Steiner {
+        self.steiner
+    }
+
+    /// Axis-aligned bounding box `(lower, upper)` of the vertices.
+    pub fn bounds(&self) -> (V3, V3) {
+        (self.lower, self.upper)
+    }
+
+    /// The largest violation `max_f (n_f·p − b_f)`: `≤ 0` inside, and a lower bound of the
+    /// distance outside.
+    #[inline]
+    pub fn max_violation(&self, p: V3) -> f64 {
+        self.faces
+            .iter()
+            .map(|f| dot(f.normal, p) - f.offset)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Exact Euclidean distance from `p` to the hull (0 inside).
+    pub fn distance(&self, p: V3) -> f64 {
+        self.distance_among(p, 0..self.faces.len() as u32)
+    }
+
+    /// [`Hull::distance`] when only the faces in `faces` can be violated at `p` (every other
+    /// face is known to hold there); exact under that promise.
+    pub fn distance_among(&self, p: V3, faces: impl IntoIterator<Item = u32>) -> f64 {
+        let mut best = f64::INFINITY;
+        let mut outside = false;
+        for fi in faces {
+            let f = &self.faces[fi as usize];
+            if dot(f.normal, p) - f.offset > 0.0 {
+                outside = true;
+                let tris = &self.triangles[f.first as usize..(f.first + f.count) as usize];
+                for t in tris {
+                    best = best.min(dist2_triangle(p, t[0], t[1], t[2]));
+                }
+            }
+        }
+        if outside {
+            best.sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether `dist(p, hull) ≤ r`, with the cheap rejections first (a face violated by more than
+    /// `r` proves the distance exceeds `r`). Exact; only the faces in `faces` may be violated.
+    #[inline]
+    pub fn within_among(&self, p: V3, r: f64, faces: &[u32]) -> bool {
+        let mut any = false;
+        for &fi in faces {
+            let f = &self.faces[fi as usize];
+            let v = dot(f.normal, p) - f.offset;
+            if v > r {
+                return false;
+            }
+            any |= v > 0.0;
+        }
+        if !any {
+            return true;
+        }
+        let r2 = r * r;
+        for &fi in faces {
+            let f = &self.faces[fi as usize];
+            if dot(f.normal, p) - f.offset > 0.0 {
+                let tris = &self.triangles[f.first as usize..(f.first + f.count) as usize];
+                for t in tris {
+                    if dist2_triangle(p, t[0], t[1], t[2]) <= r2 {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Whether `dist(p, hull) ≤ r` (exact).
+    pub fn within(&self, p: V3, r: f64) -> bool {
+        self.distance(p) <= r
+    }
+
+    /// The support function `h(d) = max_v d·v` over the vertices.
+    pub fn support(&self, d: V3) -> f64 {
+        self.vertices
+            .iter()
+            .map(|v| dot(*v, d))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The hull of `H ⊕ [−half, half]` (a box with the given half-widths, all `≥ 0`): the hull of
+    /// every vertex plus every box corner.
+    pub fn minkowski_box(&self, half: V3) -> Result<Self, ReachError> {
+        if half == [0.0; 3] {
+            return Ok(self.clone());
+        }
+        let mut pts = Vec::with_capacity(self.vertices.len() * 8);
+        for v in &self.vertices {
+            for k in 0..8 {
+                let s = |bit: usize, i: usize| if k >> bit & 1 == 1 { half[i] } else { -half[i] };
+                pts.push([v[0] + s(0, 0), v[1] + s(1, 1), v[2] + s(2, 2)]);
+            }
+        }
+        Self::of_points(&pts)
+    }
+}
+
+/// The 26 directions of `{−1, 0, 1}³ \ {0}`, normalised.
+fn directions() -> Vec<V3> {
+    let mut d = Vec::with_capacity(26);
+    for i in -1i32..=1 {
+        for j in -1i32..=1 {
+            for k in -1i32..=1 {
+                if (i, j, k) != (0, 0, 0) {
+                    let v = [i as f64, j as f64, k as f64];
+                    d.push(scale(v, 1.0 / norm(v)));
+                }
+            }
+        }
+    }
+    d
+}
+
+/// Akl–Toussaint: keep the points not strictly inside the hull of the 26 directional extremes.
+fn prefilter(points: &[V3]) -> Vec<V3> {
+    if points.len() < PREFILTER_MIN {
+        return points.to_vec();
+    }
+    let dirs = directions();
+    let nd = dirs.len();
+    let init = || vec![(f64::NEG_INFINITY, 0usize); nd];
+    let best = points
+        .par_iter()
+        .enumerate()
+        .fold(init, |mut acc, (i, p)| {
+            for (k, d) in dirs.iter().enumerate() {
+                let v = dot(*d, *p);
+                if v > acc[k].0 {
+                    acc[k] = (v, i);
+                }
+            }
+            acc
+        })
+        .reduce(init, |mut a, b| {
+            for k in 0..nd {
+                if b[k].0 > a[k].0 {
+                    a[k] = b[k];
+                }
+            }
+            a
+        });
+    let mut ext: Vec<V3> = best.iter().map(|(_, i)| points[*i]).collect();
+    dedup(&mut ext);
+    let Some(inner) = solid(&ext) else {
+        return points.to_vec();
+    };
+    let (lo, hi) = inner.bounds();
+    let extent = norm(sub(hi, lo));
+    if inner
+        .faces
+        .iter()
+        .any(|f| !f.normal.iter().all(|x| x.is_finite()))
+        || extent == 0.0
+    {
+        return points.to_vec();
+    }
+    let margin = 1e-9 * extent;
+    points
+        .par_iter()
+        .filter(|p| inner.max_violation(**p) >= -margin)
+        .copied()
+        .collect()
+}
+
+fn dedup(points: &mut Vec<V3>) {
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    points.dedup();
+}
+
+/// parry's quickhull on a full-dimensional cloud; `None` when parry rejects it or returns a
+/// degenerate mesh.
+fn solid(points: &[V3]) -> Option<Hull> {
+    let mut pts = points.to_vec();
+    dedup(&mut pts);
+    if pts.len() < 4 {
+        return None;
+    }
+    let input: Vec<PVec> = pts.iter().map(|p| PVec::new(p[0], p[1], p[2])).collect();
+    let (verts, idx) = try_convex_hull(&input).ok()?;
+    if idx.len() < 4 {
+        return None;
+    }
+    let vertices: Vec<V3> = verts.iter().map(|v| [v.x, v.y, v.z]).collect();
+    let centre = scale(
+        vertices.iter().fold([0.0; 3], |a, v| add(a, *v)),
+        1.0 / vertices.len() as f64,
+    );
+    let mut faces = Vec::with_capacity(idx.len());
+    let mut triangles = Vec::with_capacity(idx.len());
+    let mut area = 0.0;
+    let mut volume = 0.0;
+    for (t, tri) in idx.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| vertices[i as usize]);
+        let n = cross(sub(b, a), sub(c, a));
+        let len = norm(n);
+        if len <= 0.0 || !len.is_finite() {
+            return None;
+        }
+        let mut normal = scale(n, 1.0 / len);
+        let mut offset = dot(normal, a);
+        if dot(normal, centre) > offset {
+            normal = scale(normal, -1.0);
+            offset = -offset;
+        }
+        area += 0.5 * len;
+        volume += 0.5 * len * (offset - dot(normal, centre)) / 3.0;
+        faces.push(Face {
+            normal,
+            offset,
+            first: t as u32,
+            count: 1,
+        });
+        triangles.push([a, b, c]);
+    }
+    // Edge term: every edge is shared by two triangles; exterior angle between their normals.
+    let mut edges: std::collections::HashMap<(u32, u32), (usize, f64)> =
+        std::collections::HashMap::with_capacity(idx.len() * 2);
+    let mut curvature = 0.0;
+    for (t, tri) in idx.iter().enumerate() {
+        for k in 0..3 {
+            let (i, j) = (tri[k], tri[(k + 1) % 3]);
+            let key = (i.min(j), i.max(j));
+            let len = norm(sub(vertices[i as usize], vertices[j as usize]));
+            if let Some((other, l)) = edges.remove(&key) {
+                let c = dot(faces[t].normal, faces[other].normal).clamp(-1.0, 1.0);
+                curvature += 0.5 * l * c.acos();
+            } else {
+                edges.insert(key, (t, len));
+            }
+        }
+    }
+    if !edges.is_empty() {
+        return None; // not a closed two-manifold: let the caller fall back
+    }
+    let (lower, upper) = bounds_of(&vertices);
+    Some(Hull {
+        vertices,
+        faces,
+        triangles,
+        kind: HullKind::Solid,
+        approximate: false,
+        slack: 0.0,
+        steiner: Steiner {
+            volume,
+            area,
+            curvature,
+        },
+        lower,
+        upper,
+    })
+}
+
+fn bounds_of(points: &[V3]) -> (V3, V3) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for i in 0..3 {
+            lo[i] = lo[i].min(p[i]);
+            hi[i] = hi[i].max(p[i]);
+        }
+    }
+    (lo, hi)
+}
+
+/// The principal frame of a cloud: centroid, orthonormal axes by decreasing variance, and the
+/// cloud's extent `[min, max]` along each axis.
+struct Frame {
+    centre: V3,
+    axes: [V3; 3],
+    min: V3,
+    max: V3,
+    width: V3,
+}
+
+impl Frame {
+    fn of(points: &[V3]) -> Self {
+        let n = points.len() as f64;
+        let centre = scale(points.iter().fold([0.0; 3], |a, p| add(a, *p)), 1.0 / n);
+        let mut cov = nalgebra::Matrix3::<f64>::zeros();
+        for p in points {
+            let d = nalgebra::Vector3::from(sub(*p, centre));
+            cov += d * d.transpose();
+        }
+        let eig = cov.symmetric_eigen();
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| {
+            eig.eigenvalues[b]
+                .partial_cmp(&eig.eigenvalues[a])
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        let col = |i: usize| {
+            let c = eig.eigenvectors.column(order[i]);
+            let v = [c[0], c[1], c[2]];
+            let l = norm(v);
+            if l > 0.0 && l.is_finite() {
+                scale(v, 1.0 / l)
+            } else {
+                let mut e = [0.0; 3];
+                e[i] = 1.0;
+                e
+            }
+        };
+        // Re-orthonormalise (Gram–Schmidt, third axis by cross product) for a right-handed frame.
+        let e1 = col(0);
+        let mut e2 = col(1);
+        e2 = sub(e2, scale(e1, dot(e1, e2)));
+        let l2 = norm(e2);
+        e2 = if l2 > 1e-6 {
+            scale(e2, 1.0 / l2)
+        } else {
+            let t = if e1[0].abs() < 0.9 {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
+            let v = sub(t, scale(e1, dot(e1, t)));
+            scale(v, 1.0 / norm(v))
+        };
+        let e3 = cross(e1, e2);
+        let axes = [e1, e2, e3];
+        let mut min = [f64::INFINITY; 3];
+        let mut max = [f64::NEG_INFINITY; 3];
+        for p in points {
+            let d = sub(*p, centre);
+            for k in 0..3 {
+                let c = dot(axes[k], d);
+                min[k] = min[k].min(c);
+                max[k] = max[k].max(c);
+            }
+        }
+        let width = [max[0] - min[0], max[1] - min[1], max[2] - min[2]];
+        Self {
+            centre,
+            axes,
+            min,
+            max,
+            width,
+        }
+    }
+
+    fn point(&self, a: f64, b: f64, c: f64) -> V3 {
+        add(
+            self.centre,
+            add(
+                scale(self.axes[0], a),
+                add(scale(self.axes[1], b), scale(self.axes[2], c)),
+            ),
+        )
+    }
+}
+
+/// 2-D convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
+pub(crate) fn hull_2d(points: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let cross2 = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut out: Vec<[f64; 2]> = Vec::with_capacity(points.len() + 1);
+    for pass in 0..2 {
+        let start = out.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for &p in iter {
+            while out.len() >= start + 2 && cross2(out[out.len() - 2], out[out.len() - 1], p) <= 0.0
+            {
+                out.pop();
+            }
+            out.push(p);
+        }
+        out.pop();
+    }
+    out.dedup();
+    if out.len() > 1 && out.first() == out.last() {
+        out.pop();
+    }
+    out
+}
+
+/// A prism in the principal frame: the 2-D hull of the cloud in `(e1, e2)` (or the bounding
+/// rectangle when that hull is degenerate) times the cloud's extent along `e3`.
+fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
+    let use_polygon = kind != HullKind::Linear;
+    let mut poly: Vec<[f64; 2]> = Vec::new();
+    let mut normals2: Vec<[f64; 2]> = Vec::new();
+    if use_polygon {
+        let mut p2: Vec<[f64; 2]> = points
+            .iter()
+            .map(|p| {
+                let d = sub(*p, frame.centre);
+                [dot(frame.axes[0], d), dot(frame.axes[1], d)]
+            })
+            .collect();
+        poly = hull_2d(&mut p2);
+        if poly.len() >= 3 {
+            for i in 0..poly.len() {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let l = e[0].hypot(e[1]);
+                normals2.push([e[1] / l, -e[0] / l]);
+            }
+        }
+    }
+    if normals2.len() < 3 {
+        let (x0, x1, y0, y1) = (frame.min[0], frame.max[0], frame.min[1], frame.max[1]);
+        poly = vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+        normals2 = vec![[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]];
+    }
+    let (lo, hi) = (frame.min[2], frame.max[2]);
+    let n = poly.len();
+    let bottom: Vec<V3> = poly.iter().map(|q| frame.point(q[0], q[1], lo)).collect();
+    let top: Vec<V3> = poly.iter().map(|q| frame.point(q[0], q[1], hi)).collect();
+    let e3 = frame.axes[2];
+    let c3 = dot(e3, frame.centre);
+    let mut faces = Vec::with_capacity(n + 2);
+    let mut triangles = Vec::with_capacity(4 * n);
+    let mut push_face = |normal: V3, offset: f64, tris: Vec<[V3; 3]>, faces: &mut Vec<Face>| {
+        faces.push(Face {
+            normal,
+            offset,
+            first: triangles.len() as u32,
+            count: tris.len() as u32,
+        });
+        triangles.extend(tris);
+    };
+    let fan = |layer: &[V3]| {
+        (1..n - 1)
+            .map(|i| [layer[0], layer[i], layer[i + 1]])
+            .collect()
+    };
+    push_face(e3, c3 + hi, fan(&top), &mut faces);
+    push_face(scale(e3, -1.0), -(c3 + lo), fan(&bottom), &mut faces);
+    let mut perimeter = 0.0;
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let m = add(
+            scale(frame.axes[0], normals2[i][0]),
+            scale(frame.axes[1], normals2[i][1]),
+        );
+        let q = poly[i];
+        let offset = dot(m, frame.centre) + normals2[i][0] * q[0] + normals2[i][1] * q[1];
+        perimeter += (poly[j][0] - q[0]).hypot(poly[j][1] - q[1]);
+        push_face(
+            m,
+            offset,
+            vec![[bottom[i], bottom[j], top[j]], [bottom[i], top[j], top[i]]],
+            &mut faces,
+        );
+    }
+    let area2: f64 = (0..n)
+        .map(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            0.5 * (a[0] * b[1] - a[1] * b[0])
+        })
+        .sum::<f64>()
+        .abs();
+    let h = hi - lo;
+    let mut vertices = bottom;
+    vertices.extend(top);
+    dedup(&mut vertices);
+    let (lower, upper) = bounds_of(&vertices);
+    Hull {
+        vertices,
+        faces,
+        triangles,
+        kind,
+        approximate: h > 0.0 && kind != HullKind::Solid || kind == HullKind::Fallback,
+        slack: 0.0,
+        steiner: Steiner {
+            volume: area2 * h,
+            area: 2.0 * area2 + perimeter * h,
+            curvature: 0.5 * std::f64::consts::PI * perimeter + std::f64::consts::PI * h,
+        },
+        lower,
+        upper,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::noise::{seeded_rng, uniform};
+
+    fn cloud(n: usize, seed: u64, f: impl Fn([f64; 3]) -> V3) -> Vec<V3> {
+        let mut rng = seeded_rng(seed, 0);
+        (0..n)
+            .map(|_| {
+                f([
+                    uniform(&mut rng, -1.0, 1.0),
+                    uniform(&mut rng, -1.0, 1.0),
+                    uniform(&mut rng, -1.0, 1.0),
+                ])
+            })
+            .collect()
+    }
+
+    /// Every input point is inside (up to the slack) and every vertex is an input point.
+    fn assert_hull_of(h: &Hull, pts: &[V3]) {
+        for p in pts {
+            assert!(h.distance(*p) <= h.slack() + 1e-12, "point {p:?} outside");
+        }
+        if !h.approximate() {
+            for v in h.vertices() {
+                assert!(
+                    pts.iter().any(|p| norm(sub(*p, *v)) < 1e-9),
+                    "vertex {v:?} not input"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn cube_corners_and_interior() {
+        let mut pts = cloud(5000, 1, |p| scale(p, 0.9));
+        for k in 0..8 {
+            pts.push([
+                if k & 1 == 1 { 1.0 } else { -1.0 },
+                if k & 2 == 2 { 1.0 } else { -1.0 },
+                if k & 4 == 4 { 1.0 } else { -1.0 },
+            ]);
+        }
+        let h = Hull::of_points(&pts).unwrap();
+        assert_eq!(h.kind(), HullKind::Solid);
+        assert_eq!(h.vertices().len(), 8);
+        let s = h.steiner();
+        assert!((s.volume - 8.0).abs() < 1e-12);
+        assert!((s.area - 24.0).abs() < 1e-12);
+        // Box a×b×c: curvature term π(a + b + c).
+        assert!((s.curvature - 6.0 * std::f64::consts::PI).abs() < 1e-12);
+        assert!((h.distance([3.0, 0.0, 0.0]) - 2.0).abs() < 1e-12);
+        assert!((h.distance([2.0, 2.0, 2.0]) - 3f64.sqrt()).abs() < 1e-12);
+        assert_eq!(h.distance([0.3, -0.2, 0.9]), 0.0);
+        assert_hull_of(&h, &pts);
+    }
+
+    #[test]
+    fn ball_cloud_distance_matches_brute_force_over_vertices_and_triangles() {
+        let pts = cloud(20_000, 2, |p| p)
+            .into_iter()
+            .filter(|p| norm(*p) <= 1.0)
+            .collect::<Vec<_>>();
+        let h = Hull::of_points(&pts).unwrap();
+        assert_eq!(h.kind(), HullKind::Solid);
+        assert_hull_of(&h, &pts);
+        for q in cloud(300, 3, |p| scale(p, 1.6)) {
+            let brute = if h.max_violation(q) <= 0.0 {
+                0.0
+            } else {
+                h.triangles()
+                    .iter()
+                    .map(|t| dist2_triangle(q, t[0], t[1], t[2]))
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+            };
+            assert!((h.distance(q) - brute).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn duplicates_are_fine() {
+        let base = cloud(50, 4, |p| p);
+        let mut pts = Vec::new();
+        for _ in 0..100 {
+            pts.extend_from_slice(&base);
+        }
+        let h = Hull::of_points(&pts).unwrap();
+        assert_eq!(h.kind(), HullKind::Solid);
+        assert_hull_of(&h, &pts);
+        let single = Hull::of_points(&vec![[0.5, 0.25, -1.0]; 5000]).unwrap();
+        assert_eq!(single.kind(), HullKind::Linear);
+        assert!((single.distance([0.5, 0.25, 2.0]) - 3.0).abs() < 1e-12);
+        assert!(single.steiner().volume.abs() < 1e-30);
+    }
+
+    #[test]
+    fn coplanar_cloud_is_an_exact_flat_polygon() {
+        // θ collapsed to a constant: every point on the plane z = 0.3.
+        let pts = cloud(10_000, 5, |p| [p[0], 0.5 * p[1], 0.3]);
+        let h = Hull::of_points(&pts).unwrap();
+        assert_eq!(h.kind(), HullKind::Flat);
+        assert_hull_of(&h, &pts);
+        let (lo, hi) = h.bounds();
+        assert!((lo[2] - 0.3).abs() < 1e-12 && (hi[2] - 0.3).abs() < 1e-12);
+        assert!((h.distance([0.0, 0.0, 1.3]) - 1.0).abs() < 1e-12);
+        // Beside the polygon, in its plane and off it.
+        let d = h.distance([3.0, 0.0, 0.3]);
+        assert!((2.0 - 1e-12..2.01).contains(&d), "{d}");
+        let s = h.steiner();
+        assert!(s.volume.abs() < 1e-9);
+        // Area twice the polygon's (≈ 2 · 2 · 1), within sampling of the corners.
+        assert!((s.area - 4.0).abs() < 0.05, "{}", s.area);
+        // A tilted plane too.
+        let tilted = cloud(3000, 6, |p| [p[0], p[1], 0.2 * p[0] - 0.7 * p[1]]);
+        let ht = Hull::of_points(&tilted).unwrap();
+        assert_eq!(ht.kind(), HullKind::Flat);
+        assert_hull_of(&ht, &tilted);
+    }
+
+    #[test]
+    fn collinear_cloud_is_a_segment() {
+        let pts = cloud(4000, 7, |p| [p[0], 2.0 * p[0], -p[0]]);
+        let h = Hull::of_points(&pts).unwrap();
+        assert_eq!(h.kind(), HullKind::Linear);
+        assert_hull_of(&h, &pts);
+        // Perpendicular offset from the midpoint.
+        let q = add([0.0; 3], scale([2.0, -1.0, 0.0], 1.0 / 5f64.sqrt()));
+        assert!((h.distance(q) - 1.0).abs() < 1e-9);
+        let s = h.steiner();
+        let len = norm(sub(h.vertices()[0], h.vertices()[h.vertices().len() - 1]));
+        // Padded segment: π ε² ℓ + 4/3 π ε³ → curvature term π ℓ.
+        assert!((s.curvature - std::f64::consts::PI * len).abs() < 1e-6 * len);
+    }
+
+    #[test]
+    fn tiny_inputs_and_errors() {
+        assert!(matches!(
+            Hull::of_points(&[]),
+            Err(ReachError::Empty { .. })
+        ));
+        assert!(matches!(
+            Hull::of_points(&[[0.0, f64::NAN, 0.0]]),
+            Err(ReachError::NonFinite { row: 0, .. })
+        ));
+        let two = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0]]).unwrap();
+        assert!((two.distance([0.5, 1.0, 0.0]) - 1.0).abs() < 1e-12);
+        let three = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).unwrap();
+        assert_eq!(three.kind(), HullKind::Flat);
+        assert!((three.distance([0.2, 0.2, -2.0]) - 2.0).abs() < 1e-12);
+        let tet = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+            .unwrap();
+        assert_eq!(tet.kind(), HullKind::Solid);
+        assert!((tet.steiner().volume - 1.0 / 6.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn prefilter_keeps_the_hull() {
+        let pts = cloud(50_000, 8, |p| [p[0], 0.3 * p[1] + 0.1 * p[0], 0.05 * p[2]]);
+        let kept = prefilter(&pts);
+        assert!(kept.len() < pts.len() / 2, "{} kept", kept.len());
+        let full = solid(&pts).unwrap();
+        let filtered = Hull::of_points(&pts).unwrap();
+        let mut a = full.vertices().to_vec();
+        let mut b = filtered.vertices().to_vec();
+        dedup(&mut a);
+        dedup(&mut b);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn minkowski_box_adds_the_box() {
+        let h = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+            .unwrap();
+        let m = h.minkowski_box([0.1, 0.2, 0.3]).unwrap();
+        for d in [
+            [1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [1.0, 1.0, 1.0],
+            [-0.3, 0.5, -0.2],
+        ] {
+            let want = h.support(d) + 0.1 * d[0].abs() + 0.2 * d[1].abs() + 0.3 * d[2].abs();
+            assert!((m.support(d) - want).abs() < 1e-12);
+        }
+        // From a flat hull the sum is full-dimensional.
+        let flat = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).unwrap();
+        assert_eq!(
+            flat.minkowski_box([0.01; 3]).unwrap().kind(),
+            HullKind::Solid
+        );
+    }
+}
