@@ -25,6 +25,8 @@ use parry3d_f64::math::Vector3 as PVec;
 use parry3d_f64::transformation::try_convex_hull;
 use rayon::prelude::*;
 
+use crate::geometry::relation::convex_hull;
+
 use super::error::{check_finite, ReachError};
 use super::vec3::{add, cross, dist2_triangle, dot, norm, scale, sub, V3};
 
@@ -519,36 +521,6 @@ impl Frame {
     }
 }
 
-/// 2-D convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
-pub(crate) fn hull_2d(points: &mut [[f64; 2]]) -> Vec<[f64; 2]> {
-    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-    let cross2 = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut out: Vec<[f64; 2]> = Vec::with_capacity(points.len() + 1);
-    for pass in 0..2 {
-        let start = out.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in iter {
-            while out.len() >= start + 2 && cross2(out[out.len() - 2], out[out.len() - 1], p) <= 0.0
-            {
-                out.pop();
-            }
-            out.push(p);
-        }
-        out.pop();
-    }
-    out.dedup();
-    if out.len() > 1 && out.first() == out.last() {
-        out.pop();
-    }
-    out
-}
-
 /// A prism in the principal frame: the 2-D hull of the cloud in `(e1, e2)` (or the bounding
 /// rectangle when that hull is degenerate) times the cloud's extent along `e3`.
 fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
@@ -556,14 +528,14 @@ fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
     let mut poly: Vec<[f64; 2]> = Vec::new();
     let mut normals2: Vec<[f64; 2]> = Vec::new();
     if use_polygon {
-        let mut p2: Vec<[f64; 2]> = points
+        let p2: Vec<[f64; 2]> = points
             .iter()
             .map(|p| {
                 let d = sub(*p, frame.centre);
                 [dot(frame.axes[0], d), dot(frame.axes[1], d)]
             })
             .collect();
-        poly = hull_2d(&mut p2);
+        poly = convex_hull(&p2);
         if poly.len() >= 3 {
             for i in 0..poly.len() {
                 let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);

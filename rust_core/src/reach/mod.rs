@@ -12,15 +12,29 @@
 //! [`law`] ([`FeedbackLaw`] and hand-written laws), [`guard`] ([`Guard`], [`Dnf`]),
 //! [`probability`] (δ_t, bounds, sample size), [`verdict`] (results), [`propagate`] ([`run`]).
 
+pub mod check;
 pub mod error;
+pub mod guard;
 pub mod hull;
+pub mod law;
+pub mod probability;
+pub mod project;
+pub mod propagate;
 pub mod sample;
 pub mod scaling;
 pub mod set;
 pub mod vec3;
+pub mod verdict;
 
+pub use check::{check_set, guard_on_set, GuardCheck, SetChecks};
 pub use error::ReachError;
+pub use guard::{evaluate, Dnf, Guard, GuardOutcome, RegionAnswer};
 pub use hull::{Hull, HullKind, Steiner};
+pub use law::{ConstantInput, FeedbackLaw, GoToPoint};
+pub use probability::{Combined, PaperConvention, StepBound};
+pub use project::{project, Projection};
+pub use propagate::{run, Mode, Progress, ReachParams, Start, System, Transition};
 pub use sample::{sample_set, PaddedSampler};
 pub use scaling::Scaling;
 pub use set::{BoxSet, PaddedHull, ReachSet};
+pub use verdict::{FailedCheck, ProbabilityReport, ReachResult, StepRecord, Timings, Verdict};
