@@ -4,7 +4,7 @@ Arrays are float64 numpy arrays unless stated; shapes are given as ``(N, 3)`` et
 a non-finite value raises :class:`ShapeError` naming the argument and the shape received.
 """
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from os import PathLike
 
 import numpy as np
@@ -235,3 +235,146 @@ class TaskCore:
     def seed(self, seed: int) -> None: ...
     def reset(self, state: F64) -> F64: ...
     def step(self, action: F64) -> tuple[F64, list[str], bool]: ...
+
+# ---- reach (src/python/reach.rs)
+# The ε-RandUP reachability engine. Guards are DNF lists of (positive names, negative names).
+GuardSpec = Sequence[tuple[Sequence[str], Sequence[str]]]
+
+class ReachError(SkillweaveError): ...
+
+class GoToPoint:
+    """Go to a point with saturation: e = goal offset (radially clipped to max_distance) in the
+    robot frame, u1 = k_lin * clip(e_x - cone*|e_y|, 0 or -c_lin, c_lin),
+    u2 = k_ang * clip(e_y, -c_ang, c_ang). Has an analytic Lipschitz bound."""
+
+    def __init__(
+        self,
+        goal: tuple[float, float] | F64,
+        max_distance: float = 7.5,
+        k_lin: float = 1.0,
+        k_ang: float = 1.0,
+        c_lin: float = 0.22,
+        c_ang: float = 0.15,
+        forward_only: bool = True,
+        cone: float = 0.0,
+    ) -> None: ...
+    @property
+    def lipschitz_bound(self) -> float: ...
+    def __call__(self, states: F64) -> F64:
+        """(N, 3) states -> (N, 2) physical inputs (before Proj_U)."""
+
+class ConstantInput:
+    """A constant input (u1, u2); Lipschitz constant 0."""
+
+    def __init__(self, u1: float, u2: float) -> None: ...
+    @property
+    def lipschitz_bound(self) -> float: ...
+
+class ReachSet:
+    """A box of states or an epsilon-padded convex hull (in scaled coordinates)."""
+
+    @staticmethod
+    def box(lower: F64 | Sequence[float], upper: F64 | Sequence[float]) -> ReachSet: ...
+    @staticmethod
+    def padded_hull(points: F64, epsilon: float, scaling: tuple[float, float] = (1.0, 1.0)) -> ReachSet: ...
+    @property
+    def kind(self) -> str:
+        """"box" or "padded"."""
+    @property
+    def vertices(self) -> F64:
+        """(K, 3) physical vertices (box corners or hull vertices)."""
+    @property
+    def polygon(self) -> F64:
+        """(K, 2) counter-clockwise projected polygon (before the disc padding)."""
+    @property
+    def padding(self) -> float:
+        """Radius of the disc padding of the projected polygon (0 for a box)."""
+    @property
+    def epsilon(self) -> float | None: ...
+    @property
+    def scaling(self) -> tuple[float, float] | None: ...
+    @property
+    def hull_kind(self) -> str | None:
+        """"solid", "flat", "linear" or "fallback" (None for a box)."""
+    @property
+    def volume(self) -> float: ...
+    def contains(self, states: F64) -> npt.NDArray[np.bool_]: ...
+    def sample(self, n: int, seed: int = 0) -> F64: ...
+
+class ReachStep:
+    @property
+    def step(self) -> int: ...
+    @property
+    def vertices(self) -> F64: ...
+    @property
+    def polygon(self) -> F64: ...
+    @property
+    def padding(self) -> float: ...
+    @property
+    def set(self) -> ReachSet: ...
+    @property
+    def answers(self) -> dict[str, str]:
+        """Region name -> "inside" | "disjoint" | "undetermined"."""
+    @property
+    def in_workspace(self) -> bool | None: ...
+    @property
+    def stay(self) -> bool | None: ...
+    @property
+    def reach(self) -> bool | None: ...
+    @property
+    def acceptance(self) -> float | None: ...
+
+class ReachResult:
+    @property
+    def mode(self) -> str: ...
+    @property
+    def verified(self) -> bool: ...
+    @property
+    def horizon(self) -> int | None: ...
+    @property
+    def verdict(self) -> dict[str, object]:
+        """kind: "verified" (horizon) | "failed" (step, check, regions, leaves_workspace, reason)
+        | "not_reached" (horizon_bound)."""
+    @property
+    def steps(self) -> list[ReachStep]: ...
+    @property
+    def final_set(self) -> ReachSet | None: ...
+    @property
+    def particles(self) -> F64 | None: ...
+    @property
+    def probability(self) -> dict[str, object]:
+        """kind: "theorem" (per_step, combined, lipschitz, delta_lipschitz, boundary_condition)
+        | "no_lipschitz_bound" | "paper_convention" (per_set, sets, value). Vacuous -> None."""
+    @property
+    def timings(self) -> dict[str, float]:
+        """Seconds: sampling, network, dynamics, hull, checks, total."""
+    @property
+    def region_names(self) -> list[str]: ...
+
+def reach(
+    scenario: Scenario,
+    law: GoToPoint | ConstantInput,
+    start: ReachSet | F64,
+    reach: GuardSpec,
+    stay: GuardSpec | None = None,
+    *,
+    num_samples: int = 600_000,
+    epsilon: float = 0.03,
+    horizon: int = 50,
+    mode: str = "segment",
+    seed: int = 0,
+    scaling: tuple[float, float] = (1.0, 1.0),
+    check_initial: bool = False,
+    confidence: float = 0.9996,
+    progress: Callable[[int, int, float], bool | None] | None = None,
+) -> ReachResult:
+    """Decides one DFA transition (GIL released). ``start``: a ReachSet, or (M, 3) particles in
+    trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels."""
+
+def reach_sample_size(
+    set: ReachSet, epsilon: float, lipschitz: float, delta: float, scaling: tuple[float, float] = (1.0, 1.0)
+) -> int | None:
+    """Smallest M with delta_M <= delta for uniform sampling of ``set`` (None: no finite M)."""
+
+def convex_hull_3d(points: F64) -> F64:
+    """(N, 3) points -> (K, 3) hull vertices (robust to degenerate input)."""

@@ -49,7 +49,14 @@ fn main() {
             cone,
             k_lin: if k == 0 { 1.0 } else { env("K_LIN", 0.08) },
             c_lin: if k == 0 { 0.22 } else { env("C_LIN", 2.75) },
-            ..GoToPoint::new(g, 7.5)
+            ..GoToPoint::new(
+                if k == 0 {
+                    g
+                } else {
+                    [env("GX", 0.75), env("GY", 4.3)]
+                },
+                7.5,
+            )
         };
         let stay = Dnf::new(stay, nr).unwrap();
         let reach = Dnf::new(reach, nr).unwrap();

@@ -36,6 +36,13 @@ create_exception!(
     "A region or set is geometrically invalid (empty, inverted, non-convex, ...)."
 );
 
+create_exception!(
+    _core,
+    ReachError,
+    SkillweaveError,
+    "A reachability computation was given bad parameters, a bad start, or was cancelled."
+);
+
 /// Adds the exception classes to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -44,5 +51,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FormulaError", py.get_type::<FormulaError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("GeometryError", py.get_type::<GeometryError>())?;
+    m.add("ReachError", py.get_type::<ReachError>())?;
     Ok(())
 }

@@ -12,6 +12,7 @@ pub mod errors;
 pub mod geometry;
 pub mod ltl;
 pub mod observation;
+pub mod reach;
 pub mod scenario;
 
 /// The compiled extension module, imported as `skillweave._core`.
@@ -26,5 +27,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     envcore::register(m)?;
     ltl::register(m)?;
     dfa::register(m)?;
+    reach::register(m)?;
     Ok(())
 }

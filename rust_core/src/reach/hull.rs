@@ -121,10 +121,7 @@ impl Hull {
             2 => prism(&frame, &candidates, HullKind::Flat),
             _ => prism(&frame, &candidates, HullKind::Linear),
         };
-        hull.slack = candidates
-            .par_iter()
-            .map(|p| hull.distance(*p))
-            .reduce(|| 0.0, f64::max);
+        hull.slack = measured_slack(&hull, &candidates);
         Ok(hull)
     }
 
@@ -206,35 +203,59 @@ impl Hull {
         }
     }
 
-    /// Whether `dist(p, hull) ≤ r`, with the cheap rejections first (a face violated by more than
-    /// `r` proves the distance exceeds `r`). Exact; only the faces in `faces` may be violated.
+    /// Whether `dist(p, hull) ≤ r`, exact, when only the faces in `faces` may be violated at `p`.
+    /// Cheap decisions first: a face violated by more than `r` proves the distance exceeds `r`;
+    /// no violated face means inside; the most violated face's triangles usually hold the nearest
+    /// point, so they are tried before the others.
     #[inline]
     pub fn within_among(&self, p: V3, r: f64, faces: &[u32]) -> bool {
-        let mut any = false;
+        let mut vmax = 0.0;
+        let mut best = u32::MAX;
         for &fi in faces {
             let f = &self.faces[fi as usize];
             let v = dot(f.normal, p) - f.offset;
-            if v > r {
-                return false;
+            if v > vmax {
+                if v > r {
+                    return false;
+                }
+                vmax = v;
+                best = fi;
             }
-            any |= v > 0.0;
         }
-        if !any {
+        if best == u32::MAX {
             return true;
         }
         let r2 = r * r;
-        for &fi in faces {
-            let f = &self.faces[fi as usize];
-            if dot(f.normal, p) - f.offset > 0.0 {
-                let tris = &self.triangles[f.first as usize..(f.first + f.count) as usize];
-                for t in tris {
-                    if dist2_triangle(p, t[0], t[1], t[2]) <= r2 {
-                        return true;
-                    }
-                }
-            }
+        if self.face_dist2(p, best) <= r2 {
+            return true;
         }
-        false
+        faces.iter().any(|&fi| {
+            let f = &self.faces[fi as usize];
+            fi != best && dot(f.normal, p) - f.offset > 0.0 && self.face_dist2(p, fi) <= r2
+        })
+    }
+
+    /// Squared distance from `p` to the triangles of face `fi`.
+    #[inline]
+    fn face_dist2(&self, p: V3, fi: u32) -> f64 {
+        let f = &self.faces[fi as usize];
+        self.triangles[f.first as usize..(f.first + f.count) as usize]
+            .iter()
+            .map(|t| dist2_triangle(p, t[0], t[1], t[2]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The exact distance from `p` when it is at most `cap`; otherwise some value `> cap` (a
+    /// lower bound of the distance). Cheaper than [`Hull::distance`] far from the hull.
+    pub fn distance_capped(&self, p: V3, cap: f64) -> f64 {
+        let vmax = self.max_violation(p);
+        if vmax > cap {
+            return vmax;
+        }
+        if vmax <= 0.0 {
+            return 0.0;
+        }
+        self.distance(p)
     }
 
     /// Whether `dist(p, hull) ≤ r` (exact).
@@ -267,8 +288,36 @@ impl Hull {
     }
 }
 
+/// Candidates checked exactly for the slack (all of them when there are fewer).
+const SLACK_CHECKS: usize = 20_000;
+
+/// The slack of a hull over the points it was built from (see the module docs): the exact
+/// largest distance of a checked point outside, over every candidate when there are at most
+/// [`SLACK_CHECKS`] of them or the hull has few faces, else over an evenly strided subset; for
+/// parry's hulls at least `1e-12 × diagonal`, which bounds quickhull's visibility tolerance
+/// (`100 · f64::EPSILON` in coordinates normalised by the bounding-box diagonal) with room for
+/// rounding in the face planes.
+fn measured_slack(hull: &Hull, candidates: &[V3]) -> f64 {
+    let stride = if candidates.len() <= SLACK_CHECKS || hull.faces.len() <= 64 {
+        1
+    } else {
+        candidates.len().div_ceil(SLACK_CHECKS)
+    };
+    let measured = candidates
+        .par_iter()
+        .step_by(stride)
+        .map(|p| hull.distance(*p))
+        .reduce(|| 0.0, f64::max);
+    let floor = if hull.kind == HullKind::Solid {
+        1e-12 * norm(sub(hull.upper, hull.lower))
+    } else {
+        0.0
+    };
+    measured.max(floor)
+}
+
 /// The 26 directions of `{−1, 0, 1}³ \ {0}`, normalised.
-fn directions() -> Vec<V3> {
+pub(crate) fn directions() -> Vec<V3> {
     let mut d = Vec::with_capacity(26);
     for i in -1i32..=1 {
         for j in -1i32..=1 {

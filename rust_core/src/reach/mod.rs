@@ -31,7 +31,7 @@ pub use error::ReachError;
 pub use guard::{evaluate, Dnf, Guard, GuardOutcome, RegionAnswer};
 pub use hull::{Hull, HullKind, Steiner};
 pub use law::{ConstantInput, FeedbackLaw, GoToPoint};
-pub use probability::{Combined, PaperConvention, StepBound};
+pub use probability::{sample_size, Combined, PaperConvention, StepBound};
 pub use project::{project, Projection};
 pub use propagate::{run, Mode, Progress, ReachParams, Start, System, Transition};
 pub use sample::{sample_set, PaddedSampler};

@@ -26,6 +26,8 @@
 use serde::Serialize;
 
 use super::scaling::Scaling;
+use super::set::ReachSet;
+use super::vec3::{norm, sub};
 use crate::dynamics::{input_jacobian_norm_bound, RobotParams};
 
 /// The paper's per-set confidence (Sec. V): "greater than 0.9996".
@@ -94,6 +96,55 @@ pub fn samples_needed(log_d: f64, lambda: f64, target_delta: f64) -> Option<u64>
     }
     let m = (need / per).ceil();
     (m.is_finite() && m < u64::MAX as f64).then_some(m as u64)
+}
+
+/// Λ and the covering radius `R` for uniform sampling of `set` with ball radius `ρ`, in the
+/// coordinates scaled by `s` (a padded hull uses its own scaling, which the caller keeps equal to
+/// `s`): a box gives [`box_lambda`] and half its diagonal; a padded hull `H ⊕ B(ε)` gives
+/// [`padded_lambda`] with `r = ε` and its Steiner volume (computed with `ε + slack`, an upper
+/// bound, so Λ is a lower bound), and `R` = the farthest vertex from the bounding-box centre
+/// plus `ε + slack`.
+pub fn set_constants(set: &ReachSet, s: &Scaling, rho: f64) -> (f64, f64) {
+    match set {
+        ReachSet::Box(b) => {
+            let sides = b.scaled_sides(s);
+            (box_lambda(rho, sides), 0.5 * norm(sides))
+        }
+        ReachSet::Padded(p) => {
+            let (lo, hi) = p.hull().bounds();
+            let c = [
+                (lo[0] + hi[0]) / 2.0,
+                (lo[1] + hi[1]) / 2.0,
+                (lo[2] + hi[2]) / 2.0,
+            ];
+            let r = p
+                .hull()
+                .vertices()
+                .iter()
+                .map(|v| norm(sub(*v, c)))
+                .fold(0.0, f64::max)
+                + p.radius();
+            (padded_lambda(rho, p.epsilon(), p.scaled_volume()), r)
+        }
+    }
+}
+
+/// The sample-size calculator: the smallest `M` for which uniform sampling of `set` gives
+/// `δ ≤ target_delta` with padding `ε` and Lipschitz bound `L` of the sampled map (`None` when
+/// no finite `M` does, e.g. Λ = 0 in floating point).
+pub fn sample_size(
+    set: &ReachSet,
+    s: &Scaling,
+    eps: f64,
+    lipschitz: f64,
+    target_delta: f64,
+) -> Option<u64> {
+    if lipschitz <= 0.0 {
+        return Some(1);
+    }
+    let rho = eps / (2.0 * lipschitz);
+    let (lambda, radius) = set_constants(set, s, rho);
+    samples_needed(log_covering(radius, rho), lambda, target_delta)
 }
 
 /// A bound on the Lipschitz constant of one noise-free closed-loop step
@@ -291,6 +342,19 @@ mod tests {
         // Beyond the shortest side the bound stays below the true fraction.
         let big = 0.45;
         assert!(box_lambda(big, sides) <= lens_volume(big, 10.0) / vol);
+    }
+
+    #[test]
+    fn sample_size_of_a_box_meets_the_target() {
+        use crate::reach::set::BoxSet;
+        let b = ReachSet::Box(BoxSet::new([0.0, 0.0, 0.0], [0.1, 0.1, 0.02]).unwrap());
+        let s = Scaling::default();
+        let (eps, l, target) = (0.03, 1.2, 1e-6);
+        let m = sample_size(&b, &s, eps, l, target).unwrap() as usize;
+        let (lambda, radius) = set_constants(&b, &s, eps / (2.0 * l));
+        let at = |m| StepBound::new(1, eps, l, lambda, radius, m);
+        assert!(at(m).delta.unwrap() <= target);
+        assert!(at(m - 1).delta.is_none_or(|d| d > target));
     }
 
     #[test]

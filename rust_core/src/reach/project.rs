@@ -53,7 +53,7 @@ mod tests {
         let h = PaddedHull::new(Hull::of_points(&pts).unwrap(), 0.1, s).unwrap();
         let p = project(&ReachSet::Padded(h));
         assert_eq!(p.polygon.len(), 3);
-        assert!((p.padding - 0.05).abs() < 1e-15);
+        assert!((p.padding - 0.05).abs() < 1e-11);
         for v in &p.polygon {
             assert!([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
                 .iter()

@@ -30,14 +30,13 @@ use super::guard::Guard;
 use super::hull::Hull;
 use super::law::FeedbackLaw;
 use super::probability::{
-    box_lambda, closed_loop_lipschitz, combine, delta_lipschitz, padded_lambda, PaperConvention,
-    StepBound, PAPER_CONFIDENCE,
+    closed_loop_lipschitz, combine, delta_lipschitz, set_constants, PaperConvention, StepBound,
+    PAPER_CONFIDENCE,
 };
 use super::project::project;
 use super::sample::{sample_set, stream_id, CHUNK};
 use super::scaling::Scaling;
 use super::set::{PaddedHull, ReachSet};
-use super::vec3::{norm, sub};
 use super::verdict::{FailedCheck, ProbabilityReport, ReachResult, StepRecord, Timings, Verdict};
 use crate::dynamics::noise::NoiseSource;
 use crate::dynamics::{step_projected, Input, RobotParams, State};
@@ -392,28 +391,7 @@ pub fn run(
 /// δ_t for sampling `set` (the set R̄_{t−1} that step `t` samples from).
 fn step_bound(set: &ReachSet, s: &Scaling, params: &ReachParams, l: f64, t: usize) -> StepBound {
     let rho = params.epsilon / (2.0 * l);
-    let (lambda, radius) = match set {
-        ReachSet::Box(b) => {
-            let sides = b.scaled_sides(s);
-            (box_lambda(rho, sides), 0.5 * norm(sides))
-        }
-        ReachSet::Padded(p) => {
-            let (lo, hi) = p.hull().bounds();
-            let c = [
-                (lo[0] + hi[0]) / 2.0,
-                (lo[1] + hi[1]) / 2.0,
-                (lo[2] + hi[2]) / 2.0,
-            ];
-            let r = p
-                .hull()
-                .vertices()
-                .iter()
-                .map(|v| norm(sub(*v, c)))
-                .fold(0.0, f64::max)
-                + p.radius();
-            (padded_lambda(rho, p.epsilon(), p.scaled_volume()), r)
-        }
-    };
+    let (lambda, radius) = set_constants(set, s, rho);
     StepBound::new(t, params.epsilon, l, lambda, radius, params.num_samples)
 }
 

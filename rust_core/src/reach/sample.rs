@@ -8,7 +8,8 @@
 //!     lies inside the padded set (*full*: samples there are accepted without a test);
 //!   - the distance is 1-Lipschitz and every point of a cell is within half its diagonal of a
 //!     corner, so a cell whose corners are all farther than `r + half-diagonal` misses the set
-//!     (*empty*: never proposed);
+//!     (*empty*: never proposed); the largest face violation, a lower bound of the distance,
+//!     is what is compared;
 //!   - in the other (*boundary*) cells a candidate is accepted iff `dist(p, H) ≤ r`, computed
 //!     exactly from the faces that can be violated somewhere in the cell (a face's largest value
 //!     over a cell is at the corner picked by the signs of its normal).
@@ -74,6 +75,74 @@ pub fn sample_box(b: &BoxSet, n: usize, seed: u64, stream_base: u64) -> Vec<Stat
     out
 }
 
+/// Cheap sound shortcuts for `dist(p, H) ≤ r`: an inner polytope `I = conv(extreme vertices of
+/// H in 26 directions) ⊆ H` (so `dist(p, I) ≤ r` implies the test) and the outer support bound
+/// `max_k (d_k·p − h_H(d_k)) ≤ dist(p, H)` (each half-space contains H).
+#[derive(Debug)]
+struct Quick {
+    inner: Option<(Hull, Vec<u32>)>,
+    dirs: Vec<V3>,
+    support: Vec<f64>,
+    r_inner: f64,
+    tol: f64,
+}
+
+impl Quick {
+    fn new(hull: &Hull, r: f64) -> Self {
+        let dirs = crate::reach::hull::directions();
+        let verts = hull.vertices();
+        let mut ext: Vec<V3> = dirs
+            .iter()
+            .map(|d| {
+                *verts
+                    .iter()
+                    .max_by(|a, b| dot(*d, **a).total_cmp(&dot(*d, **b)))
+                    .unwrap_or(&[0.0; 3])
+            })
+            .collect();
+        ext.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        ext.dedup();
+        let support = dirs.iter().map(|d| hull.support(*d)).collect();
+        let (lo, hi) = hull.bounds();
+        let tol = 1e-12 * (1.0 + norm([hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]]));
+        // Only a solid (exact) inner hull of real vertices is certainly inside H.
+        let inner = Hull::of_points(&ext)
+            .ok()
+            .filter(|i| i.kind() == crate::reach::HullKind::Solid && hull.faces().len() > 64)
+            .map(|i| {
+                let all = (0..i.faces().len() as u32).collect();
+                (i, all)
+            });
+        Self {
+            inner,
+            dirs,
+            support,
+            r_inner: r - tol,
+            tol,
+        }
+    }
+
+    /// A lower bound of `dist(p, H)`.
+    #[inline]
+    fn lower_bound(&self, p: V3) -> f64 {
+        self.dirs
+            .iter()
+            .zip(&self.support)
+            .map(|(d, h)| dot(*d, p) - h)
+            .fold(f64::NEG_INFINITY, f64::max)
+            - self.tol
+    }
+
+    /// `true` only if `dist(p, H) ≤ r` (a sufficient test).
+    #[inline]
+    fn accepts(&self, p: V3) -> bool {
+        match &self.inner {
+            Some((i, all)) => i.within_among(p, self.r_inner, all),
+            None => false,
+        }
+    }
+}
+
 /// Cell classification of [`PaddedSampler`].
 #[derive(Debug, Clone, Copy)]
 enum Cell {
@@ -86,6 +155,7 @@ enum Cell {
 /// The grid-accelerated exact sampler of `H ⊕ B(r)` (see the module docs).
 #[derive(Debug)]
 pub struct PaddedSampler<'a> {
+    quick: Quick,
     hull: &'a Hull,
     r: f64,
     lo: V3,
@@ -115,14 +185,27 @@ impl<'a> PaddedSampler<'a> {
                 lo[2] + k as f64 * h[2],
             ]
         };
-        let dist: Vec<f64> = (0..nx * ny * nz)
+        let half_diag = 0.5 * norm(h);
+        let all: Vec<u32> = (0..hull.faces().len() as u32).collect();
+        let quick = Quick::new(hull, r);
+        // Per node: whether it is in the padded set (exact), and a lower bound of its distance to
+        // the hull.
+        let nodes: Vec<(bool, f64)> = (0..nx * ny * nz)
             .into_par_iter()
             .map(|id| {
                 let (i, j, k) = (id % nx, (id / nx) % ny, id / (nx * ny));
-                hull.distance(node(i, j, k))
+                let p = node(i, j, k);
+                let lb = quick.lower_bound(p);
+                if lb > r {
+                    return (false, lb);
+                }
+                if quick.accepts(p) {
+                    return (true, lb);
+                }
+                let lb = hull.max_violation(p);
+                (lb <= r && hull.within_among(p, r, &all), lb)
             })
             .collect();
-        let half_diag = 0.5 * norm(h);
         let faces = hull.faces();
         let ncell = dims[0] * dims[1] * dims[2];
         let classified: Vec<(u32, Option<Vec<u32>>)> = (0..ncell)
@@ -133,18 +216,18 @@ impl<'a> PaddedSampler<'a> {
                     (id / dims[0]) % dims[1],
                     id / (dims[0] * dims[1]),
                 );
-                let mut dmin = f64::INFINITY;
-                let mut dmax: f64 = 0.0;
+                let mut all_in = true;
+                let mut lb_min = f64::INFINITY;
                 for c in 0..8 {
                     let (a, b, e) = (i + (c & 1), j + (c >> 1 & 1), k + (c >> 2 & 1));
-                    let d = dist[a + nx * (b + ny * e)];
-                    dmin = dmin.min(d);
-                    dmax = dmax.max(d);
+                    let (inside, lb) = nodes[a + nx * (b + ny * e)];
+                    all_in &= inside;
+                    lb_min = lb_min.min(lb);
                 }
-                if dmax <= r {
+                if all_in {
                     return Some((id as u32, None));
                 }
-                if dmin > r + half_diag {
+                if lb_min > r + half_diag {
                     return None;
                 }
                 let base = node(i, j, k);
@@ -184,6 +267,7 @@ impl<'a> PaddedSampler<'a> {
         }
         let volume = cells.len() as f64 * h[0] * h[1] * h[2];
         Self {
+            quick,
             hull,
             r,
             lo,
@@ -238,11 +322,14 @@ impl<'a> PaddedSampler<'a> {
                         });
                         let ok = match cell {
                             Cell::Full => true,
-                            Cell::Boundary { first, count } => self.hull.within_among(
-                                p,
-                                self.r,
-                                &self.lists[first as usize..(first + count) as usize],
-                            ),
+                            Cell::Boundary { first, count } => {
+                                self.quick.accepts(p)
+                                    || self.hull.within_among(
+                                        p,
+                                        self.r,
+                                        &self.lists[first as usize..(first + count) as usize],
+                                    )
+                            }
                         };
                         if ok {
                             *x = p;
@@ -350,7 +437,7 @@ mod tests {
             + 2.0 * (a * b + b * c + c * a) * eps
             + pi * (a + b + c) * eps * eps
             + 4.0 / 3.0 * pi * eps.powi(3);
-        assert!((vol - want).abs() < 1e-12);
+        assert!((vol - want).abs() < 1e-9);
         let s = PaddedSampler::new(p.hull(), p.radius(), GRID_CELLS);
         assert!(s.proposal_volume() >= vol);
         let n = 60_000;

@@ -1,0 +1,293 @@
+"""Benchmark of the ε-RandUP engine on the Section V task of the ``paper`` scenario.
+
+Runs the task's two DFA transitions (start -> l3, then l3 -> l1, the second from the first's final
+set) with stand-in go-to-point laws (until trained skills exist), M = 600,000 and eps = 0.03, in
+``segment`` and ``step`` modes, and prints the time per stage, sample-steps per second, and the
+same computation by a straightforward NumPy/SciPy implementation (``scipy.spatial.ConvexHull``,
+exact rejection sampling with a vectorised point-to-triangle distance) measured in the same run,
+with the ratio. Then times segment mode against M in {50k, 150k, 600k} (2.4M with ``--big``).
+
+Usage: ``python scripts/bench_reach.py [--modes segment step] [--big] [--skip-numpy]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from skillweave._core import GoToPoint, Scenario  # noqa: E402
+from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
+
+F64 = np.ndarray
+
+OBST = ["l4", "l5"]
+
+
+def legs(sc: Scenario) -> list[tuple[Leg, dict[str, float]]]:
+    """The two transitions with their stand-in laws (GoToPoint parameters)."""
+    g0, p0 = sc.region("l3").centroid, {"k_lin": 1.0, "c_lin": 0.22}
+    # Toward a point in the upper right of l1: the arc then clears l5 (the centroid does not).
+    g1, p1 = (0.75, 4.3), {"k_lin": 0.08, "c_lin": 2.75}
+    return [
+        (Leg(GoToPoint(g0, **p0), [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]), {"goal": g0, **p0}),
+        (Leg(GoToPoint(g1, **p1), [(["l1"], OBST)], [([], OBST)]), {"goal": g1, **p1}),
+    ]
+
+
+# ----------------------------------------------------------------------------------------------
+# The straightforward NumPy/SciPy implementation (same semantics, no acceleration).
+
+
+def np_law(x: F64, goal: tuple[float, float], k_lin: float, c_lin: float, d_max: float = 7.5) -> F64:
+    e = np.asarray(goal) - x[:, :2]
+    n = np.linalg.norm(e, axis=1, keepdims=True)
+    e = np.where(n > d_max, e * d_max / np.maximum(n, 1e-300), e)
+    c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
+    ex = c * e[:, 0] + s * e[:, 1]
+    ey = -s * e[:, 0] + c * e[:, 1]
+    return np.column_stack([k_lin * np.clip(ex, 0.0, c_lin), np.clip(ey, -0.15, 0.15)])
+
+
+def np_step(x: F64, u: F64, noise: F64 | None) -> F64:
+    u1 = np.clip(u[:, 0], -0.22, 0.22)
+    u2 = np.clip(u[:, 1], -0.15, 0.15)
+    z = 0.5 * u2
+    sinc = np.where(np.abs(z) < 1e-4, 1 - z * z / 6, np.sin(z) / np.where(z == 0, 1, z))
+    length = u1 * sinc
+    out = np.column_stack([x[:, 0] + length * np.cos(x[:, 2] + z), x[:, 1] + length * np.sin(x[:, 2] + z), x[:, 2] + u2])
+    return out if noise is None else out + noise
+
+
+def dist_to_triangles(p: F64, a: F64, b: F64, c: F64) -> F64:
+    """Exact distances (P,) from points (P, 3) to the nearest of triangles (T, 3) x 3."""
+    best = np.full(len(p), np.inf)
+    for i in range(len(a)):
+        ab, ac = b[i] - a[i], c[i] - a[i]
+        n = np.cross(ab, ac)
+        n2 = n @ n
+        ap = p - a[i]
+        inside = (
+            (np.cross(ab, ap) @ n >= 0)
+            & (np.cross(c[i] - b[i], p - b[i]) @ n >= 0)
+            & (np.cross(a[i] - c[i], p - c[i]) @ n >= 0)
+        )
+        d = np.where(inside, np.abs(ap @ n) / np.sqrt(n2), np.inf)
+        for s, t in ((a[i], b[i]), (b[i], c[i]), (c[i], a[i])):
+            st = t - s
+            w = np.clip(((p - s) @ st) / (st @ st), 0, 1)
+            d = np.minimum(d, np.linalg.norm(p - (s + w[:, None] * st), axis=1))
+        best = np.minimum(best, d)
+    return best
+
+
+def np_sample_padded(hull: ConvexHull, eps: float, n: int, rng: np.random.Generator) -> tuple[F64, int]:
+    pts = hull.points[hull.vertices]
+    lo, hi = pts.min(0) - eps, pts.max(0) + eps
+    eq = hull.equations
+    tri = hull.points[hull.simplices]
+    out: list[F64] = []
+    got, tries = 0, 0
+    while got < n:
+        cand = rng.uniform(lo, hi, size=(max(2 * (n - got), 10_000), 3))
+        tries += len(cand)
+        viol = cand @ eq[:, :3].T + eq[:, 3]
+        vmax = viol.max(1)
+        keep = vmax <= 0
+        shell = (vmax > 0) & (vmax <= eps)
+        if shell.any():
+            ps = cand[shell]
+            d = np.full(len(ps), np.inf)
+            # Only facets violated by some shell point can be nearest (see hull.rs).
+            vis = np.nonzero((viol[shell] > 0).any(0))[0]
+            d = dist_to_triangles(ps, tri[vis, 0], tri[vis, 1], tri[vis, 2])
+            keep[np.nonzero(shell)[0][d <= eps]] = True
+        acc = cand[keep]
+        out.append(acc)
+        got += len(acc)
+    return np.vstack(out)[:n], tries
+
+
+def np_regions(sc: Scenario) -> list[F64]:
+    return [r.vertices for r in sc.regions]
+
+
+def np_signed_distance(p: F64, poly: F64) -> F64:
+    e = np.roll(poly, -1, axis=0) - poly
+    nrm = np.column_stack([e[:, 1], -e[:, 0]]) / np.linalg.norm(e, axis=1, keepdims=True)
+    off = np.einsum("ij,ij->i", nrm, poly)
+    plane = p @ nrm.T - off
+    inside = plane.max(1)
+    w = np.clip(np.einsum("pkj,kj->pk", p[:, None, :] - poly[None], e) / np.einsum("kj,kj->k", e, e), 0, 1)
+    proj = poly[None] + w[..., None] * e[None]
+    dist = np.linalg.norm(p[:, None, :] - proj, axis=2).min(1)
+    return np.where(inside <= 0, inside, dist)
+
+
+def np_poly_distance(a: F64, b: F64) -> float:
+    # Separating-axis test for overlap, then vertex-to-polygon distances both ways.
+    if (np_signed_distance(a, b) <= 0).any() or (np_signed_distance(b, a) <= 0).any():
+        return 0.0
+    return float(min(np_signed_distance(a, b).min(), np_signed_distance(b, a).min()))
+
+
+def np_answers(sc: Scenario, poly: F64, pad: float, r: float) -> dict[str, str]:
+    out = {}
+    for name, reg in zip(sc.region_names, np_regions(sc), strict=True):
+        if (np_signed_distance(poly, reg) <= -(r + pad)).all():
+            out[name] = "inside"
+        elif np_poly_distance(poly, reg) > r + pad:
+            out[name] = "disjoint"
+        else:
+            out[name] = "undetermined"
+    return out
+
+
+def np_guard(spec: list[tuple[list[str], list[str]]], answers: dict[str, str]) -> bool:
+    free = [k for k, v in answers.items() if v == "undetermined"]
+    for bits in range(1 << len(free)):
+        lab = {k: v == "inside" for k, v in answers.items()}
+        for i, k in enumerate(free):
+            lab[k] = bool(bits >> i & 1)
+        if not any(all(lab[p] for p in pos) and not any(lab[q] for q in neg) for pos, neg in spec):
+            return False
+    return True
+
+
+@dataclass
+class NpTimes:
+    sampling: float = 0.0
+    network: float = 0.0
+    dynamics: float = 0.0
+    hull: float = 0.0
+    checks: float = 0.0
+    steps: list[int] = field(default_factory=list)
+
+
+def np_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int) -> NpTimes:
+    rng = np.random.default_rng(seed)
+    tm = NpTimes()
+    init = sc.initial_sets["sec5"]
+    lo, hi = np.asarray(init.lower), np.asarray(init.upper)
+    v, r = sc.robot.noise_bound, sc.robot.radius
+    ws = sc.bounds
+    ws_poly = np.array([[ws[0], ws[2]], [ws[1], ws[2]], [ws[1], ws[3]], [ws[0], ws[3]]])
+    t = time.perf_counter()
+    x = rng.uniform(lo, hi, size=(m, 3))
+    tm.sampling += time.perf_counter() - t
+    current: ConvexHull | None = None
+    for leg, p in legs(sc):
+        spec_reach = [(list(a), list(b)) for a, b in leg.reach]
+        spec_stay = [(list(a), list(b)) for a, b in leg.stay or []]
+        if current is not None:
+            t = time.perf_counter()
+            x, _ = np_sample_padded(current, eps, m, rng)
+            tm.sampling += time.perf_counter() - t
+        done = 0
+        for step in range(1, horizon + 1):
+            if mode == "step" and step > 1:
+                assert current is not None
+                t = time.perf_counter()
+                x, _ = np_sample_padded(current, eps, m, rng)
+                tm.sampling += time.perf_counter() - t
+            t = time.perf_counter()
+            u = np_law(x, p["goal"], p["k_lin"], p["c_lin"])
+            tm.network += time.perf_counter() - t
+            t = time.perf_counter()
+            noise = rng.uniform(-v, v, size=(m, 3)) if mode == "segment" else None
+            x = np_step(x, u, noise)
+            tm.dynamics += time.perf_counter() - t
+            t = time.perf_counter()
+            hull = ConvexHull(x)
+            if mode == "step":
+                corners = np.array([[a, b, c] for a in (-v, v) for b in (-v, v) for c in (-v, v)])
+                hv = hull.points[hull.vertices]
+                hull = ConvexHull((hv[:, None, :] + corners[None]).reshape(-1, 3))
+            tm.hull += time.perf_counter() - t
+            t = time.perf_counter()
+            pv = hull.points[hull.vertices][:, :2]
+            poly = pv[ConvexHull(pv).vertices]
+            inside_ws = (np_signed_distance(poly, ws_poly) <= -(r + eps)).all()
+            ans = np_answers(sc, poly, eps, r)
+            ok_reach = inside_ws and np_guard(spec_reach, ans)
+            ok_stay = inside_ws and np_guard(spec_stay, ans)
+            tm.checks += time.perf_counter() - t
+            current = hull
+            done = step
+            if ok_reach or not ok_stay:
+                break
+        tm.steps.append(done)
+    return tm
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def rust_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int) -> tuple[dict[str, float], list[int], list[str]]:
+    tot = {"sampling": 0.0, "network": 0.0, "dynamics": 0.0, "hull": 0.0, "checks": 0.0, "total": 0.0}
+    results = run_chain(
+        sc,
+        initial_box(sc, "sec5"),
+        [leg for leg, _ in legs(sc)],
+        mode=mode,
+        seed=seed,
+        num_samples=m,
+        epsilon=eps,
+        horizon=horizon,
+    )
+    for res in results:
+        for k, v in res.timings.items():
+            tot[k] += v
+    steps = [len([s for s in res.steps if s.step > 0]) for res in results]
+    verdicts = [str(res.verdict) for res in results]
+    return tot, steps, verdicts
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--modes", nargs="+", default=["segment", "step"])
+    ap.add_argument("--samples", type=int, default=600_000)
+    ap.add_argument("--epsilon", type=float, default=0.03)
+    ap.add_argument("--horizon", type=int, default=40)
+    ap.add_argument("--big", action="store_true", help="also time M = 2.4M in the scaling run")
+    ap.add_argument("--skip-numpy", action="store_true")
+    args = ap.parse_args()
+    sc = Scenario.builtin("paper")
+    m, eps = args.samples, args.epsilon
+    print(f"paper scenario, Section V task, M = {m:,}, eps = {eps}, stand-in GoToPoint laws")
+    for mode in args.modes:
+        tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0)
+        n_steps = sum(steps)
+        print(f"\n[{mode}] Rust engine: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
+              f"{m * n_steps / tot['total']:.3g} sample-steps/s")
+        for v in verdicts:
+            print(f"    verdict: {v}")
+        print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
+        if not args.skip_numpy:
+            t = time.perf_counter()
+            npt = np_run(sc, mode, m, eps, args.horizon, seed=0)
+            total = time.perf_counter() - t
+            print(f"[{mode}] NumPy/SciPy: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
+                  f"(sampling {npt.sampling:.3f}, network {npt.network:.3f}, dynamics {npt.dynamics:.3f}, "
+                  f"hull {npt.hull:.3f}, checks {npt.checks:.3f})")
+            per_rust = tot["total"] / max(n_steps, 1)
+            per_np = total / max(sum(npt.steps), 1)
+            print(f"[{mode}] speed-up (per step) {per_np / per_rust:.1f}x; (whole run) {total / tot['total']:.1f}x")
+    sizes = [50_000, 150_000, 600_000] + ([2_400_000] if args.big else [])
+    print("\n[segment] scaling in M (Rust, both transitions):")
+    for mm in sizes:
+        tot, steps, _ = rust_run(sc, "segment", mm, eps, args.horizon, seed=0)
+        n = sum(steps)
+        print(f"    M = {mm:>9,}: {tot['total']:.3f} s for {n} steps ({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
+              f"{mm * n / tot['total']:.3g} sample-steps/s)")
+
+
+if __name__ == "__main__":
+    main()
