@@ -35,9 +35,12 @@ def legs(sc: Scenario) -> list[tuple[Leg, dict[str, float]]]:
     """The two transitions with their stand-in laws (GoToPoint parameters)."""
     g0, p0 = sc.region("l3").centroid, {"k_lin": 1.0, "c_lin": 0.22}
     # Toward a point in the upper right of l1: the arc then clears l5 (the centroid does not).
-    g1, p1 = (0.75, 4.3), {"k_lin": 0.08, "c_lin": 2.75}
+    g1, p1 = (0.77, 4.3), {"k_lin": 0.08, "c_lin": 2.75}
     return [
-        (Leg(GoToPoint(g0, **p0), [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]), {"goal": g0, **p0}),
+        (
+            Leg(GoToPoint(g0, **p0), [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]),
+            {"goal": g0, **p0},
+        ),
         (Leg(GoToPoint(g1, **p1), [(["l1"], OBST)], [([], OBST)]), {"goal": g1, **p1}),
     ]
 
@@ -46,7 +49,9 @@ def legs(sc: Scenario) -> list[tuple[Leg, dict[str, float]]]:
 # The straightforward NumPy/SciPy implementation (same semantics, no acceleration).
 
 
-def np_law(x: F64, goal: tuple[float, float], k_lin: float, c_lin: float, d_max: float = 7.5) -> F64:
+def np_law(
+    x: F64, goal: tuple[float, float], k_lin: float, c_lin: float, d_max: float = 7.5
+) -> F64:
     e = np.asarray(goal) - x[:, :2]
     n = np.linalg.norm(e, axis=1, keepdims=True)
     e = np.where(n > d_max, e * d_max / np.maximum(n, 1e-300), e)
@@ -62,7 +67,13 @@ def np_step(x: F64, u: F64, noise: F64 | None) -> F64:
     z = 0.5 * u2
     sinc = np.where(np.abs(z) < 1e-4, 1 - z * z / 6, np.sin(z) / np.where(z == 0, 1, z))
     length = u1 * sinc
-    out = np.column_stack([x[:, 0] + length * np.cos(x[:, 2] + z), x[:, 1] + length * np.sin(x[:, 2] + z), x[:, 2] + u2])
+    out = np.column_stack(
+        [
+            x[:, 0] + length * np.cos(x[:, 2] + z),
+            x[:, 1] + length * np.sin(x[:, 2] + z),
+            x[:, 2] + u2,
+        ]
+    )
     return out if noise is None else out + noise
 
 
@@ -88,7 +99,9 @@ def dist_to_triangles(p: F64, a: F64, b: F64, c: F64) -> F64:
     return best
 
 
-def np_sample_padded(hull: ConvexHull, eps: float, n: int, rng: np.random.Generator) -> tuple[F64, int]:
+def np_sample_padded(
+    hull: ConvexHull, eps: float, n: int, rng: np.random.Generator
+) -> tuple[F64, int]:
     pts = hull.points[hull.vertices]
     lo, hi = pts.min(0) - eps, pts.max(0) + eps
     eq = hull.equations
@@ -125,7 +138,9 @@ def np_signed_distance(p: F64, poly: F64) -> F64:
     off = np.einsum("ij,ij->i", nrm, poly)
     plane = p @ nrm.T - off
     inside = plane.max(1)
-    w = np.clip(np.einsum("pkj,kj->pk", p[:, None, :] - poly[None], e) / np.einsum("kj,kj->k", e, e), 0, 1)
+    w = np.clip(
+        np.einsum("pkj,kj->pk", p[:, None, :] - poly[None], e) / np.einsum("kj,kj->k", e, e), 0, 1
+    )
     proj = poly[None] + w[..., None] * e[None]
     dist = np.linalg.norm(p[:, None, :] - proj, axis=2).min(1)
     return np.where(inside <= 0, inside, dist)
@@ -171,7 +186,10 @@ class NpTimes:
     steps: list[int] = field(default_factory=list)
 
 
-def np_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int) -> NpTimes:
+def np_run(
+    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int, max_steps: int
+) -> NpTimes:
+    """The NumPy/SciPy version; stops after ``max_steps`` steps in all (per-step comparison)."""
     rng = np.random.default_rng(seed)
     tm = NpTimes()
     init = sc.initial_sets["sec5"]
@@ -221,17 +239,28 @@ def np_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int)
             tm.checks += time.perf_counter() - t
             current = hull
             done = step
-            if ok_reach or not ok_stay:
+            if ok_reach or not ok_stay or sum(tm.steps) + done >= max_steps:
                 break
         tm.steps.append(done)
+        if sum(tm.steps) >= max_steps:
+            break
     return tm
 
 
 # ----------------------------------------------------------------------------------------------
 
 
-def rust_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int) -> tuple[dict[str, float], list[int], list[str]]:
-    tot = {"sampling": 0.0, "network": 0.0, "dynamics": 0.0, "hull": 0.0, "checks": 0.0, "total": 0.0}
+def rust_run(
+    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int
+) -> tuple[dict[str, float], list[int], list[str]]:
+    tot = {
+        "sampling": 0.0,
+        "network": 0.0,
+        "dynamics": 0.0,
+        "hull": 0.0,
+        "checks": 0.0,
+        "total": 0.0,
+    }
     results = run_chain(
         sc,
         initial_box(sc, "sec5"),
@@ -251,13 +280,21 @@ def rust_run(sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: in
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--modes", nargs="+", default=["segment", "step"])
     ap.add_argument("--samples", type=int, default=600_000)
     ap.add_argument("--epsilon", type=float, default=0.03)
     ap.add_argument("--horizon", type=int, default=40)
     ap.add_argument("--big", action="store_true", help="also time M = 2.4M in the scaling run")
     ap.add_argument("--skip-numpy", action="store_true")
+    ap.add_argument(
+        "--numpy-step-steps",
+        type=int,
+        default=3,
+        help="steps of the (slow) NumPy step-mode run; the ratio is per step",
+    )
     args = ap.parse_args()
     sc = Scenario.builtin("paper")
     m, eps = args.samples, args.epsilon
@@ -265,28 +302,39 @@ def main() -> None:
     for mode in args.modes:
         tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0)
         n_steps = sum(steps)
-        print(f"\n[{mode}] Rust engine: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
-              f"{m * n_steps / tot['total']:.3g} sample-steps/s")
+        print(
+            f"\n[{mode}] Rust engine: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
+            f"{m * n_steps / tot['total']:.3g} sample-steps/s"
+        )
         for v in verdicts:
             print(f"    verdict: {v}")
         print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
         if not args.skip_numpy:
             t = time.perf_counter()
-            npt = np_run(sc, mode, m, eps, args.horizon, seed=0)
+            cap = args.numpy_step_steps if mode == "step" else 10**9
+            npt = np_run(sc, mode, m, eps, args.horizon, seed=0, max_steps=cap)
             total = time.perf_counter() - t
-            print(f"[{mode}] NumPy/SciPy: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
-                  f"(sampling {npt.sampling:.3f}, network {npt.network:.3f}, dynamics {npt.dynamics:.3f}, "
-                  f"hull {npt.hull:.3f}, checks {npt.checks:.3f})")
+            print(
+                f"[{mode}] NumPy/SciPy: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
+                f"(sampling {npt.sampling:.3f}, network {npt.network:.3f}, "
+                f"dynamics {npt.dynamics:.3f}, hull {npt.hull:.3f}, checks {npt.checks:.3f})"
+            )
             per_rust = tot["total"] / max(n_steps, 1)
             per_np = total / max(sum(npt.steps), 1)
-            print(f"[{mode}] speed-up (per step) {per_np / per_rust:.1f}x; (whole run) {total / tot['total']:.1f}x")
+            print(
+                f"[{mode}] speed-up (per step) {per_np / per_rust:.1f}x; "
+                f"(whole run) {total / tot['total']:.1f}x"
+            )
     sizes = [50_000, 150_000, 600_000] + ([2_400_000] if args.big else [])
     print("\n[segment] scaling in M (Rust, both transitions):")
     for mm in sizes:
         tot, steps, _ = rust_run(sc, "segment", mm, eps, args.horizon, seed=0)
         n = sum(steps)
-        print(f"    M = {mm:>9,}: {tot['total']:.3f} s for {n} steps ({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
-              f"{mm * n / tot['total']:.3g} sample-steps/s)")
+        print(
+            f"    M = {mm:>9,}: {tot['total']:.3f} s for {n} steps "
+            f"({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
+            f"{mm * n / tot['total']:.3g} sample-steps/s)"
+        )
 
 
 if __name__ == "__main__":

@@ -276,10 +276,12 @@ class ReachSet:
     @staticmethod
     def box(lower: F64 | Sequence[float], upper: F64 | Sequence[float]) -> ReachSet: ...
     @staticmethod
-    def padded_hull(points: F64, epsilon: float, scaling: tuple[float, float] = (1.0, 1.0)) -> ReachSet: ...
+    def padded_hull(
+        points: F64, epsilon: float, scaling: tuple[float, float] = (1.0, 1.0)
+    ) -> ReachSet: ...
     @property
     def kind(self) -> str:
-        """"box" or "padded"."""
+        """Either "box" or "padded"."""
     @property
     def vertices(self) -> F64:
         """(K, 3) physical vertices (box corners or hull vertices)."""
@@ -295,7 +297,7 @@ class ReachSet:
     def scaling(self) -> tuple[float, float] | None: ...
     @property
     def hull_kind(self) -> str | None:
-        """"solid", "flat", "linear" or "fallback" (None for a box)."""
+        """One of "solid", "flat", "linear", "fallback" (None for a box)."""
     @property
     def volume(self) -> float: ...
     def contains(self, states: F64) -> npt.NDArray[np.bool_]: ...
@@ -372,7 +374,11 @@ def reach(
     trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels."""
 
 def reach_sample_size(
-    set: ReachSet, epsilon: float, lipschitz: float, delta: float, scaling: tuple[float, float] = (1.0, 1.0)
+    set: ReachSet,
+    epsilon: float,
+    lipschitz: float,
+    delta: float,
+    scaling: tuple[float, float] = (1.0, 1.0),
 ) -> int | None:
     """Smallest M with delta_M <= delta for uniform sampling of ``set`` (None: no finite M)."""
 

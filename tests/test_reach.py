@@ -33,7 +33,15 @@ def law_l3(sc: Scenario) -> GoToPoint:
 
 
 def test_first_transition_of_section_v_verifies(paper: Scenario) -> None:
-    res = reach(paper, law_l3(paper), initial_box(paper, "sec5"), REACH0, STAY0, num_samples=20_000, horizon=20)
+    res = reach(
+        paper,
+        law_l3(paper),
+        initial_box(paper, "sec5"),
+        REACH0,
+        STAY0,
+        num_samples=20_000,
+        horizon=20,
+    )
     assert res.verified and res.horizon == 7
     assert res.verdict == {"kind": "verified", "horizon": 7}
     assert len(res.steps) == 7 and [s.step for s in res.steps] == list(range(1, 8))
@@ -74,7 +82,9 @@ def test_chaining_and_trajectory_mode(paper: Scenario) -> None:
         Leg(GoToPoint(paper.region("l1").centroid), [(["l1"], ["l4", "l5"])], [([], ["l4", "l5"])]),
     ]
     for mode in ("segment", "trajectory"):
-        out = run_chain(paper, initial_box(paper, "sec5"), legs, mode=mode, num_samples=5000, horizon=40)
+        out = run_chain(
+            paper, initial_box(paper, "sec5"), legs, mode=mode, num_samples=5000, horizon=40
+        )
         assert out[0].verified
         assert len(out) == 2
         assert (out[0].particles is not None) == (mode == "trajectory")
@@ -91,23 +101,55 @@ def test_progress_callback(paper: Scenario) -> None:
         assert elapsed >= 0.0
         seen.append((step, horizon))
 
-    reach(paper, law_l3(paper), initial_box(paper, "sec5"), REACH0, STAY0, num_samples=2000, horizon=9, progress=cb)
+    reach(
+        paper,
+        law_l3(paper),
+        initial_box(paper, "sec5"),
+        REACH0,
+        STAY0,
+        num_samples=2000,
+        horizon=9,
+        progress=cb,
+    )
     assert seen == [(t, 9) for t in range(1, 8)]
     with pytest.raises(ReachError, match="cancelled at step 3"):
-        reach(paper, law_l3(paper), initial_box(paper, "sec5"), REACH0, STAY0, num_samples=2000,
-              progress=lambda s, h, e: s < 3)
+        reach(
+            paper,
+            law_l3(paper),
+            initial_box(paper, "sec5"),
+            REACH0,
+            STAY0,
+            num_samples=2000,
+            progress=lambda s, h, e: s < 3,
+        )
 
     def boom(step: int, horizon: int, elapsed: float) -> bool:
         raise RuntimeError("stop here")
 
     with pytest.raises(RuntimeError, match="stop here"):
-        reach(paper, law_l3(paper), initial_box(paper, "sec5"), REACH0, STAY0, num_samples=2000, progress=boom)
+        reach(
+            paper,
+            law_l3(paper),
+            initial_box(paper, "sec5"),
+            REACH0,
+            STAY0,
+            num_samples=2000,
+            progress=boom,
+        )
 
 
 def test_step_mode_probability(paper: Scenario) -> None:
     box = initial_box(paper, "sec5")
-    tame = reach(paper, ConstantInput(0.1, 0.05), box, [(["l3"], [])], [([], [])], num_samples=20_000,
-                 horizon=2, mode="step")
+    tame = reach(
+        paper,
+        ConstantInput(0.1, 0.05),
+        box,
+        [(["l3"], [])],
+        [([], [])],
+        num_samples=20_000,
+        horizon=2,
+        mode="step",
+    )
     p = tame.probability
     assert p["kind"] == "theorem" and p["boundary_condition"] is True
     assert len(p["per_step"]) == 2 and p["per_step"][0]["delta"] is not None
@@ -122,8 +164,14 @@ def test_step_mode_probability(paper: Scenario) -> None:
 def test_bad_input_is_typed(paper: Scenario) -> None:
     box = initial_box(paper, "sec5")
     law = law_l3(paper)
-    for kwargs in ({"num_samples": 0}, {"epsilon": 0.0}, {"epsilon": float("nan")}, {"horizon": 0},
-                   {"mode": "sideways"}, {"scaling": (1.0, -1.0)}):
+    for kwargs in (
+        {"num_samples": 0},
+        {"epsilon": 0.0},
+        {"epsilon": float("nan")},
+        {"horizon": 0},
+        {"mode": "sideways"},
+        {"scaling": (1.0, -1.0)},
+    ):
         with pytest.raises(ReachError):
             reach(paper, law, box, REACH0, STAY0, **kwargs)  # type: ignore[arg-type]
     with pytest.raises(ShapeError):
@@ -151,7 +199,9 @@ def test_sets_hulls_and_sample_size() -> None:
     s = ReachSet.padded_hull(pts, 0.05)
     assert s.kind == "padded" and s.hull_kind == "solid" and s.contains(pts).all()
     pi = np.pi
-    assert s.volume == pytest.approx(1 + 6 * 0.05 + 3 * pi * 0.05**2 + 4 / 3 * pi * 0.05**3, rel=1e-9)
+    assert s.volume == pytest.approx(
+        1 + 6 * 0.05 + 3 * pi * 0.05**2 + 4 / 3 * pi * 0.05**3, rel=1e-9
+    )
     x = s.sample(4000, seed=2)
     assert s.contains(x).all()
     assert not s.contains(np.array([[1.2, 0.5, 0.5]])).any()

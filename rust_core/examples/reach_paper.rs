@@ -53,7 +53,7 @@ fn main() {
                 if k == 0 {
                     g
                 } else {
-                    [env("GX", 0.75), env("GY", 4.3)]
+                    [env("GX", 0.77), env("GY", 4.3)]
                 },
                 7.5,
             )
