@@ -14,6 +14,7 @@
 //! - [`ltl`]: co-safe LTL syntax, parser, printer and co-safety classification.
 //! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
 //! - [`policy`]: the skill file format, validated loading, batched MLP inference, Lipschitz bounds.
+//! - [`reach`]: the ε-RandUP reachability engine (sampling, hulls, padding, region checks, bounds).
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -25,6 +26,7 @@ pub mod geometry;
 pub mod ltl;
 pub mod observation;
 pub mod policy;
+pub mod reach;
 pub mod scenario;
 
 #[cfg(feature = "python")]

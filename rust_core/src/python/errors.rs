@@ -42,6 +42,12 @@ create_exception!(
     SkillweaveError,
     "A skill file is malformed or does not fit (tensor shapes, metadata fields, scenario hash)."
 );
+create_exception!(
+    _core,
+    ReachError,
+    SkillweaveError,
+    "A reachability computation was given bad parameters, a bad start, or was cancelled."
+);
 
 /// Adds the exception classes to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -52,5 +58,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("GeometryError", py.get_type::<GeometryError>())?;
     m.add("SkillError", py.get_type::<SkillError>())?;
+    m.add("ReachError", py.get_type::<ReachError>())?;
     Ok(())
 }

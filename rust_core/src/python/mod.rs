@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod ltl;
 pub mod observation;
 pub mod policy;
+pub mod reach;
 pub mod scenario;
 
 /// The compiled extension module, imported as `skillweave._core`.
@@ -28,5 +29,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ltl::register(m)?;
     dfa::register(m)?;
     policy::register(m)?;
+    reach::register(m)?;
     Ok(())
 }
