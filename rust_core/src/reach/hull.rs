@@ -332,22 +332,63 @@ pub(crate) fn directions() -> Vec<V3> {
     d
 }
 
-/// Akl–Toussaint: keep the points not strictly inside the hull of the 26 directional extremes.
+/// `n` unit directions spread over the sphere (a Fibonacci lattice).
+fn fibonacci_directions(n: usize) -> Vec<V3> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let a = golden * i as f64;
+            [r * a.cos(), r * a.sin(), z]
+        })
+        .collect()
+}
+
+/// Akl–Toussaint in two rounds: keep the points not strictly inside the hull of the extreme
+/// points in 26 directions, then, among those, not strictly inside the hull of the extremes in
+/// 26 + 96 directions. Dropped points are strictly inside the hull of other input points, so they
+/// are not hull vertices and the hull is unchanged.
 fn prefilter(points: &[V3]) -> Vec<V3> {
     if points.len() < PREFILTER_MIN {
         return points.to_vec();
     }
-    let dirs = directions();
+    let first = filter_round(points, &half_directions());
+    if first.len() < PREFILTER_MIN {
+        return first;
+    }
+    let mut dirs = half_directions();
+    dirs.extend(fibonacci_directions(96).into_iter().filter(|d| d[2] > 0.0));
+    filter_round(&first, &dirs)
+}
+
+/// One direction of each of the 13 antipodal pairs of [`directions`].
+fn half_directions() -> Vec<V3> {
+    directions()
+        .into_iter()
+        .filter(|d| (d[2], d[1], d[0]) > (0.0, 0.0, 0.0))
+        .collect()
+}
+
+/// One Akl–Toussaint round with the directions `±dirs` (see [`prefilter`]): one dot product per
+/// pair gives both extremes.
+fn filter_round(points: &[V3], dirs: &[V3]) -> Vec<V3> {
     let nd = dirs.len();
-    let init = || vec![(f64::NEG_INFINITY, 0usize); nd];
+    let init = || vec![(f64::NEG_INFINITY, 0usize, f64::INFINITY, 0usize); nd];
     let best = points
         .par_iter()
         .enumerate()
         .fold(init, |mut acc, (i, p)| {
             for (k, d) in dirs.iter().enumerate() {
                 let v = dot(*d, *p);
-                if v > acc[k].0 {
-                    acc[k] = (v, i);
+                let a = &mut acc[k];
+                if v > a.0 {
+                    a.0 = v;
+                    a.1 = i;
+                }
+                if v < a.2 {
+                    a.2 = v;
+                    a.3 = i;
                 }
             }
             acc
@@ -355,12 +396,20 @@ fn prefilter(points: &[V3]) -> Vec<V3> {
         .reduce(init, |mut a, b| {
             for k in 0..nd {
                 if b[k].0 > a[k].0 {
-                    a[k] = b[k];
+                    a[k].0 = b[k].0;
+                    a[k].1 = b[k].1;
+                }
+                if b[k].2 < a[k].2 {
+                    a[k].2 = b[k].2;
+                    a[k].3 = b[k].3;
                 }
             }
             a
         });
-    let mut ext: Vec<V3> = best.iter().map(|(_, i)| points[*i]).collect();
+    let mut ext: Vec<V3> = best
+        .iter()
+        .flat_map(|b| [points[b.1], points[b.3]])
+        .collect();
     dedup(&mut ext);
     let Some(inner) = solid(&ext) else {
         return points.to_vec();
@@ -376,9 +425,20 @@ fn prefilter(points: &[V3]) -> Vec<V3> {
         return points.to_vec();
     }
     let margin = 1e-9 * extent;
+    // Structure-of-arrays planes for a tight loop; a point is dropped only when strictly inside
+    // every face by the margin.
+    let planes: Vec<[f64; 4]> = inner
+        .faces
+        .iter()
+        .map(|f| [f.normal[0], f.normal[1], f.normal[2], f.offset - margin])
+        .collect();
     points
         .par_iter()
-        .filter(|p| inner.max_violation(**p) >= -margin)
+        .filter(|p| {
+            planes
+                .iter()
+                .any(|q| q[0] * p[0] + q[1] * p[1] + q[2] * p[2] >= q[3])
+        })
         .copied()
         .collect()
 }
