@@ -109,7 +109,9 @@ def np_sample_padded(
     out: list[F64] = []
     got, tries = 0, 0
     while got < n:
-        cand = rng.uniform(lo, hi, size=(max(2 * (n - got), 10_000), 3))
+        # Batches bounded so the (batch x faces) violation matrix stays small.
+        batch = int(min(max(2 * (n - got), 10_000), 2e7 / max(len(eq), 1)))
+        cand = rng.uniform(lo, hi, size=(batch, 3))
         tries += len(cand)
         viol = cand @ eq[:, :3].T + eq[:, 3]
         vmax = viol.max(1)
@@ -290,6 +292,13 @@ def main() -> None:
     ap.add_argument("--big", action="store_true", help="also time M = 2.4M in the scaling run")
     ap.add_argument("--skip-numpy", action="store_true")
     ap.add_argument(
+        "--numpy-step-samples",
+        type=int,
+        default=50_000,
+        help="M of the step-mode comparison (NumPy and Rust rerun at this M); the NumPy exact "
+        "sampler is too slow for 600,000",
+    )
+    ap.add_argument(
         "--numpy-step-steps",
         type=int,
         default=3,
@@ -310,9 +319,19 @@ def main() -> None:
             print(f"    verdict: {v}")
         print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
         if not args.skip_numpy:
+            if mode == "step" and args.numpy_step_samples != m:
+                ms = args.numpy_step_samples
+                tot, steps, _ = rust_run(sc, mode, ms, eps, args.horizon, seed=0)
+                n_steps = sum(steps)
+                print(
+                    f"[{mode}] Rust engine at M = {ms:,} (for the comparison): {n_steps} steps, "
+                    f"total {tot['total']:.3f} s"
+                )
+            else:
+                ms = m
             t = time.perf_counter()
             cap = args.numpy_step_steps if mode == "step" else 10**9
-            npt = np_run(sc, mode, m, eps, args.horizon, seed=0, max_steps=cap)
+            npt = np_run(sc, mode, ms, eps, args.horizon, seed=0, max_steps=cap)
             total = time.perf_counter() - t
             print(
                 f"[{mode}] NumPy/SciPy: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
