@@ -51,7 +51,7 @@ def unwrap_heading(previous: float, cos: float, sin: float) -> float:
     return previous + delta
 
 
-class UnicycleReachEnv(gym.Env[F64, npt.NDArray[np.float32]]):
+class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     """Drive a TurtleBot3-like unicycle into a goal region of a skillweave scenario while avoiding
     the obstacle regions.
 
@@ -216,7 +216,10 @@ class UnicycleReachEnv(gym.Env[F64, npt.NDArray[np.float32]]):
             return None
         if self._renderer is None:
             self._renderer = ScenarioRenderer(
-                self.scenario, self.render_mode, fps=self.metadata["render_fps"], title=self.goal
+                self.scenario,
+                self.render_mode,
+                fps=self.metadata["render_fps"],
+                title=f"reach {self.goal}",
             )
         return self._renderer.render(np.asarray(self._trajectory))
 

@@ -50,7 +50,7 @@ def task_observation(state: F64) -> F64:
     return np.array([state[0], state[1], np.cos(state[2]), np.sin(state[2])], dtype=np.float64)
 
 
-class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
+class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     """Run a controller on an LTL task of a skillweave scenario (zero-shot evaluation).
 
     ## Description
@@ -209,7 +209,7 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
             gym.logger.warn("render() called without a render_mode; pass one to gymnasium.make")
             return None
         if self._renderer is None:
-            title = self.task_name or self.formula
+            title = f"task {self.task_name}" if self.task_name else self.formula
             self._renderer = ScenarioRenderer(
                 self.scenario, self.render_mode, fps=self.metadata["render_fps"], title=title
             )

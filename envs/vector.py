@@ -31,10 +31,9 @@ from envs.unicycle_reach import resolve_reward
 from skillweave._core import ReachCore, RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
-Bools: TypeAlias = npt.NDArray[np.bool_]
 
 
-class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
+class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]]):
     """N independent ``UnicycleReach-v0`` episodes in one Rust ``ReachCore``.
 
     Same observation, action, reward, start states and termination as
@@ -42,7 +41,9 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
     done by the core (a vector env has no ``TimeLimit`` wrapper).
 
     ``step`` returns ``infos`` with, per robot, ``reached`` and ``collided`` (this step) and, for
-    the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs``.
+    the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs`` and
+    ``final_info`` (their ``reached``/``collided``) with mask ``_final_info``, as Gymnasium's
+    ``SyncVectorEnv`` reports them in ``SAME_STEP`` mode.
     ``reset(seed=s)`` seeds all robots' start and noise streams from ``self.np_random``;
     ``options={"state": (3,) or (N, 3)}`` or ``{"init_set": name}`` choose the start states.
     """
@@ -113,7 +114,9 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
             obs = self.core.reset()
         return obs, {}
 
-    def step(self, actions: npt.ArrayLike) -> tuple[F64, F64, Bools, Bools, dict[str, Any]]:
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[F64, npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any], dict[str, Any]]:
         """Steps every robot with (N, 2) normalised actions (same-step autoreset)."""
         acts = np.asarray(actions, dtype=np.float64)
         obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(acts)
@@ -127,6 +130,13 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[np.float32], F64]):
         if done.any():
             infos["final_obs"] = final_obs
             infos["_final_obs"] = done
+            infos["final_info"] = {
+                "reached": reached,
+                "_reached": done,
+                "collided": collided,
+                "_collided": done,
+            }
+            infos["_final_info"] = done
         return obs, reward, terminated, truncated, infos
 
     @property

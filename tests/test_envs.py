@@ -7,10 +7,15 @@ white background, the robot disc and heading arrow appear at the robot's pose.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 from typing import Any
 
 import matplotlib
+import matplotlib.image
 
 matplotlib.use("Agg")
 
@@ -25,12 +30,13 @@ from envs.rendering import (
     KIND_COLOURS,
     REGION_ALPHA,
     ROBOT_COLOUR,
+    TRAJECTORY_COLOUR,
     ScenarioRenderer,
     drawn_radius,
     region_colour,
 )
 from envs.unicycle_task import label_by_kind
-from skillweave._core import ObservationTransform, Scenario, ShapeError
+from skillweave._core import ObservationTransform, Scenario, ScenarioError, ShapeError
 
 SKILLWEAVE_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("skillweave/"))
 
@@ -54,6 +60,26 @@ def test_check_env_passes_without_warnings(env_id: str) -> None:
         warnings.simplefilter("error")
         check_env(env.unwrapped)
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        (envs.REACH_ID, {"goal": "l3", "init_set": "sec5", "noise": False}),
+        (envs.REACH_ID, {"goal": "l2", "reward_config": {"terminate_on_goal": False}}),
+        (envs.TASK_ID, {"task": "F l2", "init_set": "hardware"}),
+    ],
+)
+def test_check_env_passes_with_non_default_arguments(env_id: str, kwargs: dict[str, Any]) -> None:
+    env = gymnasium.make(env_id, **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+
+
+def raw(env: gymnasium.Env[Any, Any]) -> Any:
+    """The unwrapped skillweave env (typed loosely: its attributes are the class's own)."""
+    return env.unwrapped
 
 
 def rollout(env: gymnasium.Env[Any, Any], seed: int, steps: int, **reset: Any) -> np.ndarray:
@@ -83,7 +109,7 @@ def test_same_seed_gives_the_same_trajectory(env_id: str) -> None:
 def test_different_seeds_give_different_noise(env_id: str) -> None:
     env = gymnasium.make(env_id)
     quiet = gymnasium.make(env_id, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 3, exclude=scenario.region_names)[0]
     options = {"state": start}
     a = rollout(env, 1, 5, options=options)
@@ -103,7 +129,7 @@ def test_different_seeds_give_different_noise(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_reset_to_an_exact_state(env_id: str) -> None:
     env = gymnasium.make(env_id)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 8)[0]
     start[2] = 7.5  # an unwrapped heading stays unwrapped in the state
     obs, info = env.reset(seed=0, options={"state": start.tolist()})
@@ -115,7 +141,7 @@ def test_reset_to_an_exact_state(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_reset_from_a_named_initial_set(env_id: str) -> None:
     env = gymnasium.make(env_id)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     for name, box in scenario.initial_sets.items():
         starts = np.array(
             [env.reset(seed=s, options={"init_set": name})[1]["state"] for s in range(20)]
@@ -143,9 +169,41 @@ def test_bad_reset_options_are_rejected(
         env.reset(seed=0, options=options)
 
 
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "error", "match"),
+    [
+        (envs.REACH_ID, {"goal": "nope"}, ScenarioError, "nope"),
+        (envs.REACH_ID, {"avoid": ["zz"]}, ScenarioError, "zz"),
+        (envs.REACH_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.REACH_ID, {"scenario": "no/such/file.toml"}, ScenarioError, "file.toml"),
+        (envs.REACH_ID, {"reward_config": {"bogus": 1.0}}, TypeError, "bogus"),
+        (envs.TASK_ID, {"init_set": "zz"}, ValueError, "zz"),
+        (envs.TASK_ID, {"render_mode": "ascii"}, ValueError, "ascii"),
+    ],
+)
+def test_bad_constructor_arguments_are_rejected(
+    env_id: str, kwargs: dict[str, Any], error: type[Exception], match: str
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium warns about unknown render modes first
+        with pytest.raises(error, match=match):
+            gymnasium.make(env_id, **kwargs)
+
+
+@pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
+def test_scenario_from_a_toml_path_or_object(env_id: str, tmp_path: Path) -> None:
+    paper = Scenario.builtin("paper")
+    path = tmp_path / "copy.toml"
+    path.write_text(paper.to_toml())
+    from_path = gymnasium.make(env_id, scenario=str(path))
+    from_object = gymnasium.make(env_id, scenario=paper)
+    assert raw(from_path).scenario.hash == paper.hash == raw(from_object).scenario.hash
+    np.testing.assert_array_equal(rollout(from_path, 4, 20), rollout(from_object, 4, 20))
+
+
 def test_reach_observation_is_the_rust_transform() -> None:
     env = gymnasium.make(envs.REACH_ID, goal="l3")
-    transform = ObservationTransform(env.unwrapped.scenario, "l3")
+    transform = ObservationTransform(raw(env).scenario, "l3")
     obs, info = env.reset(seed=5)
     np.testing.assert_array_equal(obs, transform(info["state"][None, :])[0])
     for _ in range(40):
@@ -157,7 +215,7 @@ def test_reach_observation_is_the_rust_transform() -> None:
 
 def test_reach_terminates_on_reaching_the_goal() -> None:
     env = gymnasium.make(envs.REACH_ID, goal="l1", noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     cx, cy = scenario.region("l1").centroid
     obs, _ = env.reset(seed=0, options={"state": [cx, cy, 0.0]})
     obs, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
@@ -172,7 +230,7 @@ def test_reach_terminates_on_reaching_the_goal() -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_entering_an_obstacle_terminates_with_collision(env_id: str) -> None:
     env = gymnasium.make(env_id, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     obstacle = next(r for r in scenario.regions if r.kind == "obstacle")
     cx, cy = obstacle.centroid
     env.reset(seed=0, options={"state": [cx, cy, 0.0]})
@@ -182,9 +240,9 @@ def test_entering_an_obstacle_terminates_with_collision(env_id: str) -> None:
 
 def test_task_env_reports_labels_and_uses_the_task_init_set() -> None:
     env = gymnasium.make(envs.TASK_ID, task="sec5", noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     task = scenario.tasks["sec5"]
-    assert env.unwrapped.formula == task.formula
+    assert raw(env).formula == task.formula
     box = scenario.initial_sets[task.init]
     obs, info = env.reset(seed=3)
     assert np.all(info["state"] >= box.lower) and np.all(info["state"] <= box.upper)
@@ -206,7 +264,7 @@ def test_task_labels_apply_the_radius_by_kind() -> None:
     """Targets count once the disc is inside, obstacles once it touches (signed-distance oracle);
     the label at reset (computed in Python) equals the core's label after a zero step."""
     env = gymnasium.make(envs.TASK_ID, noise=False)
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     radius = scenario.robot.radius
     assert radius > 0
     rng = np.random.default_rng(0)
@@ -242,10 +300,10 @@ def test_task_labels_apply_the_radius_by_kind() -> None:
 
 def test_task_env_accepts_ltl_text_and_switching_tasks() -> None:
     env = gymnasium.make(envs.TASK_ID, task="F l1 & F l3")
-    assert env.unwrapped.task_name is None and env.unwrapped.formula == "F l1 & F l3"
+    assert raw(env).task_name is None and raw(env).formula == "F l1 & F l3"
     env.reset(seed=0)
     env.reset(seed=0, options={"task": "sec5"})
-    assert env.unwrapped.task_name == "sec5"
+    assert raw(env).task_name == "sec5"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -283,13 +341,13 @@ def pixels_per_metre(renderer: ScenarioRenderer) -> float:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_rgb_array_shows_regions_in_their_kind_colours(env_id: str) -> None:
     env = gymnasium.make(env_id, render_mode="rgb_array")
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     env.reset(seed=0)
-    frame = env.render()
+    frame = np.asarray(env.render())
     assert isinstance(frame, np.ndarray) and frame.dtype == np.uint8
     assert frame.ndim == 3 and frame.shape[2] == 3
-    renderer = env.unwrapped._renderer
-    robot_xy = env.unwrapped.state[:2]
+    renderer = raw(env)._renderer
+    robot_xy = raw(env).state[:2]
     kinds = set()
     for region in scenario.regions:
         expected = composite(region_colour(region.kind), REGION_ALPHA)
@@ -311,7 +369,7 @@ def test_rgb_array_shows_regions_in_their_kind_colours(env_id: str) -> None:
 @pytest.mark.parametrize("env_id", SKILLWEAVE_IDS)
 def test_rgb_array_shows_the_robot_pose(env_id: str) -> None:
     env = gymnasium.make(env_id, render_mode="rgb_array")
-    scenario: Scenario = env.unwrapped.scenario
+    scenario: Scenario = raw(env).scenario
     start = scenario.sample_free(1, 21, exclude=scenario.region_names)[0]
     radius = drawn_radius(scenario)
     # keep the start away from every region so the disc is drawn on white
@@ -320,8 +378,8 @@ def test_rgb_array_shows_the_robot_pose(env_id: str) -> None:
             break
         start = scenario.sample_free(1, seed, exclude=scenario.region_names)[0]
     env.reset(seed=0, options={"state": start})
-    frame = env.render()
-    renderer = env.unwrapped._renderer
+    frame = np.asarray(env.render())
+    renderer = raw(env)._renderer
     x, y, theta = start
     side = np.array([-np.sin(theta), np.cos(theta)])
     ahead = np.array([np.cos(theta), np.sin(theta)])
@@ -342,9 +400,70 @@ def test_human_render_returns_none_and_draws_a_figure() -> None:
 
     env = gymnasium.make(envs.TASK_ID, render_mode="human")
     env.reset(seed=0)  # human mode renders on reset and step
-    figure = env.unwrapped._renderer.figure
+    figure = raw(env)._renderer.figure
     assert figure.number in plt.get_fignums()
     assert env.render() is None
     env.close()
     assert figure.number not in plt.get_fignums()
     env.close()
+
+
+def test_demo_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run(
+        [sys.executable, "scripts/demo.py", "--out", str(tmp_path)],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "l3 (step" in run.stdout and "l1 (step" in run.stdout
+    assert run.stdout.index("l3 (step") < run.stdout.index("l1 (step")
+    assert "collisions     : 0" in run.stdout
+    image = (matplotlib.image.imread(tmp_path / "trajectory.png")[..., :3] * 255).round()
+    for colour in (KIND_COLOURS["target"], KIND_COLOURS["obstacle"]):
+        expected = composite(colour, REGION_ALPHA)
+        assert (np.abs(image - expected).max(axis=-1) <= 4).sum() > 1000, colour
+    orange = 255.0 * np.array(to_rgb(TRAJECTORY_COLOUR))
+    assert (np.abs(image - orange).max(axis=-1) <= 10).sum() > 50  # the trajectory line
+
+
+def test_renderer_colours_every_kind_including_none() -> None:
+    scenario = Scenario.from_toml(
+        """
+[workspace]
+xmin = 0.0
+xmax = 4.0
+ymin = 0.0
+ymax = 4.0
+
+[[regions]]
+name = "goal"
+kind = "target"
+rect = [0.5, 1.5, 0.5, 1.5]
+
+[[regions]]
+name = "rock"
+kind = "obstacle"
+rect = [2.5, 3.5, 0.5, 1.5]
+
+[[regions]]
+name = "room"
+rect = [0.5, 1.5, 2.5, 3.5]
+""",
+        "kinds.toml",
+    )
+    renderer = ScenarioRenderer(scenario, "rgb_array", size=(400, 400))
+    frame = renderer.render(np.array([[3.0, 3.0, 0.0]]))
+    assert frame is not None and frame.shape == (400, 400, 3) and frame.dtype == np.uint8
+    for name, kind in (("goal", "target"), ("rock", "obstacle"), ("room", None)):
+        points = interior_points(scenario, name, renderer)
+        assert len(points) > 10
+        expected = composite(region_colour(kind), REGION_ALPHA)
+        for row, col in points:
+            np.testing.assert_allclose(frame[row, col], expected, atol=4, err_msg=name)
+    # free workspace far from the robot stays white
+    row, col = renderer.world_to_pixel(2.0, 2.0)
+    np.testing.assert_array_equal(frame[row, col], [255, 255, 255])

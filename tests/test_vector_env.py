@@ -7,6 +7,11 @@ started in the same states under the same actions; finished episodes are reset i
 
 from __future__ import annotations
 
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import gymnasium
@@ -37,7 +42,8 @@ def test_make_vec_builds_the_native_env_with_the_registered_limit() -> None:
     assert env.num_envs == 8
     assert env.max_episode_steps == envs.REACH_MAX_EPISODE_STEPS
     assert env.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
-    assert env.observation_space.shape == (8, *env.single_observation_space.shape)
+    assert env.single_observation_space.shape == (6,)
+    assert env.observation_space.shape == (8, 6)
     assert env.action_space.shape == (8, 2)
     obs, info = env.reset(seed=0)
     assert obs.shape == (8, 6) and obs in env.observation_space
@@ -96,6 +102,11 @@ def test_same_step_autoreset_semantics() -> None:
         if done.any():
             finished_any = True
             np.testing.assert_array_equal(infos["_final_obs"], done)
+            np.testing.assert_array_equal(infos["_final_info"], done)
+            final = infos["final_info"]
+            np.testing.assert_array_equal(
+                final["collided"][done] | final["reached"][done], terminated[done]
+            )
             # finished episodes restart: elapsed back to 0, obs is the new start's observation
             np.testing.assert_array_equal(vec.core.elapsed[done], 0)
             np.testing.assert_allclose(obs[done], transform(vec.states[done]), atol=1e-12)
@@ -105,6 +116,26 @@ def test_same_step_autoreset_semantics() -> None:
         np.testing.assert_array_equal(vec.core.elapsed[~done], before[~done] + 1)
         np.testing.assert_allclose(obs[~done], transform(vec.states[~done]), atol=1e-12)
     assert finished_any
+
+
+def test_record_episode_statistics_sees_same_step_episodes() -> None:
+    """Standing still without noise: every episode is truncated at the limit with return
+    -limit * time_penalty (no progress), as Gymnasium's statistics wrapper must report."""
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+    limit = 5
+    env = RecordEpisodeStatistics(make_vec(16, noise=False, max_episode_steps=limit))
+    env.reset(seed=0)
+    for t in range(1, 2 * limit + 1):
+        _, reward, terminated, truncated, infos = env.step(np.zeros((16, 2)))
+        np.testing.assert_allclose(reward, -0.01)
+        assert not terminated.any()
+        np.testing.assert_array_equal(truncated, t % limit == 0)
+        if t % limit == 0:
+            np.testing.assert_array_equal(infos["episode"]["l"], limit)
+            np.testing.assert_allclose(infos["episode"]["r"], -0.01 * limit, atol=1e-9)
+        else:
+            assert "episode" not in infos
 
 
 def test_vector_seeding_is_reproducible() -> None:
@@ -155,7 +186,7 @@ def test_sb3_adapter_matches_the_vector_env_and_reports_sb3_infos() -> None:
     for _ in range(35):
         a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
         obs_v, rew_v, term_v, trunc_v, info_v = vec.step(a)
-        obs_s, rew_s, done_s, infos = sb3.step(a)
+        obs_s, rew_s, done_s, infos = sb3.step(a)  # type: ignore[assignment]
         np.testing.assert_array_equal(obs_v, obs_s)
         np.testing.assert_allclose(rew_v, rew_s, rtol=1e-6)
         np.testing.assert_array_equal(done_s, term_v | trunc_v)
@@ -177,7 +208,7 @@ def test_sb3_seed_applies_at_next_reset() -> None:
     sb3 = ReachVecEnv(4)
 
     def run() -> np.ndarray:
-        out = [sb3.reset()]
+        out: list[Any] = [sb3.reset()]
         for _ in range(10):
             out.append(sb3.step(np.full((4, 2), 0.5, dtype=np.float32))[0])
         return np.array(out)
@@ -189,6 +220,12 @@ def test_sb3_seed_applies_at_next_reset() -> None:
     sb3.seed(124)
     assert not np.allclose(run(), first)
     assert sb3.get_attr("render_mode") == [None] * 4
+    box = sb3.scenario.initial_sets["sec5"]
+    sb3.set_options({"init_set": "sec5"})
+    sb3.reset()
+    states = sb3.core.states
+    assert np.all(states >= box.lower) and np.all(states <= box.upper)
+    assert len(np.unique(states[:, 0])) == 4
     assert sb3.env_is_wrapped(gymnasium.Wrapper, indices=[0, 2]) == [False, False]
 
 
@@ -199,6 +236,61 @@ def test_sb3_ppo_trains_on_the_adapter() -> None:
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu")
     model.learn(2000)
     assert model.num_timesteps >= 2000
-    action, _ = model.predict(env.reset(), deterministic=True)
+    action, _ = model.predict(np.asarray(env.reset()), deterministic=True)
     assert action.shape == (8, 2)
-    assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
+    # VecMonitor reported finished episodes
+    assert model.ep_info_buffer is not None and len(model.ep_info_buffer) > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# the benchmark's NumPy baseline must do the same work as the core (a fair comparison)
+
+
+def load_script(name: str) -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"_script_{name}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_numpy_baseline_matches_the_core() -> None:
+    bench = load_script("bench_env")
+    n = 512
+    vec = make_vec(n, noise=False, max_episode_steps=1000)
+    baseline = bench.NumpyReach(vec.scenario, "l1", n, 1000, seed=0)
+    baseline.noise_bound = 0.0
+    vec.reset(seed=0)
+    baseline.states = vec.states.copy()
+    baseline.dist = np.linalg.norm(baseline.states[:, :2] - baseline.goal_centroid, axis=1)
+    rng = np.random.default_rng(3)
+    compared = ended = 0
+    for _ in range(30):
+        actions = rng.uniform(-1.2, 1.2, (n, 2))
+        obs_c, rew_c, term_c, trunc_c, _ = vec.step(actions)
+        obs_b, rew_b, term_b, trunc_b = baseline.step(actions)
+        np.testing.assert_array_equal(term_b, term_c)
+        np.testing.assert_allclose(rew_b, rew_c, atol=1e-9)
+        live = ~(term_c | trunc_c)
+        np.testing.assert_allclose(obs_b[live], obs_c[live], atol=1e-9)
+        compared += int(live.sum())
+        ended += int((~live).sum())
+        baseline.states[~live] = vec.states[~live]  # follow the core's restarts
+        baseline.dist[~live] = np.linalg.norm(
+            baseline.states[~live, :2] - baseline.goal_centroid, axis=1
+        )
+    assert compared > 0 and ended > 0
+
+
+def test_bench_script_runs() -> None:
+    out = subprocess.run(
+        [sys.executable, "scripts/bench_env.py", "--robots", "64", "--seconds", "0.05"],
+        cwd=Path(__file__).resolve().parents[1],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
+    ).stdout
+    for needle in ("CartPole-v1", "native vector env", "NumPy-vectorised", "aim >= 3x"):
+        assert needle in out
