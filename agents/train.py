@@ -1,0 +1,467 @@
+"""Training the base skills of a scenario with stable-baselines3 (``python -m agents.train``).
+
+Owns the training command: one skill per target region that the scenario's tasks need (for
+``paper``: l1, l2, l3, i.e. the paper's ξ1, ξ2, ξ3), each trained on the native vectorised Rust
+env (:class:`envs.sb3.ReachVecEnv`) with PPO (default) or SAC, a 2×40 ReLU actor by default, and
+saved twice: the SB3 model (``<goal>.zip`` plus ``<goal>.vecnormalize.pkl``, for further training)
+and the exported skill (``<goal>.safetensors``, the Rust core's format) whose metadata holds the
+training summary (algorithm, steps, seed, success rate on the Table 1 test set, wall time, the
+reward and hyper-parameters). The skills are registered in ``skills.toml`` (:mod:`agents.manifest`).
+
+Reward (the choice behind *good verification material*): the core's :class:`RewardConfig` with
+``terminate_on_goal=False`` (episodes continue inside the goal), no entry bonus (an entry bonus
+pays for leaving and re-entering) but a per-step ``stay_bonus`` inside the goal, the potential-
+like progress term toward the goal's centroid, and two terms added here in the adapter
+(:class:`ShapedCore`): inside the goal a penalty ``centre·d`` on the distance to the centroid and
+``speed·|a1|`` on the forward command. Together they make the closed loop drive to the centroid
+and stop there, so that a reachable set contracts into the goal instead of circling through it.
+
+Start states are uniform over the free workspace outside the goal, the other target regions
+included (a task's next leg starts in the previous target); the avoided regions are the
+scenario's obstacles only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+
+from agents.evaluate import TEST_SEED, success_report
+from agents.export import TrainingInfo, export_skill
+from agents.geodesic import GeodesicField
+from agents.manifest import write_manifest
+from envs.sb3 import ReachVecEnv
+from envs.scenarios import ScenarioLike, resolve_scenario
+from skillweave._core import RewardConfig, Scenario, load_skill
+
+F64: TypeAlias = npt.NDArray[np.float64]
+
+ALGORITHMS = ("ppo", "sac")
+"""Supported algorithms."""
+
+
+@dataclass(frozen=True)
+class RewardSpec:
+    """The training reward: the core's :class:`RewardConfig` fields plus the adapter's terms."""
+
+    progress: float = 10.0
+    reach_bonus: float = 0.0
+    collision_penalty: float = 10.0
+    time_penalty: float = 0.01
+    stay_bonus: float = 1.0
+    terminate_on_goal: bool = False
+    centre: float = 2.0
+    """Penalty per metre of distance to the goal's centroid, per step inside the goal."""
+    speed: float = 0.5
+    """Penalty on ``|a1|`` (normalised forward command), per step inside the goal."""
+    geodesic: bool = True
+    """Progress measured on the geodesic distance around the obstacles (:mod:`agents.geodesic`)
+    instead of the core's Euclidean distance to the centroid."""
+
+    def core_config(self) -> RewardConfig:
+        """The part computed by the Rust core."""
+        return RewardConfig(
+            progress=0.0 if self.geodesic else self.progress,
+            reach_bonus=self.reach_bonus,
+            collision_penalty=self.collision_penalty,
+            time_penalty=self.time_penalty,
+            stay_bonus=self.stay_bonus,
+            terminate_on_goal=self.terminate_on_goal,
+        )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that determines a training run (recorded in each skill's metadata)."""
+
+    algo: str = "ppo"
+    steps: int = 3_000_000
+    seed: int = 0
+    net: tuple[int, ...] = (40, 40)
+    critic_net: tuple[int, ...] = (128, 128)
+    n_envs: int = 64
+    max_episode_steps: int = 60
+    threads: int = 1
+    reward: RewardSpec = field(default_factory=RewardSpec)
+    eval_states: int = 1200
+    eval_horizon: int = 200
+    ppo: dict[str, Any] = field(
+        default_factory=lambda: {
+            "n_steps": 128,
+            "batch_size": 1024,
+            "n_epochs": 10,
+            "learning_rate": 5e-4,
+            "gamma": 0.99,
+            "gae_lambda": 0.95,
+            "clip_range": 0.2,
+            "ent_coef": 0.005,
+            "max_grad_norm": 0.5,
+        }
+    )
+    sac: dict[str, Any] = field(
+        default_factory=lambda: {
+            "learning_rate": 1e-3,
+            "buffer_size": 300_000,
+            "batch_size": 256,
+            "gamma": 0.99,
+            "train_freq": 1,
+            "gradient_steps": 2,
+            "learning_starts": 5_000,
+        }
+    )
+    log_std_init: float = -0.5
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-serialisable form (stored in the metadata)."""
+        doc = asdict(self)
+        doc["net"] = list(self.net)
+        doc["critic_net"] = list(self.critic_net)
+        doc["hyperparameters"] = doc.pop(self.algo)
+        doc.pop("sac" if self.algo == "ppo" else "ppo")
+        return doc
+
+
+class ShapedCore:
+    """A ``ReachCore`` whose ``step`` adds the adapter's reward terms (see the module docs).
+
+    Everything else is delegated to the wrapped core; the terms are computed from the step's
+    arrays in numpy: the distance to the centroid is the norm of the observation's goal-relative
+    part (of the final observation for episodes that ended this step), and with a ``field`` the
+    progress term ``progress · (D(x) − D(x'))`` on its potential ``D`` (the wrapped core's own
+    progress weight should then be 0).
+    """
+
+    def __init__(
+        self,
+        core: Any,
+        centre: float,
+        speed: float,
+        field: GeodesicField | None = None,
+        progress: float = 0.0,
+    ) -> None:
+        self._core = core
+        self._centre = float(centre)
+        self._speed = float(speed)
+        self._field = field
+        self._progress = float(progress)
+        self._prev: F64 | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._core, name)
+
+    def reset(self, states: Any = None) -> F64:
+        """The core's reset (remembering the start positions)."""
+        obs: F64 = self._core.reset(states)
+        self._prev = obs[:, :2].copy()
+        return obs
+
+    def step(self, actions: npt.ArrayLike) -> tuple[Any, ...]:
+        """The core's step with the shaped reward."""
+        acts = np.asarray(actions, dtype=np.float64)
+        obs, reward, terminated, truncated, final_obs, reached, collided = self._core.step(acts)
+        done = terminated | truncated
+        last = np.where(done[:, None], final_obs, obs)
+        dist = np.hypot(last[:, 4], last[:, 5])
+        a1 = np.abs(np.clip(acts[:, 0], -1.0, 1.0))
+        reward = reward - reached * (self._centre * dist + self._speed * a1)
+        if self._field is not None:
+            prev = self._prev if self._prev is not None else last[:, :2]
+            gain = self._field(prev) - self._field(last)
+            reward = reward + self._progress * np.where(collided, 0.0, gain)
+        self._prev = obs[:, :2].copy()
+        return obs, reward, terminated, truncated, final_obs, reached, collided
+
+
+def make_env(
+    scenario: Scenario, goal: str, config: TrainConfig, seed: int, n_envs: int | None = None
+) -> ReachVecEnv:
+    """The training env of one skill: the SB3 adapter with the shaped reward, noise on,
+    starts uniform over the free workspace outside ``goal``, the obstacles avoided."""
+    env = ReachVecEnv(
+        config.n_envs if n_envs is None else n_envs,
+        scenario=scenario,
+        goal=goal,
+        avoid=obstacles(scenario),
+        reward_config=config.reward.core_config(),
+        noise=True,
+        max_episode_steps=config.max_episode_steps,
+        seed=seed,
+    )
+    spec = config.reward
+    field = GeodesicField(scenario, goal, obstacles(scenario)) if spec.geodesic else None
+    env.core = ShapedCore(env.core, spec.centre, spec.speed, field, spec.progress)
+    return env
+
+
+def obstacles(scenario: Scenario) -> list[str]:
+    """Names of the scenario's regions of kind ``obstacle``."""
+    return [r.name for r in scenario.regions if r.kind == "obstacle"]
+
+
+def skill_targets(scenario: Scenario) -> list[str]:
+    """The target regions that the scenario's tasks mention, in region order (one skill each)."""
+    from skillweave.ltl import parse
+
+    used: set[str] = set()
+    for task in scenario.tasks.values():
+        used.update(parse(task.formula, scenario=scenario).propositions)
+    return [r.name for r in scenario.regions if r.kind == "target" and r.name in used]
+
+
+def skill_name(goal: str) -> str:
+    """Manifest name of the skill reaching ``goal``."""
+    return f"reach_{goal}"
+
+
+@dataclass(frozen=True)
+class SkillResult:
+    """What training one skill produced."""
+
+    goal: str
+    skill_path: Path
+    model_path: Path
+    steps: int
+    seed: int
+    wall_time_s: float
+    success_rate: float
+
+
+def _build_model(config: TrainConfig, env: Any, tensorboard: str | None) -> Any:
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    arch = {"pi": list(config.net), "vf": list(config.critic_net), "qf": list(config.critic_net)}
+    if config.algo == "ppo":
+        kwargs = {"net_arch": {"pi": arch["pi"], "vf": arch["vf"]}}
+        return PPO(
+            "MlpPolicy",
+            env,
+            seed=config.seed,
+            device="cpu",
+            verbose=0,
+            tensorboard_log=tensorboard,
+            policy_kwargs={
+                **kwargs,
+                "activation_fn": torch.nn.ReLU,
+                "log_std_init": config.log_std_init,
+            },
+            **config.ppo,
+        )
+    return SAC(
+        "MlpPolicy",
+        env,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        tensorboard_log=tensorboard,
+        policy_kwargs={"net_arch": {"pi": arch["pi"], "qf": arch["qf"]}},
+        **config.sac,
+    )
+
+
+def tensorboard_dir(requested: str | None) -> str | None:
+    """``requested`` if TensorBoard is importable (a warning and None otherwise)."""
+    if requested is None:
+        return None
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        print("warning: tensorboard is not installed; --tensorboard ignored", file=sys.stderr)
+        return None
+    return requested
+
+
+def train_skill(
+    scenario: ScenarioLike,
+    goal: str,
+    out_dir: str | Path,
+    config: TrainConfig = TrainConfig(),
+    *,
+    progress_bar: bool = True,
+    tensorboard: str | None = None,
+) -> SkillResult:
+    """Trains, saves, exports and evaluates the skill reaching ``goal`` (see the module docs)."""
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    if config.algo not in ALGORITHMS:
+        raise ValueError(f"algo must be one of {ALGORITHMS}, got {config.algo!r}")
+    scen = resolve_scenario(scenario)
+    if goal not in scen.region_names:
+        raise ValueError(f"goal {goal!r} is not a region of {scen.name!r}: {scen.region_names}")
+    torch.set_num_threads(int(config.threads))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    env = VecNormalize(
+        VecMonitor(make_env(scen, goal, config, seed=config.seed)),
+        norm_obs=True,
+        norm_reward=True,
+        clip_obs=10.0,
+        gamma=float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"]),
+    )
+    model = _build_model(config, env, tensorboard)
+    start = time.perf_counter()
+    model.learn(
+        total_timesteps=int(config.steps),
+        progress_bar=progress_bar,
+        tb_log_name=f"{config.algo}_{goal}",
+    )
+    wall = time.perf_counter() - start
+    model_path = out / f"{goal}.zip"
+    model.save(model_path)
+    env.save(str(out / f"{goal}.vecnormalize.pkl"))
+    training = TrainingInfo(
+        algorithm=type(model).__name__,
+        steps=int(model.num_timesteps),
+        seed=int(config.seed),
+        extra={
+            "wall_time_s": round(wall, 1),
+            "config": config.summary(),
+            "versions": {
+                "python": platform.python_version(),
+                "torch": torch.__version__,
+                "stable_baselines3": stable_baselines3.__version__,
+            },
+        },
+    )
+    goal_xy = tuple(scen.region(goal).centroid)
+    skill_path = out / f"{goal}.safetensors"
+    export = {"goal": goal, "goal_xy": goal_xy, "scenario_hash": scen.hash, "vec_normalize": env}
+    export_skill(model, skill_path, training=training, **export)  # type: ignore[arg-type]
+    report = success_report(
+        load_skill(skill_path), scen, config.eval_states, config.eval_horizon, seed=TEST_SEED
+    )
+    training = replace(training, success_rate=report.success_rate)
+    training.extra["evaluation"] = {
+        "test_states": report.n_test,
+        "test_seed": TEST_SEED,
+        "horizon": report.horizon,
+        "collision_rate": report.collision_rate,
+        "median_steps": report.median_steps,
+    }
+    export_skill(model, skill_path, training=training, **export)  # type: ignore[arg-type]
+    env.close()
+    steps = int(model.num_timesteps)
+    return SkillResult(goal, skill_path, model_path, steps, config.seed, wall, report.success_rate)
+
+
+def train_all(
+    scenario: ScenarioLike,
+    out_dir: str | Path,
+    config: TrainConfig = TrainConfig(),
+    goals: Sequence[str] | None = None,
+    *,
+    progress_bar: bool = True,
+    tensorboard: str | None = None,
+    command: str = "",
+) -> list[SkillResult]:
+    """Trains every skill ``goals`` (default :func:`skill_targets`) and writes the manifest."""
+    scen = resolve_scenario(scenario)
+    targets = list(goals) if goals else skill_targets(scen)
+    results = []
+    for goal in targets:
+        res = train_skill(
+            scen, goal, out_dir, config, progress_bar=progress_bar, tensorboard=tensorboard
+        )
+        print(
+            f"{goal}: {res.steps} steps in {res.wall_time_s:.0f} s, "
+            f"success {100 * res.success_rate:.1f}% -> {res.skill_path}",
+            flush=True,
+        )
+        results.append(res)
+    write_manifest(
+        out_dir,
+        scenario=scen.name,
+        scenario_hash=scen.hash,
+        command=command,
+        skills={skill_name(r.goal): (r.goal, r.skill_path.name) for r in results},
+    )
+    return results
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated sizes, got {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"layer sizes must be positive, got {text!r}")
+    return sizes
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command-line interface."""
+    p = argparse.ArgumentParser(prog="python -m agents.train", description=__doc__.split("\n")[0])
+    p.add_argument("--scenario", default="paper", help="built-in name or TOML path")
+    p.add_argument("--out", required=True, help="output directory (skills, models, manifest)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--algo", choices=ALGORITHMS, default="ppo")
+    p.add_argument("--steps", type=int, default=TrainConfig.steps, help="env steps per skill")
+    p.add_argument("--skills", default="", help="comma-separated goal regions (default: all)")
+    p.add_argument("--net", type=_ints, default=TrainConfig.net, help="actor hidden sizes")
+    p.add_argument("--critic-net", type=_ints, default=TrainConfig.critic_net)
+    p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs)
+    p.add_argument("--max-episode-steps", type=int, default=TrainConfig.max_episode_steps)
+    p.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
+    p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
+    p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m agents.train``."""
+    args = parser().parse_args(argv)
+    if min(args.steps, args.n_envs, args.threads, args.max_episode_steps) < 1:
+        raise SystemExit("--steps, --n-envs, --max-episode-steps and --threads must be positive")
+    config = TrainConfig(
+        algo=args.algo,
+        steps=args.steps,
+        seed=args.seed,
+        net=tuple(args.net),
+        critic_net=tuple(args.critic_net),
+        n_envs=args.n_envs,
+        max_episode_steps=args.max_episode_steps,
+        threads=args.threads,
+        eval_states=args.eval_states,
+    )
+    goals = [g.strip() for g in args.skills.split(",") if g.strip()]
+    command = "python -m agents.train " + " ".join(
+        shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)
+    )
+    start = time.perf_counter()
+    results = train_all(
+        args.scenario,
+        args.out,
+        config,
+        goals or None,
+        progress_bar=not args.no_progress,
+        tensorboard=tensorboard_dir(args.tensorboard),
+        command=command,
+    )
+    total = time.perf_counter() - start
+    print(
+        json.dumps(
+            {
+                "total_wall_time_s": round(total, 1),
+                "skills": {r.goal: round(r.success_rate, 4) for r in results},
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

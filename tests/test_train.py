@@ -1,0 +1,180 @@
+"""Training smoke test: a tiny-budget PPO run trains, saves, exports, loads in Rust and passes
+both parity checks; plus the pieces of the training command (targets, reward terms, manifest,
+CLI) and the evaluation rollouts against closed forms."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import skillweave
+from agents.evaluate import rollout, success_report, with_radius
+from agents.manifest import read_manifest, write_manifest
+from agents.parity import action_parity, closed_loop_parity, load_trained
+from agents.train import ShapedCore, TrainConfig, main, make_env, skill_targets, train_skill
+from skillweave._core import ReachCore, RewardConfig, Scenario
+
+PARITY_TOL = 1e-5
+LOOP_TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return Scenario.builtin("paper")
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory: pytest.TempPathFactory, paper: Scenario) -> Path:
+    """A 4,096-step PPO run for l3 (16 robots x 128 steps x 2 rollouts)."""
+    out = tmp_path_factory.mktemp("tiny")
+    config = TrainConfig(steps=4096, n_envs=16, eval_states=200, seed=7)
+    res = train_skill(paper, "l3", out, config, progress_bar=False)
+    assert res.skill_path.exists() and res.model_path.exists()
+    assert (out / "l3.vecnormalize.pkl").exists()
+    return out
+
+
+def test_tiny_training_exports_a_valid_skill_with_its_summary(tiny: Path, paper: Scenario) -> None:
+    skill = skillweave.load_skill(tiny / "l3.safetensors", paper.hash)
+    meta = skill.metadata
+    assert skill.goal == "l3" and skill.layer_sizes == [6, 40, 40, 2]
+    assert skill.activation == "relu" and skill.action_kind == "clip"
+    t = meta["training"]
+    assert t["algorithm"] == "PPO" and t["seed"] == 7 and t["steps"] == 4096
+    assert 0.0 <= t["success_rate"] <= 1.0 and t["wall_time_s"] > 0
+    assert t["evaluation"]["test_states"] == 200
+    assert t["config"]["reward"]["terminate_on_goal"] is False
+    assert meta["observation"]["params"] == dict(
+        zip(("goal_x", "goal_y"), paper.region("l3").centroid, strict=True)
+    )
+    assert "normalize" in meta["observation"]
+    # The stored success rate is the evaluation's (same test set, same noise seed).
+    again = success_report(skill, paper, 200, 200)
+    assert again.success_rate == t["success_rate"]
+
+
+def test_tiny_training_parity(tiny: Path, paper: Scenario) -> None:
+    skill = skillweave.load_skill(tiny / "l3.safetensors", paper.hash)
+    trained = load_trained(tiny / "l3.zip", paper, "l3")
+    err = action_parity(trained, skill, paper, 10_000, seed=1)
+    print(f"max |rust - torch| = {err:.3g}")
+    assert err <= PARITY_TOL
+    for start in ([4.0, 4.0, 0.3], [0.5, 2.5, -2.0]):
+        loop = closed_loop_parity(trained, skill, paper, start, steps=200)
+        assert loop.steps >= 1
+        assert loop.max_diff <= LOOP_TOL, loop.max_diff
+
+
+def test_training_is_reproducible(tmp_path: Path, paper: Scenario) -> None:
+    config = TrainConfig(steps=2048, n_envs=16, eval_states=50, seed=3)
+    a = train_skill(paper, "l2", tmp_path / "a", config, progress_bar=False)
+    b = train_skill(paper, "l2", tmp_path / "b", config, progress_bar=False)
+    c = train_skill(paper, "l2", tmp_path / "c", replace(config, seed=4), progress_bar=False)
+    obs = np.random.default_rng(0).normal(size=(100, 6))
+    ea, eb, ec = (skillweave.load_skill(r.skill_path).evaluate(obs) for r in (a, b, c))
+    np.testing.assert_array_equal(ea, eb)
+    assert np.abs(ea - ec).max() > 1e-4
+
+
+def test_targets_are_the_task_targets(paper: Scenario) -> None:
+    assert skill_targets(paper) == ["l1", "l2", "l3"]
+    source = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "paper.toml"
+    text = source.read_text().split("[tasks.sec5]")[0]
+    text += '[tasks.t]\nformula = "F l2 & !l4 U l2"\ninit = "sec5"\n'
+    one = Scenario.from_toml(text)
+    assert skill_targets(one) == ["l2"]
+
+
+def test_shaped_reward_terms(paper: Scenario) -> None:
+    """Inside the goal the adapter subtracts centre * d + speed * |a1| (closed form)."""
+    reward = RewardConfig(stay_bonus=1.0, reach_bonus=0.0, terminate_on_goal=False)
+    raw = ReachCore(paper, "l3", 2, noise=False, reward=reward)
+    shaped = ShapedCore(ReachCore(paper, "l3", 2, noise=False, reward=reward), 2.0, 0.5)
+    cx, cy = paper.region("l3").centroid
+    starts = np.array([[cx + 0.1, cy, 0.0], [4.0, 4.0, 0.0]])  # inside / far outside
+    raw.reset(starts)
+    shaped.reset(starts)
+    actions = np.array([[0.5, 0.0], [0.5, 0.0]])
+    r0 = raw.step(actions)[1]
+    r1 = shaped.step(actions)[1]
+    d = 0.1 + 0.5 * 0.22  # moved straight along +x by a1 * u1_max
+    np.testing.assert_allclose(r1 - r0, [-(2.0 * d + 0.5 * 0.5), 0.0], atol=1e-12)
+    env = make_env(paper, "l1", TrainConfig(n_envs=4), seed=0)
+    assert isinstance(env.core, ShapedCore) and env.num_envs == 4
+
+
+def test_rollout_matches_closed_form_and_counts_collisions(paper: Scenario, tmp_path: Path) -> None:
+    """A constant-action skill: straight driving (closed form), collision frozen, success."""
+    from agents.export import write_skill
+
+    def constant(a1: float, a2: float, goal: str, path: Path) -> skillweave.Skill:
+        meta = {
+            "format_version": 1,
+            "activation": "relu",
+            "layer_sizes": [6, 1, 2],
+            "observation": {
+                "id": "goal_relative_v1",
+                "dim": 6,
+                "params": dict(zip(("goal_x", "goal_y"), paper.region(goal).centroid, strict=True)),
+            },
+            "action": {"kind": "clip", "low": [-1.0, -1.0], "high": [1.0, 1.0]},
+            "goal": goal,
+            "scenario_hash": paper.hash,
+            "training": {"algorithm": "none", "steps": 0, "seed": 0},
+        }
+        w = [np.zeros((1, 6)), np.zeros((2, 1))]
+        b = [np.zeros(1), np.array([a1, a2])]
+        return skillweave.load_skill(write_skill(path, w, b, meta))
+
+    # Facing +y below l3 (x in [2.2, 3.0], y in [1.4, 2.2], shrunk: y >= 1.5): full speed.
+    fwd = constant(1.0, 0.0, "l3", tmp_path / "fwd.safetensors")
+    starts = np.array([[2.6, 0.95, np.pi / 2], [4.5, 4.5, 0.0]])  # reaches / hits x = 4.9 wall
+    r = rollout(fwd, paper, starts, 10, noise=False)
+    np.testing.assert_allclose(r.states[:, 0, 1], 0.95 + 0.22 * np.arange(11), atol=1e-12)
+    assert r.first_reach[0] == 3  # 0.95 + 3 * 0.22 = 1.61 >= 1.5, 1.39 < 1.5 at step 2
+    assert r.collided_at[1] == 2  # x: 4.72, 4.94 > 4.9 (workspace shrunk by 0.1)
+    np.testing.assert_allclose(r.states[2:, 1, 0], 4.94, atol=1e-12)
+    assert r.success.tolist() == [True, False]
+
+
+def test_with_radius_shrinks_by_the_margin(paper: Scenario) -> None:
+    wide = with_radius(paper, 0.13)
+    assert wide.robot.radius == 0.13 and paper.robot.radius == 0.1
+    col = paper.region_names.index("l3")
+    pts = np.array([[2.32, 1.8], [2.34, 1.8]])  # l3's left side x = 2.2: +0.12, +0.14
+    assert paper.label_matrix(pts, rule="reach")[:, col].tolist() == [True, True]
+    assert wide.label_matrix(pts, rule="reach")[:, col].tolist() == [False, True]
+
+
+def test_manifest_round_trip(tmp_path: Path) -> None:
+    write_manifest(
+        tmp_path,
+        scenario="paper",
+        scenario_hash="abc",
+        command='python -m agents.train --out "x y"',
+        skills={"reach_l1": ("l1", "l1.safetensors")},
+    )
+    m = read_manifest(tmp_path)
+    assert (m.scenario, m.scenario_hash) == ("paper", "abc")
+    assert m.command == 'python -m agents.train --out "x y"'
+    assert m.by_goal("l1").path == (tmp_path / "l1.safetensors").resolve()
+    with pytest.raises(KeyError, match="l2"):
+        m.by_goal("l2")
+    (tmp_path / "skills.toml").write_text('[skills.a]\npath = "a"\ngoal = "l1"\n')
+    with pytest.raises(ValueError, match="scenario"):
+        read_manifest(tmp_path)
+
+
+def test_cli_trains_the_requested_skills(tmp_path: Path, paper: Scenario) -> None:
+    out = tmp_path / "cli"
+    argv = ["--out", str(out), "--skills", "l2", "--steps", "1024", "--n-envs", "8"]
+    assert main([*argv, "--eval-states", "20", "--no-progress", "--net", "16,16"]) == 0
+    m = read_manifest(out)
+    assert list(m.skills) == ["reach_l2"] and m.scenario_hash == paper.hash
+    assert "--skills l2" in m.command
+    assert skillweave.load_skill(m.by_goal("l2").path).layer_sizes == [6, 16, 16, 2]
+    with pytest.raises(SystemExit):
+        main(["--out", str(out), "--net", "0,4"])
