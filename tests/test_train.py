@@ -178,3 +178,16 @@ def test_cli_trains_the_requested_skills(tmp_path: Path, paper: Scenario) -> Non
     assert skillweave.load_skill(m.by_goal("l2").path).layer_sizes == [6, 16, 16, 2]
     with pytest.raises(SystemExit):
         main(["--out", str(out), "--net", "0,4"])
+
+
+def test_tiny_sac_training_parity(tmp_path: Path, paper: Scenario) -> None:
+    """SAC (tanh-squashed actor) through the same command path: export, load, both parities."""
+    config = TrainConfig(algo="sac", steps=1024, n_envs=8, eval_states=50, seed=2)
+    config = replace(config, sac={**config.sac, "learning_starts": 256, "buffer_size": 4096})
+    res = train_skill(paper, "l1", tmp_path, config, progress_bar=False)
+    skill = skillweave.load_skill(res.skill_path, paper.hash)
+    assert skill.action_kind == "tanh_squash" and skill.metadata["training"]["algorithm"] == "SAC"
+    trained = load_trained(res.model_path, paper, "l1")
+    assert action_parity(trained, skill, paper, 10_000, seed=2) <= PARITY_TOL
+    loop = closed_loop_parity(trained, skill, paper, [4.0, 1.0, 2.0], steps=200)
+    assert loop.max_diff <= LOOP_TOL
