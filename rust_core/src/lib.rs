@@ -18,6 +18,7 @@
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
 
+pub mod compose;
 pub mod dfa;
 pub mod dynamics;
 pub mod envcore;

@@ -1,0 +1,203 @@
+//! Legs: the unit the searches ask the reachability oracle about. A leg runs one skill from a start
+//! set, either along a reach-avoid edge (`q → q'`: the sets stay in X_{q→q} for `1 ≤ t < H` and
+//! the set at `H ≤ H̄` lies in X_{q→q'}) or as a self-loop prefix (`steps` sets all in
+//! X_{q→q}, the completeness extension of Remark 1 b.i). A [`LegRunner`] decides legs; the
+//! searches treat its start sets as opaque values.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::ComposeError;
+
+/// What a leg does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum LegKind {
+    /// Take reach-avoid edge `edge` (an index into [`super::TaskGraph::edges`]).
+    Edge {
+        /// The edge index.
+        edge: usize,
+    },
+    /// Stay in the self-loop guard of `state` for exactly `steps` steps.
+    Prefix {
+        /// The DFA state whose self-loop is followed.
+        state: usize,
+        /// The number of steps (≥ 1).
+        steps: usize,
+    },
+    /// No motion: the initial set already lies in the guard of edge `edge` out of q0, so reading
+    /// L(x_0) takes that edge (`H = 0`, see [`super::semantics`]). Never sent to a runner.
+    Jump {
+        /// The edge index.
+        edge: usize,
+    },
+}
+
+/// A leg to decide: what, and with which skill.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct LegSpec {
+    /// What the leg does.
+    pub kind: LegKind,
+    /// The skill index.
+    pub skill: usize,
+}
+
+/// A guard the start set may be tested against (the `H = 0` cases of the time semantics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GuardRef {
+    /// X_{q→q}.
+    Stay {
+        /// The state.
+        state: usize,
+    },
+    /// The guard of reach-avoid edge `edge`.
+    Edge {
+        /// The edge index.
+        edge: usize,
+    },
+}
+
+/// The outcome of a guard test on a set.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GuardTest {
+    /// Whether the whole set satisfies the guard.
+    pub holds: bool,
+    /// Why not (empty when it holds).
+    pub reason: String,
+}
+
+/// The verdict on one leg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum LegVerdict {
+    /// An edge leg: stay held for `1 ≤ t < horizon`, the edge guard at `horizon`. A prefix: stay
+    /// held for `1 ≤ t ≤ horizon`.
+    Verified {
+        /// `H`.
+        horizon: usize,
+    },
+    /// A condition failed at `step`.
+    Failed {
+        /// The step of the failing set.
+        step: usize,
+        /// `stay` (left X_{q→q}), `no_self_loop` (no self-loop and R̄_1 not in the edge guard),
+        /// or `initial`.
+        condition: String,
+        /// The regions the set may be in under the counterexample.
+        regions: Vec<String>,
+        /// Whether the set may leave the workspace.
+        leaves_workspace: bool,
+        /// A sentence for people.
+        reason: String,
+    },
+    /// The edge guard was not reached by H̄.
+    NotReached {
+        /// H̄.
+        horizon_bound: usize,
+    },
+}
+
+impl LegVerdict {
+    /// The horizon when verified.
+    pub fn horizon(&self) -> Option<usize> {
+        match self {
+            Self::Verified { horizon } => Some(*horizon),
+            _ => None,
+        }
+    }
+
+    /// One line for reports.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Verified { horizon } => format!("verified with H = {horizon}"),
+            Self::Failed { step, reason, .. } => format!("failed at step {step}: {reason}"),
+            Self::NotReached { horizon_bound } => {
+                format!("edge guard not reached by H̄ = {horizon_bound}")
+            }
+        }
+    }
+}
+
+/// How an estimated set relates to the leg's guards (the colours of the paper's Fig. 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SetStatus {
+    /// The set satisfies the leg's target guard (green).
+    Inside,
+    /// The set satisfies the stay guard but not the target (yellow).
+    Outside,
+    /// The set violates the stay guard: it may hit a region to avoid (red).
+    Violates,
+}
+
+/// One estimated set of a leg, summarised.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepSummary {
+    /// `t`.
+    pub step: usize,
+    /// The colour.
+    pub status: SetStatus,
+    /// The projected polygon of the set's hull in the position plane (physical units).
+    pub polygon: Vec<[f64; 2]>,
+    /// The disc radius the polygon is padded by (physical units).
+    pub padding: f64,
+    /// The hull vertices `(x, y, θ)` (physical), when recorded.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hull_vertices: Vec<[f64; 3]>,
+}
+
+/// Everything a runner reports about one leg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LegRecord {
+    /// The leg.
+    pub spec: LegSpec,
+    /// The seed of the leg's random streams (derived from the session seed, the start set and
+    /// the leg, so it does not depend on the search order).
+    pub seed: u64,
+    /// The verdict.
+    pub verdict: LegVerdict,
+    /// The number of sets computed.
+    pub sets: usize,
+    /// An additive risk: `−ln` of the leg's probability factor (the paper's convention, `step`
+    /// mode without a bound) or Σδ_t (`step` mode with a bound); `∞` when vacuous.
+    pub risk: f64,
+    /// The engine's probability report (JSON).
+    pub probability: serde_json::Value,
+    /// Per-step summaries.
+    pub steps: Vec<StepSummary>,
+    /// Seconds per stage (JSON).
+    pub timings: serde_json::Value,
+}
+
+/// A decided leg: its record and, when verified, the next leg's start.
+#[derive(Debug, Clone)]
+pub struct LegOutcome<S> {
+    /// The record.
+    pub record: LegRecord,
+    /// The start of the next leg (R̄_H), when verified.
+    pub end: Option<S>,
+}
+
+/// A runner's answer: the shared outcome and whether it came from a cache.
+pub type RunAnswer<S> = Result<(Arc<LegOutcome<S>>, bool), ComposeError>;
+
+/// Decides legs. Implementations must be deterministic functions of `(start, spec)` so that
+/// every search sees the same answers (the searches' comparisons rely on it).
+pub trait LegRunner {
+    /// The start sets (opaque to the searches).
+    type Start: Clone;
+
+    /// The initial set X0.
+    fn initial(&self) -> Self::Start;
+
+    /// Whether the whole of `start` satisfies `guard`.
+    fn start_in(&mut self, start: &Self::Start, guard: GuardRef)
+        -> Result<GuardTest, ComposeError>;
+
+    /// Decides `spec` from `start`. Never called with [`LegKind::Jump`].
+    fn run(&mut self, start: &Self::Start, spec: &LegSpec) -> RunAnswer<Self::Start>;
+
+    /// H̄.
+    fn horizon_bound(&self) -> usize;
+}

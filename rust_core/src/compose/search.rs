@@ -1,0 +1,169 @@
+//! The driver shared by the three searches: the `H = 0` handling of the initial set (see
+//! [`super::semantics`]), the run budget and the attempt log, then dispatch to
+//! [`super::search_paper`], [`super::search_complete`] or [`super::search_best`].
+
+use std::sync::Arc;
+
+use super::graph::TaskGraph;
+use super::leg::{GuardRef, LegKind, LegOutcome, LegRunner, LegSpec};
+use super::outcome::{Attempt, ChosenLeg, SearchResult};
+use super::{ComposeError, SearchMode, SearchParams};
+
+/// The state of a running search: graph, runner, budget and log.
+pub struct Ctx<'a, R: LegRunner> {
+    /// The task graph.
+    pub graph: &'a TaskGraph,
+    /// The runner.
+    pub runner: &'a mut R,
+    /// The parameters.
+    pub params: &'a SearchParams,
+    /// The log and counters being built.
+    pub result: SearchResult,
+}
+
+impl<R: LegRunner> Ctx<'_, R> {
+    /// Runs a leg from `node`, logging it; `None` once the budget is spent.
+    pub fn run(
+        &mut self,
+        node: usize,
+        start: &R::Start,
+        spec: LegSpec,
+    ) -> Result<Option<Arc<LegOutcome<R::Start>>>, ComposeError> {
+        if self.result.runs >= self.params.max_runs {
+            self.result.budget_exhausted = true;
+            return Ok(None);
+        }
+        self.result.runs += 1;
+        let (out, cached) = self.runner.run(start, &spec)?;
+        let (from_state, to_state) = self.states_of(spec.kind);
+        self.result.attempts.push(Attempt {
+            node,
+            path: self.graph.tree.path(node),
+            kind: spec.kind,
+            skill: spec.skill,
+            from_state,
+            to_state,
+            verdict: out.record.verdict.clone(),
+            cached,
+        });
+        Ok(Some(out))
+    }
+
+    /// Whether the budget is spent.
+    pub fn exhausted(&self) -> bool {
+        self.result.budget_exhausted
+    }
+
+    /// (state during the leg, state at its end).
+    pub fn states_of(&self, kind: LegKind) -> (usize, usize) {
+        match kind {
+            LegKind::Edge { edge } | LegKind::Jump { edge } => {
+                let e = &self.graph.edges[edge];
+                (e.source, e.target)
+            }
+            LegKind::Prefix { state, .. } => (state, state),
+        }
+    }
+
+    /// The [`ChosenLeg`] of a verified outcome.
+    pub fn chosen(&self, spec: LegSpec, out: &LegOutcome<R::Start>) -> ChosenLeg {
+        let (from_state, to_state) = self.states_of(spec.kind);
+        ChosenLeg {
+            kind: spec.kind,
+            skill: Some(spec.skill),
+            horizon: out.record.verdict.horizon().unwrap_or(0),
+            from_state,
+            to_state,
+            record: Some(Arc::new(out.record.clone())),
+        }
+    }
+
+    /// The prefix lengths to try at a state (each ≤ H̄, ascending, without duplicates).
+    pub fn prefix_lengths(&self) -> Vec<usize> {
+        let hb = self.runner.horizon_bound();
+        let mut v: Vec<usize> = self
+            .params
+            .prefix_lengths
+            .iter()
+            .copied()
+            .filter(|&k| k >= 1 && k <= hb)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+}
+
+/// Runs the search `params.mode` over `graph` with `runner`.
+pub fn search<R: LegRunner>(
+    graph: &TaskGraph,
+    runner: &mut R,
+    params: &SearchParams,
+) -> Result<SearchResult, ComposeError> {
+    let q0 = graph.dfa.initial();
+    let x0 = runner.initial();
+    let mut ctx = Ctx {
+        graph,
+        runner,
+        params,
+        result: SearchResult::default(),
+    };
+    if graph.is_accepting(q0) {
+        ctx.result.strategy = Some(vec![]);
+        return Ok(ctx.result);
+    }
+    // Time semantics, leg 0: L(x_0) is read from q0. Either X0 ⊆ X_{q0→q0}, or X0 lies in one
+    // edge guard and the automaton moves at t = 0 (a jump), or the task is not verifiable.
+    let mut head: Vec<ChosenLeg> = vec![];
+    let mut root = 0;
+    let mut reasons = vec![];
+    let stay_ok = if graph.has_self_loop(q0) {
+        let t = ctx.runner.start_in(&x0, GuardRef::Stay { state: q0 })?;
+        if !t.holds {
+            reasons.push(format!("X0 is not inside X_(q{q0}->q{q0}): {}", t.reason));
+        }
+        t.holds
+    } else {
+        reasons.push(format!("q{q0} has no self-loop"));
+        false
+    };
+    if !stay_ok {
+        let mut jumped = false;
+        for (child, edge) in graph.children(0) {
+            let t = ctx.runner.start_in(&x0, GuardRef::Edge { edge })?;
+            if t.holds {
+                let e = &graph.edges[edge];
+                head.push(ChosenLeg {
+                    kind: LegKind::Jump { edge },
+                    skill: None,
+                    horizon: 0,
+                    from_state: e.source,
+                    to_state: e.target,
+                    record: None,
+                });
+                root = child;
+                jumped = true;
+                break;
+            }
+            reasons.push(format!(
+                "X0 is not inside the guard of q{}->q{}: {}",
+                graph.edges[edge].source, graph.edges[edge].target, t.reason
+            ));
+        }
+        if !jumped {
+            ctx.result.initial_failure = Some(reasons.join("; "));
+            return Ok(ctx.result);
+        }
+        if graph.is_accepting(graph.state(root)) {
+            ctx.result.strategy = Some(head);
+            return Ok(ctx.result);
+        }
+    }
+    let found = match params.mode {
+        SearchMode::Paper => super::search_paper::run(&mut ctx, root, &x0)?,
+        SearchMode::Complete => super::search_complete::run(&mut ctx, root, &x0)?,
+        SearchMode::Best => super::search_best::run(&mut ctx, root, &x0)?,
+    };
+    ctx.result.strategy = found.map(|tail| head.into_iter().chain(tail).collect());
+    Ok(ctx.result)
+}
