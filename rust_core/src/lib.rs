@@ -14,6 +14,9 @@
 //! - [`ltl`]: co-safe LTL syntax, parser, printer and co-safety classification.
 //! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
 //! - [`policy`]: the skill file format, validated loading, batched MLP inference, Lipschitz bounds.
+//! - [`reach`]: the ε-RandUP reachability engine (sampling, hulls, padding, region checks, bounds).
+//! - [`compose`]: the searches over the DFA (paper, complete, best), caching, rollouts of a
+//!   certified strategy.
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -26,6 +29,7 @@ pub mod geometry;
 pub mod ltl;
 pub mod observation;
 pub mod policy;
+pub mod reach;
 pub mod scenario;
 
 #[cfg(feature = "python")]
