@@ -18,13 +18,16 @@
 
 pub mod cache;
 pub mod graph;
+pub mod labels;
 pub mod leg;
 pub mod outcome;
+pub mod reach_runner;
 pub mod search;
 pub mod search_best;
 pub mod search_complete;
 pub mod search_paper;
 pub mod semantics;
+pub mod verifier;
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -32,6 +35,7 @@ use thiserror::Error;
 pub use graph::TaskGraph;
 pub use leg::{LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict};
 pub use outcome::{Attempt, ChosenLeg, SearchResult};
+pub use verifier::{ComposeSkill, TaskSpec, Verifier, VerifyOptions, VerifyRun};
 
 /// Errors of the composer.
 #[derive(Debug, Error)]
@@ -75,6 +79,14 @@ pub enum ComposeError {
         value: String,
         /// What it must be.
         requirement: &'static str,
+    },
+    /// The reachability engine failed (not a verdict: an error such as a degenerate set).
+    #[error("reachability on {leg}: {source}")]
+    Reach {
+        /// The leg, as text.
+        leg: String,
+        /// The cause.
+        source: crate::reach::ReachError,
     },
     /// A skill could not be used as a feedback law.
     #[error("skill {skill:?}: {reason}")]

@@ -12,10 +12,12 @@
 //! - [`observation`]: the [`ObservationFn`] seam and the stand-in `goal_relative_v1` transform.
 //! - [`lipschitz`]: spectral-norm bounds.
 //! - [`skill`]: the loaded skill and its evaluation pipeline.
+//! - [`feedback`]: a skill as the reachability engine's feedback law (glue).
 
 pub mod action;
 pub mod container;
 pub mod error;
+pub mod feedback;
 pub mod format;
 pub mod lipschitz;
 pub mod load;

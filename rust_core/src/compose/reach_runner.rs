@@ -1,0 +1,418 @@
+//! The [`LegRunner`] over the ε-RandUP engine: a leg becomes one [`reach::run`] with the leg's
+//! guards translated to region-index DNFs, a seed derived from the leg's cache key, and the
+//! result summarised into a [`LegRecord`] (verdict, risk, per-step projections, probability
+//! report, timings). Results are memoised in the session's [`LegCache`].
+
+use std::sync::Arc;
+
+use super::cache::{key_u64, CacheKey, KeyBuilder, LegCache};
+use super::graph::TaskGraph;
+use super::labels::verification_layout;
+use super::leg::{
+    GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict, RunAnswer,
+    SetStatus, StepSummary,
+};
+use super::verifier::ComposeSkill;
+use super::ComposeError;
+use crate::dfa::Guard;
+use crate::dynamics::RobotParams;
+use crate::geometry::Layout;
+use crate::reach::{
+    self, check_set, guard_on_set, project, Dnf, FailedCheck, Mode, ProbabilityReport, Progress,
+    ReachParams, ReachSet, Start, System, Transition, Verdict,
+};
+use crate::scenario::Scenario;
+
+/// A start set shared between legs and the cache.
+pub type SharedStart = Arc<Start>;
+
+/// A DFA guard as a DNF over the layout's region indices.
+pub fn to_dnf(guard: &Guard, layout: &Layout) -> Result<Dnf, ComposeError> {
+    let n = layout.regions().len();
+    let index = |name: &String| {
+        layout
+            .region_index(name)
+            .map_err(|_| ComposeError::UnknownProposition {
+                task: guard.to_string(),
+                name: name.clone(),
+                regions: layout.region_names().join(", "),
+            })
+    };
+    let mut terms = vec![];
+    for (pos, neg) in guard.named_cubes() {
+        let p = pos.iter().map(index).collect::<Result<Vec<_>, _>>()?;
+        let q = neg.iter().map(index).collect::<Result<Vec<_>, _>>()?;
+        terms.push((p, q));
+    }
+    Dnf::new(terms, n).map_err(|e| ComposeError::Param {
+        field: "guard",
+        value: format!("{guard} ({e})"),
+        requirement: "over the scenario's regions",
+    })
+}
+
+/// A digest of a start set's content.
+pub fn fingerprint(start: &Start) -> CacheKey {
+    match start {
+        Start::Set(ReachSet::Box(b)) => KeyBuilder::default()
+            .floats("box", b.lower().into_iter().chain(b.upper()))
+            .finish(),
+        Start::Set(ReachSet::Padded(p)) => KeyBuilder::default()
+            .floats("hull", p.hull().vertices().iter().flatten().copied())
+            .floats(
+                "pad",
+                [
+                    p.epsilon(),
+                    p.radius(),
+                    p.scaling().position,
+                    p.scaling().heading,
+                ],
+            )
+            .finish(),
+        Start::Particles(x) => KeyBuilder::default()
+            .floats("particles", x.iter().flatten().copied())
+            .finish(),
+    }
+}
+
+/// The runner of one search.
+pub struct ReachRunner<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// The skills, by index.
+    pub skills: &'a [ComposeSkill],
+    /// The task graph.
+    pub graph: &'a TaskGraph,
+    /// Reachability parameters (`seed` is the session seed; `horizon` is H̄).
+    pub params: ReachParams,
+    /// X0.
+    pub initial: SharedStart,
+    /// The session cache.
+    pub cache: &'a mut LegCache<SharedStart>,
+    /// Whether to keep hull vertices in the step summaries.
+    pub record_hulls: bool,
+    /// Called before every step of every computed leg with a description of the leg; returning
+    /// `false` cancels.
+    pub progress: &'a mut dyn FnMut(&str, Progress) -> bool,
+    layout: Layout,
+    robot: RobotParams,
+    stay: Vec<Option<Dnf>>,
+    reach: Vec<Dnf>,
+    loops: Vec<Option<Dnf>>,
+    texts: Vec<(String, String)>,
+}
+
+impl<'a> ReachRunner<'a> {
+    /// Prepares the guards of `graph` over the scenario's regions.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        scenario: &'a Scenario,
+        skills: &'a [ComposeSkill],
+        graph: &'a TaskGraph,
+        params: ReachParams,
+        initial: SharedStart,
+        cache: &'a mut LegCache<SharedStart>,
+        record_hulls: bool,
+        progress: &'a mut dyn FnMut(&str, Progress) -> bool,
+    ) -> Result<Self, ComposeError> {
+        let (vlayout, robot) = verification_layout(scenario)?;
+        let layout = &vlayout;
+        let mut stay = vec![];
+        let mut reach = vec![];
+        let mut texts = vec![];
+        for e in &graph.edges {
+            stay.push(e.stay.as_ref().map(|g| to_dnf(g, layout)).transpose()?);
+            reach.push(to_dnf(&e.reach, layout)?);
+            texts.push((
+                e.stay.as_ref().map_or("none".into(), |g| g.to_string()),
+                e.reach.to_string(),
+            ));
+        }
+        let loops = (0..graph.dfa.num_states())
+            .map(|q| graph.stay_guard(q).map(|g| to_dnf(g, layout)).transpose())
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            scenario,
+            skills,
+            graph,
+            params,
+            initial,
+            cache,
+            record_hulls,
+            progress,
+            layout: vlayout.clone(),
+            robot,
+            stay,
+            reach,
+            loops,
+            texts,
+        })
+    }
+
+    /// The cache key of a leg and the seed of its random streams. A prefix's seed leaves out its
+    /// length, so a longer prefix of the same skill from the same start extends a shorter one.
+    fn key(&self, start: &Start, spec: &LegSpec) -> Result<(CacheKey, u64), ComposeError> {
+        let skill = self.skill(spec.skill)?;
+        let p = &self.params;
+        let base = KeyBuilder::default()
+            .part("start", &fingerprint(start))
+            .part("skill", skill.hash.as_bytes())
+            .part("mode", p.mode.as_str().as_bytes())
+            .part("samples", &(p.num_samples as u64).to_le_bytes())
+            .floats(
+                "reals",
+                [
+                    p.epsilon,
+                    p.scaling.position,
+                    p.scaling.heading,
+                    p.confidence,
+                ],
+            )
+            .part("seed", &p.seed.to_le_bytes())
+            .part("robot", format!("{:?}", self.scenario.robot()).as_bytes())
+            .part("layout", self.scenario.hash().as_bytes());
+        Ok(match spec.kind {
+            LegKind::Edge { edge } => {
+                let (stay, reach) = self.texts.get(edge).ok_or(ComposeError::OutOfRange {
+                    what: "edge",
+                    index: edge,
+                    count: self.texts.len(),
+                })?;
+                let k = base
+                    .part("edge.stay", stay.as_bytes())
+                    .part("edge.reach", reach.as_bytes())
+                    .part("horizon", &(p.horizon as u64).to_le_bytes())
+                    .finish();
+                (k, key_u64(&k))
+            }
+            LegKind::Prefix { state, steps } => {
+                let stay = self
+                    .graph
+                    .stay_guard(state)
+                    .map_or("none".into(), |g| g.to_string());
+                let seed_key = base.part("prefix.stay", stay.as_bytes());
+                let seed = key_u64(&seed_key.finish());
+                let k = KeyBuilder::default()
+                    .part("prefix", &seed.to_le_bytes())
+                    .part("steps", &(steps as u64).to_le_bytes())
+                    .finish();
+                (k, seed)
+            }
+            LegKind::Jump { .. } => {
+                return Err(ComposeError::param("leg", "an edge or a prefix", "a jump"))
+            }
+        })
+    }
+
+    fn skill(&self, i: usize) -> Result<&ComposeSkill, ComposeError> {
+        self.skills.get(i).ok_or(ComposeError::OutOfRange {
+            what: "skill",
+            index: i,
+            count: self.skills.len(),
+        })
+    }
+
+    fn compute(
+        &mut self,
+        start: &Start,
+        spec: &LegSpec,
+        seed: u64,
+    ) -> Result<LegOutcome<SharedStart>, ComposeError> {
+        let skill = self.skill(spec.skill)?.clone();
+        let never = Dnf::default();
+        let (stay, reach, horizon, what) = match spec.kind {
+            LegKind::Edge { edge } => {
+                let e = &self.graph.edges[edge];
+                (
+                    self.stay[edge].as_ref(),
+                    &self.reach[edge],
+                    self.params.horizon,
+                    format!("q{} -> q{} with {}", e.source, e.target, skill.name),
+                )
+            }
+            LegKind::Prefix { state, steps } => (
+                self.loops.get(state).and_then(|g| g.as_ref()),
+                &never,
+                steps,
+                format!(
+                    "self-loop of q{state} with {} for {steps} steps",
+                    skill.name
+                ),
+            ),
+            LegKind::Jump { .. } => unreachable!("rejected by key()"),
+        };
+        let params = ReachParams {
+            seed,
+            horizon,
+            check_initial: false,
+            ..self.params
+        };
+        let system = System {
+            robot: &self.robot,
+            law: skill.law.as_ref(),
+            layout: &self.layout,
+        };
+        let transition = Transition {
+            stay: stay.map(|g| g as &dyn reach::Guard),
+            reach,
+        };
+        let progress = &mut *self.progress;
+        let mut cb = |p: Progress| progress(&what, p);
+        let res = reach::run(system, start, transition, &params, &mut cb).map_err(|source| {
+            ComposeError::Reach {
+                leg: what.clone(),
+                source,
+            }
+        })?;
+        let names = self.layout.region_names();
+        let verdict = match (&res.verdict, spec.kind) {
+            (Verdict::Verified { horizon }, _) => LegVerdict::Verified { horizon: *horizon },
+            (Verdict::NotReached { horizon_bound }, LegKind::Prefix { .. }) => {
+                LegVerdict::Verified {
+                    horizon: *horizon_bound,
+                }
+            }
+            (Verdict::NotReached { horizon_bound }, _) => LegVerdict::NotReached {
+                horizon_bound: *horizon_bound,
+            },
+            (
+                Verdict::Failed {
+                    step,
+                    check,
+                    regions,
+                    leaves_workspace,
+                    reason,
+                },
+                _,
+            ) => LegVerdict::Failed {
+                step: *step,
+                condition: match check {
+                    FailedCheck::Initial => "initial",
+                    FailedCheck::Stay => "stay",
+                    FailedCheck::NoSelfLoop => "no_self_loop",
+                }
+                .into(),
+                regions: regions
+                    .iter()
+                    .map(|&i| names.get(i).cloned().unwrap_or_else(|| format!("#{i}")))
+                    .collect(),
+                leaves_workspace: *leaves_workspace,
+                reason: reason.clone(),
+            },
+        };
+        let risk = match &res.probability {
+            ProbabilityReport::PaperConvention(pc) => -(pc.sets as f64) * pc.per_set.ln(),
+            ProbabilityReport::Theorem { combined, .. } => {
+                combined.sum_delta.unwrap_or(f64::INFINITY)
+            }
+            ProbabilityReport::NoLipschitzBound => f64::INFINITY,
+        };
+        let steps = res
+            .steps
+            .iter()
+            .map(|r| {
+                let status = match (&r.reach, &r.stay) {
+                    (Some(g), _) if g.holds() => SetStatus::Inside,
+                    (_, Some(s)) if s.holds() => SetStatus::Outside,
+                    _ => SetStatus::Violates,
+                };
+                StepSummary {
+                    step: r.step,
+                    status,
+                    polygon: r.projection.polygon.clone(),
+                    padding: r.projection.padding,
+                    hull_vertices: if self.record_hulls {
+                        r.set.outline_points()
+                    } else {
+                        vec![]
+                    },
+                }
+            })
+            .collect::<Vec<_>>();
+        let end = verdict
+            .horizon()
+            .map(|_| match (&res.particles, params.mode) {
+                (Some(p), Mode::Trajectory) => Arc::new(Start::Particles(p.clone())),
+                _ => Arc::new(Start::Set(
+                    res.final_set
+                        .clone()
+                        .expect("a verified run has a final set"),
+                )),
+            });
+        let record = LegRecord {
+            spec: *spec,
+            seed,
+            sets: steps.len(),
+            verdict,
+            risk,
+            probability: serde_json::to_value(&res.probability).unwrap_or_default(),
+            steps,
+            timings: serde_json::to_value(res.timings).unwrap_or_default(),
+        };
+        Ok(LegOutcome { record, end })
+    }
+}
+
+impl LegRunner for ReachRunner<'_> {
+    type Start = SharedStart;
+
+    fn initial(&self) -> SharedStart {
+        self.initial.clone()
+    }
+
+    fn start_in(
+        &mut self,
+        start: &SharedStart,
+        guard: GuardRef,
+    ) -> Result<GuardTest, ComposeError> {
+        let set = match start.as_ref() {
+            Start::Set(s) => s,
+            Start::Particles(_) => {
+                return Err(ComposeError::param("start", "a set", "particles"));
+            }
+        };
+        let dnf = match guard {
+            GuardRef::Stay { state } => self.loops.get(state).and_then(|g| g.as_ref()),
+            GuardRef::Edge { edge } => self.reach.get(edge),
+        };
+        let Some(dnf) = dnf else {
+            return Ok(GuardTest {
+                holds: false,
+                reason: "no such guard".into(),
+            });
+        };
+        let layout = &self.layout;
+        let checks = check_set(layout, self.robot.radius, &project(set));
+        let outcome = guard_on_set(dnf, &checks);
+        Ok(if outcome.holds() {
+            GuardTest {
+                holds: true,
+                reason: String::new(),
+            }
+        } else {
+            let reason =
+                match Verdict::failed(0, FailedCheck::Initial, &outcome, &layout.region_names()) {
+                    Verdict::Failed { reason, .. } => reason,
+                    other => format!("{other:?}"),
+                };
+            GuardTest {
+                holds: false,
+                reason,
+            }
+        })
+    }
+
+    fn run(&mut self, start: &SharedStart, spec: &LegSpec) -> RunAnswer<SharedStart> {
+        let (key, seed) = self.key(start, spec)?;
+        if let Some(hit) = self.cache.get(&key) {
+            return Ok((hit, true));
+        }
+        let out = Arc::new(self.compute(start, spec, seed)?);
+        self.cache.insert(key, out.clone());
+        Ok((out, false))
+    }
+
+    fn horizon_bound(&self) -> usize {
+        self.params.horizon
+    }
+}
