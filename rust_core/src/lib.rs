@@ -17,10 +17,12 @@
 //! - [`reach`]: the ε-RandUP reachability engine (sampling, hulls, padding, region checks, bounds).
 //! - [`compose`]: the searches over the DFA (paper, complete, best), caching, rollouts of a
 //!   certified strategy.
+//! - [`certificate`]: the versioned JSON certificate (or diagnosis) and its checking.
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
 
+pub mod certificate;
 pub mod compose;
 pub mod dfa;
 pub mod dynamics;

@@ -22,6 +22,7 @@ pub mod labels;
 pub mod leg;
 pub mod outcome;
 pub mod reach_runner;
+pub mod rollout;
 pub mod search;
 pub mod search_best;
 pub mod search_complete;

@@ -57,6 +57,8 @@ pub struct SearchResult {
     pub runs: usize,
     /// Whether the search stopped on [`super::SearchParams::max_runs`].
     pub budget_exhausted: bool,
+    /// Edges met during the search that no skill targets (Ξ_{q→q'} empty), by index.
+    pub no_candidates: Vec<usize>,
     /// Why the initial set fits no guard out of q0 (then nothing was tried).
     pub initial_failure: Option<String>,
 }

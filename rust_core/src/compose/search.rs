@@ -49,6 +49,15 @@ impl<R: LegRunner> Ctx<'_, R> {
         Ok(Some(out))
     }
 
+    /// The candidate skills of `edge`, noting an edge without any.
+    pub fn candidates(&mut self, edge: usize) -> Vec<usize> {
+        let c = self.graph.candidates[edge].clone();
+        if c.is_empty() && !self.result.no_candidates.contains(&edge) {
+            self.result.no_candidates.push(edge);
+        }
+        c
+    }
+
     /// Whether the budget is spent.
     pub fn exhausted(&self) -> bool {
         self.result.budget_exhausted

@@ -89,7 +89,7 @@ pub fn run<R: LegRunner>(
         }
         for (head, from) in firsts {
             for (child, edge) in ctx.graph.children(e.node) {
-                for &skill in &ctx.graph.candidates[edge].clone() {
+                for skill in ctx.candidates(edge) {
                     let spec = LegSpec {
                         kind: LegKind::Edge { edge },
                         skill,

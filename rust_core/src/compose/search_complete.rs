@@ -29,7 +29,7 @@ fn direct<R: LegRunner>(
     head: &[ChosenLeg],
 ) -> Result<Option<Vec<ChosenLeg>>, ComposeError> {
     for (child, edge) in ctx.graph.children(node) {
-        for &skill in &ctx.graph.candidates[edge].clone() {
+        for skill in ctx.candidates(edge) {
             let spec = LegSpec {
                 kind: LegKind::Edge { edge },
                 skill,

@@ -35,7 +35,7 @@ fn dfs<R: LegRunner>(
     let mut kids = ctx.graph.children(node);
     kids.shuffle(rng);
     for (child, edge) in kids {
-        for &skill in &ctx.graph.candidates[edge].clone() {
+        for skill in ctx.candidates(edge) {
             let spec = LegSpec {
                 kind: LegKind::Edge { edge },
                 skill,

@@ -1,0 +1,553 @@
+//! The certificate document (format `skillweave-certificate`, version [`VERSION`]), its JSON
+//! round trip and its construction from a [`VerifyRun`].
+
+use serde::{Deserialize, Serialize};
+
+use super::CertificateError;
+use crate::compose::leg::{LegKind, LegVerdict, StepSummary};
+use crate::compose::outcome::{total_horizon, Attempt};
+use crate::compose::{ComposeSkill, VerifyRun};
+use crate::reach::{Mode, Scaling};
+use crate::scenario::Scenario;
+
+/// The `format` field.
+pub const FORMAT: &str = "skillweave-certificate";
+/// The schema version.
+pub const VERSION: u32 = 1;
+
+/// The time semantics, as stored in every certificate (see [`crate::compose::semantics`]).
+pub const SEMANTICS: &str = "w = L(x_0) L(x_1) ... L(x_F); the DFA starts in q0 and reads L(x_0) first. \
+Leg k runs skill mu(k) for H_k steps from S_k (S_0 = X0). Leg 0 requires X0 in X_{q0->q0} (or X0 inside one \
+edge guard out of q0: a jump, H = 0). An edge leg q->q' requires R_t in X_{q->q} for 1 <= t < H_k and R_{H_k} \
+in X_{q->q'}; its start set (the previous leg's R_H) is not checked again. A prefix leg requires R_t in \
+X_{q->q} for 1 <= t <= H_k. Labels by kind: a target holds when the robot disc lies in it, an obstacle when \
+the disc touches it.";
+
+/// Software that wrote the document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Software {
+    /// `skillweave`.
+    pub name: String,
+    /// The crate version.
+    pub version: String,
+}
+
+/// The scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioDoc {
+    /// Its name.
+    pub name: String,
+    /// Its content hash ([`Scenario::hash`]).
+    pub hash: String,
+}
+
+/// The task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskDoc {
+    /// The scenario task's name, if given by name.
+    pub name: Option<String>,
+    /// The formula.
+    pub formula: String,
+    /// The initial set's name.
+    pub init: String,
+    /// Its lower corner.
+    pub init_lower: [f64; 3],
+    /// Its upper corner.
+    pub init_upper: [f64; 3],
+}
+
+/// A reach-avoid edge of the DFA.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EdgeDoc {
+    /// Index (legs refer to it).
+    pub index: usize,
+    /// q.
+    pub source: usize,
+    /// q'.
+    pub target: usize,
+    /// X_{q→q} as text (`None` without self-loop).
+    pub stay: Option<String>,
+    /// X_{q→q'} as text.
+    pub reach: String,
+    /// Ξ_{q→q'} by skill name.
+    pub candidates: Vec<String>,
+}
+
+/// The automaton.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DfaDoc {
+    /// The propositions.
+    pub props: Vec<String>,
+    /// Number of states.
+    pub states: usize,
+    /// q0.
+    pub initial: usize,
+    /// Accepting states.
+    pub accepting: Vec<usize>,
+    /// Every edge `(q, q', guard)` including self-loops.
+    pub transitions: Vec<(usize, usize, String)>,
+    /// The reach-avoid edges.
+    pub edges: Vec<EdgeDoc>,
+    /// DOT text of the automaton.
+    pub dot: String,
+}
+
+/// A skill.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillDoc {
+    /// Its name.
+    pub name: String,
+    /// Its goal region.
+    pub goal: String,
+    /// SHA-256 of its file (or of a hand-written law's description).
+    pub hash: String,
+}
+
+/// All parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamsDoc {
+    /// M.
+    pub samples: usize,
+    /// ε (scaled coordinates).
+    pub epsilon: f64,
+    /// H̄.
+    pub horizon_bound: usize,
+    /// Propagation mode.
+    pub mode: Mode,
+    /// Search.
+    pub search: crate::compose::SearchMode,
+    /// Session seed.
+    pub seed: u64,
+    /// The state scaling.
+    pub scaling: Scaling,
+    /// Per-set confidence of the paper's convention.
+    pub confidence: f64,
+    /// Noise bound V (from the scenario).
+    pub noise_bound: f64,
+    /// Robot radius (from the scenario).
+    pub robot_radius: f64,
+    /// Prefix lengths tried.
+    pub prefix_lengths: Vec<usize>,
+    /// Run budget.
+    pub max_runs: usize,
+    /// Whether hull vertices were recorded.
+    pub record_hulls: bool,
+}
+
+/// One leg of the strategy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LegDoc {
+    /// What the leg does.
+    pub kind: LegKind,
+    /// DFA state during the leg.
+    pub from_state: usize,
+    /// DFA state at its last step.
+    pub to_state: usize,
+    /// The skill's name (`None` for a jump).
+    pub skill: Option<String>,
+    /// Its hash.
+    pub skill_hash: Option<String>,
+    /// H_k.
+    pub horizon: usize,
+    /// The leg's seed.
+    pub seed: Option<u64>,
+    /// Sets computed.
+    pub sets: usize,
+    /// The leg's additive risk.
+    pub risk: Option<f64>,
+    /// The verdict.
+    pub verdict: Option<LegVerdict>,
+    /// The engine's probability report.
+    pub probability: serde_json::Value,
+    /// Seconds per stage.
+    pub timings: serde_json::Value,
+    /// Per-step set summaries (t = 1..H_k).
+    pub steps: Vec<StepSummary>,
+}
+
+/// The probability statement for the whole strategy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundDoc {
+    /// `paper_convention` (segment/trajectory: a per-set confidence p and p^F, not a theorem),
+    /// `finite_sample` (step mode: ε-RandUP Theorem 2 per set, union bound), `vacuous` (step mode,
+    /// some δ_t ≥ 1), or `none` (no Lipschitz bound, or no legs).
+    pub kind: String,
+    /// The bound (probability that every set over-approximates the true reachable set), when
+    /// not vacuous.
+    pub value: Option<f64>,
+    /// F = Σ H_k.
+    pub total_horizon: usize,
+    /// Number of sets the bound covers.
+    pub sets: usize,
+    /// `paper_convention`: the per-set confidence p.
+    pub per_set: Option<f64>,
+    /// `finite_sample`: Σ δ_t.
+    pub sum_delta: Option<f64>,
+    /// `finite_sample`: Π (1 − δ_t) (assumes independence; for comparison).
+    pub product: Option<f64>,
+    /// A sentence saying what the number means.
+    pub note: String,
+}
+
+/// Timings of the verification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimingDoc {
+    /// Wall-clock seconds of the search.
+    pub total_seconds: f64,
+    /// Leg runs requested.
+    pub runs: usize,
+    /// Of which answered by the cache.
+    pub cache_hits: usize,
+    /// Of which computed.
+    pub cache_misses: usize,
+}
+
+/// The document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Certificate {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`VERSION`].
+    pub version: u32,
+    /// Whether a strategy was verified (a diagnosis otherwise).
+    pub verified: bool,
+    /// The software.
+    pub software: Software,
+    /// The scenario.
+    pub scenario: ScenarioDoc,
+    /// The task.
+    pub task: TaskDoc,
+    /// The time semantics ([`SEMANTICS`]).
+    pub semantics: String,
+    /// The automaton.
+    pub dfa: DfaDoc,
+    /// The skills available.
+    pub skills: Vec<SkillDoc>,
+    /// The parameters.
+    pub parameters: ParamsDoc,
+    /// The strategy (empty when not verified).
+    pub strategy: Vec<LegDoc>,
+    /// The bound.
+    pub bound: BoundDoc,
+    /// Every leg tried (the diagnosis when not verified).
+    pub attempts: Vec<Attempt>,
+    /// Edges met that no skill targets, as `q -> q' [guard]`.
+    pub no_candidates: Vec<String>,
+    /// Why X0 fits no guard out of q0, if so.
+    pub initial_failure: Option<String>,
+    /// Whether the run budget stopped the search.
+    pub budget_exhausted: bool,
+    /// Timings.
+    pub timings: TimingDoc,
+}
+
+impl Certificate {
+    /// Parses a document.
+    pub fn from_json(text: &str) -> Result<Self, CertificateError> {
+        let c: Self = serde_json::from_str(text).map_err(|e| CertificateError::Json {
+            reason: e.to_string(),
+        })?;
+        if c.format != FORMAT {
+            return Err(CertificateError::field("format", &c.format, FORMAT));
+        }
+        if c.version != VERSION {
+            return Err(CertificateError::field("version", c.version, VERSION));
+        }
+        Ok(c)
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("the document serialises")
+    }
+
+    /// The document of a verification run.
+    pub fn build(scenario: &Scenario, skills: &[ComposeSkill], run: &VerifyRun) -> Self {
+        let g = &run.graph;
+        let o = &run.options;
+        let name = |i: usize| skills.get(i).map(|s| s.name.clone());
+        let edges = g
+            .edges
+            .iter()
+            .enumerate()
+            .map(|(index, e)| EdgeDoc {
+                index,
+                source: e.source,
+                target: e.target,
+                stay: e.stay.as_ref().map(|s| s.to_string()),
+                reach: e.reach.to_string(),
+                candidates: g.candidates[index]
+                    .iter()
+                    .filter_map(|&s| name(s))
+                    .collect(),
+            })
+            .collect();
+        let dfa = DfaDoc {
+            props: g.dfa.props().to_vec(),
+            states: g.dfa.num_states(),
+            initial: g.dfa.initial(),
+            accepting: g.dfa.accepting_states(),
+            transitions: g
+                .dfa
+                .transitions()
+                .into_iter()
+                .map(|(a, b, guard)| (a, b, guard.to_string()))
+                .collect(),
+            edges,
+            dot: g.dfa.to_dot(),
+        };
+        let strategy: Vec<LegDoc> = run
+            .result
+            .strategy
+            .iter()
+            .flatten()
+            .map(|l| {
+                let rec = l.record.as_deref();
+                LegDoc {
+                    kind: l.kind,
+                    from_state: l.from_state,
+                    to_state: l.to_state,
+                    skill: l.skill.and_then(name),
+                    skill_hash: l.skill.and_then(|s| skills.get(s).map(|k| k.hash.clone())),
+                    horizon: l.horizon,
+                    seed: rec.map(|r| r.seed),
+                    sets: rec.map_or(0, |r| r.sets),
+                    risk: rec.map(|r| r.risk).filter(|r| r.is_finite()),
+                    verdict: rec.map(|r| r.verdict.clone()),
+                    probability: rec.map_or(serde_json::Value::Null, |r| r.probability.clone()),
+                    timings: rec.map_or(serde_json::Value::Null, |r| r.timings.clone()),
+                    steps: rec.map_or(vec![], |r| r.steps.clone()),
+                }
+            })
+            .collect();
+        let bound = bound_of(&strategy, o.reach.mode, o.reach.confidence);
+        let r = scenario.robot();
+        Self {
+            format: FORMAT.into(),
+            version: VERSION,
+            verified: run.result.verified(),
+            software: Software {
+                name: "skillweave".into(),
+                version: env!("CARGO_PKG_VERSION").into(),
+            },
+            scenario: ScenarioDoc {
+                name: scenario.name().into(),
+                hash: scenario.hash(),
+            },
+            task: TaskDoc {
+                name: run.task.name.clone(),
+                formula: run.task.formula.clone(),
+                init: run.task.init.name.clone(),
+                init_lower: run.task.init.lower,
+                init_upper: run.task.init.upper,
+            },
+            semantics: SEMANTICS.into(),
+            dfa,
+            skills: skills
+                .iter()
+                .map(|s| SkillDoc {
+                    name: s.name.clone(),
+                    goal: s.goal.clone(),
+                    hash: s.hash.clone(),
+                })
+                .collect(),
+            parameters: ParamsDoc {
+                samples: o.reach.num_samples,
+                epsilon: o.reach.epsilon,
+                horizon_bound: o.reach.horizon,
+                mode: o.reach.mode,
+                search: o.search.mode,
+                seed: o.reach.seed,
+                scaling: o.reach.scaling,
+                confidence: o.reach.confidence,
+                noise_bound: r.noise_bound,
+                robot_radius: r.radius,
+                prefix_lengths: o.search.prefix_lengths.clone(),
+                max_runs: o.search.max_runs,
+                record_hulls: o.record_hulls,
+            },
+            bound: BoundDoc {
+                total_horizon: run.result.strategy.as_ref().map_or(0, |s| total_horizon(s)),
+                ..bound
+            },
+            strategy,
+            attempts: run.result.attempts.clone(),
+            no_candidates: run
+                .result
+                .no_candidates
+                .iter()
+                .map(|&i| {
+                    let e = &g.edges[i];
+                    format!(
+                        "q{} -> q{} [{}]: no skill targets a region of this guard",
+                        e.source, e.target, e.reach
+                    )
+                })
+                .collect(),
+            initial_failure: run.result.initial_failure.clone(),
+            budget_exhausted: run.result.budget_exhausted,
+            timings: TimingDoc {
+                total_seconds: run.seconds,
+                runs: run.result.runs,
+                cache_hits: run.cache.0,
+                cache_misses: run.cache.1,
+            },
+        }
+    }
+
+    /// The skill names of the strategy's moving legs, in order.
+    pub fn skill_sequence(&self) -> Vec<String> {
+        self.strategy
+            .iter()
+            .filter_map(|l| l.skill.clone())
+            .collect()
+    }
+}
+
+/// The bound of a strategy's legs.
+pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
+    let sets: usize = legs.iter().map(|l| l.sets).sum();
+    let total_horizon = legs.iter().map(|l| l.horizon).sum();
+    let empty = BoundDoc {
+        kind: "none".into(),
+        value: None,
+        total_horizon,
+        sets,
+        per_set: None,
+        sum_delta: None,
+        product: None,
+        note: String::new(),
+    };
+    match mode {
+        Mode::Segment | Mode::Trajectory => BoundDoc {
+            kind: "paper_convention".into(),
+            value: Some(confidence.powi(sets as i32)),
+            per_set: Some(confidence),
+            note: format!(
+                "the paper's convention (Sec. V): each of the {sets} sets is taken to over-approximate \
+                 its true reachable set with probability {confidence}, and p^F is reported; in \
+                 {} mode the samples include the noise, so this is not a finite-sample theorem",
+                mode.as_str()
+            ),
+            ..empty
+        },
+        Mode::Step => {
+            let mut sum = 0.0;
+            let mut log_prod = 0.0;
+            for l in legs {
+                let per = l
+                    .probability
+                    .get("per_step")
+                    .and_then(|v| v.as_array())
+                    .cloned()
+                    .unwrap_or_default();
+                if l.probability.get("kind").and_then(|k| k.as_str()) != Some("theorem") {
+                    return BoundDoc {
+                        note: "step mode without a Lipschitz bound: no finite-sample statement".into(),
+                        ..empty
+                    };
+                }
+                for s in per {
+                    match s.get("delta").and_then(|d| d.as_f64()) {
+                        Some(d) => {
+                            sum += d;
+                            log_prod += (-d).ln_1p();
+                        }
+                        None => {
+                            return BoundDoc {
+                                kind: "vacuous".into(),
+                                note: "some δ_t ≥ 1: the finite-sample bound is vacuous for these M, ε, L"
+                                    .into(),
+                                ..empty
+                            }
+                        }
+                    }
+                }
+            }
+            BoundDoc {
+                kind: if sum < 1.0 { "finite_sample" } else { "vacuous" }.into(),
+                value: (sum < 1.0).then_some(1.0 - sum),
+                sum_delta: Some(sum),
+                product: Some(log_prod.exp()),
+                note: "ε-RandUP Theorem 2 (Lew et al., L4DC 2022) per set, combined by the union bound \
+                       1 − Σδ_t; the product Π(1 − δ_t) assumes independence and is given for comparison"
+                    .into(),
+                ..empty
+            }
+        }
+    }
+}
+
+impl Certificate {
+    /// The strategy as a rollout plan over `skills` (matched by name), with the certified sets
+    /// rebuilt from their hull vertices (none when hulls were not recorded).
+    pub fn rollout_plan(
+        &self,
+        skills: &[ComposeSkill],
+    ) -> Result<Vec<crate::compose::rollout::PlanLeg>, CertificateError> {
+        use crate::reach::{Hull, PaddedHull, ReachSet};
+        let p = &self.parameters;
+        let mut plan = vec![];
+        for (k, leg) in self.strategy.iter().enumerate() {
+            let skill = match &leg.skill {
+                None => None,
+                Some(name) => {
+                    Some(skills.iter().position(|s| &s.name == name).ok_or_else(|| {
+                        CertificateError::field(
+                            format!("strategy[{k}].skill"),
+                            name,
+                            "a skill given to the rollout",
+                        )
+                    })?)
+                }
+            };
+            let mut sets = vec![];
+            for s in &leg.steps {
+                if s.hull_vertices.is_empty() {
+                    sets.clear();
+                    break;
+                }
+                let z: Vec<[f64; 3]> = s
+                    .hull_vertices
+                    .iter()
+                    .map(|v| p.scaling.to_scaled(*v))
+                    .collect();
+                let bad = |e: crate::reach::ReachError| {
+                    CertificateError::field(
+                        format!("strategy[{k}].steps[{}].hull_vertices", s.step),
+                        e,
+                        "a hull",
+                    )
+                };
+                let hull = Hull::of_points(&z).map_err(bad)?;
+                sets.push(ReachSet::Padded(
+                    PaddedHull::new(hull, p.epsilon, p.scaling).map_err(bad)?,
+                ));
+            }
+            plan.push(crate::compose::rollout::PlanLeg {
+                leg: crate::compose::ChosenLeg {
+                    kind: leg.kind,
+                    skill,
+                    horizon: leg.horizon,
+                    from_state: leg.from_state,
+                    to_state: leg.to_state,
+                    record: None,
+                },
+                sets,
+            });
+        }
+        Ok(plan)
+    }
+}
+
+impl Certificate {
+    /// The bound recomputed from the strategy's legs (equal to [`Certificate::bound`] for an
+    /// untampered document).
+    pub fn bound_recomputed(&self) -> BoundDoc {
+        bound_of(
+            &self.strategy,
+            self.parameters.mode,
+            self.parameters.confidence,
+        )
+    }
+}
