@@ -24,7 +24,8 @@ from envs.scenarios import (
     resolve_scenario,
 )
 from envs.spaces import action_space, task_observation_space
-from skillweave._core import Scenario, TaskCore
+from skillweave import ltl
+from skillweave._core import Dfa, Scenario, TaskCore
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
@@ -74,7 +75,7 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
 
     ## Rewards
 
-    0 for now; 1 on acceptance of the task once the LTL issue adds the DFA (``LTL-HOOK``).
+    1 on the step the task's DFA accepts, else 0.
 
     ## Starting State
 
@@ -87,7 +88,7 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
 
     Terminated on a collision (an obstacle region inflated by the robot radius, or leaving the
     workspace when that counts as a collision); truncated by the registered time limit (500
-    steps). Acceptance of the task will also terminate once the DFA lands.
+    steps), and terminated on acceptance of the task.
 
     ## Arguments
 
@@ -101,12 +102,13 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
     * ``noise``: whether the bounded noise is applied.
     * ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    ``info`` holds ``state`` (unwrapped θ), ``label`` (frozenset of region names) and
-    ``collided``.
+    ``info`` holds ``state`` (unwrapped θ), ``label`` (frozenset of region names), ``collided``,
+    ``dfa_state`` (the task DFA's state after reading the labels so far, starting from q0 with
+    ``L(x_0)``; ``None`` after a letter the pruned DFA has no edge for) and ``accepted``.
 
     ## Version History
 
-    * v0: initial version (label only; DFA state to come).
+    * v0: initial version (label, DFA state, reward 1 and termination on acceptance).
     """
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -152,8 +154,12 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
             self.task_name = None
             self.formula = "" if task is None else task
             default_init = None
-        # LTL-HOOK: translate self.formula into a DFA here (raising FormulaError on bad text) and
-        # keep it for step(); until then the formula is stored as given.
+        # LTL-HOOK: the task's DFA, pruned to the scenario's realisable labels exactly as the
+        # verifier prunes it (so DFA state numbers agree with certificates). Empty text: no task.
+        self.dfa: Dfa | None = (
+            ltl.to_dfa(self.formula, scenario=self.scenario) if self.formula else None
+        )
+        self.dfa_state: int | None = None
         self.init_set = self._init_set_arg if self._init_set_arg is not None else default_init
 
     @property
@@ -183,8 +189,16 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
         self._state = np.array(self.core.reset(start), dtype=np.float64)
         self._trajectory = [self._state.copy()]
         label = label_by_kind(self.scenario, float(self._state[0]), float(self._state[1]))
-        # LTL-HOOK: reset the DFA to its initial state and advance it on this first label.
-        info = {"state": self._state.copy(), "label": frozenset(label), "collided": False}
+        # LTL-HOOK: the DFA starts in q0 and reads L(x_0) first (docs/semantics.md).
+        if self.dfa is not None:
+            self.dfa_state = self.dfa.step(self.dfa.initial, label)
+        info = {
+            "state": self._state.copy(),
+            "label": frozenset(label),
+            "collided": False,
+            "dfa_state": self.dfa_state,
+            "accepted": self._accepted(),
+        }
         if self.render_mode == "human":
             self.render()
         return task_observation(self._state), info
@@ -194,14 +208,30 @@ class UnicycleTaskEnv(gym.Env[F64, npt.NDArray[np.float32]]):
         state, label, collided = self.core.step(np.asarray(action, dtype=np.float64).reshape(2))
         self._state = np.array(state, dtype=np.float64)
         self._trajectory.append(self._state.copy())
-        reward = 0.0
-        terminated = bool(collided)
-        # LTL-HOOK: advance the DFA on `label`; on acceptance set reward = 1.0 and terminate;
-        # add info["dfa_state"].
-        info = {"state": self._state.copy(), "label": frozenset(label), "collided": bool(collided)}
+        # LTL-HOOK: advance the DFA on the label; reward 1 and terminate on acceptance.
+        if self.dfa is not None and self.dfa_state is not None:
+            self.dfa_state = self.dfa.step(self.dfa_state, label)
+        accepted = self._accepted()
+        reward = 1.0 if accepted else 0.0
+        terminated = bool(collided) or accepted
+        info = {
+            "state": self._state.copy(),
+            "label": frozenset(label),
+            "collided": bool(collided),
+            "dfa_state": self.dfa_state,
+            "accepted": accepted,
+        }
         if self.render_mode == "human":
             self.render()
         return task_observation(self._state), reward, terminated, False, info
+
+    def _accepted(self) -> bool:
+        """Whether the DFA is in an accepting state."""
+        return (
+            self.dfa is not None
+            and self.dfa_state is not None
+            and self.dfa_state in self.dfa.accepting
+        )
 
     def render(self) -> npt.NDArray[np.uint8] | None:
         """The scene with the robot and this episode's trajectory (see ``render_mode``)."""

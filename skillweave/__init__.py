@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from skillweave import _core
 from skillweave._core import (
+    CertificateError,
+    ComposeSkill,
     Dfa,
     Formula,
     FormulaError,
@@ -21,13 +23,20 @@ from skillweave._core import (
     SkillError,
     SkillweaveError,
     Unrolled,
+    VerificationError,
+    Verifier,
     load_skill,
 )
+from skillweave.verify import Certificate, Diagnosis, check, validate, verify
 
 __version__: str = _core.__version__
 
 __all__ = [
+    "Certificate",
+    "CertificateError",
+    "ComposeSkill",
     "Dfa",
+    "Diagnosis",
     "Formula",
     "FormulaError",
     "GeometryError",
@@ -39,6 +48,11 @@ __all__ = [
     "SkillError",
     "SkillweaveError",
     "Unrolled",
+    "VerificationError",
+    "Verifier",
     "__version__",
+    "check",
     "load_skill",
+    "validate",
+    "verify",
 ]

@@ -4,7 +4,7 @@ Arrays are float64 numpy arrays unless stated; shapes are given as ``(N, 3)`` et
 a non-finite value raises :class:`ShapeError` naming the argument and the shape received.
 """
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from os import PathLike
 
 import numpy as np
@@ -414,3 +414,80 @@ class Dfa:
     def to_dot(self) -> str: ...
     def render(self, path: str | PathLike[str]) -> None:
         """.png/.svg/.pdf via Graphviz dot, or .dot text."""
+
+# ---------------------------------------------------------------------------------------------
+# BEGIN compose / certificate (src/python/compose.rs, src/python/certificate.rs)
+class VerificationError(SkillweaveError): ...
+class CertificateError(SkillweaveError): ...
+
+class ComposeSkill:
+    """A skill as the composer uses it: name, goal region, content hash, closed-loop law."""
+
+    @staticmethod
+    def from_file(
+        path: str | PathLike[str], scenario: Scenario, name: str | None = None
+    ) -> ComposeSkill: ...
+    @staticmethod
+    def go_to(scenario: Scenario, region: str) -> ComposeSkill:
+        """Hand-written go-to-point law toward the region's centroid (a stand-in skill)."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def goal(self) -> str: ...
+    @property
+    def hash(self) -> str: ...
+    @property
+    def lipschitz(self) -> float | None: ...
+    def inputs(self, states: npt.ArrayLike) -> F64:
+        """(N, 3) states -> (N, 2) physical inputs (before Proj_U)."""
+
+class Verifier:
+    """A verification session (scenario, skills, cache of leg results)."""
+
+    def __init__(self, scenario: Scenario, skills: Sequence[ComposeSkill]) -> None: ...
+    def verify(
+        self,
+        task: str,
+        init: str | None = None,
+        samples: int = 600000,
+        eps: float = 0.03,
+        mode: str = "segment",
+        search: str = "paper",
+        seed: int = 0,
+        horizon: int = 50,
+        prefix_lengths: Sequence[int] = (2, 4, 8, 16),
+        max_runs: int = 2000,
+        record_hulls: bool = True,
+        confidence: float = 0.9996,
+        scaling: tuple[float, float] = (1.0, 1.0),
+        progress: Callable[[str, int, int], object] | None = None,
+    ) -> str:
+        """The certificate (or diagnosis) as JSON text."""
+    def dot(self, task: str) -> str: ...
+    def cache_len(self) -> int: ...
+    def clear_cache(self) -> None: ...
+    def skills(self) -> list[ComposeSkill]: ...
+
+def rollout_certificate(
+    certificate: str,
+    scenario: Scenario,
+    skills: Sequence[ComposeSkill],
+    robots: int = 10000,
+    seed: int = 0,
+    noise: bool = True,
+    keep: int = 0,
+) -> str:
+    """Rollout statistics as JSON text."""
+
+def check_certificate(
+    certificate: str,
+    scenario: Scenario,
+    skills: Sequence[ComposeSkill],
+    seed: int | None = None,
+    progress: Callable[[str, int, int], object] | None = None,
+) -> str:
+    """The check report as JSON text; raises CertificateError naming the field."""
+
+def parse_certificate(text: str) -> str: ...
+
+# END compose / certificate

@@ -43,6 +43,20 @@ create_exception!(
     "A skill file is malformed or does not fit (tensor shapes, metadata fields, scenario hash)."
 );
 
+create_exception!(
+    _core,
+    VerificationError,
+    SkillweaveError,
+    "A verification could not run (bad task, parameters, skills or initial set); not a verdict."
+);
+
+create_exception!(
+    _core,
+    CertificateError,
+    SkillweaveError,
+    "A certificate is malformed or does not check (the message names the field)."
+);
+
 /// Adds the exception classes to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -52,5 +66,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("GeometryError", py.get_type::<GeometryError>())?;
     m.add("SkillError", py.get_type::<SkillError>())?;
+    m.add("VerificationError", py.get_type::<VerificationError>())?;
+    m.add("CertificateError", py.get_type::<CertificateError>())?;
     Ok(())
 }

@@ -5,6 +5,8 @@
 use pyo3::prelude::*;
 
 pub mod arrays;
+pub mod certificate;
+pub mod compose;
 pub mod dfa;
 pub mod dynamics;
 pub mod envcore;
@@ -28,5 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ltl::register(m)?;
     dfa::register(m)?;
     policy::register(m)?;
+    compose::register(m)?;
+    certificate::register(m)?;
     Ok(())
 }

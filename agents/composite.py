@@ -1,0 +1,112 @@
+"""The controller a certificate describes: :class:`CompositePolicy` runs the strategy's skills in
+order, switching after each leg's horizon ``H_k`` (paper Sec. IV: the verified temporal
+composition). It works on single states (the ``UnicycleTask-v0`` env, via ``info["state"]``) and
+on batches; :func:`run_episode` drives one env episode and returns the infos, whose
+``dfa_state`` can be compared with the certified run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from skillweave._core import ComposeSkill, Scenario
+
+F64 = npt.NDArray[np.float64]
+
+
+class CompositePolicy:
+    """Skills in sequence: leg ``k`` runs its skill for ``H_k`` steps; then the robot stops."""
+
+    def __init__(
+        self,
+        legs: list[tuple[ComposeSkill | None, int]],
+        u_max: tuple[float, float],
+        expected_states: list[int] | None = None,
+    ) -> None:
+        self.legs = legs
+        self.u_max = u_max
+        self.expected_states = expected_states
+        self.t = 0
+
+    @classmethod
+    def from_certificate(
+        cls,
+        cert: Any,
+        scenario: Scenario | str | Path | None = None,
+        skills: Any = None,
+    ) -> CompositePolicy:
+        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one)."""
+        from skillweave.verify import Certificate, Document, _skills_for, as_scenario
+
+        c = cert if isinstance(cert, Certificate) else Document.load(cert)
+        if not isinstance(c, Certificate):
+            raise ValueError("a diagnosis has no strategy to run")
+        sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
+        by_name = {s.name: s for s in _skills_for(c, sc, skills)}
+        legs: list[tuple[ComposeSkill | None, int]] = []
+        for k, leg in enumerate(c.strategy):
+            name = leg["skill"]
+            if name is not None and name not in by_name:
+                raise ValueError(f"strategy[{k}].skill {name!r} is not among the skills given")
+            legs.append((by_name[name] if name is not None else None, int(leg["horizon"])))
+        robot = sc.robot
+        expected = [int(c.data["dfa"]["initial"])]
+        for leg in c.strategy:
+            if leg["kind"]["kind"] == "jump":
+                expected[-1] = int(leg["to_state"])
+            else:
+                expected += [int(leg["from_state"])] * (int(leg["horizon"]) - 1)
+                expected.append(int(leg["to_state"]))
+        return cls(legs, (robot.u1_max, robot.u2_max), expected)
+
+    @property
+    def total_horizon(self) -> int:
+        """F = Σ H_k."""
+        return sum(h for _, h in self.legs)
+
+    def reset(self) -> None:
+        """Back to the first leg."""
+        self.t = 0
+
+    def skill_at(self, t: int) -> ComposeSkill | None:
+        """The skill run at step ``t`` (0-based; ``None`` after the strategy)."""
+        for skill, h in self.legs:
+            if skill is None:
+                continue
+            if t < h:
+                return skill
+            t -= h
+        return None
+
+    def actions(self, states: npt.ArrayLike, t: int) -> F64:
+        """Normalised actions in [-1, 1]² for ``(N, 3)`` states at step ``t``."""
+        x = np.asarray(states, dtype=np.float64).reshape(-1, 3)
+        skill = self.skill_at(t)
+        if skill is None:
+            return np.zeros((len(x), 2))
+        u = skill.inputs(x)
+        return np.clip(u / np.asarray(self.u_max), -1.0, 1.0)
+
+    def act(self, state: npt.ArrayLike) -> F64:
+        """The action for one state at the policy's own clock (advanced by one)."""
+        a = self.actions(np.asarray(state).reshape(1, 3), self.t)[0]
+        self.t += 1
+        return a
+
+
+def run_episode(env: Any, policy: CompositePolicy, seed: int | None = None) -> list[dict[str, Any]]:
+    """One episode of ``UnicycleTask-v0`` under ``policy`` for ``F`` steps (or until it ends);
+    returns the infos (reset's first)."""
+    policy.reset()
+    _, info = env.reset(seed=seed)
+    infos = [info]
+    for _ in range(policy.total_horizon):
+        _, _, terminated, truncated, info = env.step(policy.act(info["state"]))
+        infos.append(info)
+        if terminated or truncated:
+            break
+    return infos

@@ -1,0 +1,48 @@
+//! Python bindings for [`crate::certificate`]: `check_certificate` (re-run a certificate with its
+//! seed or another; tampered documents raise `CertificateError` naming the field) and
+//! `parse_certificate` (validate the format and version, return normalised JSON).
+
+use pyo3::prelude::*;
+
+use super::compose::{cert_to_py, PyComposeSkill};
+use super::scenario::PyScenario;
+use crate::certificate::{check, Certificate};
+
+/// Checks a certificate (JSON text) against the scenario and skills; returns the check report
+/// as JSON text.
+#[pyfunction]
+#[pyo3(signature = (certificate, scenario, skills, seed=None, progress=None))]
+fn check_certificate(
+    py: Python<'_>,
+    certificate: &str,
+    scenario: &PyScenario,
+    skills: Vec<PyRef<'_, PyComposeSkill>>,
+    seed: Option<u64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<String> {
+    let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
+    let skills: Vec<_> = skills.iter().map(|s| s.inner.clone()).collect();
+    let sc = scenario.inner.clone();
+    py.detach(move || {
+        let mut cb = |what: &str, p: crate::reach::Progress| match &progress {
+            None => true,
+            Some(f) => Python::attach(|py| f.call1(py, (what, p.step, p.horizon)).is_ok()),
+        };
+        check(&cert, &sc, &skills, seed, &mut cb)
+            .map(|r| serde_json::to_string(&r).expect("report serialises"))
+    })
+    .map_err(cert_to_py)
+}
+
+/// Parses and validates a certificate; returns it re-serialised (pretty JSON).
+#[pyfunction]
+fn parse_certificate(text: &str) -> PyResult<String> {
+    Ok(Certificate::from_json(text).map_err(cert_to_py)?.to_json())
+}
+
+/// Adds the certificate functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(check_certificate, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_certificate, m)?)?;
+    Ok(())
+}

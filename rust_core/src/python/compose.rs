@@ -1,0 +1,313 @@
+//! Python bindings for [`crate::compose`]: `ComposeSkill` (a trained skill file or a hand-written
+//! go-to law, with its hash), `Verifier` (the session with its cache; `verify` returns the
+//! certificate or diagnosis as JSON text, with the GIL released during the search and reacquired
+//! only for the progress callback) and `rollout_certificate` (batch Monte-Carlo rollouts).
+//! Composer errors raise `VerificationError`, certificate errors `CertificateError`.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use pyo3::prelude::*;
+
+use super::errors::{CertificateError as PyCertificateError, ShapeError, VerificationError};
+use super::scenario::PyScenario;
+use crate::certificate::{Certificate, CertificateError};
+use crate::compose::rollout::{rollout, RolloutConfig};
+use crate::compose::{
+    ComposeError, ComposeSkill, SearchMode, SearchParams, Verifier, VerifyOptions,
+};
+use crate::reach::{Mode, Progress, ReachParams, Scaling};
+use crate::scenario::InitialSet;
+
+/// Maps a composer error to `VerificationError`.
+pub(crate) fn to_py(e: ComposeError) -> PyErr {
+    VerificationError::new_err(e.to_string())
+}
+
+/// Maps a certificate error to `CertificateError` (composer errors inside it to
+/// `VerificationError`).
+pub(crate) fn cert_to_py(e: CertificateError) -> PyErr {
+    match e {
+        CertificateError::Compose(c) => to_py(c),
+        other => PyCertificateError::new_err(other.to_string()),
+    }
+}
+
+/// A skill as the composer uses it.
+#[pyclass(frozen, name = "ComposeSkill", module = "skillweave._core")]
+#[derive(Clone)]
+pub struct PyComposeSkill {
+    pub(crate) inner: ComposeSkill,
+}
+
+#[pymethods]
+impl PyComposeSkill {
+    /// A trained skill file, checked against the scenario's hash; `name` defaults to the file
+    /// stem.
+    #[staticmethod]
+    #[pyo3(signature = (path, scenario, name=None))]
+    fn from_file(path: PathBuf, scenario: &PyScenario, name: Option<String>) -> PyResult<Self> {
+        let bytes = std::fs::read(&path).map_err(|e| {
+            VerificationError::new_err(format!("cannot read skill file {}: {e}", path.display()))
+        })?;
+        let skill =
+            crate::policy::skill_from_bytes(&bytes, Some(&scenario.inner.hash())).map_err(|e| {
+                VerificationError::new_err(format!("skill file {}: {e}", path.display()))
+            })?;
+        let name = name.unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "skill".into())
+        });
+        let inner = ComposeSkill::from_skill(&name, Arc::new(skill), &bytes, &scenario.inner)
+            .map_err(to_py)?;
+        Ok(Self { inner })
+    }
+
+    /// A hand-written go-to-point law toward the centroid of `region` (a stand-in skill).
+    #[staticmethod]
+    fn go_to(scenario: &PyScenario, region: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: ComposeSkill::go_to(&scenario.inner, region).map_err(to_py)?,
+        })
+    }
+
+    /// The name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+
+    /// The goal region.
+    #[getter]
+    fn goal(&self) -> &str {
+        &self.inner.goal
+    }
+
+    /// SHA-256 of the file (or of the law's description).
+    #[getter]
+    fn hash(&self) -> &str {
+        &self.inner.hash
+    }
+
+    /// The law's Lipschitz bound, if known.
+    #[getter]
+    fn lipschitz(&self) -> Option<f64> {
+        self.inner.law.lipschitz_bound()
+    }
+
+    /// Physical inputs (before `Proj_U`) for `(N, 3)` states; returns `(N, 2)`.
+    fn inputs<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let x = super::arrays::rows::<3>(states, "states")?;
+        let law = self.inner.law.clone();
+        let u = py.detach(move || {
+            let mut u = vec![[0.0; 2]; x.len()];
+            law.inputs(&x, &mut u);
+            u
+        });
+        if u.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(ShapeError::new_err("the skill produced non-finite inputs"));
+        }
+        Ok(super::arrays::from_rows(py, &u)?.into_any())
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ComposeSkill(name={:?}, goal={:?})",
+            self.inner.name, self.inner.goal
+        )
+    }
+}
+
+fn skills_of(skills: &[PyRef<'_, PyComposeSkill>]) -> Vec<ComposeSkill> {
+    skills.iter().map(|s| s.inner.clone()).collect()
+}
+
+/// Calls the Python progress callback with (leg description, step, H̄); cancels on `False`.
+fn progress_fn(callback: Option<Py<PyAny>>) -> impl FnMut(&str, Progress) -> bool {
+    move |what: &str, p: Progress| match &callback {
+        None => true,
+        Some(cb) => Python::attach(|py| {
+            cb.call1(py, (what, p.step, p.horizon))
+                .map(|r| !r.is_truthy(py).is_ok_and(|t| !t) || r.is_none(py))
+                .unwrap_or(false)
+        }),
+    }
+}
+
+/// A verification session over a scenario and skills, caching leg results across calls.
+#[pyclass(name = "Verifier", module = "skillweave._core")]
+pub struct PyVerifier {
+    inner: Verifier,
+}
+
+#[pymethods]
+impl PyVerifier {
+    #[new]
+    fn new(scenario: &PyScenario, skills: Vec<PyRef<'_, PyComposeSkill>>) -> PyResult<Self> {
+        Ok(Self {
+            inner: Verifier::new(scenario.inner.clone(), skills_of(&skills)).map_err(to_py)?,
+        })
+    }
+
+    /// Verifies `task` (a scenario task name or LTL text); returns the certificate (or the
+    /// diagnosis, `verified = false`) as JSON text.
+    #[pyo3(signature = (task, init=None, samples=600_000, eps=0.03, mode="segment", search="paper",
+        seed=0, horizon=50, prefix_lengths=vec![2, 4, 8, 16], max_runs=2000, record_hulls=true,
+        confidence=0.9996, scaling=(1.0, 1.0), progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn verify(
+        &mut self,
+        py: Python<'_>,
+        task: &str,
+        init: Option<&str>,
+        samples: usize,
+        eps: f64,
+        mode: &str,
+        search: &str,
+        seed: u64,
+        horizon: usize,
+        prefix_lengths: Vec<usize>,
+        max_runs: usize,
+        record_hulls: bool,
+        confidence: f64,
+        scaling: (f64, f64),
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<String> {
+        let mode = Mode::parse(mode).map_err(|e| VerificationError::new_err(e.to_string()))?;
+        let search = SearchMode::parse(search).map_err(to_py)?;
+        let options = VerifyOptions {
+            reach: ReachParams {
+                num_samples: samples,
+                epsilon: eps,
+                horizon,
+                mode,
+                seed,
+                scaling: Scaling {
+                    position: scaling.0,
+                    heading: scaling.1,
+                },
+                check_initial: false,
+                confidence,
+            },
+            search: SearchParams {
+                mode: search,
+                seed,
+                prefix_lengths,
+                max_runs,
+            },
+            record_hulls,
+        };
+        let spec = self.inner.resolve(task, init).map_err(to_py)?;
+        let verifier = &mut self.inner;
+        let text = py.detach(move || {
+            let mut cb = progress_fn(progress);
+            let run = verifier.verify(&spec, &options, &mut cb)?;
+            Ok::<_, ComposeError>(
+                Certificate::build(verifier.scenario(), verifier.skills(), &run).to_json(),
+            )
+        });
+        text.map_err(to_py)
+    }
+
+    /// The DOT text of the task's (pruned) automaton.
+    fn dot(&self, task: &str) -> PyResult<String> {
+        let spec = self.inner.resolve(task, None).or_else(|_| {
+            Ok::<_, ComposeError>(crate::compose::TaskSpec {
+                name: None,
+                formula: task.into(),
+                init: InitialSet {
+                    name: String::new(),
+                    lower: [0.0; 3],
+                    upper: [0.0; 3],
+                },
+            })
+        });
+        let formula = spec.map(|s| s.formula).unwrap_or_else(|_| task.into());
+        Ok(self.inner.graph(&formula).map_err(to_py)?.dfa.to_dot())
+    }
+
+    /// Number of cached leg results.
+    fn cache_len(&self) -> usize {
+        self.inner.cache_len()
+    }
+
+    /// Forgets the cache.
+    fn clear_cache(&mut self) {
+        self.inner.clear_cache()
+    }
+
+    /// The skills.
+    fn skills(&self) -> Vec<PyComposeSkill> {
+        self.inner
+            .skills()
+            .iter()
+            .map(|s| PyComposeSkill { inner: s.clone() })
+            .collect()
+    }
+}
+
+/// Monte-Carlo rollouts of a certificate's strategy in the batch simulator; returns the
+/// statistics as JSON text (see `compose::rollout::RolloutStats`).
+#[pyfunction]
+#[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=true, keep=0))]
+#[allow(clippy::too_many_arguments)]
+fn rollout_certificate(
+    py: Python<'_>,
+    certificate: &str,
+    scenario: &PyScenario,
+    skills: Vec<PyRef<'_, PyComposeSkill>>,
+    robots: usize,
+    seed: u64,
+    noise: bool,
+    keep: usize,
+) -> PyResult<String> {
+    let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
+    let skills = skills_of(&skills);
+    let sc = scenario.inner.clone();
+    py.detach(move || {
+        let plan = cert.rollout_plan(&skills).map_err(cert_to_py_detached)?;
+        let v = Verifier::new(sc.clone(), skills.clone()).map_err(Detached::Compose)?;
+        let graph = v.graph(&cert.task.formula).map_err(Detached::Compose)?;
+        let init = InitialSet {
+            name: cert.task.init.clone(),
+            lower: cert.task.init_lower,
+            upper: cert.task.init_upper,
+        };
+        let cfg = RolloutConfig {
+            robots,
+            seed,
+            noise,
+            keep,
+        };
+        let stats =
+            rollout(&sc, &skills, &graph.dfa, &plan, &init, &cfg).map_err(Detached::Compose)?;
+        Ok(serde_json::to_string(&stats).expect("stats serialise"))
+    })
+    .map_err(|e: Detached| match e {
+        Detached::Compose(c) => to_py(c),
+        Detached::Certificate(c) => cert_to_py(c),
+    })
+}
+
+/// Errors carried out of a GIL-free section.
+enum Detached {
+    Compose(ComposeError),
+    Certificate(CertificateError),
+}
+
+fn cert_to_py_detached(e: CertificateError) -> Detached {
+    Detached::Certificate(e)
+}
+
+/// Adds the composer's classes and functions.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyComposeSkill>()?;
+    m.add_class::<PyVerifier>()?;
+    m.add_function(wrap_pyfunction!(rollout_certificate, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,70 @@
+"""Monte-Carlo validation of a certificate: N rollouts (default 10,000) of the certified strategy
+in the Rust batch simulator, x0 uniform in X0 and noise uniform in the bound. Counts DFA
+acceptance, violations (a collision, a DFA run departing from the certified one, or no
+acceptance) and states outside the certified padded sets. Exit status 0 iff zero violations.
+
+Usage: ``python scripts/validate.py CERT [--rollouts 10000] [--seed 0] [--skills DIR|goto]``,
+or ``--verify TASK [--scenario paper ...]`` to verify first and validate the certificate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from skillweave.verify import DEFAULT_SAMPLES, Certificate, Document, validate, verify
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("cert", nargs="?", help="certificate JSON")
+    p.add_argument("--rollouts", type=int, default=10_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--skills", default=None, help="folder of skills or 'goto'")
+    p.add_argument("--verify", default=None, help="verify this task first (name or LTL)")
+    p.add_argument("--scenario", default="paper")
+    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES)
+    p.add_argument("--eps", type=float, default=0.03)
+    p.add_argument("--search", default="paper")
+    p.add_argument("--out", type=Path, default=None, help="write the certificate here")
+    a = p.parse_args()
+    if a.verify is not None:
+        doc = verify(
+            a.scenario,
+            a.verify,
+            samples=a.samples,
+            eps=a.eps,
+            search=a.search,
+            skills=a.skills,
+            seed=a.seed,
+        )
+        if a.out is not None:
+            doc.save(a.out)
+    elif a.cert is not None:
+        doc = Document.load(a.cert)
+    else:
+        p.error("give a certificate or --verify TASK")
+    if not isinstance(doc, Certificate):
+        print(doc.summary())
+        return 1
+    t0 = time.monotonic()
+    stats = validate(doc, rollouts=a.rollouts, seed=a.seed, skills=a.skills)
+    stats.pop("trajectories", None)
+    stats["seconds"] = round(time.monotonic() - t0, 3)
+    print(json.dumps(stats, indent=2))
+    ok = stats["violations"] == 0
+    print(
+        f"{stats['robots']} rollouts: {stats['violations']} violations -> "
+        f"{'OK' if ok else 'FAILED'}"
+    )
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,201 @@
+"""Figures and the report of a verification (paper Fig. 4 style).
+
+Per DFA transition of the strategy, the projections of the padded sets R̄_t on the position
+plane, coloured as in the paper: **yellow** outside the leg's target, **green** inside it,
+**red** hitting a region to avoid; the regions to reach green, those to avoid red, others grey,
+all labelled; a few rollouts overlaid. The DFA is drawn through its DOT text (Graphviz), and a
+Markdown report ties everything together.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+from matplotlib.patches import Polygon  # noqa: E402
+
+from skillweave._core import Scenario  # noqa: E402
+
+if TYPE_CHECKING:
+    from skillweave.verify import Certificate, Diagnosis
+
+STATUS_COLOURS: dict[str, str] = {"inside": "#2ca02c", "outside": "#e6c619", "violates": "#d62728"}
+"""Set colours by status: inside the target (green), outside it (yellow), may hit an avoided
+region (red)."""
+
+NAME = re.compile(r"(!?)\s*([A-Za-z_][A-Za-z0-9_]*)")
+
+
+def guard_regions(guard: str | None) -> tuple[set[str], set[str]]:
+    """(regions named positively, regions named negatively) in a guard's DNF text."""
+    pos: set[str] = set()
+    neg: set[str] = set()
+    for bang, name in NAME.findall(guard or ""):
+        if name in {"true", "false"}:
+            continue
+        (neg if bang else pos).add(name)
+    return pos, neg
+
+
+def padded_outline(polygon: list[list[float]], padding: float, n: int = 24) -> npt.NDArray[Any]:
+    """The outline of ``conv(polygon) ⊕ disc(padding)`` (convex hull of offset points)."""
+    p = np.asarray(polygon, dtype=float).reshape(-1, 2)
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    disc = padding * np.stack([np.cos(a), np.sin(a)], axis=1)
+    pts = (p[:, None, :] + disc[None, :, :]).reshape(-1, 2) if padding > 0 else p
+    return _hull(pts)
+
+
+def _hull(pts: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    pts = np.unique(pts, axis=0)
+    if len(pts) < 3:
+        return pts
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def half(seq: npt.NDArray[Any]) -> list[npt.NDArray[Any]]:
+        out: list[npt.NDArray[Any]] = []
+        for q in seq:
+            while len(out) >= 2:
+                o, a = out[-2], out[-1]
+                if (a[0] - o[0]) * (q[1] - o[1]) - (a[1] - o[1]) * (q[0] - o[0]) > 0:
+                    break
+                out.pop()
+            out.append(q)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def transition_plot(
+    cert: Certificate,
+    scenario: Scenario,
+    leg_index: int,
+    path: Path,
+    trajectories: list[list[list[float]]] | None = None,
+) -> Path:
+    """The Fig. 4-style plot of one leg; returns the file written."""
+    leg = cert.strategy[leg_index]
+    edges = cert.data["dfa"]["edges"]
+    kind = leg["kind"]
+    if kind["kind"] == "edge":
+        e = edges[kind["edge"]]
+        reach, _ = guard_regions(e["reach"])
+        _, avoid = guard_regions(e["stay"])
+    else:
+        stays = [e["stay"] for e in edges if e["source"] == leg["from_state"] and e["stay"]]
+        reach, avoid = set(), guard_regions(stays[0] if stays else None)[1]
+    goal = {s["name"]: s["goal"] for s in cert.data["skills"]}.get(leg["skill"] or "")
+    fig, ax = plt.subplots(figsize=(6, 6))
+    x0, x1, y0, y1 = scenario.bounds
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    for r in scenario.regions:
+        colour = "#2ca02c" if r.name in reach else "#d62728" if r.name in avoid else "#999999"
+        ax.add_patch(Polygon(r.vertices, closed=True, fc=colour, ec="k", alpha=0.35, lw=1))
+        cx, cy = r.centroid
+        ax.annotate(r.name, (cx, cy), ha="center", va="center", fontsize=11, weight="bold")
+    for s in leg["steps"]:
+        outline = padded_outline(s["polygon"], s["padding"])
+        if len(outline) >= 3:
+            c = STATUS_COLOURS[s["status"]]
+            ax.add_patch(Polygon(outline, closed=True, fc=c, ec="k", alpha=0.55, lw=0.5))
+    if trajectories:
+        start = sum(int(lg["horizon"]) for lg in cert.strategy[:leg_index])
+        stop = start + int(leg["horizon"])
+        for tr in trajectories:
+            seg = np.asarray(tr[start : stop + 1])
+            if len(seg):
+                ax.plot(seg[:, 0], seg[:, 1], "-", color="#1f77b4", lw=0.6, alpha=0.7)
+    title = f"leg {leg_index}: q{leg['from_state']} → q{leg['to_state']}"
+    if leg["skill"]:
+        title += f" with {leg['skill']}" + (f" (→ {goal})" if goal else "")
+    ax.set_title(f"{title}, H = {leg['horizon']}")
+    ax.set_xlabel("x1 [m]")
+    ax.set_ylabel("x2 [m]")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
+    """The DFA via Graphviz ``dot`` (the DOT text itself when Graphviz is missing)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dot = doc.dot()
+    exe = shutil.which("dot")
+    if exe is None:
+        out = path.with_suffix(".dot")
+        out.write_text(dot)
+        return out
+    subprocess.run(
+        [exe, "-T" + path.suffix.lstrip("."), "-o", str(path)], input=dot.encode(), check=True
+    )
+    return path
+
+
+def report(
+    doc: Certificate | Diagnosis, files: list[Path], out: Path, stats: dict[str, Any] | None = None
+) -> Path:
+    """A short Markdown report."""
+    t = doc.task
+    scen = doc.data["scenario"]
+    lines = [
+        f"# skillweave verification: {t['name'] or t['formula']}",
+        "",
+        f"- scenario: `{scen['name']}` (hash `{scen['hash'][:12]}`)",
+        f"- formula: `{t['formula']}`, initial set `{t['init']}`",
+        f"- verified: **{doc.verified}**",
+        "- parameters: "
+        + ", ".join(f"{k} = {v}" for k, v in doc.parameters.items() if k != "prefix_lengths"),
+        "",
+        "```",
+        doc.summary(),
+        "```",
+        "",
+        "Time semantics: " + doc.data["semantics"],
+        "",
+    ]
+    if stats is not None:
+        lines += [
+            "## Rollouts",
+            "",
+            f"{stats['robots']} rollouts: {stats['accepted']} accepted, {stats['violations']} "
+            f"violations, {stats['collisions']} collisions, {stats['outside_sets']} left a "
+            "certified set.",
+            "",
+        ]
+    lines += ["## Figures", ""] + [f"![{f.name}]({f.name})" for f in files]
+    p = out / "report.md"
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def write_all(
+    doc: Certificate | Diagnosis,
+    scenario: Scenario,
+    out: str | Path,
+    trajectories: list[list[list[float]]] | None = None,
+    stats: dict[str, Any] | None = None,
+) -> list[Path]:
+    """Every figure (one per moving leg), the DFA drawing and the report; returns the paths."""
+    from skillweave.verify import Certificate
+
+    out = Path(out)
+    files: list[Path] = [dfa_drawing(doc, out / "dfa.svg")]
+    if isinstance(doc, Certificate):
+        for k, leg in enumerate(doc.strategy):
+            if leg["skill"] is not None:
+                files.append(transition_plot(doc, scenario, k, out / f"leg{k}.png", trajectories))
+    files.append(report(doc, files, out, stats))
+    return files

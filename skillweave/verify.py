@@ -1,0 +1,310 @@
+"""The Python face of the certified composer: :func:`verify` (mirrors ``skillweave verify``),
+:class:`Certificate` / :class:`Diagnosis` (views of the versioned JSON document written by the
+Rust core), :func:`check` (re-run a certificate) and :func:`validate` (Monte-Carlo rollouts in the
+Rust batch simulator).
+
+Skills: by default the shipped skills of the scenario (``agents/skills/<scenario>/*.safetensors``);
+when a scenario ships none, hand-written go-to-point laws toward each target region stand in
+(``skills="goto"``), and the document records their hashes like any other skill.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from skillweave._core import (
+    ComposeSkill,
+    Scenario,
+    Verifier,
+    check_certificate,
+    parse_certificate,
+    rollout_certificate,
+)
+
+SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
+"""Where shipped skills live: one folder per scenario name."""
+
+DEFAULT_SAMPLES: int = 100_000
+"""M used when none is given (the paper uses 600,000; see docs/semantics.md for timings)."""
+
+SkillsLike = str | Path | Sequence[ComposeSkill] | None
+
+
+def as_scenario(scenario: Scenario | str | Path) -> Scenario:
+    """A built-in name, a TOML path or a :class:`Scenario`."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    text = str(scenario)
+    if text in Scenario.builtin_names():
+        return Scenario.builtin(text)
+    return Scenario.load(text)
+
+
+def goto_skills(scenario: Scenario) -> list[ComposeSkill]:
+    """Hand-written go-to-point stand-ins, one per target region."""
+    return [ComposeSkill.go_to(scenario, r.name) for r in scenario.regions if r.kind == "target"]
+
+
+def load_skills(scenario: Scenario, skills: SkillsLike = None) -> list[ComposeSkill]:
+    """Resolves ``skills``: a list of :class:`ComposeSkill`, a folder of ``.safetensors`` files,
+    ``"goto"`` (stand-ins), or ``None`` (the scenario's ``[skills]``, else the files under
+    :data:`SKILLS_ROOT`, else the stand-ins)."""
+    if skills is not None and not isinstance(skills, str | Path):
+        return list(skills)
+    if skills == "goto":
+        return goto_skills(scenario)
+    if skills is None and scenario.skills:
+        return [
+            ComposeSkill.from_file(path, scenario, name) for name, path in scenario.skills.items()
+        ]
+    folder = Path(skills) if skills is not None else SKILLS_ROOT / scenario.name
+    files = sorted(folder.glob("*.safetensors")) if folder.is_dir() else []
+    if not files:
+        if skills is not None:
+            raise FileNotFoundError(f"no .safetensors skill files in {folder}")
+        return goto_skills(scenario)
+    return [ComposeSkill.from_file(f, scenario) for f in files]
+
+
+class Document:
+    """A certificate or diagnosis document (the parsed JSON)."""
+
+    def __init__(self, data: dict[str, Any]) -> None:
+        self.data = data
+
+    @classmethod
+    def from_json(cls, text: str) -> Certificate | Diagnosis:
+        """Parses (and validates the format and version of) a document."""
+        data = json.loads(parse_certificate(text))
+        return Certificate(data) if data["verified"] else Diagnosis(data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Certificate | Diagnosis:
+        """Reads a document from a file."""
+        return cls.from_json(Path(path).read_text())
+
+    @property
+    def verified(self) -> bool:
+        """Whether a strategy was verified."""
+        return bool(self.data["verified"])
+
+    @property
+    def task(self) -> dict[str, Any]:
+        """Task name, formula and initial set."""
+        return dict(self.data["task"])
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        """Every parameter of the verification."""
+        return dict(self.data["parameters"])
+
+    @property
+    def attempts(self) -> list[dict[str, Any]]:
+        """Every leg tried."""
+        return list(self.data["attempts"])
+
+    def to_json(self) -> str:
+        """The document as JSON text."""
+        return json.dumps(self.data, indent=2)
+
+    def save(self, path: str | Path) -> Path:
+        """Writes the document; returns the path."""
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(self.to_json())
+        return p
+
+    def dot(self) -> str:
+        """The DOT text of the task's automaton."""
+        return str(self.data["dfa"]["dot"])
+
+
+class Certificate(Document):
+    """A verified composition: strategy, horizons, bound, per-step sets."""
+
+    @property
+    def strategy(self) -> list[dict[str, Any]]:
+        """The legs in order."""
+        return list(self.data["strategy"])
+
+    @property
+    def skills(self) -> list[str]:
+        """The skill of every moving leg, in order."""
+        return [leg["skill"] for leg in self.strategy if leg["skill"] is not None]
+
+    @property
+    def horizons(self) -> list[int]:
+        """H_k of every leg."""
+        return [int(leg["horizon"]) for leg in self.strategy]
+
+    @property
+    def bound(self) -> dict[str, Any]:
+        """The probability bound with its kind and ingredients."""
+        return dict(self.data["bound"])
+
+    def summary(self) -> str:
+        """A table of the strategy, horizons, bound and timings."""
+        rows = ["leg  edge        skill               H   sets  seconds"]
+        for k, leg in enumerate(self.strategy):
+            edge = f"q{leg['from_state']}->q{leg['to_state']}"
+            t = leg.get("timings") or {}
+            secs = t.get("total", 0.0) if isinstance(t, dict) else 0.0
+            rows.append(
+                f"{k:<4} {edge:<11} {leg['skill'] or '(jump)':<19} {leg['horizon']:<3} "
+                f"{leg['sets']:<5} {secs:.2f}"
+            )
+        b = self.bound
+        value = "vacuous" if b["value"] is None else f"{b['value']:.6f}"
+        rows.append(f"bound: {value} ({b['kind']}), F = {b['total_horizon']}")
+        tm = self.data["timings"]
+        rows.append(
+            f"search: {tm['total_seconds']:.2f} s, {tm['runs']} leg runs "
+            f"({tm['cache_hits']} from cache)"
+        )
+        return "\n".join(rows)
+
+
+class Diagnosis(Document):
+    """Why nothing verified: every leg tried with skill, horizon reached and failing condition."""
+
+    def reasons(self) -> list[str]:
+        """One line per edge tried (and per initial-set or budget problem)."""
+        names = [s["name"] for s in self.data["skills"]]
+        out = []
+        if self.data.get("initial_failure"):
+            out.append(f"initial set: {self.data['initial_failure']}")
+        out.extend(self.data.get("no_candidates", []))
+        for a in self.attempts:
+            kind = a["kind"]
+            what = (
+                f"q{a['from_state']}->q{a['to_state']}"
+                if kind["kind"] == "edge"
+                else f"self-loop of q{a['from_state']} for {kind.get('steps')} steps"
+            )
+            v = a["verdict"]
+            if v["kind"] == "failed":
+                why = f"failed at step {v['step']}: {v['reason']}"
+            elif v["kind"] == "not_reached":
+                why = f"not reached by H̄ = {v['horizon_bound']}"
+            else:
+                why = f"verified with H = {v['horizon']}"
+            out.append(f"{what} with {names[a['skill']]}: {why}")
+        if self.data.get("budget_exhausted"):
+            out.append("the search stopped on its run budget (max_runs)")
+        return out
+
+    def summary(self) -> str:
+        """The reasons as text."""
+        return "NOT VERIFIED\n" + "\n".join("  " + r for r in self.reasons())
+
+
+def _printer() -> Callable[[str, int, int], bool]:
+    last = {"what": "", "t": 0.0}
+
+    def show(what: str, step: int, horizon: int) -> bool:
+        now = time.monotonic()
+        if what != last["what"] or now - last["t"] > 0.5:
+            print(f"  {what}: step {step}/{horizon}", file=sys.stderr, flush=True)
+            last["what"], last["t"] = what, now
+        return True
+
+    return show
+
+
+def verify(
+    scenario: Scenario | str | Path,
+    task: str,
+    init: str | None = None,
+    samples: int = DEFAULT_SAMPLES,
+    eps: float = 0.03,
+    mode: str = "segment",
+    search: str = "paper",
+    seed: int = 0,
+    horizon: int = 50,
+    progress: bool | Callable[[str, int, int], bool] = True,
+    skills: SkillsLike = None,
+    verifier: Verifier | None = None,
+    **options: Any,
+) -> Certificate | Diagnosis:
+    """Verifies ``task`` (a scenario task name or co-safe LTL text) with the scenario's skills.
+
+    Returns a :class:`Certificate` when a composition verified, else a :class:`Diagnosis`.
+    ``verifier`` reuses a session (and its cache of leg results) across calls; further keyword
+    ``options`` go to :meth:`Verifier.verify` (``prefix_lengths``, ``max_runs``,
+    ``record_hulls``, ``confidence``, ``scaling``).
+    """
+    sc = as_scenario(scenario)
+    if verifier is None:
+        verifier = Verifier(sc, load_skills(sc, skills))
+    cb = _printer() if progress is True else (progress or None)
+    text = verifier.verify(
+        task,
+        init=init,
+        samples=samples,
+        eps=eps,
+        mode=mode,
+        search=search,
+        seed=seed,
+        horizon=horizon,
+        progress=cb,
+        **options,
+    )
+    return Document.from_json(text)
+
+
+def check(
+    cert: Certificate | str | Path,
+    scenario: Scenario | str | Path | None = None,
+    skills: SkillsLike = None,
+    seed: int | None = None,
+) -> dict[str, Any]:
+    """Re-runs a certificate (the same seed reproduces it exactly); raises ``CertificateError``
+    naming the field when it does not check."""
+    c = cert if isinstance(cert, Certificate) else Document.load(cert)
+    sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
+    text = c.to_json()
+    report: dict[str, Any] = json.loads(
+        check_certificate(text, sc, _skills_for(c, sc, skills), seed=seed)
+    )
+    return report
+
+
+def _skills_for(c: Document, sc: Scenario, skills: SkillsLike) -> list[ComposeSkill]:
+    found = load_skills(sc, skills)
+    names = {s.name for s in found}
+    if skills is None and not all(s["name"] in names for s in c.data["skills"]):
+        found = goto_skills(sc)
+    return found
+
+
+def validate(
+    cert: Certificate | str | Path,
+    rollouts: int = 10_000,
+    seed: int = 0,
+    scenario: Scenario | str | Path | None = None,
+    skills: SkillsLike = None,
+    noise: bool = True,
+    keep: int = 0,
+) -> dict[str, Any]:
+    """``rollouts`` Monte-Carlo runs of the certified strategy from x0 uniform in X0 with noise
+    in the bound: counts acceptance, violations (collision, DFA departure from the certified run,
+    no acceptance) and states outside the certified sets."""
+    c = cert if isinstance(cert, Certificate) else Document.load(cert)
+    sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
+    stats: dict[str, Any] = json.loads(
+        rollout_certificate(
+            c.to_json(),
+            sc,
+            _skills_for(c, sc, skills),
+            robots=rollouts,
+            seed=seed,
+            noise=noise,
+            keep=keep,
+        )
+    )
+    return stats

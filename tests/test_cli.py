@@ -1,0 +1,79 @@
+"""The ``skillweave`` console script: verify (exit 0 iff verified, files written), check, validate,
+dfa, and a diagnosis for an impossible task."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from skillweave.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+CORRIDOR = str(ROOT / "rust_core" / "tests" / "data" / "corridor.toml")
+FAST = ["--samples", "3000", "--eps", "0.01", "--horizon", "30", "--skills", "goto", "--quiet"]
+
+
+def test_verify_check_validate(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    rc = main(
+        [
+            "verify",
+            "--scenario",
+            CORRIDOR,
+            "--task",
+            "a_then_b",
+            "--search",
+            "complete",
+            "--out",
+            str(out),
+            "--rollouts",
+            "5",
+            *FAST,
+        ]
+    )
+    assert rc == 0
+    cert = out / "certificate.json"
+    assert cert.is_file() and (out / "report.md").is_file() and (out / "leg0.png").is_file()
+    assert (out / "dfa.svg").is_file() or (out / "dfa.dot").is_file()
+    assert main(["check", str(cert), "--scenario", CORRIDOR, "--skills", "goto"]) == 0
+    assert (
+        main(["check", str(cert), "--scenario", CORRIDOR, "--skills", "goto", "--seed", "0"]) == 0
+    )
+    assert (
+        main(
+            ["validate", str(cert), "--scenario", CORRIDOR, "--skills", "goto", "--rollouts", "500"]
+        )
+        == 0
+    )
+    data = json.loads(cert.read_text())
+    data["strategy"][-1]["horizon"] += 2
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    assert main(["check", str(bad), "--scenario", CORRIDOR, "--skills", "goto"]) == 2
+
+
+def test_impossible_task_exits_nonzero_with_a_diagnosis(tmp_path: Path) -> None:
+    out = tmp_path / "d"
+    rc = main(["verify", "--scenario", CORRIDOR, "--task", "unreachable", "--out", str(out), *FAST])
+    assert rc == 1
+    d = json.loads((out / "diagnosis.json").read_text())
+    # With the stand-ins every target has a skill; its leg fails (it leaves the workspace).
+    assert not d["verified"] and d["attempts"]
+    assert all(a["verdict"]["kind"] != "verified" for a in d["attempts"])
+
+
+def test_dfa_and_console_script(tmp_path: Path) -> None:
+    f = tmp_path / "f.dot"
+    assert main(["dfa", "F a & (!b U a)", "--out", str(f)]) == 0
+    assert "digraph" in f.read_text()
+    exe = shutil.which("skillweave") or str(Path(sys.executable).parent / "skillweave")
+    r = subprocess.run(
+        [exe, "dfa", "F a", "--out", str(tmp_path / "g.dot")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr

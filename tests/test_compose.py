@@ -1,0 +1,117 @@
+"""The composer from Python: searches on the hand-made corridor scenario (Remark 1 b.i), the
+session cache, typed errors, validation rollouts, the UnicycleTask env's DFA hook under
+CompositePolicy, and the paper tasks with the shipped skills (when they are shipped)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium
+import pytest
+
+import envs  # noqa: F401  (registers the envs)
+from agents.composite import CompositePolicy, run_episode
+from skillweave import (
+    Certificate,
+    ComposeSkill,
+    Diagnosis,
+    VerificationError,
+    Verifier,
+    validate,
+    verify,
+)
+from skillweave._core import Scenario
+from skillweave.verify import SKILLS_ROOT
+
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
+
+
+@pytest.fixture(scope="module")
+def corridor() -> Scenario:
+    return Scenario.load(CORRIDOR)
+
+
+@pytest.fixture(scope="module")
+def session(corridor: Scenario) -> Verifier:
+    return Verifier(corridor, [ComposeSkill.go_to(corridor, r) for r in ("a", "b")])
+
+
+@pytest.fixture(scope="module")
+def best(corridor: Scenario, session: Verifier) -> Certificate:
+    doc = verify(corridor, "a_then_b", search="best", verifier=session, **FAST)
+    assert isinstance(doc, Certificate)
+    return doc
+
+
+def test_paper_fails_complete_succeeds_best_no_worse(
+    corridor: Scenario, session: Verifier, best: Certificate
+) -> None:
+    paper = verify(corridor, "a_then_b", search="paper", verifier=session, **FAST)
+    assert isinstance(paper, Diagnosis)
+    assert any("may be in b" in r for r in paper.reasons())
+    complete = verify(corridor, "a_then_b", search="complete", verifier=session, **FAST)
+    assert isinstance(complete, Certificate)
+    assert any(leg["kind"]["kind"] == "prefix" for leg in complete.strategy)
+    assert best.bound["value"] >= complete.bound["value"]
+    assert complete.data["timings"]["cache_hits"] > 0
+    assert "a_then_b" in complete.summary() or "q0" in complete.summary()
+
+
+def test_no_skill_for_a_region_is_diagnosed(corridor: Scenario, session: Verifier) -> None:
+    d = verify(corridor, "unreachable", search="complete", verifier=session, **FAST)
+    assert isinstance(d, Diagnosis)
+    assert any("far" in r and "no skill" in r for r in d.reasons())
+
+
+def test_typed_errors(corridor: Scenario, session: Verifier) -> None:
+    with pytest.raises(VerificationError, match="zz"):
+        verify(corridor, "F zz", init="start", verifier=session, **FAST)
+    with pytest.raises(VerificationError, match="search"):
+        verify(corridor, "a_then_b", search="fastest", verifier=session, **FAST)
+    with pytest.raises(ValueError, match="samples|num_samples"):
+        verify(corridor, "a_then_b", verifier=session, **{**FAST, "samples": 0})
+
+
+def test_rollouts_have_no_violations(corridor: Scenario, best: Certificate) -> None:
+    stats = validate(best, rollouts=2000, seed=3, scenario=corridor, skills="goto", keep=4)
+    assert stats["violations"] == 0 and stats["departures"] == 0
+    assert stats["accepted"] == 2000 and stats["outside_sets"] == 0
+    assert len(stats["trajectories"]) == 4
+    assert len(stats["trajectories"][0]) == sum(best.horizons) + 1
+
+
+def test_env_dfa_state_follows_the_certificate(corridor: Scenario, best: Certificate) -> None:
+    policy = CompositePolicy.from_certificate(best, scenario=corridor, skills="goto")
+    env = gymnasium.make("skillweave/UnicycleTask-v0", scenario=corridor, task="a_then_b")
+    for seed in range(5):
+        infos = run_episode(env, policy, seed=seed)
+        states = [i["dfa_state"] for i in infos]
+        assert states == policy.expected_states, seed
+        assert infos[-1]["accepted"] and not any(i["collided"] for i in infos)
+    env.close()
+
+
+@pytest.mark.skipif(
+    not any((SKILLS_ROOT / "paper").glob("*.safetensors")),
+    reason="the shipped paper skills (agents/skills/paper/) are not in this checkout",
+)
+@pytest.mark.parametrize(
+    ("task", "sequence"),
+    [("sec5", ["l3", "l1"]), ("appendix_b", ["l3", "l2", "l1"]), ("hardware", ["l2", "l1"])],
+)
+def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str]) -> None:
+    sc = Scenario.builtin("paper")
+    session = Verifier(
+        sc,
+        [
+            ComposeSkill.from_file(f, sc)
+            for f in sorted((SKILLS_ROOT / "paper").glob("*.safetensors"))
+        ],
+    )
+    goals = {s.name: s.goal for s in session.skills()}
+    for search in ("paper", "complete", "best"):
+        doc = verify(sc, task, search=search, samples=20_000, verifier=session, progress=False)
+        assert isinstance(doc, Certificate), doc.summary()
+        if search == "best":
+            assert [goals[s] for s in doc.skills] == sequence
