@@ -8,6 +8,11 @@ samples per set (the paper uses 600,000) so that the demo stays within about thr
 two-core machine; pass ``--samples`` to change it. When nothing verifies, the diagnosis (every leg
 tried and why it failed) is written and printed instead.
 
+The demo then runs the whole pipeline once more on the hand-made ``corridor`` scenario of the test
+suite (``rust_core/tests/data/corridor.toml``, go-to-point stand-in skills, ``best`` search), where
+a composition verifies only thanks to the completeness extension (a self-loop prefix), and
+validates that certificate with the same number of rollouts (``DIR/corridor/``).
+
 Usage: ``python scripts/demo.py --out DIR [--task sec5] [--search best] [--rollouts 10000]``
 """
 
@@ -25,6 +30,7 @@ from skillweave import plots
 from skillweave.verify import SKILLS_ROOT, Certificate, as_scenario, load_skills, validate, verify
 
 DEMO_SAMPLES = 20_000
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
 
 
 def main() -> int:
@@ -39,8 +45,26 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     t0 = time.monotonic()
-    sc = as_scenario(a.scenario)
-    skills = load_skills(sc)
+    rc = run(a, a.scenario, a.task, a.out, None, a.samples, a.eps)
+    if CORRIDOR.is_file():
+        print("\n--- corridor scenario (hand-made, stand-in skills) ---")
+        rc = max(rc, run(a, str(CORRIDOR), "a_then_b", a.out / "corridor", "goto", 3000, 0.01))
+    print(f"demo finished in {time.monotonic() - t0:.1f} s; reports: {a.out / 'report.md'}")
+    return rc
+
+
+def run(
+    a: argparse.Namespace,
+    scenario: str,
+    task: str,
+    out: Path,
+    skill_spec: str | None,
+    samples: int,
+    eps: float,
+) -> int:
+    """Verifies, validates and plots one task; returns 1 on a validation violation."""
+    sc = as_scenario(scenario)
+    skills = load_skills(sc, skill_spec)
     shipped = bool(sc.skills) or any((SKILLS_ROOT / sc.name).glob("*.safetensors"))
     print(
         f"scenario {sc.name}: {len(skills)} skills "
@@ -49,11 +73,19 @@ def main() -> int:
         + ", ".join(f"{s.name} -> {s.goal}" for s in skills)
     )
     doc = verify(
-        sc, a.task, samples=a.samples, eps=a.eps, search=a.search, seed=a.seed, skills=skills
+        sc,
+        task,
+        samples=samples,
+        eps=eps,
+        search=a.search,
+        seed=a.seed,
+        skills=skills,
+        horizon=30 if skill_spec else 50,
+        progress=False,
     )
     print(doc.summary())
-    a.out.mkdir(parents=True, exist_ok=True)
-    path = doc.save(a.out / ("certificate.json" if doc.verified else "diagnosis.json"))
+    out.mkdir(parents=True, exist_ok=True)
+    path = doc.save(out / ("certificate.json" if doc.verified else "diagnosis.json"))
     stats = None
     trajectories = None
     if isinstance(doc, Certificate):
@@ -63,11 +95,10 @@ def main() -> int:
             f"validation: {stats['robots']} rollouts, {stats['accepted']} accepted, "
             f"{stats['violations']} violations, {stats['outside_sets']} outside a certified set"
         )
-    files = plots.write_all(doc, sc, a.out, trajectories=trajectories, stats=stats)
+    files = plots.write_all(doc, sc, out, trajectories=trajectories, stats=stats)
     print(f"wrote {path}")
     for f in files:
         print(f"wrote {f}")
-    print(f"demo finished in {time.monotonic() - t0:.1f} s; report: {a.out / 'report.md'}")
     return 0 if stats is None or stats["violations"] == 0 else 1
 
 
