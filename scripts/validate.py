@@ -28,7 +28,7 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--skills", default=None, help="folder of skills or 'goto'")
     p.add_argument("--verify", default=None, help="verify this task first (name or LTL)")
-    p.add_argument("--scenario", default="paper")
+    p.add_argument("--scenario", default=None, help="default: paper, or the certificate's")
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES)
     p.add_argument("--eps", type=float, default=0.03)
     p.add_argument("--search", default="paper")
@@ -36,7 +36,7 @@ def main() -> int:
     a = p.parse_args()
     if a.verify is not None:
         doc = verify(
-            a.scenario,
+            a.scenario or "paper",
             a.verify,
             samples=a.samples,
             eps=a.eps,
@@ -54,7 +54,7 @@ def main() -> int:
         print(doc.summary())
         return 1
     t0 = time.monotonic()
-    stats = validate(doc, rollouts=a.rollouts, seed=a.seed, skills=a.skills)
+    stats = validate(doc, rollouts=a.rollouts, seed=a.seed, scenario=a.scenario, skills=a.skills)
     stats.pop("trajectories", None)
     stats["seconds"] = round(time.monotonic() - t0, 3)
     print(json.dumps(stats, indent=2))
