@@ -5,6 +5,8 @@
 use pyo3::prelude::*;
 
 pub mod arrays;
+pub mod certificate;
+pub mod compose;
 pub mod dfa;
 pub mod dynamics;
 pub mod envcore;
@@ -30,5 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dfa::register(m)?;
     policy::register(m)?;
     reach::register(m)?;
+    compose::register(m)?;
+    certificate::register(m)?;
     Ok(())
 }
