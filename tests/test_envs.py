@@ -408,10 +408,10 @@ def test_human_render_returns_none_and_draws_a_figure() -> None:
     env.close()
 
 
-def test_demo_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
+def test_go_to_region_example_succeeds_and_draws_its_trajectory(tmp_path: Path) -> None:
     root = Path(__file__).resolve().parents[1]
     run = subprocess.run(
-        [sys.executable, "scripts/demo.py", "--out", str(tmp_path)],
+        [sys.executable, "scripts/go_to_region.py", "--out", str(tmp_path)],
         cwd=root,
         capture_output=True,
         text=True,
