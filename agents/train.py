@@ -8,13 +8,20 @@ and the exported skill (``<goal>.safetensors``, the Rust core's format) whose me
 training summary (algorithm, steps, seed, success rate on the Table 1 test set, wall time, the
 reward and hyper-parameters). The skills are registered in ``skills.toml`` (:mod:`agents.manifest`).
 
-Reward (the choice behind *good verification material*): the core's :class:`RewardConfig` with
-``terminate_on_goal=False`` (episodes continue inside the goal), no entry bonus (an entry bonus
-pays for leaving and re-entering) but a per-step ``stay_bonus`` inside the goal, the potential-
-like progress term toward the goal's centroid, and two terms added here in the adapter
-(:class:`ShapedCore`): inside the goal a penalty ``centre·d`` on the distance to the centroid and
-``speed·|a1|`` on the forward command. Together they make the closed loop drive to the centroid
-and stop there, so that a reachable set contracts into the goal instead of circling through it.
+Reward (the choice behind *good verification material*), in two phases when ``warmup_steps``
+is set (the shipped skills: 2M of 3M steps):
+
+1. ``warmup_reward``: the core's default reward (episodes end on reaching, entry bonus, Euclidean
+   progress toward the centroid). Ending episodes on reaching gives several times more episodes,
+   hence start states, per step: obstacle avoidance from every start is learnt here.
+2. ``reward``: the core's :class:`RewardConfig` with ``terminate_on_goal=False`` (episodes
+   continue inside the goal), no entry bonus (an entry bonus pays for leaving and re-entering)
+   but a per-step ``stay_bonus`` inside the goal, progress measured on the geodesic distance to
+   the centroid around the obstacles (:mod:`agents.geodesic`), and two terms added here in the
+   adapter (:class:`ShapedCore`): inside the goal a penalty ``centre·d`` on the distance to the
+   centroid and ``speed·|a1|`` on the forward command. They make the closed loop drive to the
+   centroid and stop there, so that a reachable set contracts into the goal instead of circling
+   through it.
 
 Start states are uniform over the free workspace outside the goal, the other target regions
 included (a task's next leg starts in the previous target); the avoided regions are the
@@ -121,6 +128,18 @@ class TrainConfig:
         }
     )
     log_std_init: float = -0.5
+    warmup_steps: int = 0
+    """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
+    warmup_reward: RewardSpec = field(
+        default_factory=lambda: RewardSpec(
+            reach_bonus=10.0,
+            stay_bonus=0.0,
+            terminate_on_goal=True,
+            centre=0.0,
+            speed=0.0,
+            geodesic=False,
+        )
+    )
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable form (stored in the metadata)."""
@@ -184,21 +203,27 @@ class ShapedCore:
 
 
 def make_env(
-    scenario: Scenario, goal: str, config: TrainConfig, seed: int, n_envs: int | None = None
+    scenario: Scenario,
+    goal: str,
+    config: TrainConfig,
+    seed: int,
+    n_envs: int | None = None,
+    reward: RewardSpec | None = None,
 ) -> ReachVecEnv:
-    """The training env of one skill: the SB3 adapter with the shaped reward, noise on,
-    starts uniform over the free workspace outside ``goal``, the obstacles avoided."""
+    """The training env of one skill: the SB3 adapter with the shaped reward (``reward``,
+    default ``config.reward``), noise on, starts uniform over the free workspace outside
+    ``goal``, the obstacles avoided."""
+    spec = config.reward if reward is None else reward
     env = ReachVecEnv(
         config.n_envs if n_envs is None else n_envs,
         scenario=scenario,
         goal=goal,
         avoid=obstacles(scenario),
-        reward_config=config.reward.core_config(),
+        reward_config=spec.core_config(),
         noise=True,
         max_episode_steps=config.max_episode_steps,
         seed=seed,
     )
-    spec = config.reward
     field = GeodesicField(scenario, goal, obstacles(scenario)) if spec.geodesic else None
     env.core = ShapedCore(env.core, spec.centre, spec.speed, field, spec.progress)
     return env
@@ -304,20 +329,32 @@ def train_skill(
     torch.set_num_threads(int(config.threads))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    env = VecNormalize(
-        VecMonitor(make_env(scen, goal, config, seed=config.seed)),
-        norm_obs=True,
-        norm_reward=True,
-        clip_obs=10.0,
-        gamma=float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"]),
-    )
-    model = _build_model(config, env, tensorboard)
+    gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
+
+    def normalized(reward: RewardSpec) -> VecNormalize:
+        venv = make_env(scen, goal, config, seed=config.seed, reward=reward)
+        return VecNormalize(
+            VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
+        )
+
     start = time.perf_counter()
-    model.learn(
-        total_timesteps=int(config.steps),
-        progress_bar=progress_bar,
-        tb_log_name=f"{config.algo}_{goal}",
-    )
+    if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
+        warm = normalized(config.warmup_reward)
+        model = _build_model(config, warm, tensorboard)
+        model.learn(int(config.warmup_steps), progress_bar=progress_bar, tb_log_name=goal)
+        env = normalized(config.reward)
+        env.obs_rms = warm.obs_rms.copy()
+        model.set_env(env)
+        model.learn(
+            int(config.steps) - int(model.num_timesteps),
+            progress_bar=progress_bar,
+            tb_log_name=goal,
+            reset_num_timesteps=False,
+        )
+    else:
+        env = normalized(config.reward)
+        model = _build_model(config, env, tensorboard)
+        model.learn(int(config.steps), progress_bar=progress_bar, tb_log_name=goal)
     wall = time.perf_counter() - start
     model_path = out / f"{goal}.zip"
     model.save(model_path)
@@ -414,6 +451,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--critic-net", type=_ints, default=TrainConfig.critic_net)
     p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs)
     p.add_argument("--max-episode-steps", type=int, default=TrainConfig.max_episode_steps)
+    p.add_argument(
+        "--warmup-steps",
+        type=int,
+        default=TrainConfig.warmup_steps,
+        help="first phase with episodes ending on reaching (part of --steps)",
+    )
     p.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
     p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
     p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
@@ -426,6 +469,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if min(args.steps, args.n_envs, args.threads, args.max_episode_steps) < 1:
         raise SystemExit("--steps, --n-envs, --max-episode-steps and --threads must be positive")
+    if not 0 <= args.warmup_steps < args.steps:
+        raise SystemExit("--warmup-steps must be in [0, --steps)")
     config = TrainConfig(
         algo=args.algo,
         steps=args.steps,
@@ -434,6 +479,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         critic_net=tuple(args.critic_net),
         n_envs=args.n_envs,
         max_episode_steps=args.max_episode_steps,
+        warmup_steps=args.warmup_steps,
         threads=args.threads,
         eval_states=args.eval_states,
     )

@@ -191,3 +191,16 @@ def test_tiny_sac_training_parity(tmp_path: Path, paper: Scenario) -> None:
     assert action_parity(trained, skill, paper, 10_000, seed=2) <= PARITY_TOL
     loop = closed_loop_parity(trained, skill, paper, [4.0, 1.0, 2.0], steps=200)
     assert loop.max_diff <= LOOP_TOL
+
+
+def test_two_phase_training_counts_both_phases(tmp_path: Path, paper: Scenario) -> None:
+    config = TrainConfig(steps=4096, warmup_steps=2048, n_envs=16, eval_states=50, seed=5)
+    res = train_skill(paper, "l2", tmp_path, config, progress_bar=False)
+    t = skillweave.load_skill(res.skill_path, paper.hash).metadata["training"]
+    assert t["steps"] == 4096 == res.steps
+    assert t["config"]["warmup_steps"] == 2048
+    assert t["config"]["warmup_reward"]["terminate_on_goal"] is True
+    trained = load_trained(res.model_path, paper, "l2")
+    assert (
+        action_parity(trained, skill=skillweave.load_skill(res.skill_path), scenario=paper) <= 1e-5
+    )
