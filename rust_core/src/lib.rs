@@ -15,6 +15,7 @@
 //! - [`dfa`]: LTL to DFA translation, minimisation, pruning and the reach-avoid decomposition.
 //! - [`policy`]: the skill file format, validated loading, batched MLP inference, Lipschitz bounds.
 //! - [`reach`]: the ε-RandUP reachability engine (sampling, hulls, padding, region checks, bounds).
+//! - [`monitor`]: runtime assurance: the certified sets checked at every step, the stop fallback.
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod envcore;
 pub mod geometry;
 pub mod ltl;
+pub mod monitor;
 pub mod observation;
 pub mod policy;
 pub mod reach;

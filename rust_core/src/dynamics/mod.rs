@@ -8,18 +8,21 @@
 //!
 //! Files: [`params`] (the parameters and their validation), [`unicycle`] (`sinc`, the step and its
 //! Jacobians), [`projection`] (`Proj_U`), [`noise`] (seeded noise streams), [`batch`] (stepping many
-//! robots, rayon above [`batch::PAR_THRESHOLD`], and the [`Simulator`]).
+//! robots, rayon above [`batch::PAR_THRESHOLD`], and the [`Simulator`]), [`slip`] (the sim-to-real
+//! gap: a differential drive with one slipping wheel, and the [`SlipSimulator`]).
 
 pub mod batch;
 pub mod noise;
 pub mod params;
 pub mod projection;
+pub mod slip;
 pub mod unicycle;
 
 pub use batch::{step_batch, Simulator, PAR_THRESHOLD};
 pub use noise::{seeded_rng, uniform, NoiseSource};
 pub use params::RobotParams;
 pub use projection::project_input;
+pub use slip::{SlipModel, SlipSimulator, Wheel, WheelGeometry};
 pub use unicycle::{
     input_jacobian, input_jacobian_norm_bound, sinc, sinc_derivative, state_jacobian,
     state_jacobian_norm_bound, step, step_projected, step_vec,
@@ -38,7 +41,8 @@ pub enum DynamicsError {
     /// A robot parameter is negative, zero where it must be positive, or not finite.
     #[error("robot parameter `{field}` must be {requirement}, got {value}")]
     InvalidParam {
-        /// Parameter name (`u1_max`, `u2_max`, `tau`, `noise_bound`, `radius`).
+        /// Parameter name (`u1_max`, `u2_max`, `tau`, `noise_bound`, `radius`; for the slip model
+        /// `wheel_radius`, `track`, `slip`).
         field: &'static str,
         /// What the value must satisfy.
         requirement: &'static str,
