@@ -427,3 +427,135 @@ class Dfa:
     def to_dot(self) -> str: ...
     def render(self, path: str | PathLike[str]) -> None:
         """.png/.svg/.pdf via Graphviz dot, or .dot text."""
+
+# ---------------------------------------------------------------------------------------------
+# slip: the sim-to-real gap, one slipping wheel (src/python/slip.rs)
+TURTLEBOT3_WHEEL_RADIUS: float
+"""TurtleBot3 Waffle Pi wheel radius r = 0.033 m."""
+TURTLEBOT3_TRACK: float
+"""TurtleBot3 Waffle Pi track (wheel separation) b = 0.287 m."""
+
+class SlipModel:
+    """A differential drive (v = r(ω_R + ω_L)/2, ω = r(ω_R − ω_L)/b) whose ``wheel`` ("left" or
+    "right") delivers ``(1 - slip)`` of its commanded speed, ``slip`` in [0, 1]. Bad values raise
+    :class:`SkillweaveError` naming the field. ``slip == 0`` is the nominal dynamics bit for bit."""
+
+    def __init__(
+        self,
+        slip: float = 0.0,
+        wheel: str = "right",
+        wheel_radius: float = 0.033,
+        track: float = 0.287,
+    ) -> None: ...
+    @property
+    def slip(self) -> float: ...
+    @property
+    def wheel(self) -> str: ...
+    @property
+    def wheel_radius(self) -> float: ...
+    @property
+    def track(self) -> float: ...
+    def wheel_speeds(self, inputs: npt.ArrayLike) -> F64:
+        """(N, 2) wheel speeds [ω_L, ω_R] realising (N, 2) unicycle inputs (v, ω)."""
+    def body_velocities(self, wheels: npt.ArrayLike) -> F64:
+        """(N, 2) unicycle inputs (v, ω) of (N, 2) wheel speeds [ω_L, ω_R]."""
+    def effective_inputs(self, inputs: npt.ArrayLike) -> F64:
+        """(N, 2) delivered inputs (v', ω') for (N, 2) commands (used as given, not projected)."""
+    def step(
+        self,
+        states: npt.ArrayLike,
+        inputs: npt.ArrayLike,
+        noise: npt.ArrayLike | None,
+        params: RobotParams,
+    ) -> F64:
+        """Like :func:`step`: commands projected by Proj_U, passed through the slipping wheel, then
+        the nominal exact discretisation plus the (N, 3) noise (or none)."""
+
+class SlipSimulator:
+    """N slipping robots (one slip factor each, shape (N,)) with the nominal
+    :class:`Simulator`'s seeded noise streams: all slips 0 reproduce it bit for bit."""
+
+    def __init__(
+        self,
+        params: RobotParams,
+        slips: npt.ArrayLike,
+        wheel: str = "right",
+        seed: int = 0,
+        wheel_radius: float = 0.033,
+        track: float = 0.287,
+    ) -> None: ...
+    @property
+    def num_robots(self) -> int: ...
+    @property
+    def wheel(self) -> str: ...
+    @property
+    def slips(self) -> F64: ...
+    def set_slips(self, slips: npt.ArrayLike) -> None: ...
+    @property
+    def states(self) -> F64: ...
+    def set_states(self, states: npt.ArrayLike) -> None: ...
+    def reseed(self, seed: int) -> None: ...
+    def step(self, inputs: npt.ArrayLike, noise: bool = True) -> F64:
+        """Steps every robot with (N, 2) physical commands; returns the new (N, 3) states."""
+
+# ---------------------------------------------------------------------------------------------
+# monitor: runtime assurance over certified sets (src/python/monitor.rs)
+class CertifiedTube:
+    """The certified sets of a strategy in step order: ``sets[k]`` certifies the state after
+    ``first_step + k`` steps. Each set is ``("box", lower(3), upper(3))`` (physical) or
+    ``("hull", points(K, 3), epsilon)``: the convex hull of the physical ``points`` in the scaled
+    coordinates ``S = diag(p, p, h)`` padded by ``epsilon`` there. Distances are measured in those
+    scaled coordinates. Malformed sets raise :class:`GeometryError` (or :class:`ShapeError`)
+    naming the set's index."""
+
+    def __init__(
+        self,
+        sets: Iterable[tuple[str, npt.ArrayLike, npt.ArrayLike | float]],
+        first_step: int = 0,
+        scaling_position: float = 1.0,
+        scaling_heading: float = 1.0,
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def first_step(self) -> int: ...
+    @property
+    def last_step(self) -> int: ...
+    @property
+    def scaling(self) -> tuple[float, float]:
+        """(position, heading) factors of S."""
+    def kind(self, t: int) -> str | None:
+        """ "box" or "hull" for R̄_t, None when step t is not certified."""
+    def outline_points(self, t: int) -> F64 | None:
+        """(K, 3) physical points whose hull, padded by ``position_padding(t)`` in the plane, is
+        the position-plane projection of R̄_t."""
+    def position_padding(self, t: int) -> float | None: ...
+    def contains(self, t: int, states: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """(N,) exact membership of (N, 3) states in R̄_t (False when t is not certified)."""
+    def distances(self, t: int, states: npt.ArrayLike) -> F64:
+        """(N,) distance outside R̄_t: 0 inside, > 0 outside, NaN when t is not certified."""
+    def distances_outside(self, trajectories: npt.ArrayLike) -> F64:
+        """(N, S) distances for (N, S, 3) trajectories (x_0 first)."""
+    def first_departures(self, trajectories: npt.ArrayLike) -> tuple[npt.NDArray[np.int64], F64]:
+        """(steps, distances) of each robot's first departure; -1 and NaN when it never leaves."""
+
+class Monitor:
+    """Online runtime-assurance monitor of N robots: ``observe(t, states)`` records each robot's
+    first departure from R̄_t; ``fallback(inputs)`` stops (zero inputs) every fired robot.
+    Uncertified steps (beyond the horizon) are not checked."""
+
+    def __init__(self, tube: CertifiedTube, num_robots: int) -> None: ...
+    @property
+    def num_robots(self) -> int: ...
+    def observe(self, t: int, states: npt.ArrayLike) -> int:
+        """Checks (N, 3) states at step t; returns how many robots fired at this step."""
+    def fallback(self, inputs: npt.ArrayLike) -> F64:
+        """A copy of the (N, 2) inputs with the rows of fired robots set to zero."""
+    @property
+    def fired(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def alarm_steps(self) -> npt.NDArray[np.int64]:
+        """(N,) step of the first departure, -1 when not fired."""
+    @property
+    def alarm_distances(self) -> F64:
+        """(N,) distance outside at the first departure, NaN when not fired."""
+    def reset(self) -> None: ...

@@ -19,7 +19,7 @@ pub mod offline;
 pub mod runtime;
 pub mod tube;
 
-pub use offline::{distances_outside, first_departures};
+pub use offline::{distances_outside, distances_outside_at, first_departures};
 pub use runtime::Monitor;
 pub use tube::{Alarm, CertifiedTube, Check};
 

@@ -58,6 +58,26 @@ pub fn distances_outside(
     Ok(rows.into_iter().flatten().collect())
 }
 
+/// The distance of each of `states` outside R̄_t (0 inside, > 0 outside, NaN when `t` is not
+/// certified), in parallel from [`PAR_THRESHOLD`] states.
+pub fn distances_outside_at(
+    tube: &CertifiedTube,
+    t: usize,
+    states: &[State],
+) -> Result<Vec<f64>, MonitorError> {
+    check_finite("states", states)?;
+    let one = |x: &State| match tube.check(t, *x) {
+        Check::Inside => 0.0,
+        Check::Outside(d) => d,
+        Check::Unchecked => f64::NAN,
+    };
+    Ok(if states.len() >= PAR_THRESHOLD {
+        states.par_iter().map(one).collect()
+    } else {
+        states.iter().map(one).collect()
+    })
+}
+
 /// Every robot's first departure from the tube along its trajectory (layout as in
 /// [`distances_outside`]), `None` when it stays inside at every certified step.
 pub fn first_departures(
@@ -117,6 +137,14 @@ mod tests {
             let (xs, rates) = family(n, steps);
             let got = first_departures(&tube, &xs, n).unwrap();
             let dist = distances_outside(&tube, &xs, n).unwrap();
+            for t in [0, 5, 12] {
+                let at_t: Vec<State> = (0..n).map(|i| xs[i * steps + t]).collect();
+                let d = distances_outside_at(&tube, t, &at_t).unwrap();
+                for i in 0..n {
+                    let want = dist[i * steps + t];
+                    assert!(d[i] == want || (d[i].is_nan() && want.is_nan()));
+                }
+            }
             let mut online = Monitor::new(Arc::new(tube.clone()), n);
             for t in 0..steps {
                 let row: Vec<State> = (0..n).map(|i| xs[i * steps + t]).collect();

@@ -54,6 +54,22 @@ impl CertifiedTube {
         })
     }
 
+    /// The tube of a strategy: `initial` (R̄_0, e.g. the box X0; `None`: step 0 unchecked), then
+    /// each leg's sets R̄_1..R̄_{H_k} in order. A leg starts from the previous leg's last set, so
+    /// the global step of leg k's set j is `H_1 + … + H_{k−1} + j`: the sets concatenate.
+    pub fn from_legs(
+        initial: Option<ReachSet>,
+        legs: impl IntoIterator<Item = Vec<ReachSet>>,
+        scaling: Scaling,
+    ) -> Result<Self, MonitorError> {
+        let first_step = if initial.is_some() { 0 } else { 1 };
+        let sets: Vec<ReachSet> = initial
+            .into_iter()
+            .chain(legs.into_iter().flatten())
+            .collect();
+        Self::new(sets, first_step, scaling)
+    }
+
     /// The sets, in step order.
     pub fn sets(&self) -> &[ReachSet] {
         &self.sets
@@ -207,6 +223,23 @@ mod tests {
         assert_eq!(tube.check(5, far), Check::Unchecked);
         assert!(matches!(tube.check(4, far), Check::Outside(_)));
         assert!(tube.set_at(0).is_none() && tube.set_at(2).is_some());
+    }
+
+    #[test]
+    fn legs_concatenate_after_the_initial_set() {
+        let s = Scaling::default();
+        let b = ReachSet::Box(BoxSet::new([-1.0; 3], [-0.5; 3]).unwrap());
+        let legs = vec![vec![padded_cube(0.1, s); 2], vec![padded_cube(0.2, s); 3]];
+        let tube = CertifiedTube::from_legs(Some(b), legs.clone(), s).unwrap();
+        assert_eq!((tube.first_step(), tube.last_step()), (0, 5));
+        assert!(matches!(tube.set_at(0), Some(ReachSet::Box(_))));
+        // Steps 1-2 from the first leg (ε = 0.1), 3-5 from the second (ε = 0.2).
+        let x = [1.15, 0.5, 0.5];
+        let inside: Vec<bool> = (1..=5).map(|t| tube.check(t, x) == Check::Inside).collect();
+        assert_eq!(inside, [false, false, true, true, true]);
+        let tail = CertifiedTube::from_legs(None, legs, s).unwrap();
+        assert_eq!((tail.first_step(), tail.last_step()), (1, 5));
+        assert_eq!(tail.check(0, [9.0; 3]), Check::Unchecked);
     }
 
     #[test]

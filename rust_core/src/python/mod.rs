@@ -11,9 +11,11 @@ pub mod envcore;
 pub mod errors;
 pub mod geometry;
 pub mod ltl;
+pub mod monitor;
 pub mod observation;
 pub mod policy;
 pub mod scenario;
+pub mod slip;
 
 /// The compiled extension module, imported as `skillweave._core`.
 #[pymodule]
@@ -28,5 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ltl::register(m)?;
     dfa::register(m)?;
     policy::register(m)?;
+    slip::register(m)?;
+    monitor::register(m)?;
     Ok(())
 }
