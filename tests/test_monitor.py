@@ -10,12 +10,14 @@ robot (noise-free: the state stays put); the online alarms equal the offline fir
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import gymnasium
 import numpy as np
 import pytest
 
 import envs  # noqa: F401  (registers the ids)
+from agents.composite import CompositePolicy
 from agents.monitor import MonitoredPolicy, monitored_rollout
 from envs.wrappers import RuntimeMonitor
 from skillweave._core import (
@@ -23,11 +25,13 @@ from skillweave._core import (
     GeometryError,
     Monitor,
     RobotParams,
+    Scenario,
     ShapeError,
     Simulator,
     SlipSimulator,
     step,
 )
+from skillweave.verify import Certificate, Diagnosis, verify
 
 CUBE = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], dtype=np.float64)
 PARAMS = RobotParams()
@@ -247,3 +251,52 @@ def test_gymnasium_wrapper_can_terminate_on_fire() -> None:
     env.reset(seed=0, options={"state": [1.0, 1.0, 0.0]})
     done = [env.step(np.array([1.0, 0.0], dtype=np.float32))[2] for _ in range(2)]
     assert done == [False, True]
+
+
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
+
+
+@pytest.fixture(scope="module")
+def corridor_certificate() -> tuple[Scenario, Certificate]:
+    sc = Scenario.load(CORRIDOR)
+    doc = verify(sc, "a_then_b", search="best", skills="goto", **FAST)
+    assert isinstance(doc, Certificate)
+    return sc, doc
+
+
+def test_tube_of_a_certificate_and_the_composite_policy_monitor(
+    corridor_certificate: tuple[Scenario, Certificate],
+) -> None:
+    sc, doc = corridor_certificate
+    tube = CertifiedTube.from_certificate(doc.to_json())
+    f = sum(doc.horizons)
+    assert (len(tube), tube.first_step, tube.last_step) == (f + 1, 0, f)
+    assert tube.kind(0) == "box" and tube.kind(1) == "hull" and tube.kind(f + 1) is None
+    assert tube.scaling == tuple(doc.data["parameters"]["scaling"].values())
+    # The certificate's own rollouts leave no set (the composer's check); neither does ours.
+    policy = CompositePolicy.from_certificate(doc, sc, skills="goto")
+    u_max = np.asarray(policy.u_max)
+    n = 100
+    x0 = sc.initial_sets["start"].sample(n, 5)
+    run = monitored_rollout(
+        lambda t, x: policy.actions(x, t) * u_max, tube, Simulator(sc.robot, n, 5), x0, f
+    )
+    assert (run.alarm_steps == -1).all()
+    # monitor=True: a state outside the certified set at step 0 gets the stop action.
+    guarded = CompositePolicy.from_certificate(doc, sc, skills="goto", monitor=True)
+    inside = x0[:1]
+    outside = inside + np.array([[0.0, 0.5, 0.0]])
+    a = guarded.actions(np.vstack([inside, outside]), 0)
+    assert np.any(a[0] != 0) and np.all(a[1] == 0)
+    np.testing.assert_array_equal(guarded.alarm_steps, [-1, 0])
+    guarded.reset()
+    assert guarded.alarm_steps is None
+
+
+def test_a_diagnosis_has_no_tube(corridor_certificate: tuple[Scenario, Certificate]) -> None:
+    sc, _ = corridor_certificate
+    diag = verify(sc, "unreachable", search="complete", skills="goto", **FAST)
+    assert isinstance(diag, Diagnosis)
+    with pytest.raises(GeometryError, match="diagnosis"):
+        CertifiedTube.from_certificate(diag.to_json())

@@ -11,14 +11,16 @@
 //! outside its certified set is evidence that the model no longer holds, e.g. the slipping wheel
 //! of [`crate::dynamics::slip`].
 //!
-//! Files: [`tube`] ([`CertifiedTube`]: the sets in step order, membership and the distance
+//! Files: [`certificate`] (the tube of a certificate), [`tube`] ([`CertifiedTube`]: the sets in step order, membership and the distance
 //! outside), [`runtime`] ([`Monitor`]: the online monitor of N robots with the stop fallback),
 //! [`offline`] (first departures and distances over recorded trajectories, in parallel).
 
+pub mod certificate;
 pub mod offline;
 pub mod runtime;
 pub mod tube;
 
+pub use certificate::tube_from_certificate;
 pub use offline::{distances_outside, distances_outside_at, first_departures};
 pub use runtime::Monitor;
 pub use tube::{Alarm, CertifiedTube, Check};
@@ -54,6 +56,12 @@ pub enum MonitorError {
     /// The tube's scaling is invalid.
     #[error("tube scaling: {0}")]
     Scaling(crate::reach::ReachError),
+    /// A certificate cannot be monitored (a diagnosis, hulls not recorded, steps missing).
+    #[error("certificate cannot be monitored: {reason}")]
+    NotCertified {
+        /// What is missing or wrong, with the field path.
+        reason: String,
+    },
     /// A state is NaN or infinite.
     #[error("`{what}` row {row} is not finite: {value:?}")]
     NonFinite {

@@ -5,6 +5,8 @@
 use pyo3::prelude::*;
 
 pub mod arrays;
+pub mod certificate;
+pub mod compose;
 pub mod dfa;
 pub mod dynamics;
 pub mod envcore;
@@ -32,5 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     policy::register(m)?;
     slip::register(m)?;
     monitor::register(m)?;
+    compose::register(m)?;
+    certificate::register(m)?;
     Ok(())
 }

@@ -19,9 +19,10 @@ pub(crate) fn to_py(e: MonitorError) -> PyErr {
         MonitorError::NonFinite { .. } | MonitorError::LengthMismatch { .. } => {
             ShapeError::new_err(e.to_string())
         }
-        MonitorError::Empty | MonitorError::ScalingMismatch { .. } | MonitorError::Scaling(_) => {
-            GeometryError::new_err(e.to_string())
-        }
+        MonitorError::Empty
+        | MonitorError::ScalingMismatch { .. }
+        | MonitorError::Scaling(_)
+        | MonitorError::NotCertified { .. } => GeometryError::new_err(e.to_string()),
     }
 }
 
@@ -144,6 +145,17 @@ impl PyCertifiedTube {
         }
         let tube = CertifiedTube::new(parsed, first_step, scaling).map_err(to_py)?;
         Ok(Self::from_core(tube))
+    }
+
+    /// The tube of a verified certificate (JSON text) recorded with its hulls: the initial box
+    /// at step 0, then every leg's padded hulls in order.
+    #[staticmethod]
+    fn from_certificate(json: &str) -> PyResult<Self> {
+        let cert =
+            crate::certificate::Certificate::from_json(json).map_err(super::compose::cert_to_py)?;
+        Ok(Self::from_core(
+            core::tube_from_certificate(&cert).map_err(to_py)?,
+        ))
     }
 
     fn __len__(&self) -> usize {

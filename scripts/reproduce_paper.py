@@ -1,0 +1,426 @@
+"""Reproduce the paper's experiments (Sec. V, Appendices A-B) and the sim-to-real study.
+
+Usage: ``python scripts/reproduce_paper.py [--out out/paper] [--quick] [--only NAME ...]``
+
+Writes ``report.md`` (tables, parameters, software version) and PNG figures into ``--out``:
+
+* ``sec5``: the task of Sec. V with M = 600,000, ε = 0.03 (verified, strategy, horizons, bound,
+  runtime; Fig. 4 analogue);
+* ``tradeoff``: M = 50,000 with ε = 0.1 (the paper: the first transition verifies, the second
+  fails on obstacles; Fig. 5 analogue);
+* ``sweep``: M ∈ {10k, 50k, 150k, 600k} × ε ∈ {0.01, 0.03, 0.1} (table and plot);
+* ``appendix_b``: the three-region sequence task;
+* ``hardware``: the task of Sec. V-C in simulation, 11 initial states from its X0, the rollouts
+  drawn over the certified sets (Figs. 7-9 analogue);
+* ``table1``: Table 1 for the shipped skills (``scripts/table1.py``);
+* ``slip``: the oil on one wheel (``skillweave._core.SlipSimulator``) against the strategy
+  certified with V = 0.002, with and without the runtime monitor (``agents.monitor``): how often
+  the monitor fires before a collision, with how many steps of warning, and how often on nominal
+  rollouts (Fig. 10 analogue).
+
+``--quick`` uses small sample sizes and rollout counts (CI smoke test, well under a minute per
+experiment); the default settings are the paper's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+if __package__ in (None, ""):  # run as a script from a checkout
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+
+import skillweave  # noqa: E402
+from agents.composite import CompositePolicy  # noqa: E402
+from agents.monitor import monitored_rollout  # noqa: E402
+from envs.rendering import draw_scene  # noqa: E402
+from scripts.table1 import table1 as make_table1  # noqa: E402
+from skillweave._core import (  # noqa: E402
+    CertifiedTube,
+    Scenario,
+    Simulator,
+    SlipSimulator,
+    load_skill,
+)
+from skillweave.verify import Certificate, Diagnosis, as_scenario, load_skills, verify  # noqa: E402
+
+F64 = npt.NDArray[np.float64]
+
+PAPER = {
+    "sec5_runtime_s": 66.0,
+    "hardware_runtime_s": 12.0,
+    "bounds": (0.9869, 0.9853, 0.9829),
+}
+"""The paper's figures: runtimes of Sec. V and V-C, and its reported bounds."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Sample sizes and rollout counts of one run."""
+
+    samples: int
+    tradeoff_samples: int
+    sweep_samples: tuple[int, ...]
+    sweep_eps: tuple[float, ...]
+    slip_robots: int
+    slip_range: tuple[float, float]
+    seed: int
+
+    @staticmethod
+    def full() -> Settings:
+        return Settings(
+            600_000,
+            50_000,
+            (10_000, 50_000, 150_000, 600_000),
+            (0.01, 0.03, 0.1),
+            200,
+            (0.05, 0.3),
+            0,
+        )
+
+    @staticmethod
+    def quick() -> Settings:
+        return Settings(20_000, 5_000, (2_000, 10_000), (0.03, 0.1), 200, (0.05, 0.3), 0)
+
+
+@dataclass
+class Section:
+    """One part of the report."""
+
+    title: str
+    lines: list[str]
+
+
+def timed_verify(
+    scenario: Scenario, task: str, samples: int, eps: float, seed: int, **options: Any
+) -> tuple[Certificate | Diagnosis, float]:
+    """Verification with its wall time in seconds."""
+    t0 = time.perf_counter()
+    doc = verify(scenario, task, samples=samples, eps=eps, seed=seed, progress=False, **options)
+    return doc, time.perf_counter() - t0
+
+
+def describe(doc: Certificate | Diagnosis, runtime: float) -> list[str]:
+    """Markdown lines: verified, strategy, horizons, bound, runtime (or the reasons)."""
+    lines = [f"- runtime: {runtime:.1f} s", f"- verified: **{doc.verified}**"]
+    if isinstance(doc, Certificate):
+        lines += [
+            f"- strategy (skills): {', '.join(str(s) for s in doc.skills)}",
+            f"- horizons H_k: {doc.horizons}",
+            f"- bound: {bound_text(doc)}",
+        ]
+    else:
+        lines += [f"- reason: {r}" for r in doc.reasons()[:6]]
+    return lines
+
+
+def bound_text(doc: Certificate) -> str:
+    """The bound's value and kind."""
+    b = doc.bound
+    value = "vacuous" if b.get("value") is None else f"{b['value']:.4f}"
+    return f"{value} ({b.get('kind')}, F = {b.get('total_horizon')})"
+
+
+def draw_sets(ax: Any, doc: Certificate | Diagnosis) -> None:
+    """The projected certified sets of every leg (polygons of the step summaries)."""
+    legs = doc.data.get("strategy") or []
+    colours = ["tab:orange", "tab:green", "tab:purple", "tab:brown"]
+    for k, leg in enumerate(legs):
+        for s in leg.get("steps", []):
+            poly = np.asarray(s.get("polygon", []), dtype=np.float64)
+            if len(poly) >= 2:
+                closed = np.vstack([poly, poly[:1]])
+                ax.plot(closed[:, 0], closed[:, 1], color=colours[k % 4], lw=0.6)
+
+
+def figure(
+    path: Path,
+    scenario: Scenario,
+    doc: Certificate | Diagnosis | None,
+    trajectories: Sequence[F64] = (),
+    title: str = "",
+    colour: str = "tab:blue",
+) -> Path:
+    """The scene, the certified sets and trajectories, saved as PNG."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_scene(ax, scenario)
+    if doc is not None:
+        draw_sets(ax, doc)
+    for tr in trajectories:
+        ax.plot(tr[:, 0], tr[:, 1], color=colour, lw=0.8)
+    ax.set_title(title)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
+    doc, rt = timed_verify(sc, "sec5", st.samples, 0.03, st.seed)
+    figure(out / "fig4_sec5.png", sc, doc, title="Sec. V: certified sets")
+    lines = [
+        f"M = {st.samples}, ε = 0.03 (paper: 66 s)",
+        *describe(doc, rt),
+        "",
+        "![Sec. V](fig4_sec5.png)",
+    ]
+    return Section("Section V: the task", lines)
+
+
+def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
+    doc, rt = timed_verify(sc, "sec5", st.tradeoff_samples, 0.1, st.seed)
+    figure(out / "fig5_tradeoff.png", sc, doc, title="M small, ε = 0.1")
+    tried = [f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]]
+    lines = [
+        f"M = {st.tradeoff_samples}, ε = 0.1 (paper: the first transition verifies, the "
+        "second fails because the sets hit obstacles)",
+        *describe(doc, rt),
+        "- legs tried:",
+        *tried,
+        "",
+        "![trade-off](fig5_tradeoff.png)",
+    ]
+    return Section("The conservatism trade-off", lines)
+
+
+def sweep(out: Path, sc: Scenario, st: Settings) -> Section:
+    rows = ["| M | ε | verified | bound | runtime (s) |", "|---|---|---|---|---|"]
+    grid: dict[tuple[int, float], tuple[bool, float]] = {}
+    for m in st.sweep_samples:
+        for eps in st.sweep_eps:
+            doc, rt = timed_verify(sc, "sec5", m, eps, st.seed)
+            bound = bound_text(doc) if isinstance(doc, Certificate) else "-"
+            grid[m, eps] = (doc.verified, rt)
+            rows.append(f"| {m} | {eps} | {doc.verified} | {bound} | {rt:.1f} |")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for eps in st.sweep_eps:
+        ms = list(st.sweep_samples)
+        ax.plot(ms, [grid[m, eps][1] for m in ms], marker="o", label=f"ε = {eps}")
+        for m in ms:
+            if grid[m, eps][0]:
+                ax.scatter([m], [grid[m, eps][1]], color="k", zorder=3, s=12)
+    ax.set_xscale("log")
+    ax.set_xlabel("M (samples)")
+    ax.set_ylabel("runtime (s); black dot: verified")
+    ax.legend()
+    fig.savefig(out / "sweep.png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return Section("Sweep over M and ε", [*rows, "", "![sweep](sweep.png)"])
+
+
+def appendix_b(out: Path, sc: Scenario, st: Settings) -> Section:
+    doc, rt = timed_verify(sc, "appendix_b", st.samples, 0.03, st.seed)
+    figure(out / "appendix_b.png", sc, doc, title="Appendix B")
+    return Section(
+        "Appendix B: three-region sequence",
+        [*describe(doc, rt), "", "![Appendix B](appendix_b.png)"],
+    )
+
+
+def physical_policy(policy: CompositePolicy) -> Callable[[int, F64], F64]:
+    """``(t, states) -> physical inputs`` of a composite policy (no monitor of its own)."""
+    u_max = np.asarray(policy.u_max)
+    return lambda t, x: policy.actions(x, t) * u_max
+
+
+def collisions(sc: Scenario, trajectories: F64) -> npt.NDArray[np.int64]:
+    """(N,) first step touching an obstacle (inflated by the radius) or leaving the workspace,
+    -1 when none."""
+    n, s, _ = trajectories.shape
+    pos = np.ascontiguousarray(trajectories[:, :, :2].reshape(-1, 2))
+    hit = sc.in_collision(pos).reshape(n, s)
+    return np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+
+
+def hardware_cert(sc: Scenario, st: Settings) -> tuple[Certificate | Diagnosis, float]:
+    return timed_verify(sc, "hardware", st.samples, 0.03, st.seed, record_hulls=True)
+
+
+def hardware(
+    out: Path, sc: Scenario, st: Settings, cached: tuple[Certificate | Diagnosis, float]
+) -> Section:
+    doc, rt = cached
+    lines = [f"M = {st.samples}, ε = 0.03 (paper: 12 s)", *describe(doc, rt)]
+    if not isinstance(doc, Certificate):
+        return Section("Hardware experiment in simulation", lines)
+    policy = CompositePolicy.from_certificate(doc, sc)
+    tube = CertifiedTube.from_certificate(doc.to_json())
+    x0 = sc.initial_sets["hardware"].sample(11, st.seed)
+    run = monitored_rollout(
+        physical_policy(policy),
+        tube,
+        Simulator(sc.robot, 11, st.seed),
+        x0,
+        policy.total_horizon,
+        apply_fallback=False,
+    )
+    hits = collisions(sc, run.trajectories)
+    figure(
+        out / "fig7_hardware.png",
+        sc,
+        doc,
+        list(run.trajectories),
+        title="Sec. V-C in simulation: 11 rollouts",
+    )
+    lines += [
+        f"- 11 rollouts from X0: {int((run.alarm_steps >= 0).sum())} left a certified set, "
+        f"{int((hits >= 0).sum())} collided",
+        "",
+        "![hardware](fig7_hardware.png)",
+    ]
+    return Section("Hardware experiment in simulation", lines)
+
+
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+"""The composer's test scenario (A then B, obstacle O): the slip experiment's fallback."""
+
+
+def slip(
+    out: Path, sc: Scenario, st: Settings, cached: tuple[Certificate | Diagnosis, float]
+) -> Section:
+    doc, _ = cached
+    x_start = [3.0, 3.0, 3.925]  # the paper's initial state of the oil experiment
+    note = "the `hardware` task of the `paper` scenario"
+    if not isinstance(doc, Certificate):
+        # Without a certificate of the paper's task, the same study on the composer's corridor
+        # scenario with its go-to-point skills (a strategy that verifies).
+        sc = Scenario.load(CORRIDOR)
+        doc, _ = timed_verify(
+            sc, "a_then_b", 3000, 0.01, st.seed, skills="goto", search="best", horizon=30
+        )
+        if not isinstance(doc, Certificate):
+            return Section("Sim-to-real: oil on one wheel", ["- no certified strategy to run"])
+        box = sc.initial_sets["start"]
+        x_start = [float(v) for v in 0.5 * (np.asarray(box.lower) + np.asarray(box.upper))]
+        note = (
+            "the corridor scenario's `a_then_b` task with go-to-point skills, verified with "
+            "M = 3000, ε = 0.01, best-first search (the paper's `hardware` task did not verify "
+            "with the shipped skills, see above)"
+        )
+    policy = CompositePolicy.from_certificate(
+        doc, sc, skills="goto" if sc.name != "paper" else None
+    )
+    tube = CertifiedTube.from_certificate(doc.to_json())
+    f = policy.total_horizon
+    n = st.slip_robots
+    rng = np.random.default_rng(st.seed)
+    slips = rng.uniform(*st.slip_range, n)
+    x0 = np.tile(x_start, (n, 1))
+    pol = physical_policy(policy)
+    rows = []
+    res: dict[str, Any] = {}
+    for label, s in [("nominal", np.zeros(n)), ("slipping", slips)]:
+        free = monitored_rollout(
+            pol, tube, SlipSimulator(sc.robot, s, seed=st.seed), x0, f, apply_fallback=False
+        )
+        guarded = monitored_rollout(pol, tube, SlipSimulator(sc.robot, s, seed=st.seed), x0, f)
+        hit_free = collisions(sc, free.trajectories)
+        hit_guarded = collisions(sc, guarded.trajectories)
+        fired = free.alarm_steps >= 0
+        collided = hit_free >= 0
+        before = collided & fired & (free.alarm_steps < hit_free)
+        warn = (hit_free - free.alarm_steps)[before]
+        res[label] = (free, hit_free)
+        rows.append(
+            f"| {label} | {n} | {int(fired.sum())} | {int(collided.sum())} | "
+            f"{int(before.sum())} | {np.median(warn) if len(warn) else '-'} | "
+            f"{int(warn.min()) if len(warn) else '-'} | {int((hit_guarded >= 0).sum())} |"
+        )
+    free, hit = res["slipping"]
+    figure(
+        out / "fig10_slip.png",
+        sc,
+        doc,
+        list(free.trajectories[:40]),
+        title="oil on one wheel: 40 slipping rollouts",
+        colour="tab:red",
+    )
+    lines = [
+        f"Slip factor s uniform in {st.slip_range} on the right wheel (the wheel delivers (1 − s) "
+        f"of its speed), x0 = {tuple(round(v, 3) for v in x_start)}, in {note}; strategy "
+        f"certified with V = {sc.robot.noise_bound}, bound {bound_text(doc)}.",
+        "",
+        "| rollouts | N | monitor fired | collided (no monitor) | fired before the collision "
+        "| median warning (steps) | min warning | collided with monitor (stop) |",
+        "|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        "![slip](fig10_slip.png)",
+    ]
+    return Section("Sim-to-real: oil on one wheel, and the runtime monitor", lines)
+
+
+def table1_section(out: Path, st: Settings, quick: bool) -> Section:
+    root = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
+    skills = {g: load_skill(root / f"{g}.safetensors") for g in ("l1", "l2", "l3")}
+    text = make_table1(skills, "paper", 200 if quick else 1200, 200)
+    return Section("Table 1: the shipped skills", text.splitlines())
+
+
+EXPERIMENTS = ("sec5", "tradeoff", "sweep", "appendix_b", "hardware", "table1", "slip")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("out/paper"))
+    ap.add_argument("--quick", action="store_true", help="small settings (CI)")
+    ap.add_argument("--only", nargs="*", choices=EXPERIMENTS, default=list(EXPERIMENTS))
+    args = ap.parse_args(argv)
+    st = Settings.quick() if args.quick else Settings.full()
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    sc = as_scenario("paper")
+    load_skills(sc)  # fail early when the shipped skills are missing
+    t0 = time.perf_counter()
+    sections: list[Section] = []
+    hw: tuple[Certificate | Diagnosis, float] | None = None
+    for name in args.only:
+        print(f"[reproduce] {name} ...", flush=True)
+        if name in ("hardware", "slip") and hw is None:
+            hw = hardware_cert(sc, st)
+        if name == "sec5":
+            sections.append(sec5(out, sc, st))
+        elif name == "tradeoff":
+            sections.append(tradeoff(out, sc, st))
+        elif name == "sweep":
+            sections.append(sweep(out, sc, st))
+        elif name == "appendix_b":
+            sections.append(appendix_b(out, sc, st))
+        elif name == "hardware" and hw is not None:
+            sections.append(hardware(out, sc, st, hw))
+        elif name == "table1":
+            sections.append(table1_section(out, st, args.quick))
+        elif name == "slip" and hw is not None:
+            sections.append(slip(out, sc, st, hw))
+    total = time.perf_counter() - t0
+    head = [
+        "# skillweave: reproduction of the paper's experiments",
+        "",
+        f"- software: skillweave {skillweave.__version__}, Python {platform.python_version()}, "
+        f"{platform.platform()}",
+        f"- settings: {'quick' if args.quick else 'full'}: {st}",
+        f"- paper's figures: runtimes {PAPER['sec5_runtime_s']} s and "
+        f"{PAPER['hardware_runtime_s']} s, bounds {PAPER['bounds']}",
+        f"- total time: {total:.1f} s",
+        "",
+    ]
+    body = [line for s in sections for line in ["", f"## {s.title}", "", *s.lines]]
+    (out / "report.md").write_text("\n".join(head + body) + "\n")
+    print(f"[reproduce] wrote {out / 'report.md'} in {total:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
