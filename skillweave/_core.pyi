@@ -515,6 +515,12 @@ class CertifiedTube:
         scaling_position: float = 1.0,
         scaling_heading: float = 1.0,
     ) -> None: ...
+    @staticmethod
+    def from_certificate(json: str) -> CertifiedTube:
+        """The tube of a verified certificate (JSON text, recorded with ``record_hulls``): the
+        initial box X0 at step 0, then every leg's padded hulls in order (global step = Σ of the
+        previous horizons + the step in the leg). A diagnosis, missing hulls or missing steps
+        raise :class:`GeometryError` naming the field."""
     def __len__(self) -> int: ...
     @property
     def first_step(self) -> int: ...
