@@ -3,6 +3,12 @@ order, switching after each leg's horizon ``H_k`` (paper Sec. IV: the verified t
 composition). It works on single states (the ``UnicycleTask-v0`` env, via ``info["state"]``) and
 on batches; :func:`run_episode` drives one env episode and returns the infos, whose
 ``dfa_state`` can be compared with the certified run.
+
+With ``monitor=`` (a :class:`skillweave._core.CertifiedTube`, or ``monitor=True`` in
+:meth:`CompositePolicy.from_certificate` for the certificate's own sets) the policy runs under
+runtime assurance: at every step the states are checked against the certified set of that step
+and a robot that left its set gets the fallback, stop (zero action), from then on
+(:mod:`agents.monitor`).
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from skillweave._core import ComposeSkill, Scenario
+from skillweave._core import CertifiedTube, ComposeSkill, Monitor, Scenario
 
 F64 = npt.NDArray[np.float64]
 
@@ -26,11 +32,14 @@ class CompositePolicy:
         legs: list[tuple[ComposeSkill | None, int]],
         u_max: tuple[float, float],
         expected_states: list[int] | None = None,
+        monitor: CertifiedTube | None = None,
     ) -> None:
         self.legs = legs
         self.u_max = u_max
         self.expected_states = expected_states
         self.t = 0
+        self.tube: CertifiedTube | None = monitor
+        self.monitor: Monitor | None = None
 
     @classmethod
     def from_certificate(
@@ -38,8 +47,10 @@ class CompositePolicy:
         cert: Any,
         scenario: Scenario | str | Path | None = None,
         skills: Any = None,
+        monitor: bool = False,
     ) -> CompositePolicy:
-        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one)."""
+        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one); with
+        ``monitor`` under runtime assurance over the certificate's recorded sets."""
         from skillweave.verify import Certificate, Document, _skills_for, as_scenario
 
         c = cert if isinstance(cert, Certificate) else Document.load(cert)
@@ -61,7 +72,8 @@ class CompositePolicy:
             else:
                 expected += [int(leg["from_state"])] * (int(leg["horizon"]) - 1)
                 expected.append(int(leg["to_state"]))
-        return cls(legs, (robot.u1_max, robot.u2_max), expected)
+        tube = CertifiedTube.from_certificate(c.to_json()) if monitor else None
+        return cls(legs, (robot.u1_max, robot.u2_max), expected, monitor=tube)
 
     @property
     def total_horizon(self) -> int:
@@ -69,8 +81,14 @@ class CompositePolicy:
         return sum(h for _, h in self.legs)
 
     def reset(self) -> None:
-        """Back to the first leg."""
+        """Back to the first leg (and a fresh monitor)."""
         self.t = 0
+        self.monitor = None
+
+    @property
+    def alarm_steps(self) -> npt.NDArray[np.int64] | None:
+        """With a monitor: (N,) step of each robot's first departure (-1: none); else None."""
+        return None if self.monitor is None else self.monitor.alarm_steps
 
     def skill_at(self, t: int) -> ComposeSkill | None:
         """The skill run at step ``t`` (0-based; ``None`` after the strategy)."""
@@ -87,9 +105,16 @@ class CompositePolicy:
         x = np.asarray(states, dtype=np.float64).reshape(-1, 3)
         skill = self.skill_at(t)
         if skill is None:
-            return np.zeros((len(x), 2))
-        u = skill.inputs(x)
-        return np.clip(u / np.asarray(self.u_max), -1.0, 1.0)
+            a = np.zeros((len(x), 2))
+        else:
+            a = np.clip(skill.inputs(x) / np.asarray(self.u_max), -1.0, 1.0)
+        if self.tube is None:
+            return a
+        # Steps come in order from 0; step 0 (or another batch size) starts a new episode.
+        if self.monitor is None or t == 0 or self.monitor.num_robots != len(x):
+            self.monitor = Monitor(self.tube, len(x))
+        self.monitor.observe(t, x)
+        return self.monitor.fallback(a)
 
     def act(self, state: npt.ArrayLike) -> F64:
         """The action for one state at the policy's own clock (advanced by one)."""

@@ -13,10 +13,12 @@ pub mod envcore;
 pub mod errors;
 pub mod geometry;
 pub mod ltl;
+pub mod monitor;
 pub mod observation;
 pub mod policy;
 pub mod reach;
 pub mod scenario;
+pub mod slip;
 
 /// The compiled extension module, imported as `skillweave._core`.
 #[pymodule]
@@ -32,6 +34,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     dfa::register(m)?;
     policy::register(m)?;
     reach::register(m)?;
+    slip::register(m)?;
+    monitor::register(m)?;
     compose::register(m)?;
     certificate::register(m)?;
     Ok(())
