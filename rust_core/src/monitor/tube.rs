@@ -168,7 +168,9 @@ mod tests {
         ];
         for (x, want) in cases {
             match tube.check(0, x) {
-                Check::Outside(d) => assert!((d - want).abs() < 1e-12, "{x:?}: {d} vs {want}"),
+                // The hull pads by ε + its slack (≥ 1e-12 × the bounding-box diagonal, see
+                // reach::hull), so distances are exact up to that slack.
+                Check::Outside(d) => assert!((d - want).abs() < 1e-11, "{x:?}: {d} vs {want}"),
                 other => panic!("{x:?}: {other:?}"),
             }
         }
@@ -185,12 +187,12 @@ mod tests {
         assert_eq!(tube.check(0, [0.25, 0.25, 1.9]), Check::Inside);
         // 0.1 beyond the face x1 = ½ physically is 0.2 scaled: 0.1 outside the padding.
         match tube.check(0, [0.6, 0.25, 1.0]) {
-            Check::Outside(d) => assert!((d - 0.1).abs() < 1e-12, "{d}"),
+            Check::Outside(d) => assert!((d - 0.1).abs() < 1e-11, "{d}"), // up to the hull slack
             other => panic!("{other:?}"),
         }
         // 0.4 above θ = 2 physically is 0.2 scaled.
         match tube.check(0, [0.25, 0.25, 2.4]) {
-            Check::Outside(d) => assert!((d - 0.1).abs() < 1e-12, "{d}"),
+            Check::Outside(d) => assert!((d - 0.1).abs() < 1e-11, "{d}"), // up to the hull slack
             other => panic!("{other:?}"),
         }
     }
