@@ -11,7 +11,12 @@ use super::{DynamicsError, Input, RobotParams, State};
 /// Batches of at least this many robots are stepped in parallel with rayon.
 pub const PAR_THRESHOLD: usize = 4096;
 
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), DynamicsError> {
+/// The batch length check shared by the nominal and the slip batch steppers.
+pub(super) fn check_len(
+    what: &'static str,
+    expected: usize,
+    got: usize,
+) -> Result<(), DynamicsError> {
     if expected == got {
         Ok(())
     } else {

@@ -36,7 +36,7 @@
 
 use rayon::prelude::*;
 
-use super::batch::PAR_THRESHOLD;
+use super::batch::{check_len, PAR_THRESHOLD};
 use super::noise::NoiseSource;
 use super::projection::project_input;
 use super::unicycle::step;
@@ -189,18 +189,6 @@ fn check_slip(slip: f64) -> Result<(), DynamicsError> {
             field: "slip",
             requirement: "finite and in [0, 1]",
             value: slip,
-        })
-    }
-}
-
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), DynamicsError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(DynamicsError::LengthMismatch {
-            what,
-            expected,
-            got,
         })
     }
 }
