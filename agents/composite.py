@@ -24,14 +24,36 @@ from skillweave._core import CertifiedTube, ComposeSkill, Monitor, Scenario
 F64 = npt.NDArray[np.float64]
 
 
+def admitted_states(cert: dict[str, Any]) -> list[frozenset[int]]:
+    """The DFA states a certificate admits after reading ``L(x_0..x_t)``, ``t = 0..F``
+    (``docs/semantics.md``): an edge leg's source state during its steps ``1..H-1`` (with its
+    target too when the edge's rule is ``settling``), exactly its target at ``H``."""
+    edges = cert["dfa"]["edges"]
+    out = [frozenset({int(cert["dfa"]["initial"])})]
+    for leg in cert["strategy"]:
+        kind, to = leg["kind"], int(leg["to_state"])
+        if kind["kind"] == "jump":
+            out[-1] = frozenset({to})
+            continue
+        during = {int(leg["from_state"])}
+        if kind["kind"] == "edge" and edges[int(kind["edge"])]["rule"] == "settling":
+            during.add(to)
+        out += [frozenset(during)] * (int(leg["horizon"]) - 1)
+        out.append(frozenset({to}))
+    return out
+
+
 class CompositePolicy:
-    """Skills in sequence: leg ``k`` runs its skill for ``H_k`` steps; then the robot stops."""
+    """Skills in sequence: leg ``k`` runs its skill for ``H_k`` steps; then the robot stops.
+
+    ``expected_states[t]`` is the set of DFA states the certificate admits at step ``t``
+    (:func:`admitted_states`)."""
 
     def __init__(
         self,
         legs: list[tuple[ComposeSkill | None, int]],
         u_max: tuple[float, float],
-        expected_states: list[int] | None = None,
+        expected_states: list[frozenset[int]] | None = None,
         monitor: CertifiedTube | None = None,
     ) -> None:
         self.legs = legs
@@ -65,13 +87,7 @@ class CompositePolicy:
                 raise ValueError(f"strategy[{k}].skill {name!r} is not among the skills given")
             legs.append((by_name[name] if name is not None else None, int(leg["horizon"])))
         robot = sc.robot
-        expected = [int(c.data["dfa"]["initial"])]
-        for leg in c.strategy:
-            if leg["kind"]["kind"] == "jump":
-                expected[-1] = int(leg["to_state"])
-            else:
-                expected += [int(leg["from_state"])] * (int(leg["horizon"]) - 1)
-                expected.append(int(leg["to_state"]))
+        expected = admitted_states(c.data)
         tube = CertifiedTube.from_certificate(c.to_json()) if monitor else None
         return cls(legs, (robot.u1_max, robot.u2_max), expected, monitor=tube)
 

@@ -44,18 +44,19 @@ def best(corridor: Scenario, session: Verifier) -> Certificate:
     return doc
 
 
-def test_paper_fails_complete_succeeds_best_no_worse(
-    corridor: Scenario, session: Verifier, best: Certificate
-) -> None:
-    paper = verify(corridor, "a_then_b", search="paper", verifier=session, **FAST)
+def test_paper_fails_complete_succeeds_best_no_worse(corridor: Scenario, session: Verifier) -> None:
+    # From `low` the direct path to b meets o (Remark 1 b.i); a prefix through a clears it.
+    paper = verify(corridor, "detour", search="paper", verifier=session, **FAST)
     assert isinstance(paper, Diagnosis)
-    assert any("may be in b" in r for r in paper.reasons())
-    complete = verify(corridor, "a_then_b", search="complete", verifier=session, **FAST)
+    assert any("may be in o" in r for r in paper.reasons()), paper.reasons()
+    complete = verify(corridor, "detour", search="complete", verifier=session, **FAST)
     assert isinstance(complete, Certificate)
     assert any(leg["kind"]["kind"] == "prefix" for leg in complete.strategy)
+    best = verify(corridor, "detour", search="best", verifier=session, **FAST)
+    assert isinstance(best, Certificate)
     assert best.bound["value"] >= complete.bound["value"]
     assert complete.data["timings"]["cache_hits"] > 0
-    assert "a_then_b" in complete.summary() or "q0" in complete.summary()
+    assert "detour" in complete.summary() or "q0" in complete.summary()
 
 
 def test_no_skill_for_a_region_is_diagnosed(corridor: Scenario, session: Verifier) -> None:
@@ -87,7 +88,9 @@ def test_env_dfa_state_follows_the_certificate(corridor: Scenario, best: Certifi
     for seed in range(5):
         infos = run_episode(env, policy, seed=seed)
         states = [i["dfa_state"] for i in infos]
-        assert states == policy.expected_states, seed
+        assert policy.expected_states is not None
+        assert len(states) == len(policy.expected_states), seed
+        assert all(q in ok for q, ok in zip(states, policy.expected_states, strict=True)), seed
         assert infos[-1]["accepted"] and not any(i["collided"] for i in infos)
     env.close()
 
@@ -96,22 +99,32 @@ PAPER_SKILLS = sorted((SKILLS_ROOT / "paper").glob("*.safetensors"))
 
 
 @pytest.mark.skipif(not PAPER_SKILLS, reason="the shipped paper skills are not in this checkout")
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the strict time semantics (docs/semantics.md) every leg into a target fails where "
-    "the estimated set straddles the target's boundary ('the set may be in l3'): the shipped "
-    "skills do not cross it within one step; see the report to the lead",
-)
 @pytest.mark.parametrize(
-    ("task", "sequence"),
-    [("sec5", ["l3", "l1"]), ("appendix_b", ["l3", "l2", "l1"]), ("hardware", ["l2", "l1"])],
+    ("task", "sequence", "with_best"),
+    [
+        ("sec5", ["l3", "l1"], True),
+        ("hardware", ["l2", "l1"], True),
+        # `best` on appendix_b explores ~1,900 legs (~95 s): left to scripts/reproduce_paper.py.
+        ("appendix_b", ["l3", "l2", "l1"], False),
+    ],
 )
-def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str]) -> None:
+def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str], with_best: bool) -> None:
     sc = Scenario.builtin("paper")
     session = Verifier(sc, [ComposeSkill.from_file(f, sc) for f in PAPER_SKILLS])
     goals = {s.name: s.goal for s in session.skills()}
-    for search in ("paper", "complete", "best"):
+    docs = {}
+    for search in ("paper", "complete", "best") if with_best else ("paper", "complete"):
         doc = verify(sc, task, search=search, samples=5000, verifier=session, progress=False)
         assert isinstance(doc, Certificate), doc.summary()
-        if search == "best":
-            assert [goals[s] for s in doc.skills] == sequence
+        docs[search] = doc
+    paper = docs["paper"]
+    # The paper's task order is one verified order; the DFA allows others for sec5/hardware.
+    assert sorted(goals[s] for s in paper.skills) == sorted(sequence)
+    if with_best:
+        assert [goals[s] for s in docs["best"].skills] == sequence
+        assert docs["best"].bound["value"] >= paper.bound["value"] - 1e-12
+    # Every edge into a state with a self-loop is checked by the settling rule.
+    assert all(e["rule"] == "settling" for e in paper.data["dfa"]["edges"])
+    stats = validate(paper, rollouts=2000, seed=1, scenario=sc, skills=session.skills())
+    assert stats["violations"] == 0 and stats["departures"] == 0, stats
+    assert stats["accepted"] == 2000 and stats["collisions"] == 0

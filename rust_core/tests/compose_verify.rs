@@ -4,6 +4,7 @@
 //! and the time semantics checked against Monte-Carlo rollouts of the certified strategy.
 
 use skillweave_core::certificate::{check, Certificate, CertificateError};
+use skillweave_core::compose::leg::LegVerdict;
 use skillweave_core::compose::rollout::{rollout, RolloutConfig};
 use skillweave_core::compose::{ComposeSkill, SearchMode, Verifier, VerifyOptions};
 use skillweave_core::scenario::Scenario;
@@ -37,16 +38,17 @@ fn verify(v: &mut Verifier, task: &str, mode: SearchMode) -> Certificate {
 #[test]
 fn complete_succeeds_where_paper_fails_and_best_is_no_worse() {
     let (_, _, mut v) = setup();
-    let paper = verify(&mut v, "a_then_b", SearchMode::Paper);
+    let paper = verify(&mut v, "detour", SearchMode::Paper);
+    assert!(!paper.verified, "the direct leg to b meets o");
     assert!(
-        !paper.verified,
-        "the direct leg to b straddles b's boundary"
+        paper
+            .attempts
+            .iter()
+            .any(|a| matches!(&a.verdict, LegVerdict::Failed { regions, .. } if regions.contains(&"o".to_string()))),
+        "{:?}",
+        paper.attempts
     );
-    assert!(paper
-        .attempts
-        .iter()
-        .any(|a| a.verdict.describe().contains("may be in b")));
-    let complete = verify(&mut v, "a_then_b", SearchMode::Complete);
+    let complete = verify(&mut v, "detour", SearchMode::Complete);
     assert!(complete.verified);
     assert!(
         complete
@@ -60,7 +62,7 @@ fn complete_succeeds_where_paper_fails_and_best_is_no_worse() {
         hits_before > 0,
         "complete reuses paper's legs through the session cache"
     );
-    let best = verify(&mut v, "a_then_b", SearchMode::Best);
+    let best = verify(&mut v, "detour", SearchMode::Best);
     assert!(best.verified);
     let (b, c) = (best.bound.value.unwrap(), complete.bound.value.unwrap());
     assert!(b >= c, "best {b} < complete {c}");

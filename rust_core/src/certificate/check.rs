@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::schema::{bound_of, BoundDoc, Certificate, LegDoc};
 use super::CertificateError;
 use crate::compose::leg::{GuardRef, LegKind, LegRunner, LegSpec};
+use crate::compose::semantics::checked_guards;
 use crate::compose::{ComposeSkill, SearchParams, Verifier, VerifyOptions};
 use crate::reach::{Progress, ReachParams};
 use crate::scenario::{InitialSet, Scenario};
@@ -108,6 +109,14 @@ pub fn check(
         ));
     }
     for (i, (e, d)) in graph.edges.iter().zip(&cert.dfa.edges).enumerate() {
+        let checked = checked_guards(&graph, i);
+        if checked != (d.rule, d.checked_stay.clone(), d.checked_reach.clone()) {
+            return Err(CertificateError::field(
+                format!("dfa.edges[{i}].rule"),
+                format!("{:?} [{:?}] [{}]", d.rule, d.checked_stay, d.checked_reach),
+                format!("{:?} [{:?}] [{}]", checked.0, checked.1, checked.2),
+            ));
+        }
         let stay = e.stay.as_ref().map(|g| g.to_string());
         if (e.source, e.target, e.reach.to_string(), stay.clone())
             != (d.source, d.target, d.reach.clone(), d.stay.clone())

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::CertificateError;
 use crate::compose::leg::{LegKind, LegVerdict, StepSummary};
 use crate::compose::outcome::{total_horizon, Attempt};
+use crate::compose::semantics::{checked_guards, EdgeRule};
 use crate::compose::{ComposeSkill, VerifyRun};
 use crate::reach::{Mode, Scaling};
 use crate::scenario::Scenario;
@@ -18,8 +19,10 @@ pub const VERSION: u32 = 1;
 /// The time semantics, as stored in every certificate (see [`crate::compose::semantics`]).
 pub const SEMANTICS: &str = "w = L(x_0) L(x_1) ... L(x_F); the DFA starts in q0 and reads L(x_0) first. \
 Leg k runs skill mu(k) for H_k steps from S_k (S_0 = X0). Leg 0 requires X0 in X_{q0->q0} (or X0 inside one \
-edge guard out of q0: a jump, H = 0). An edge leg q->q' requires R_t in X_{q->q} for 1 <= t < H_k and R_{H_k} \
-in X_{q->q'}; its start set (the previous leg's R_H) is not checked again. A prefix leg requires R_t in \
+edge guard out of q0: a jump, H = 0). An edge leg q->q' into a state with a self-loop (rule settling) requires R_t in \
+(X_{q->q} | X_{q->q'}) & X_{q'->q'} for 1 <= t < H_k and R_{H_k} in X_{q->q'} & X_{q'->q'}: the edge may fire \
+at any step up to H_k and q' is kept afterwards; into a state without self-loop (rule strict) it requires R_t \
+in X_{q->q} for 1 <= t < H_k and R_{H_k} in X_{q->q'}. Its start set (the previous leg's R_H) is not checked again. A prefix leg requires R_t in \
 X_{q->q} for 1 <= t <= H_k. Labels by kind: a target holds when the robot disc lies in it, an obstacle when \
 the disc touches it.";
 
@@ -71,6 +74,12 @@ pub struct EdgeDoc {
     pub reach: String,
     /// Ξ_{q→q'} by skill name.
     pub candidates: Vec<String>,
+    /// How the edge's sets were checked (`settling` or `strict`, see the semantics).
+    pub rule: EdgeRule,
+    /// The guard every set before `H` was checked against (`None` without self-loop).
+    pub checked_stay: Option<String>,
+    /// The guard the set at `H` was checked against.
+    pub checked_reach: String,
 }
 
 /// The automaton.
@@ -270,16 +279,22 @@ impl Certificate {
             .edges
             .iter()
             .enumerate()
-            .map(|(index, e)| EdgeDoc {
-                index,
-                source: e.source,
-                target: e.target,
-                stay: e.stay.as_ref().map(|s| s.to_string()),
-                reach: e.reach.to_string(),
-                candidates: g.candidates[index]
-                    .iter()
-                    .filter_map(|&s| name(s))
-                    .collect(),
+            .map(|(index, e)| {
+                let (rule, checked_stay, checked_reach) = checked_guards(g, index);
+                EdgeDoc {
+                    index,
+                    source: e.source,
+                    target: e.target,
+                    stay: e.stay.as_ref().map(|s| s.to_string()),
+                    reach: e.reach.to_string(),
+                    candidates: g.candidates[index]
+                        .iter()
+                        .filter_map(|&s| name(s))
+                        .collect(),
+                    rule,
+                    checked_stay,
+                    checked_reach,
+                }
             })
             .collect();
         let dfa = DfaDoc {

@@ -12,6 +12,7 @@ use super::leg::{
     GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict, RunAnswer,
     SetStatus, StepSummary,
 };
+use super::semantics::{checked_guards, EdgeRule};
 use super::verifier::ComposeSkill;
 use super::ComposeError;
 use crate::dfa::Guard;
@@ -120,17 +121,28 @@ impl<'a> ReachRunner<'a> {
         let mut stay = vec![];
         let mut reach = vec![];
         let mut texts = vec![];
-        for e in &graph.edges {
-            stay.push(e.stay.as_ref().map(|g| to_dnf(g, layout)).transpose()?);
-            reach.push(to_dnf(&e.reach, layout)?);
-            texts.push((
-                e.stay.as_ref().map_or("none".into(), |g| g.to_string()),
-                e.reach.to_string(),
-            ));
-        }
-        let loops = (0..graph.dfa.num_states())
+        let loops: Vec<Option<Dnf>> = (0..graph.dfa.num_states())
             .map(|q| graph.stay_guard(q).map(|g| to_dnf(g, layout)).transpose())
             .collect::<Result<_, _>>()?;
+        // The guards each edge's sets are checked against (`semantics::checked_guards`): under
+        // the settling rule, (X_{q→q} ∨ X_{q→q'}) ∧ X_{q'→q'} before H and X_{q→q'} ∧ X_{q'→q'}
+        // at H; under the strict rule the DFA's guards themselves.
+        for (i, e) in graph.edges.iter().enumerate() {
+            let s = e.stay.as_ref().map(|g| to_dnf(g, layout)).transpose()?;
+            let r = to_dnf(&e.reach, layout)?;
+            let (rule, stay_text, reach_text) = checked_guards(graph, i);
+            match (rule, loops.get(e.target).and_then(|l| l.as_ref())) {
+                (EdgeRule::Settling, Some(after)) => {
+                    stay.push(s.map(|s| s.or(&r).and(after)));
+                    reach.push(r.and(after));
+                }
+                _ => {
+                    stay.push(s);
+                    reach.push(r);
+                }
+            }
+            texts.push((stay_text.unwrap_or_else(|| "none".into()), reach_text));
+        }
         Ok(Self {
             scenario,
             skills,

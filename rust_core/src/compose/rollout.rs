@@ -105,7 +105,7 @@ pub fn rollout(
     let robot = *scenario.robot();
     let layout = scenario.layout();
     let legs: Vec<ChosenLeg> = plan.iter().map(|p| p.leg.clone()).collect();
-    let expected = expected_states(dfa.initial(), &legs);
+    let expected = expected_states(dfa, &legs);
     let f = expected.len() - 1;
     // Initial states and noise streams, one per robot.
     let mut x: Vec<State> = (0..n)
@@ -143,7 +143,7 @@ pub fn rollout(
         for (i, (next, coll)) in results.into_iter().enumerate() {
             q[i] = next;
             collided[i] |= coll;
-            if departed[i].is_none() && next != Some(expected[t]) {
+            if departed[i].is_none() && !next.is_some_and(|s| expected[t].admits(s)) {
                 departed[i] = Some((t, next));
             }
         }
@@ -192,7 +192,7 @@ pub fn rollout(
         d.map(|(step, found)| FirstDeparture {
             robot: i,
             step,
-            expected: expected[step],
+            expected: expected[step].state,
             found,
         })
     });

@@ -51,6 +51,50 @@ impl Dnf {
     pub fn terms(&self) -> &[(Vec<usize>, Vec<usize>)] {
         &self.terms
     }
+
+    /// The disjunction `self ∨ other` (the terms of both, duplicates dropped).
+    pub fn or(&self, other: &Dnf) -> Dnf {
+        let mut terms = self.terms.clone();
+        for t in &other.terms {
+            if !terms.contains(t) {
+                terms.push(t.clone());
+            }
+        }
+        Dnf { terms }
+    }
+
+    /// The conjunction `self ∧ other` as a DNF: every pair of terms merged, contradictory
+    /// merges (a region both positive and negative) and duplicates dropped.
+    ///
+    /// ```
+    /// use skillweave_core::reach::{Dnf, Guard};
+    /// let a = Dnf::new(vec![(vec![0], vec![]), (vec![], vec![1])], 3).unwrap(); // l0 ∨ ¬l1
+    /// let b = Dnf::new(vec![(vec![1], vec![2])], 3).unwrap(); // l1 ∧ ¬l2
+    /// let c = a.and(&b);
+    /// assert_eq!(c.terms(), &[(vec![0, 1], vec![2])]); // (¬l1 ∧ l1 ∧ ¬l2) is dropped
+    /// assert!(c.eval(&[true, true, false]) && !c.eval(&[false, true, false]));
+    /// ```
+    pub fn and(&self, other: &Dnf) -> Dnf {
+        let mut terms: Vec<(Vec<usize>, Vec<usize>)> = vec![];
+        for (p1, n1) in &self.terms {
+            for (p2, n2) in &other.terms {
+                let mut pos: Vec<usize> = p1.iter().chain(p2).copied().collect();
+                let mut neg: Vec<usize> = n1.iter().chain(n2).copied().collect();
+                pos.sort_unstable();
+                pos.dedup();
+                neg.sort_unstable();
+                neg.dedup();
+                if pos.iter().any(|i| neg.binary_search(i).is_ok()) {
+                    continue;
+                }
+                let t = (pos, neg);
+                if !terms.contains(&t) {
+                    terms.push(t);
+                }
+            }
+        }
+        Dnf { terms }
+    }
 }
 
 impl Guard for Dnf {
@@ -127,6 +171,36 @@ pub fn evaluate(guard: &dyn Guard, answers: &[RegionAnswer]) -> GuardOutcome {
 mod tests {
     use super::*;
     use RegionAnswer::*;
+
+    #[test]
+    fn and_or_agree_with_pointwise_evaluation() {
+        // Every label over 4 regions, for a few guards.
+        let g = [
+            Dnf::new(vec![(vec![0], vec![1]), (vec![2], vec![])], 4).unwrap(),
+            Dnf::new(vec![(vec![], vec![0, 3])], 4).unwrap(),
+            Dnf::new(vec![(vec![1, 3], vec![]), (vec![], vec![2])], 4).unwrap(),
+            Dnf::always(),
+            Dnf::default(),
+        ];
+        for a in &g {
+            for b in &g {
+                let (and, or) = (a.and(b), a.or(b));
+                for bits in 0..16u32 {
+                    let l: Vec<bool> = (0..4).map(|j| bits >> j & 1 == 1).collect();
+                    assert_eq!(
+                        and.eval(&l),
+                        a.eval(&l) && b.eval(&l),
+                        "{a:?} & {b:?} at {l:?}"
+                    );
+                    assert_eq!(
+                        or.eval(&l),
+                        a.eval(&l) || b.eval(&l),
+                        "{a:?} | {b:?} at {l:?}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn dnf_evaluates_and_validates() {
