@@ -9,9 +9,10 @@ two-core machine; pass ``--samples`` to change it. When nothing verifies, the di
 tried and why it failed) is written and printed instead.
 
 The demo then runs the whole pipeline once more on the hand-made ``corridor`` scenario of the test
-suite (``rust_core/tests/data/corridor.toml``, go-to-point stand-in skills, ``best`` search), where
-a composition verifies only thanks to the completeness extension (a self-loop prefix), and
-validates that certificate with the same number of rollouts (``DIR/corridor/``).
+suite (``rust_core/tests/data/corridor.toml``, go-to-point stand-in skills, ``best`` search), on
+its ``detour`` task, where a composition verifies only thanks to the completeness extension (a
+self-loop prefix through region A before heading for B), and validates that certificate with the
+same number of rollouts (``DIR/corridor/``).
 
 Usage: ``python scripts/demo.py --out DIR [--task sec5] [--search best] [--rollouts 10000]``
 """
@@ -38,7 +39,7 @@ def main() -> int:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--scenario", default="paper")
     p.add_argument("--task", default="sec5")
-    p.add_argument("--search", default="best", choices=["paper", "complete", "best"])
+    p.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
     p.add_argument("--samples", type=int, default=DEMO_SAMPLES)
     p.add_argument("--eps", type=float, default=0.03)
     p.add_argument("--rollouts", type=int, default=10_000)
@@ -48,7 +49,7 @@ def main() -> int:
     rc = run(a, a.scenario, a.task, a.out, None, a.samples, a.eps)
     if CORRIDOR.is_file():
         print("\n--- corridor scenario (hand-made, stand-in skills) ---")
-        rc = max(rc, run(a, str(CORRIDOR), "a_then_b", a.out / "corridor", "goto", 3000, 0.01))
+        rc = max(rc, run(a, str(CORRIDOR), "detour", a.out / "corridor", "goto", 3000, 0.01))
     print(f"demo finished in {time.monotonic() - t0:.1f} s; reports: {a.out / 'report.md'}")
     return rc
 

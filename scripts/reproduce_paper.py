@@ -55,7 +55,14 @@ from skillweave._core import (  # noqa: E402
     SlipSimulator,
     load_skill,
 )
-from skillweave.verify import Certificate, Diagnosis, as_scenario, load_skills, verify  # noqa: E402
+from skillweave.verify import (  # noqa: E402
+    Certificate,
+    Diagnosis,
+    as_scenario,
+    load_skills,
+    validate,
+    verify,
+)
 
 F64 = npt.NDArray[np.float64]
 
@@ -78,6 +85,8 @@ class Settings:
     slip_robots: int
     slip_range: tuple[float, float]
     seed: int
+    tradeoff_eps: tuple[float, ...] = (0.1, 0.15, 0.2, 0.3)
+    rollouts: int = 10_000
 
     @staticmethod
     def full() -> Settings:
@@ -93,7 +102,9 @@ class Settings:
 
     @staticmethod
     def quick() -> Settings:
-        return Settings(20_000, 5_000, (2_000, 10_000), (0.03, 0.1), 200, (0.05, 0.3), 0)
+        return Settings(
+            20_000, 5_000, (2_000, 10_000), (0.03, 0.1), 200, (0.05, 0.3), 0, (0.1, 0.2), 1_000
+        )
 
 
 @dataclass
@@ -125,6 +136,18 @@ def describe(doc: Certificate | Diagnosis, runtime: float) -> list[str]:
     else:
         lines += [f"- reason: {r}" for r in doc.reasons()[:6]]
     return lines
+
+
+def validation(doc: Certificate | Diagnosis, sc: Scenario, st: Settings) -> list[str]:
+    """Markdown line: Monte-Carlo validation of a certificate (x0 uniform in X0, noise in V)."""
+    if not isinstance(doc, Certificate):
+        return []
+    v = validate(doc, rollouts=st.rollouts, seed=st.seed + 1, scenario=sc)
+    return [
+        f"- validation: {v['robots']} rollouts, {v['accepted']} accepted, {v['violations']} "
+        f"violations ({v['collisions']} collisions, {v['departures']} DFA departures), "
+        f"{v['outside_sets']} left a certified set"
+    ]
 
 
 def bound_text(doc: Certificate) -> str:
@@ -173,16 +196,33 @@ def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     lines = [
         f"M = {st.samples}, ε = 0.03 (paper: 66 s)",
         *describe(doc, rt),
+        *validation(doc, sc, st),
         "",
         "![Sec. V](fig4_sec5.png)",
     ]
     return Section("Section V: the task", lines)
 
 
+def first_failure(doc: Certificate | Diagnosis) -> str:
+    """``verified`` or the failing leg of a diagnosis (after the legs that verified)."""
+    if isinstance(doc, Certificate):
+        return f"verified ({', '.join(str(s) for s in doc.skills)}, F = {sum(doc.horizons)})"
+    reasons = Diagnosis(doc.data).reasons()
+    ok = [r.split(":")[0] for r in reasons if "verified with" in r]
+    bad = next((r for r in reasons if "verified with" not in r), "no leg tried")
+    return ("; ".join(f"{r} verified" for r in ok) + "; " if ok else "") + bad
+
+
 def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
     doc, rt = timed_verify(sc, "sec5", st.tradeoff_samples, 0.1, st.seed)
     figure(out / "fig5_tradeoff.png", sc, doc, title="M small, ε = 0.1")
     tried = [f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]]
+    # Where the conservatism starts to bite: the same M with growing padding, every task.
+    rows = ["| task | ε | outcome (paper search) |", "|---|---|---|"]
+    for task in ("sec5", "hardware", "appendix_b"):
+        for eps in st.tradeoff_eps:
+            d, _ = timed_verify(sc, task, st.tradeoff_samples, eps, st.seed)
+            rows.append(f"| {task} | {eps} | {first_failure(d)} |")
     lines = [
         f"M = {st.tradeoff_samples}, ε = 0.1 (paper: the first transition verifies, the "
         "second fails because the sets hit obstacles)",
@@ -191,6 +231,12 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         *tried,
         "",
         "![trade-off](fig5_tradeoff.png)",
+        "",
+        f"The same M = {st.tradeoff_samples} with growing padding ε: the first ε at which a task "
+        "stops verifying, and which transition fails (the workspace boundary counts as a region "
+        "to avoid in this scenario):",
+        "",
+        *rows,
     ]
     return Section("The conservatism trade-off", lines)
 
@@ -225,7 +271,7 @@ def appendix_b(out: Path, sc: Scenario, st: Settings) -> Section:
     figure(out / "appendix_b.png", sc, doc, title="Appendix B")
     return Section(
         "Appendix B: three-region sequence",
-        [*describe(doc, rt), "", "![Appendix B](appendix_b.png)"],
+        [*describe(doc, rt), *validation(doc, sc, st), "", "![Appendix B](appendix_b.png)"],
     )
 
 
@@ -252,7 +298,11 @@ def hardware(
     out: Path, sc: Scenario, st: Settings, cached: tuple[Certificate | Diagnosis, float]
 ) -> Section:
     doc, rt = cached
-    lines = [f"M = {st.samples}, ε = 0.03 (paper: 12 s)", *describe(doc, rt)]
+    lines = [
+        f"M = {st.samples}, ε = 0.03 (paper: 12 s)",
+        *describe(doc, rt),
+        *validation(doc, sc, st),
+    ]
     if not isinstance(doc, Certificate):
         return Section("Hardware experiment in simulation", lines)
     policy = CompositePolicy.from_certificate(doc, sc)

@@ -17,12 +17,29 @@ from scripts.reproduce_paper import main  # noqa: E402
 def test_quick_run_writes_the_report(tmp_path: Path) -> None:
     assert main(["--quick", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
-    for png in ["fig4_sec5", "fig5_tradeoff", "sweep", "appendix_b", "fig10_slip"]:
+    for png in ["fig4_sec5", "fig5_tradeoff", "sweep", "appendix_b", "fig7_hardware", "fig10_slip"]:
         assert (tmp_path / f"{png}.png").stat().st_size > 1000, png
     assert "skillweave" in report and "settings: quick" in report
     headings = [line for line in report.splitlines() if line.startswith("## ")]
     for title in ["Section V", "trade-off", "Sweep", "Appendix B", "Hardware", "Table 1", "wheel"]:
         assert any(title in h for h in headings), title
+    # The three paper tasks verify, and their validation rollouts show no violation.
+    sections = {
+        h: body for h, body in re.findall(r"^## (.+?)\n(.*?)(?=^## |\Z)", report, re.M | re.S)
+    }
+    for title in [
+        "Section V: the task",
+        "Appendix B: three-region sequence",
+        "Hardware experiment in simulation",
+    ]:
+        body = sections[title]
+        assert "verified: **True**" in body, title
+        m = re.search(r"validation: (\d+) rollouts, (\d+) accepted, (\d+) violations", body)
+        assert m is not None, title
+        assert int(m.group(1)) == int(m.group(2)) > 0 and int(m.group(3)) == 0, title
+    assert "0 left a certified set, 0 collided" in sections["Hardware experiment in simulation"]
+    # The ε escalation: one row per task and ε of the quick settings.
+    assert len(re.findall(r"^\| (sec5|hardware|appendix_b) \| 0\.\d+ \| ", report, re.M)) == 6
     # The sweep table has one row per (M, ε) of the quick settings.
     assert len(re.findall(r"^\| \d+ \| 0\.\d+ \|", report, re.M)) == 4
     rows = {
