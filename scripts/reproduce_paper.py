@@ -68,7 +68,7 @@ F64 = npt.NDArray[np.float64]
 
 PAPER = {
     "sec5_runtime_s": 66.0,
-    "hardware_runtime_s": 12.0,
+    "sec5_m50k_runtime_s": 12.0,
     "bounds": (0.9869, 0.9853, 0.9829),
 }
 """The paper's figures: runtimes of Sec. V and V-C, and its reported bounds."""
@@ -194,7 +194,7 @@ def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     doc, rt = timed_verify(sc, "sec5", st.samples, 0.03, st.seed)
     figure(out / "fig4_sec5.png", sc, doc, title="Sec. V: certified sets")
     lines = [
-        f"M = {st.samples}, ε = 0.03 (paper: 66 s)",
+        f"M = {st.samples}, ε = 0.03 (paper: ξ3 then ξ1, H = 7, 26, bound 0.9869, 66 s)",
         *describe(doc, rt),
         *validation(doc, sc, st),
         "",
@@ -224,7 +224,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
             d, _ = timed_verify(sc, task, st.tradeoff_samples, eps, st.seed)
             rows.append(f"| {task} | {eps} | {first_failure(d)} |")
     lines = [
-        f"M = {st.tradeoff_samples}, ε = 0.1 (paper: the first transition verifies, the "
+        f"M = {st.tradeoff_samples}, ε = 0.1 (paper: 12 s; the first transition verifies, the "
         "second fails because the sets hit obstacles)",
         *describe(doc, rt),
         "- legs tried:",
@@ -299,7 +299,7 @@ def hardware(
 ) -> Section:
     doc, rt = cached
     lines = [
-        f"M = {st.samples}, ε = 0.03 (paper: 12 s)",
+        f"M = {st.samples}, ε = 0.03 (paper: ξ2 then ξ1, H = 23, 20, bound 0.9829)",
         *describe(doc, rt),
         *validation(doc, sc, st),
     ]
@@ -461,8 +461,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"- software: skillweave {skillweave.__version__}, Python {platform.python_version()}, "
         f"{platform.platform()}",
         f"- settings: {'quick' if args.quick else 'full'}: {st}",
-        f"- paper's figures: runtimes {PAPER['sec5_runtime_s']} s and "
-        f"{PAPER['hardware_runtime_s']} s, bounds {PAPER['bounds']}",
+        f"- paper's figures: Sec. V runtimes {PAPER['sec5_runtime_s']} s (M = 600,000) and "
+        f"{PAPER['sec5_m50k_runtime_s']} s (M = 50,000); bounds (Sec. V, Appendix B, hardware) "
+        f"{PAPER['bounds']}",
         f"- total time: {total:.1f} s",
         "",
     ]
