@@ -200,4 +200,16 @@ pub trait LegRunner {
 
     /// H̄.
     fn horizon_bound(&self) -> usize;
+
+    /// A lower bound on the sets still to compute from `start` in DFA state `q` before
+    /// acceptance (the heuristic of `best`; `0`, the default, is always admissible).
+    fn remaining_sets(&self, _q: usize, _start: &Self::Start) -> usize {
+        0
+    }
+
+    /// The risk every set adds when it is the same for all sets (the paper's convention:
+    /// `−ln p`); `0` (the default) when unknown.
+    fn per_set_risk(&self) -> f64 {
+        0.0
+    }
 }

@@ -16,6 +16,7 @@
 //! [`reach_runner`] (the concrete runner), [`verifier`] (the session object tying scenario,
 //! skills, cache and searches together), [`rollout`] (batch rollouts of a certified strategy).
 
+pub mod bound;
 pub mod cache;
 pub mod graph;
 pub mod labels;

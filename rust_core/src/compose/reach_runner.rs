@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use super::bound::SetBound;
 use super::cache::{key_u64, CacheKey, KeyBuilder, LegCache};
 use super::graph::TaskGraph;
 use super::labels::verification_layout;
@@ -101,6 +102,7 @@ pub struct ReachRunner<'a> {
     reach: Vec<Dnf>,
     loops: Vec<Option<Dnf>>,
     texts: Vec<(String, String)>,
+    bound: SetBound,
 }
 
 impl<'a> ReachRunner<'a> {
@@ -143,6 +145,38 @@ impl<'a> ReachRunner<'a> {
             }
             texts.push((stay_text.unwrap_or_else(|| "none".into()), reach_text));
         }
+        // The regions every term of an edge's checked guard names positively.
+        let need = reach
+            .iter()
+            .map(|d: &Dnf| {
+                let mut common: Option<Vec<usize>> = None;
+                for (pos, _) in d.terms() {
+                    common = Some(match common {
+                        None => pos.clone(),
+                        Some(c) => c.into_iter().filter(|i| pos.contains(i)).collect(),
+                    });
+                }
+                common.unwrap_or_default()
+            })
+            .collect();
+        let polygons = layout
+            .regions()
+            .iter()
+            .map(|r| r.polygon().vertices().to_vec())
+            .collect();
+        let mut speed = robot.tau * robot.u1_max + std::f64::consts::SQRT_2 * robot.noise_bound;
+        if params.mode == Mode::Step {
+            speed += params.epsilon / params.scaling.position;
+        }
+        let bound = SetBound::new(
+            graph.edges.iter().map(|e| (e.source, e.target)).collect(),
+            need,
+            polygons,
+            (0..graph.dfa.num_states())
+                .map(|q| graph.is_accepting(q))
+                .collect(),
+            speed,
+        );
         Ok(Self {
             scenario,
             skills,
@@ -158,6 +192,7 @@ impl<'a> ReachRunner<'a> {
             reach,
             loops,
             texts,
+            bound,
         })
     }
 
@@ -426,5 +461,28 @@ impl LegRunner for ReachRunner<'_> {
 
     fn horizon_bound(&self) -> usize {
         self.params.horizon
+    }
+
+    fn remaining_sets(&self, q: usize, start: &SharedStart) -> usize {
+        let (polygon, padding) = match start.as_ref() {
+            Start::Set(s) => {
+                let p = project(s);
+                (p.polygon, p.padding)
+            }
+            Start::Particles(x) => (
+                crate::geometry::relation::convex_hull(
+                    &x.iter().map(|s| [s[0], s[1]]).collect::<Vec<_>>(),
+                ),
+                0.0,
+            ),
+        };
+        self.bound.remaining(q, &polygon, padding)
+    }
+
+    fn per_set_risk(&self) -> f64 {
+        match self.params.mode {
+            Mode::Segment | Mode::Trajectory => -self.params.confidence.ln(),
+            Mode::Step => 0.0,
+        }
     }
 }

@@ -7,6 +7,11 @@
 //! has the highest bound in the space, and in particular a bound no worse than what `paper` or
 //! `complete` return with the same runner (their strategies lie in this space).
 //!
+//! The order is A*'s: each entry's cost adds the runner's lower bound on the sets still needed
+//! ([`LegRunner::remaining_sets`], an admissible heuristic, see [`super::bound`]) times the
+//! per-set risk, to the risk, and the bound itself to F; entries from which acceptance is
+//! unreachable are dropped.
+//!
 //! Self-loop prefixes are expanded lazily: a verified prefix of length `k` is a heap entry of
 //! its own, and only when it is popped are the edges from its end set tried and the next length
 //! computed, so prefixes costlier than the optimum are never run.
@@ -81,6 +86,22 @@ impl<S> Ord for Entry<S> {
     }
 }
 
+/// The A* cost of `legs` ending in DFA state `q` with end set `start`; `None` when acceptance is
+/// unreachable from there.
+fn cost<R: LegRunner>(
+    ctx: &Ctx<'_, R>,
+    q: usize,
+    start: &R::Start,
+    legs: &[ChosenLeg],
+) -> Option<(f64, usize)> {
+    let h = ctx.runner.remaining_sets(q, start);
+    if h == usize::MAX {
+        return None;
+    }
+    let risk = super::outcome::total_risk(legs) + ctx.runner.per_set_risk() * h as f64;
+    Some((risk, super::outcome::total_horizon(legs) + h))
+}
+
 /// Runs the prefix `(skill, lengths[length])` at `node` from `before.1` and, when it verifies,
 /// pushes it as an entry. `Ok(false)`: the run budget is spent.
 #[allow(clippy::too_many_arguments)]
@@ -109,13 +130,17 @@ fn push_prefix<R: LegRunner>(
     if matches!(out.record.verdict, LegVerdict::Verified { .. }) {
         let mut legs = before.0.to_vec();
         legs.push(ctx.chosen(spec, &out));
+        let end = out.end.clone().expect("a verified prefix has an end set");
+        let Some((risk, horizon)) = cost(ctx, q, &end, &legs) else {
+            return Ok(true);
+        };
         *order += 1;
         heap.push(Entry {
-            risk: super::outcome::total_risk(&legs),
-            horizon: super::outcome::total_horizon(&legs),
+            risk,
+            horizon,
             order: *order,
             node,
-            start: out.end.clone().expect("a verified prefix has an end set"),
+            start: end,
             legs,
             prefix: Some(std::rc::Rc::new(Prefix {
                 skill,
@@ -198,13 +223,17 @@ pub fn run<R: LegRunner>(
                 }
                 let mut legs = e.legs.clone();
                 legs.push(ctx.chosen(spec, &out));
+                let end = out.end.clone().expect("a verified leg has an end set");
+                let Some((risk, horizon)) = cost(ctx, ctx.graph.state(child), &end, &legs) else {
+                    continue;
+                };
                 order += 1;
                 heap.push(Entry {
-                    risk: super::outcome::total_risk(&legs),
-                    horizon: super::outcome::total_horizon(&legs),
+                    risk,
+                    horizon,
                     order,
                     node: child,
-                    start: out.end.clone().expect("a verified leg has an end set"),
+                    start: end,
                     legs,
                     prefix: None,
                 });
