@@ -290,6 +290,24 @@ def collisions(sc: Scenario, trajectories: F64) -> npt.NDArray[np.int64]:
     return np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
 
 
+def first_hits(sc: Scenario, trajectories: F64, hit: npt.NDArray[np.int64]) -> str:
+    """What the colliding rollouts touched first: obstacle names (or the workspace boundary) with
+    counts, e.g. ``l4: 130, boundary: 8``."""
+    idx = np.flatnonzero(hit >= 0)
+    if len(idx) == 0:
+        return "-"
+    pos = np.ascontiguousarray(trajectories[idx, hit[idx], :2])
+    touched = sc.label_matrix(pos, rule="avoid")
+    names = sc.region_names
+    obstacles = [j for j, r in enumerate(sc.regions) if r.kind == "obstacle"]
+    counts: dict[str, int] = {}
+    for row in touched:
+        hit_names = [names[j] for j in obstacles if row[j]] or ["boundary"]
+        for n in hit_names:
+            counts[n] = counts.get(n, 0) + 1
+    return ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))
+
+
 def hardware_cert(sc: Scenario, st: Settings) -> tuple[Certificate | Diagnosis, float]:
     return timed_verify(sc, "hardware", st.samples, 0.03, st.seed, record_hulls=True)
 
@@ -386,7 +404,8 @@ def slip(
         rows.append(
             f"| {label} | {n} | {int(fired.sum())} | {int(collided.sum())} | "
             f"{int(before.sum())} | {np.median(warn) if len(warn) else '-'} | "
-            f"{int(warn.min()) if len(warn) else '-'} | {int((hit_guarded >= 0).sum())} |"
+            f"{int(warn.min()) if len(warn) else '-'} | {int((hit_guarded >= 0).sum())} | "
+            f"{first_hits(sc, free.trajectories, hit_free)} |"
         )
     free, hit = res["slipping"]
     figure(
@@ -403,8 +422,9 @@ def slip(
         f"certified with V = {sc.robot.noise_bound}, bound {bound_text(doc)}.",
         "",
         "| rollouts | N | monitor fired | collided (no monitor) | fired before the collision "
-        "| median warning (steps) | min warning | collided with monitor (stop) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| median warning (steps) | min warning | collided with monitor (stop) "
+        "| first touched (no monitor) |",
+        "|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         "![slip](fig10_slip.png)",
