@@ -46,10 +46,12 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     t0 = time.monotonic()
-    rc = run(a, a.scenario, a.task, a.out, None, a.samples, a.eps)
+    rc = run(a, a.scenario, a.task, a.out, None, a.samples, a.eps, a.search)
     if CORRIDOR.is_file():
         print("\n--- corridor scenario (hand-made, stand-in skills) ---")
-        rc = max(rc, run(a, str(CORRIDOR), "detour", a.out / "corridor", "goto", 3000, 0.01))
+        rc = max(
+            rc, run(a, str(CORRIDOR), "detour", a.out / "corridor", "goto", 3000, 0.01, "best")
+        )
     print(f"demo finished in {time.monotonic() - t0:.1f} s; reports: {a.out / 'report.md'}")
     return rc
 
@@ -62,6 +64,7 @@ def run(
     skill_spec: str | None,
     samples: int,
     eps: float,
+    search: str,
 ) -> int:
     """Verifies, validates and plots one task; returns 1 on a validation violation."""
     sc = as_scenario(scenario)
@@ -78,7 +81,7 @@ def run(
         task,
         samples=samples,
         eps=eps,
-        search=a.search,
+        search=search,
         seed=a.seed,
         skills=skills,
         horizon=30 if skill_spec else 50,

@@ -432,7 +432,7 @@ def test_go_to_region_example_succeeds_and_draws_its_trajectory(tmp_path: Path) 
 
 def test_demo_succeeds_and_writes_its_report(tmp_path: Path) -> None:
     # The README's demo (scripts/demo.py, the composer's): the Sec. V task with the shipped skills
-    # (certificate or diagnosis), then the corridor showcase with rollouts, plots and reports.
+    # then the corridor showcase (a self-loop prefix), each with rollouts, plots and reports.
     root = Path(__file__).resolve().parents[1]
     run = subprocess.run(
         [sys.executable, "scripts/demo.py", "--out", str(tmp_path), "--rollouts", "2000"],
@@ -444,9 +444,10 @@ def test_demo_succeeds_and_writes_its_report(tmp_path: Path) -> None:
     )
     assert run.returncode == 0, run.stdout + run.stderr
     assert (tmp_path / "report.md").is_file()
-    assert (tmp_path / "certificate.json").is_file() or (tmp_path / "diagnosis.json").is_file()
+    # Both verify, and both certificates validate without a violation.
+    assert (tmp_path / "certificate.json").is_file()
     assert (tmp_path / "corridor" / "certificate.json").is_file()
-    assert "2000 rollouts, 2000 accepted, 0 violations" in run.stdout
+    assert run.stdout.count("2000 rollouts, 2000 accepted, 0 violations") == 2, run.stdout
     image = (matplotlib.image.imread(tmp_path / "corridor" / "leg0.png")[..., :3] * 255).round()
     assert image.shape[0] > 100 and image.std() > 1.0
 
