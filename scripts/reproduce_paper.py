@@ -223,6 +223,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         for eps in st.tradeoff_eps:
             d, _ = timed_verify(sc, task, st.tradeoff_samples, eps, st.seed)
             rows.append(f"| {task} | {eps} | {first_failure(d)} |")
+    step_doc, step_rt = timed_verify(sc, "sec5", st.tradeoff_samples, 0.03, st.seed, mode="step")
     lines = [
         f"M = {st.tradeoff_samples}, ε = 0.1 (paper: 12 s; the first transition verifies, the "
         "second fails because the sets hit obstacles)",
@@ -237,6 +238,12 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         "to avoid in this scenario):",
         "",
         *rows,
+        "",
+        f"`step` mode (fresh samples and the padding re-applied at every step, the mode with the "
+        f"finite-sample theorem), same M = {st.tradeoff_samples}, ε = 0.03: the sets grow by the "
+        "padding and the noise box at every step.",
+        "",
+        f"- runtime: {step_rt:.1f} s; outcome: {first_failure(step_doc)}",
     ]
     return Section("The conservatism trade-off", lines)
 
