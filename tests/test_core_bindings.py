@@ -104,6 +104,47 @@ def test_batch_step_equals_row_by_row() -> None:
     np.testing.assert_allclose(x, [1.0 + 0.22 * math.cos(0.5), 1.0 + 0.22 * math.sin(0.5), 0.5])
 
 
+def test_array_inputs_in_place_and_converted_agree() -> None:
+    """A C-contiguous float64 array is read in place; lists, float32, big-endian, Fortran order
+    and strided views are converted first: all give the same result, and the input is not
+    changed."""
+    rng = np.random.default_rng(2)
+    params = c.RobotParams()
+    states = rng.uniform(-2, 2, (32, 3))
+    inputs = rng.uniform(-0.5, 0.5, (32, 2))
+    want = c.step(states, inputs, None, params)
+    wide = np.zeros((32, 4))
+    wide[:, ::2] = inputs
+    for u in (
+        inputs.tolist(),
+        np.asfortranarray(inputs),
+        wide[:, ::2],
+        inputs.astype(">f8"),
+    ):
+        np.testing.assert_array_equal(c.step(states, u, None, params), want)
+    before = states.copy()
+    c.step(states, inputs, None, params)
+    np.testing.assert_array_equal(states, before)
+    np.testing.assert_array_equal(
+        c.step(states.astype(np.float32), inputs, None, params),
+        c.step(states.astype(np.float32).astype(np.float64), inputs, None, params),
+    )
+    with pytest.raises(c.ShapeError, match="inputs must be finite"):
+        c.step(states, np.asfortranarray(np.full((32, 2), np.inf)), None, params)
+
+
+def test_reach_core_step_returns_fresh_arrays(paper: c.Scenario) -> None:
+    """Each step's arrays are new: keeping the previous step's results is safe."""
+    core = c.ReachCore(paper, "l1", 8, seed=1)
+    actions = np.full((8, 2), 0.5)
+    first = core.step(actions)
+    kept = [a.copy() for a in first]
+    second = core.step(actions)
+    for a, b, k in zip(first, second, kept, strict=True):
+        assert a is not b and not np.shares_memory(a, b)
+        np.testing.assert_array_equal(a, k)
+
+
 def test_simulator_seeding_and_noise_bound() -> None:
     params = c.RobotParams()
     inputs = np.tile([0.2, 0.1], (100, 1))

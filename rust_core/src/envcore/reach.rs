@@ -3,20 +3,22 @@
 //! region inflated by the radius, or outside the shrunk workspace), truncation at `max_steps`,
 //! and same-step autoreset.
 
-use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
-
 use super::{action_to_input, noise_stream, start_stream, EnvError, RewardConfig};
 use crate::dynamics::noise::seeded_rng;
 use crate::dynamics::{step_projected, NoiseSource, RobotParams, State};
 use crate::geometry::{Label, Region};
 use crate::observation::{ObservationTransform, GOAL_RELATIVE_V1};
 use crate::scenario::{InitialSet, Scenario};
+use rand_chacha::ChaCha8Rng;
 
 /// Batches of at least this many episodes are stepped in parallel: an episode step (noise,
 /// dynamics, goal and collision tests, observation, reward) costs far more than a bare dynamics
 /// step, so parallelism pays off earlier than [`crate::dynamics::PAR_THRESHOLD`].
 pub const ENV_PAR_THRESHOLD: usize = 512;
+
+/// The fewest episodes one rayon task steps (smaller pieces cost more in scheduling than they
+/// gain).
+pub const ENV_MIN_CHUNK: usize = 256;
 
 /// Candidates drawn for one free start before falling back to the start found at construction.
 const START_TRIES: usize = 100_000;
@@ -294,13 +296,7 @@ impl ReachCore {
     /// row-major `num_envs × obs_dim`.
     pub fn reset(&mut self, states: Option<&[State]>) -> Result<Vec<f64>, EnvError> {
         if let Some(xs) = states {
-            if xs.len() != self.slots.len() {
-                return Err(EnvError::Rows {
-                    what: "states",
-                    expected: self.slots.len(),
-                    got: xs.len(),
-                });
-            }
+            check_rows("states", self.slots.len(), xs.len())?;
         }
         let mut out = Vec::with_capacity(self.slots.len() * self.obs_dim());
         for (i, slot) in self.slots.iter_mut().enumerate() {
@@ -326,7 +322,7 @@ impl ReachCore {
     }
 
     /// Steps every episode with its action (see the module docs); finished episodes restart in
-    /// the same call. Parallel above [`ENV_PAR_THRESHOLD`] episodes.
+    /// the same call. Parallel from [`ENV_PAR_THRESHOLD`] episodes.
     pub fn step(&mut self, actions: &[[f64; 2]]) -> Result<Vec<StepRow>, EnvError> {
         let mut rows = vec![StepRow::default(); self.slots.len()];
         self.step_into(actions, &mut rows)?;
@@ -339,29 +335,171 @@ impl ReachCore {
         actions: &[[f64; 2]],
         rows: &mut [StepRow],
     ) -> Result<(), EnvError> {
+        self.step_sink(actions, rows)
+    }
+
+    /// [`ReachCore::step`] into caller-provided column buffers ([`StepColumns`], e.g. the numpy
+    /// arrays the Python binding returns): no allocation, no intermediate rows.
+    pub fn step_columns(
+        &mut self,
+        actions: &[[f64; 2]],
+        out: StepColumns<'_>,
+    ) -> Result<(), EnvError> {
+        self.step_sink(actions, out)
+    }
+
+    fn step_sink<S: RowSink>(&mut self, actions: &[[f64; 2]], out: S) -> Result<(), EnvError> {
         let n = self.slots.len();
-        for (what, got) in [("actions", actions.len()), ("rows", rows.len())] {
-            if got != n {
-                return Err(EnvError::Rows {
-                    what,
-                    expected: n,
-                    got,
-                });
-            }
-        }
-        let config = &self.config;
-        if n >= ENV_PAR_THRESHOLD {
-            self.slots
-                .par_iter_mut()
-                .zip(actions.par_iter())
-                .zip(rows.par_iter_mut())
-                .for_each(|((s, a), r)| *r = config.step_one(s, *a));
+        check_rows("actions", n, actions.len())?;
+        out.check(n)?;
+        let chunk = if n >= ENV_PAR_THRESHOLD {
+            n.div_ceil(2 * rayon::current_num_threads())
+                .max(ENV_MIN_CHUNK)
         } else {
-            for ((s, a), r) in self.slots.iter_mut().zip(actions).zip(rows.iter_mut()) {
-                *r = config.step_one(s, *a);
-            }
-        }
+            n
+        };
+        step_range(&self.config, &mut self.slots, actions, out, chunk);
         Ok(())
+    }
+}
+
+fn check_rows(what: &'static str, expected: usize, got: usize) -> Result<(), EnvError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(EnvError::Rows {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+/// Steps `slots` (with their `actions`) into `out`: serially up to `chunk` episodes, else split in
+/// halves stepped with `rayon::join` (each episode's result depends on its own slot only, so the
+/// split never changes a result).
+fn step_range<S: RowSink>(
+    config: &Config,
+    slots: &mut [Slot],
+    actions: &[[f64; 2]],
+    mut out: S,
+    chunk: usize,
+) {
+    if slots.len() <= chunk {
+        for (i, (slot, a)) in slots.iter_mut().zip(actions).enumerate() {
+            out.put(i, config.step_one(slot, *a));
+        }
+        return;
+    }
+    let mid = slots.len() / 2;
+    let (s0, s1) = slots.split_at_mut(mid);
+    let (a0, a1) = actions.split_at(mid);
+    let (o0, o1) = out.split_at(mid);
+    rayon::join(
+        || step_range(config, s0, a0, o0, chunk),
+        || step_range(config, s1, a1, o1, chunk),
+    );
+}
+
+/// Where a step's per-episode results go: rows ([`StepRow`]) or columns ([`StepColumns`]).
+trait RowSink: Send + Sized {
+    /// Fails unless the sink holds exactly `n` episodes.
+    fn check(&self, n: usize) -> Result<(), EnvError>;
+    /// The first `mid` episodes and the rest.
+    fn split_at(self, mid: usize) -> (Self, Self);
+    /// Stores episode `i`'s result.
+    fn put(&mut self, i: usize, row: StepRow);
+}
+
+impl RowSink for &mut [StepRow] {
+    fn check(&self, n: usize) -> Result<(), EnvError> {
+        check_rows("rows", n, self.len())
+    }
+
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+
+    #[inline]
+    fn put(&mut self, i: usize, row: StepRow) {
+        self[i] = row;
+    }
+}
+
+/// Column buffers for [`ReachCore::step_columns`]: entry `i` of each (observation row `i`, the
+/// `DIM` values from `i · DIM`, of `obs` and `final_obs`) is environment `i`'s [`StepRow`] field
+/// of the same name.
+#[derive(Debug)]
+pub struct StepColumns<'a> {
+    /// Next observations, row-major `N × DIM`.
+    pub obs: &'a mut [f64],
+    /// Rewards.
+    pub reward: &'a mut [f64],
+    /// Terminated flags.
+    pub terminated: &'a mut [bool],
+    /// Truncated flags.
+    pub truncated: &'a mut [bool],
+    /// Last observations of the finished episodes (zeros elsewhere), row-major `N × DIM`.
+    pub final_obs: &'a mut [f64],
+    /// Reached flags.
+    pub reached: &'a mut [bool],
+    /// Collided flags.
+    pub collided: &'a mut [bool],
+}
+
+impl RowSink for StepColumns<'_> {
+    fn check(&self, n: usize) -> Result<(), EnvError> {
+        const D: usize = ObservationTransform::DIM;
+        check_rows("obs", n * D, self.obs.len())?;
+        check_rows("reward", n, self.reward.len())?;
+        check_rows("terminated", n, self.terminated.len())?;
+        check_rows("truncated", n, self.truncated.len())?;
+        check_rows("final_obs", n * D, self.final_obs.len())?;
+        check_rows("reached", n, self.reached.len())?;
+        check_rows("collided", n, self.collided.len())
+    }
+
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        const D: usize = ObservationTransform::DIM;
+        let (obs0, obs1) = self.obs.split_at_mut(mid * D);
+        let (rew0, rew1) = self.reward.split_at_mut(mid);
+        let (term0, term1) = self.terminated.split_at_mut(mid);
+        let (trunc0, trunc1) = self.truncated.split_at_mut(mid);
+        let (fin0, fin1) = self.final_obs.split_at_mut(mid * D);
+        let (reach0, reach1) = self.reached.split_at_mut(mid);
+        let (coll0, coll1) = self.collided.split_at_mut(mid);
+        (
+            Self {
+                obs: obs0,
+                reward: rew0,
+                terminated: term0,
+                truncated: trunc0,
+                final_obs: fin0,
+                reached: reach0,
+                collided: coll0,
+            },
+            Self {
+                obs: obs1,
+                reward: rew1,
+                terminated: term1,
+                truncated: trunc1,
+                final_obs: fin1,
+                reached: reach1,
+                collided: coll1,
+            },
+        )
+    }
+
+    #[inline]
+    fn put(&mut self, i: usize, row: StepRow) {
+        const D: usize = ObservationTransform::DIM;
+        self.obs[i * D..(i + 1) * D].copy_from_slice(&row.obs);
+        self.reward[i] = row.reward;
+        self.terminated[i] = row.terminated;
+        self.truncated[i] = row.truncated;
+        self.final_obs[i * D..(i + 1) * D].copy_from_slice(&row.final_obs);
+        self.reached[i] = row.reached;
+        self.collided[i] = row.collided;
     }
 }
 
@@ -469,6 +607,85 @@ mod tests {
             let (a, b, c) = (run(1), run(1), run(2));
             assert_eq!(a, b);
             assert_ne!(a, c);
+        }
+    }
+
+    #[test]
+    fn columns_equal_rows_serial_and_parallel() {
+        let s = paper();
+        for n in [5, ENV_PAR_THRESHOLD, 3 * ENV_MIN_CHUNK + 7] {
+            let opts = ReachOptions {
+                num_envs: n,
+                seed: 3,
+                max_steps: 4,
+                ..Default::default()
+            };
+            let actions: Vec<[f64; 2]> = (0..n)
+                .map(|i| [1.0 - (i % 3) as f64 * 0.5, (i % 7) as f64 * 0.3 - 0.9])
+                .collect();
+            let mut by_rows = ReachCore::new(&s, "l3", &opts).unwrap();
+            let mut by_cols = by_rows.clone();
+            const D: usize = ObservationTransform::DIM;
+            let mut obs = vec![0.0; n * D];
+            let mut fin = vec![0.0; n * D];
+            let mut reward = vec![0.0; n];
+            let mut finished = 0;
+            for _ in 0..9 {
+                let rows = by_rows.step(&actions).unwrap();
+                let (mut term, mut trunc) = (vec![false; n], vec![false; n]);
+                let (mut reach, mut coll) = (vec![false; n], vec![false; n]);
+                let cols = StepColumns {
+                    obs: &mut obs,
+                    reward: &mut reward,
+                    terminated: &mut term,
+                    truncated: &mut trunc,
+                    final_obs: &mut fin,
+                    reached: &mut reach,
+                    collided: &mut coll,
+                };
+                by_cols.step_columns(&actions, cols).unwrap();
+                for (i, r) in rows.iter().enumerate() {
+                    assert_eq!(r.obs, obs[i * D..(i + 1) * D]);
+                    assert_eq!(r.final_obs, fin[i * D..(i + 1) * D]);
+                    assert_eq!(r.reward, reward[i]);
+                    assert_eq!(
+                        [r.terminated, r.truncated, r.reached, r.collided],
+                        [term[i], trunc[i], reach[i], coll[i]]
+                    );
+                    finished += usize::from(r.terminated || r.truncated);
+                }
+            }
+            assert!(
+                finished > 0,
+                "the episodes must end (and restart) within the test"
+            );
+            assert_eq!(by_rows.states(), by_cols.states());
+            // A column of the wrong length is named.
+            let mut short = vec![0.0; n - 1];
+            let (mut a, mut b, mut c, mut d) = (
+                vec![false; n],
+                vec![false; n],
+                vec![false; n],
+                vec![false; n],
+            );
+            let err = by_cols
+                .step_columns(
+                    &actions,
+                    StepColumns {
+                        obs: &mut obs,
+                        reward: &mut short,
+                        terminated: &mut a,
+                        truncated: &mut b,
+                        final_obs: &mut fin,
+                        reached: &mut c,
+                        collided: &mut d,
+                    },
+                )
+                .unwrap_err();
+            assert!(
+                matches!(err, EnvError::Rows { what: "reward", .. }),
+                "{err}"
+            );
         }
     }
 

@@ -1,9 +1,13 @@
-//! Shared numpy conversions for the binding files: any array-like in (converted to a contiguous
-//! float64 array by numpy), shape and finiteness checked with a [`ShapeError`] naming the argument
-//! and the shape received; float64 / bool arrays out.
+//! Shared numpy conversions for the binding files: any array-like in (a C-contiguous float64
+//! ndarray is read in place; anything else is converted by numpy once), shape and finiteness
+//! checked with a [`ShapeError`] naming the argument and the shape received; float64 / bool
+//! arrays out.
 
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -23,8 +27,16 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// `numpy.ascontiguousarray(obj, dtype=float64)`, its shape and data.
-fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
+/// `obj` as a read-only C-contiguous float64 array: `obj` itself when it already is one (no
+/// copy, no call into numpy), else `numpy.ascontiguousarray(obj, dtype=float64)`.
+fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+        if arr.is_c_contiguous() {
+            if let Ok(ro) = arr.try_readonly() {
+                return Ok(ro);
+            }
+        }
+    }
     let py = obj.py();
     let np = py.import("numpy")?;
     let kwargs = PyDict::new(py);
@@ -36,13 +48,21 @@ fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<usize>, Vec<
     let arr = arr
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|_| ShapeError::new_err(format!("{name} must be a float64 array")))?;
-    let ro = arr.readonly();
-    let shape = ro.shape().to_vec();
+    arr.try_readonly()
+        .map_err(|e| ShapeError::new_err(format!("{name}: {e}")))
+}
+
+/// The shape and the contiguous data of a float array (see [`float_array`]).
+fn with_floats<R>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    f: impl FnOnce(&[usize], &[f64]) -> PyResult<R>,
+) -> PyResult<R> {
+    let ro = float_array(obj, name)?;
     let data = ro
         .as_slice()
-        .map_err(|e| ShapeError::new_err(format!("{name}: {e}")))?
-        .to_vec();
-    Ok((shape, data))
+        .map_err(|e| ShapeError::new_err(format!("{name}: {e}")))?;
+    f(ro.shape(), data)
 }
 
 fn check_finite(name: &str, data: &[f64], width: usize) -> PyResult<()> {
@@ -58,24 +78,43 @@ fn check_finite(name: &str, data: &[f64], width: usize) -> PyResult<()> {
     Ok(())
 }
 
-/// Reads an `(N, K)` array of finite values as rows.
-pub fn rows<const K: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; K]>> {
-    let (shape, data) = float_array(obj, name)?;
-    if shape.len() != 2 || shape[1] != K {
-        return Err(ShapeError::new_err(format!(
-            "{name} must have shape (N, {K}), got {}",
-            shape_text(&shape)
-        )));
-    }
-    check_finite(name, &data, K)?;
-    Ok(data
-        .chunks_exact(K)
-        .map(|c| {
+/// Checks an `(N, K)` array of finite values (`N == n` when `n` is given) and appends its rows
+/// to `out`, read in place where it is a C-contiguous float64 array.
+fn extend_rows<const K: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    n: Option<usize>,
+    out: &mut Vec<[f64; K]>,
+) -> PyResult<()> {
+    with_floats(obj, name, |shape, data| {
+        if shape.len() != 2 || shape[1] != K {
+            return Err(ShapeError::new_err(format!(
+                "{name} must have shape (N, {K}), got {}",
+                shape_text(shape)
+            )));
+        }
+        if let Some(n) = n.filter(|&n| n != shape[0]) {
+            return Err(ShapeError::new_err(format!(
+                "{name} must have shape ({n}, {K}), got ({}, {K})",
+                shape[0]
+            )));
+        }
+        check_finite(name, data, K)?;
+        out.reserve(shape[0]);
+        out.extend(data.chunks_exact(K).map(|c| {
             let mut r = [0.0; K];
             r.copy_from_slice(c);
             r
-        })
-        .collect())
+        }));
+        Ok(())
+    })
+}
+
+/// Reads an `(N, K)` array of finite values as rows.
+pub fn rows<const K: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; K]>> {
+    let mut out = Vec::new();
+    extend_rows(obj, name, None, &mut out)?;
+    Ok(out)
 }
 
 /// Reads an `(N, K)` array with exactly `n` rows.
@@ -84,29 +123,51 @@ pub fn rows_n<const K: usize>(
     name: &str,
     n: usize,
 ) -> PyResult<Vec<[f64; K]>> {
-    let r = rows::<K>(obj, name)?;
-    if r.len() != n {
-        return Err(ShapeError::new_err(format!(
-            "{name} must have shape ({n}, {K}), got ({}, {K})",
-            r.len()
-        )));
-    }
-    Ok(r)
+    let mut out = Vec::new();
+    extend_rows(obj, name, Some(n), &mut out)?;
+    Ok(out)
+}
+
+/// Reads an `(N, K)` array with exactly `n` rows into `out` (its capacity reused: no allocation
+/// once it has held `n` rows).
+pub fn rows_into<const K: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    n: usize,
+    out: &mut Vec<[f64; K]>,
+) -> PyResult<()> {
+    out.clear();
+    extend_rows(obj, name, Some(n), out)
+}
+
+/// Reads a `(N,)` array of finite values.
+pub fn flat(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    with_floats(obj, name, |shape, data| {
+        if shape.len() != 1 {
+            return Err(ShapeError::new_err(format!(
+                "{name} must have shape (N,), got {}",
+                shape_text(shape)
+            )));
+        }
+        check_finite(name, data, 1)?;
+        Ok(data.to_vec())
+    })
 }
 
 /// Reads a `(K,)` array of finite values.
 pub fn vector<const K: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; K]> {
-    let (shape, data) = float_array(obj, name)?;
-    if shape != [K] {
-        return Err(ShapeError::new_err(format!(
-            "{name} must have shape ({K},), got {}",
-            shape_text(&shape)
-        )));
-    }
-    check_finite(name, &data, K)?;
-    let mut r = [0.0; K];
-    r.copy_from_slice(&data);
-    Ok(r)
+    with_floats(obj, name, |shape, data| {
+        if shape != [K] {
+            return Err(ShapeError::new_err(format!(
+                "{name} must have shape ({K},), got {}",
+                shape_text(shape)
+            )));
+        }
+        check_finite(name, data, K)?;
+        let mut r = [0.0; K];
+        r.copy_from_slice(data);
+        Ok(r)
+    })
 }
 
 /// A `(len / k, k)` float64 array from row-major data.

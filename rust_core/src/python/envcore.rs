@@ -1,16 +1,16 @@
 //! Python bindings for [`crate::envcore`]: `RewardConfig`, `ReachCore`, `TaskCore`.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadwriteArray};
 use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
 
-use super::arrays::{bools, floats, from_vector, matrix, rows_n, vector};
+use super::arrays::{from_vector, matrix, rows_into, rows_n, vector};
 use super::errors::{
     GeometryError as PyGeometryError, ScenarioError as PyScenarioError, ShapeError, SkillweaveError,
 };
 use super::observation::PyObservationTransform;
 use super::scenario::PyScenario;
-use crate::envcore::reach::StepRow;
+use crate::envcore::reach::{StepColumns, ENV_PAR_THRESHOLD};
 use crate::envcore::{EnvError, ReachCore, ReachOptions, RewardConfig, TaskCore};
 use crate::observation::ObservationTransform;
 
@@ -105,7 +105,8 @@ type StepTuple<'py> = (
 #[pyclass(name = "ReachCore", module = "skillweave._core")]
 pub struct PyReachCore {
     inner: ReachCore,
-    rows: Vec<StepRow>,
+    /// The last step's actions (capacity kept between steps).
+    actions: Vec<[f64; 2]>,
 }
 
 #[pymethods]
@@ -135,7 +136,7 @@ impl PyReachCore {
         };
         let inner = ReachCore::new(&scenario.inner, goal, &opts).map_err(to_py)?;
         Ok(Self {
-            rows: vec![StepRow::default(); num_envs],
+            actions: Vec::with_capacity(num_envs),
             inner,
         })
     }
@@ -200,37 +201,59 @@ impl PyReachCore {
         Ok(from_vector(py, obs))
     }
 
-    /// Steps all episodes: (obs, reward, terminated, truncated, final_obs, reached, collided).
+    /// Steps all episodes: (obs, reward, terminated, truncated, final_obs, reached, collided),
+    /// fresh arrays written in place by the core (no intermediate copies).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<StepTuple<'py>> {
         let n = self.inner.num_envs();
-        let a = rows_n::<2>(actions, "actions", n)?;
-        let (core, rows) = (&mut self.inner, &mut self.rows);
-        if n >= crate::envcore::reach::ENV_PAR_THRESHOLD {
-            py.detach(|| core.step_into(&a, rows)).map_err(to_py)?;
-        } else {
-            core.step_into(&a, rows).map_err(to_py)?;
-        }
+        rows_into::<2>(actions, "actions", n, &mut self.actions)?;
         let d = ObservationTransform::DIM;
-        let mut obs = Vec::with_capacity(n * d);
-        let mut fin = Vec::with_capacity(n * d);
-        for r in rows.iter() {
-            obs.extend_from_slice(&r.obs);
-            fin.extend_from_slice(&r.final_obs);
+        let out = (
+            PyArray2::<f64>::zeros(py, [n, d], false),
+            PyArray1::<f64>::zeros(py, n, false),
+            PyArray1::<bool>::zeros(py, n, false),
+            PyArray1::<bool>::zeros(py, n, false),
+            PyArray2::<f64>::zeros(py, [n, d], false),
+            PyArray1::<bool>::zeros(py, n, false),
+            PyArray1::<bool>::zeros(py, n, false),
+        );
+        {
+            let mut obs = out.0.readwrite();
+            let mut reward = out.1.readwrite();
+            let mut terminated = out.2.readwrite();
+            let mut truncated = out.3.readwrite();
+            let mut final_obs = out.4.readwrite();
+            let mut reached = out.5.readwrite();
+            let mut collided = out.6.readwrite();
+            let columns = StepColumns {
+                obs: flat_mut(&mut obs)?,
+                reward: flat_mut(&mut reward)?,
+                terminated: flat_mut(&mut terminated)?,
+                truncated: flat_mut(&mut truncated)?,
+                final_obs: flat_mut(&mut final_obs)?,
+                reached: flat_mut(&mut reached)?,
+                collided: flat_mut(&mut collided)?,
+            };
+            let (core, a) = (&mut self.inner, &self.actions);
+            if n >= ENV_PAR_THRESHOLD {
+                py.detach(|| core.step_columns(a, columns)).map_err(to_py)?;
+            } else {
+                core.step_columns(a, columns).map_err(to_py)?;
+            }
         }
-        Ok((
-            matrix(py, obs, d)?,
-            floats(py, rows.iter().map(|r| r.reward).collect()),
-            bools(py, rows.iter().map(|r| r.terminated).collect()),
-            bools(py, rows.iter().map(|r| r.truncated).collect()),
-            matrix(py, fin, d)?,
-            bools(py, rows.iter().map(|r| r.reached).collect()),
-            bools(py, rows.iter().map(|r| r.collided).collect()),
-        ))
+        Ok(out)
     }
+}
+
+/// The data of a fresh (hence contiguous) array.
+fn flat_mut<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    a: &'a mut PyReadwriteArray<'_, T, D>,
+) -> PyResult<&'a mut [T]> {
+    a.as_slice_mut()
+        .map_err(|e| ShapeError::new_err(format!("internal array error: {e}")))
 }
 
 /// One robot in the scenario with no built-in goal.
