@@ -20,17 +20,9 @@ import numpy.typing as npt
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
-from envs.scenarios import (
-    ScenarioLike,
-    as_states,
-    check_init_set,
-    draw_seed,
-    parse_reset_options,
-    resolve_scenario,
-)
-from envs.spaces import action_space, reach_observation_space
-from envs.unicycle_reach import resolve_reward
-from skillweave._core import ReachCore, RewardConfig, Scenario
+from envs.reach_core import build_reach_core, start_states
+from envs.scenarios import ScenarioLike, draw_seed, parse_reset_options
+from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
@@ -62,32 +54,22 @@ class ReachVecEnv(VecEnv):
         max_episode_steps: int = 200,
         seed: int | None = None,
     ) -> None:
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
-        if int(max_episode_steps) < 1:
-            raise ValueError(f"max_episode_steps must be at least 1, got {max_episode_steps}")
-        self.scenario: Scenario = resolve_scenario(scenario)
-        if init_set is not None:
-            check_init_set(self.scenario, init_set)
+        setup = build_reach_core(
+            scenario,
+            goal,
+            num_envs,
+            avoid=avoid,
+            reward_config=reward_config,
+            noise=noise,
+            init_set=init_set,
+            max_steps=max_episode_steps,
+        )
+        self.scenario: Scenario = setup.scenario
+        self.core = setup.core
         self.goal = goal
         self.max_episode_steps = int(max_episode_steps)
         self.render_mode: str | None = None
-        self.core = ReachCore(
-            self.scenario,
-            goal,
-            int(num_envs),
-            seed=0,
-            max_steps=self.max_episode_steps,
-            avoid=None if avoid is None else list(avoid),
-            reward=resolve_reward(reward_config),
-            noise=noise,
-            init_set=init_set,
-        )
-        super().__init__(
-            int(num_envs),
-            reach_observation_space(self.scenario, self.core.transform),
-            action_space(),
-        )
+        super().__init__(int(num_envs), setup.observation_space, setup.action_space)
         self._actions: F64 = np.zeros((self.num_envs, 2))
         self._rng = np.random.default_rng(seed)
         self.core.seed(draw_seed(self._rng))
@@ -98,15 +80,9 @@ class ReachVecEnv(VecEnv):
             self._rng = np.random.default_rng(int(self._seeds[0]))
             self.core.seed(draw_seed(self._rng))
         state, init_set = parse_reset_options(self.scenario, self._options[0])
-        if state is not None:
-            obs = self.core.reset(as_states(state, self.num_envs))
-        elif init_set is not None:
-            starts = self.scenario.initial_sets[init_set].sample(
-                self.num_envs, draw_seed(self._rng)
-            )
-            obs = self.core.reset(starts)
-        else:
-            obs = self.core.reset()
+        obs = self.core.reset(
+            start_states(self.scenario, self.num_envs, state, init_set, self._rng)
+        )
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = _empty_infos(self.num_envs)

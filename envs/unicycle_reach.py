@@ -15,31 +15,15 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
+from envs.reach_core import build_reach_core, start_states
 from envs.rendering import RENDER_MODES, ScenarioRenderer
-from envs.scenarios import (
-    ScenarioLike,
-    as_state,
-    check_init_set,
-    draw_seed,
-    parse_reset_options,
-    resolve_scenario,
-)
-from envs.spaces import action_space, reach_observation_space
-from skillweave._core import ReachCore, RewardConfig, Scenario
+from envs.scenarios import ScenarioLike, as_state, draw_seed, parse_reset_options
+from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
 CORE_NO_TRUNCATION = 2**31 - 1
 """``max_steps`` given to the core so that only Gymnasium's ``TimeLimit`` truncates episodes."""
-
-
-def resolve_reward(reward_config: RewardConfig | Mapping[str, Any] | None) -> RewardConfig:
-    """A :class:`RewardConfig` from ``None`` (defaults), a mapping of its fields, or itself."""
-    if reward_config is None:
-        return RewardConfig()
-    if isinstance(reward_config, RewardConfig):
-        return reward_config
-    return RewardConfig(**dict(reward_config))
 
 
 def unwrap_heading(previous: float, cos: float, sin: float) -> float:
@@ -138,25 +122,23 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             raise ValueError(
                 f"render_mode must be None or one of {RENDER_MODES}, got {render_mode!r}"
             )
-        self.scenario: Scenario = resolve_scenario(scenario)
-        if init_set is not None:
-            check_init_set(self.scenario, init_set)
+        setup = build_reach_core(
+            scenario,
+            goal,
+            1,
+            avoid=avoid,
+            reward_config=reward_config,
+            noise=noise,
+            init_set=init_set,
+            max_steps=CORE_NO_TRUNCATION,
+        )
+        self.scenario: Scenario = setup.scenario
+        self.core = setup.core
         self.goal = goal
         self.init_set = init_set
         self.render_mode = render_mode
-        self.core = ReachCore(
-            self.scenario,
-            goal,
-            1,
-            seed=0,
-            max_steps=CORE_NO_TRUNCATION,
-            avoid=None if avoid is None else list(avoid),
-            reward=resolve_reward(reward_config),
-            noise=noise,
-            init_set=init_set,
-        )
-        self.observation_space = reach_observation_space(self.scenario, self.core.transform)
-        self.action_space = action_space()
+        self.observation_space = setup.observation_space
+        self.action_space = setup.action_space
         self._state: F64 = np.zeros(3)
         self._action: F64 = np.zeros((1, 2))
         self._trajectory: list[F64] = []
@@ -174,13 +156,8 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         super().reset(seed=seed)
         state, init_set = parse_reset_options(self.scenario, options)
         self.core.seed(draw_seed(self.np_random))
-        if state is not None:
-            obs = self.core.reset(as_state(state)[None, :])
-        elif init_set is not None:
-            start = self.scenario.initial_sets[init_set].sample(1, draw_seed(self.np_random))
-            obs = self.core.reset(start)
-        else:
-            obs = self.core.reset()
+        one = None if state is None else as_state(state)[None, :]
+        obs = self.core.reset(start_states(self.scenario, 1, one, init_set, self.np_random))
         self._state = self.core.states[0]
         self._trajectory = [self._state]
         if self.render_mode == "human":

@@ -18,17 +18,9 @@ import numpy.typing as npt
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from envs.scenarios import (
-    ScenarioLike,
-    as_states,
-    check_init_set,
-    draw_seed,
-    parse_reset_options,
-    resolve_scenario,
-)
-from envs.spaces import action_space, reach_observation_space
-from envs.unicycle_reach import resolve_reward
-from skillweave._core import ReachCore, RewardConfig, Scenario
+from envs.reach_core import build_reach_core, start_states
+from envs.scenarios import ScenarioLike, draw_seed, parse_reset_options
+from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
@@ -66,30 +58,24 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
             raise ValueError(
                 f"the native vector env does not render, got render_mode={render_mode!r}"
             )
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
-        if int(max_episode_steps) < 1:
-            raise ValueError(f"max_episode_steps must be at least 1, got {max_episode_steps}")
-        self.scenario: Scenario = resolve_scenario(scenario)
-        if init_set is not None:
-            check_init_set(self.scenario, init_set)
+        setup = build_reach_core(
+            scenario,
+            goal,
+            num_envs,
+            avoid=avoid,
+            reward_config=reward_config,
+            noise=noise,
+            init_set=init_set,
+            max_steps=max_episode_steps,
+        )
+        self.scenario: Scenario = setup.scenario
+        self.core = setup.core
         self.num_envs = int(num_envs)
         self.goal = goal
         self.max_episode_steps = int(max_episode_steps)
         self.render_mode = None
-        self.core = ReachCore(
-            self.scenario,
-            goal,
-            self.num_envs,
-            seed=0,
-            max_steps=self.max_episode_steps,
-            avoid=None if avoid is None else list(avoid),
-            reward=resolve_reward(reward_config),
-            noise=noise,
-            init_set=init_set,
-        )
-        self.single_observation_space = reach_observation_space(self.scenario, self.core.transform)
-        self.single_action_space = action_space()
+        self.single_observation_space = setup.observation_space
+        self.single_action_space = setup.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._all = np.ones(self.num_envs, dtype=np.bool_)
@@ -103,15 +89,9 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
         super().reset(seed=None if seed is None else int(seed))
         state, init_set = parse_reset_options(self.scenario, options)
         self.core.seed(draw_seed(self.np_random))
-        if state is not None:
-            obs = self.core.reset(as_states(state, self.num_envs))
-        elif init_set is not None:
-            starts = self.scenario.initial_sets[init_set].sample(
-                self.num_envs, draw_seed(self.np_random)
-            )
-            obs = self.core.reset(starts)
-        else:
-            obs = self.core.reset()
+        obs = self.core.reset(
+            start_states(self.scenario, self.num_envs, state, init_set, self.np_random)
+        )
         return obs, {}
 
     def step(

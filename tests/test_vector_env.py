@@ -294,3 +294,28 @@ def test_bench_script_runs() -> None:
     ).stdout
     for needle in ("CartPole-v1", "native vector env", "NumPy-vectorised", "aim >= 3x"):
         assert needle in out
+
+
+@pytest.mark.parametrize("make", [UnicycleReachVectorEnv, ReachVecEnv])
+def test_batched_envs_check_their_arguments(make: Any) -> None:
+    """Both batched envs go through the shared set-up: the same checks, the same messages."""
+    with pytest.raises(ValueError, match="num_envs must be at least 1, got 0"):
+        make(0)
+    with pytest.raises(ValueError, match="max_episode_steps must be at least 1, got 0"):
+        make(2, max_episode_steps=0)
+    with pytest.raises(ValueError, match="init_set 'nowhere' is not an initial set"):
+        make(2, init_set="nowhere")
+
+
+def test_batched_envs_start_alike_from_an_initial_set() -> None:
+    """With the same generator state both batched envs draw the same initial-set sample."""
+    vec = UnicycleReachVectorEnv(8, noise=False)
+    sb3 = ReachVecEnv(8, noise=False)
+    obs_vec, _ = vec.reset(seed=5, options={"init_set": "sec5"})
+    sb3.seed(5)
+    sb3.set_options({"init_set": "sec5"})
+    obs_sb3 = sb3.reset()
+    box = vec.scenario.initial_sets["sec5"]
+    assert np.all((vec.states >= box.lower) & (vec.states <= box.upper))
+    # Same seed, same protocol (one draw for the core, one for the sample): same starts.
+    np.testing.assert_array_equal(obs_vec, obs_sb3)
