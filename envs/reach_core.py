@@ -49,7 +49,6 @@ def build_reach_core(
     scenario: ScenarioLike,
     goal: str,
     num_envs: int,
-    *,
     avoid: Sequence[str] | None,
     reward_config: RewardConfig | Mapping[str, Any] | None,
     noise: bool,

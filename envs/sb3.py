@@ -55,14 +55,7 @@ class ReachVecEnv(VecEnv):
         seed: int | None = None,
     ) -> None:
         setup = build_reach_core(
-            scenario,
-            goal,
-            num_envs,
-            avoid=avoid,
-            reward_config=reward_config,
-            noise=noise,
-            init_set=init_set,
-            max_steps=max_episode_steps,
+            scenario, goal, num_envs, avoid, reward_config, noise, init_set, max_episode_steps
         )
         self.scenario: Scenario = setup.scenario
         self.core = setup.core

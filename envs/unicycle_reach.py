@@ -123,14 +123,7 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
                 f"render_mode must be None or one of {RENDER_MODES}, got {render_mode!r}"
             )
         setup = build_reach_core(
-            scenario,
-            goal,
-            1,
-            avoid=avoid,
-            reward_config=reward_config,
-            noise=noise,
-            init_set=init_set,
-            max_steps=CORE_NO_TRUNCATION,
+            scenario, goal, 1, avoid, reward_config, noise, init_set, CORE_NO_TRUNCATION
         )
         self.scenario: Scenario = setup.scenario
         self.core = setup.core

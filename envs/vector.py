@@ -59,14 +59,7 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
                 f"the native vector env does not render, got render_mode={render_mode!r}"
             )
         setup = build_reach_core(
-            scenario,
-            goal,
-            num_envs,
-            avoid=avoid,
-            reward_config=reward_config,
-            noise=noise,
-            init_set=init_set,
-            max_steps=max_episode_steps,
+            scenario, goal, num_envs, avoid, reward_config, noise, init_set, max_episode_steps
         )
         self.scenario: Scenario = setup.scenario
         self.core = setup.core

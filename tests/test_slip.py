@@ -148,6 +148,8 @@ def test_invalid_arguments_raise_typed_errors() -> None:
         SlipModel(0.1, track=0.0)
     with pytest.raises(ShapeError, match="slips"):
         SlipSimulator(PARAMS, np.zeros((2, 2)))
+    with pytest.raises(ShapeError, match=r"slips must have shape \(N,\), got \(\)"):
+        SlipSimulator(PARAMS, 0.3)
     sim = SlipSimulator(PARAMS, [0.1, 0.2])
     with pytest.raises(ShapeError):
         sim.step(np.zeros((3, 2)))

@@ -35,33 +35,62 @@ pub fn step_batch(
     noise: Option<&[State]>,
     params: &RobotParams,
 ) -> Result<(), DynamicsError> {
+    step_rows(states, inputs, noise, |_, x, u, nu| {
+        step_projected(x, u, nu, params)
+    })
+}
+
+/// The batch loop shared by the nominal and the slip steppers: state `i` becomes
+/// `next(i, x, u, ν)` with its input and noise row (zeros without noise); serial below
+/// [`PAR_THRESHOLD`] rows, rayon from it.
+pub(super) fn step_rows(
+    states: &mut [State],
+    inputs: &[Input],
+    noise: Option<&[State]>,
+    next: impl Fn(usize, State, Input, State) -> State + Sync,
+) -> Result<(), DynamicsError> {
     check_len("inputs", states.len(), inputs.len())?;
     if let Some(nu) = noise {
         check_len("noise", states.len(), nu.len())?;
     }
-    let parallel = states.len() >= PAR_THRESHOLD;
-    match (noise, parallel) {
-        (Some(nu), false) => {
-            for ((x, u), n) in states.iter_mut().zip(inputs).zip(nu) {
-                *x = step_projected(*x, *u, *n, params);
-            }
-        }
-        (None, false) => {
-            for (x, u) in states.iter_mut().zip(inputs) {
-                *x = step_projected(*x, *u, [0.0; 3], params);
-            }
-        }
-        (Some(nu), true) => states
+    let one = |(i, (x, u)): (usize, (&mut State, &Input))| {
+        let nu = noise.map_or([0.0; 3], |nu| nu[i]);
+        *x = next(i, *x, *u, nu);
+    };
+    if states.len() >= PAR_THRESHOLD {
+        states
             .par_iter_mut()
             .zip(inputs.par_iter())
-            .zip(nu.par_iter())
-            .for_each(|((x, u), n)| *x = step_projected(*x, *u, *n, params)),
-        (None, true) => states
-            .par_iter_mut()
-            .zip(inputs.par_iter())
-            .for_each(|(x, u)| *x = step_projected(*x, *u, [0.0; 3], params)),
+            .enumerate()
+            .for_each(one);
+    } else {
+        states.iter_mut().zip(inputs).enumerate().for_each(one);
     }
     Ok(())
+}
+
+/// What the batch simulators ([`Simulator`], [`super::SlipSimulator`]) share: N robots with their
+/// states and their own seeded noise streams, stepped together.
+pub trait RobotBatch {
+    /// The robot parameters.
+    fn params(&self) -> &RobotParams;
+
+    /// Number of robots.
+    fn num_robots(&self) -> usize {
+        self.states().len()
+    }
+
+    /// The current states.
+    fn states(&self) -> &[State];
+
+    /// Replaces every state; the slice must have one row per robot.
+    fn set_states(&mut self, states: &[State]) -> Result<(), DynamicsError>;
+
+    /// Restarts every noise stream from `seed`.
+    fn reseed(&mut self, seed: u64);
+
+    /// Steps every robot with its command, drawing noise when `with_noise`.
+    fn step(&mut self, inputs: &[Input], with_noise: bool) -> Result<&[State], DynamicsError>;
 }
 
 /// N robots with their own noise streams: robot `i` draws from stream `i` of the seed, so a run is
@@ -87,55 +116,65 @@ impl Simulator {
         })
     }
 
-    /// The robot parameters.
-    pub fn params(&self) -> &RobotParams {
-        &self.params
-    }
-
-    /// Number of robots.
-    pub fn num_robots(&self) -> usize {
-        self.states.len()
-    }
-
-    /// The current states.
-    pub fn states(&self) -> &[State] {
-        &self.states
-    }
-
-    /// Replaces every state; the slice must have one row per robot.
-    pub fn set_states(&mut self, states: &[State]) -> Result<(), DynamicsError> {
-        check_len("states", self.states.len(), states.len())?;
-        self.states.copy_from_slice(states);
-        Ok(())
-    }
-
-    /// Restarts every noise stream from `seed`.
-    pub fn reseed(&mut self, seed: u64) {
-        for (i, n) in self.noise.iter_mut().enumerate() {
-            n.reseed(seed, i as u64);
-        }
-    }
-
-    /// Steps every robot with its (projected) input, drawing noise when `with_noise`.
-    pub fn step(&mut self, inputs: &[Input], with_noise: bool) -> Result<&[State], DynamicsError> {
+    /// Steps robot `i` to `next(i, x, u, ν)`, `ν` drawn from its stream when `with_noise` (zeros
+    /// otherwise); serial below [`PAR_THRESHOLD`] robots, rayon from it.
+    pub(super) fn step_with(
+        &mut self,
+        inputs: &[Input],
+        with_noise: bool,
+        next: impl Fn(usize, State, Input, State) -> State + Sync,
+    ) -> Result<&[State], DynamicsError> {
         check_len("inputs", self.states.len(), inputs.len())?;
-        let params = self.params;
-        let one = |x: &mut State, u: &Input, n: &mut NoiseSource| {
+        let one = |(i, ((x, u), n)): (usize, ((&mut State, &Input), &mut NoiseSource))| {
             let nu = if with_noise { n.sample() } else { [0.0; 3] };
-            *x = step_projected(*x, *u, nu, &params);
+            *x = next(i, *x, *u, nu);
         };
         if self.states.len() >= PAR_THRESHOLD {
             self.states
                 .par_iter_mut()
                 .zip(inputs.par_iter())
                 .zip(self.noise.par_iter_mut())
-                .for_each(|((x, u), n)| one(x, u, n));
+                .enumerate()
+                .for_each(one);
         } else {
-            for ((x, u), n) in self.states.iter_mut().zip(inputs).zip(&mut self.noise) {
-                one(x, u, n);
-            }
+            self.states
+                .iter_mut()
+                .zip(inputs)
+                .zip(&mut self.noise)
+                .enumerate()
+                .for_each(one);
         }
         Ok(&self.states)
+    }
+}
+
+impl RobotBatch for Simulator {
+    fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    fn states(&self) -> &[State] {
+        &self.states
+    }
+
+    fn set_states(&mut self, states: &[State]) -> Result<(), DynamicsError> {
+        check_len("states", self.states.len(), states.len())?;
+        self.states.copy_from_slice(states);
+        Ok(())
+    }
+
+    fn reseed(&mut self, seed: u64) {
+        for (i, n) in self.noise.iter_mut().enumerate() {
+            n.reseed(seed, i as u64);
+        }
+    }
+
+    /// Steps every robot with its (projected) input.
+    fn step(&mut self, inputs: &[Input], with_noise: bool) -> Result<&[State], DynamicsError> {
+        let params = self.params;
+        self.step_with(inputs, with_noise, |_, x, u, nu| {
+            step_projected(x, u, nu, &params)
+        })
     }
 }
 

@@ -8,8 +8,9 @@
 //!
 //! Files: [`params`] (the parameters and their validation), [`unicycle`] (`sinc`, the step and its
 //! Jacobians), [`projection`] (`Proj_U`), [`noise`] (seeded noise streams), [`batch`] (stepping many
-//! robots, rayon above [`batch::PAR_THRESHOLD`], and the [`Simulator`]), [`slip`] (the sim-to-real
-//! gap: a differential drive with one slipping wheel, and the [`SlipSimulator`]).
+//! robots, rayon above [`batch::PAR_THRESHOLD`], the [`Simulator`] and the [`RobotBatch`] face it
+//! shares), [`slip`] (the sim-to-real gap: a differential drive with one slipping wheel, and the
+//! [`SlipSimulator`]: a [`Simulator`] whose robots step through their slip models).
 
 pub mod batch;
 pub mod noise;
@@ -18,7 +19,7 @@ pub mod projection;
 pub mod slip;
 pub mod unicycle;
 
-pub use batch::{step_batch, Simulator, PAR_THRESHOLD};
+pub use batch::{step_batch, RobotBatch, Simulator, PAR_THRESHOLD};
 pub use noise::{seeded_rng, uniform, NoiseSource};
 pub use params::RobotParams;
 pub use projection::project_input;

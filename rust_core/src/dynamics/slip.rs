@@ -34,10 +34,7 @@
 //! Defaults are the TurtleBot3 Waffle Pi of the paper's hardware experiment (ROBOTIS e-Manual,
 //! TurtleBot3 specifications): wheel radius 0.033 m, track 0.287 m.
 
-use rayon::prelude::*;
-
-use super::batch::{check_len, PAR_THRESHOLD};
-use super::noise::NoiseSource;
+use super::batch::{check_len, step_rows, RobotBatch, Simulator};
 use super::projection::project_input;
 use super::unicycle::step;
 use super::{DynamicsError, Input, RobotParams, State};
@@ -194,7 +191,7 @@ fn check_slip(slip: f64) -> Result<(), DynamicsError> {
 }
 
 /// Steps every state in place under `models[i]` (one model per robot, so a batch can mix slip
-/// factors) with its input and optional noise row; rayon from [`PAR_THRESHOLD`] robots.
+/// factors) with its input and optional noise row; rayon from [`super::PAR_THRESHOLD`] robots.
 pub fn step_batch_slip(
     states: &mut [State],
     inputs: &[Input],
@@ -202,48 +199,19 @@ pub fn step_batch_slip(
     models: &[SlipModel],
     params: &RobotParams,
 ) -> Result<(), DynamicsError> {
-    check_len("inputs", states.len(), inputs.len())?;
     check_len("slip models", states.len(), models.len())?;
-    if let Some(nu) = noise {
-        check_len("noise", states.len(), nu.len())?;
-    }
-    let one = |x: &mut State, u: &Input, m: &SlipModel, n: State| *x = m.step(*x, *u, n, params);
-    let parallel = states.len() >= PAR_THRESHOLD;
-    match (noise, parallel) {
-        (Some(nu), false) => {
-            for (((x, u), m), n) in states.iter_mut().zip(inputs).zip(models).zip(nu) {
-                one(x, u, m, *n);
-            }
-        }
-        (None, false) => {
-            for ((x, u), m) in states.iter_mut().zip(inputs).zip(models) {
-                one(x, u, m, [0.0; 3]);
-            }
-        }
-        (Some(nu), true) => states
-            .par_iter_mut()
-            .zip(inputs.par_iter())
-            .zip(models.par_iter())
-            .zip(nu.par_iter())
-            .for_each(|(((x, u), m), n)| one(x, u, m, *n)),
-        (None, true) => states
-            .par_iter_mut()
-            .zip(inputs.par_iter())
-            .zip(models.par_iter())
-            .for_each(|((x, u), m)| one(x, u, m, [0.0; 3])),
-    }
-    Ok(())
+    step_rows(states, inputs, noise, |i, x, u, nu| {
+        models[i].step(x, u, nu, params)
+    })
 }
 
-/// N slipping robots with their own noise streams, drawn exactly as the nominal
-/// [`super::Simulator`] draws them (robot `i` on stream `i` of the seed): with every slip factor
-/// 0 it reproduces the nominal simulator's trajectories bit for bit.
+/// N slipping robots: a nominal [`Simulator`] (states, and noise streams drawn exactly as it draws
+/// them, robot `i` on stream `i` of the seed) whose robots step through their own slip models;
+/// with every slip factor 0 it reproduces the nominal simulator's trajectories bit for bit.
 #[derive(Debug, Clone)]
 pub struct SlipSimulator {
-    params: RobotParams,
+    robots: Simulator,
     models: Vec<SlipModel>,
-    states: Vec<State>,
-    noise: Vec<NoiseSource>,
 }
 
 impl SlipSimulator {
@@ -256,47 +224,17 @@ impl SlipSimulator {
         slips: &[f64],
         seed: u64,
     ) -> Result<Self, DynamicsError> {
-        params.validate()?;
+        let robots = Simulator::new(params, slips.len(), seed)?;
         let models = slips
             .iter()
             .map(|&s| SlipModel::new(geometry, wheel, s))
             .collect::<Result<Vec<_>, _>>()?;
-        let noise = (0..slips.len())
-            .map(|i| NoiseSource::new(seed, i as u64, params.noise_bound))
-            .collect();
-        Ok(Self {
-            params,
-            models,
-            states: vec![[0.0; 3]; slips.len()],
-            noise,
-        })
-    }
-
-    /// The robot parameters.
-    pub fn params(&self) -> &RobotParams {
-        &self.params
+        Ok(Self { robots, models })
     }
 
     /// The per-robot slip models.
     pub fn models(&self) -> &[SlipModel] {
         &self.models
-    }
-
-    /// Number of robots.
-    pub fn num_robots(&self) -> usize {
-        self.states.len()
-    }
-
-    /// The current states.
-    pub fn states(&self) -> &[State] {
-        &self.states
-    }
-
-    /// Replaces every state; one row per robot.
-    pub fn set_states(&mut self, states: &[State]) -> Result<(), DynamicsError> {
-        check_len("states", self.states.len(), states.len())?;
-        self.states.copy_from_slice(states);
-        Ok(())
     }
 
     /// Replaces every slip factor; one per robot, each in `[0, 1]`.
@@ -311,48 +249,39 @@ impl SlipSimulator {
         self.models = models;
         Ok(())
     }
+}
 
-    /// Restarts every noise stream from `seed`.
-    pub fn reseed(&mut self, seed: u64) {
-        for (i, n) in self.noise.iter_mut().enumerate() {
-            n.reseed(seed, i as u64);
-        }
+impl RobotBatch for SlipSimulator {
+    fn params(&self) -> &RobotParams {
+        self.robots.params()
     }
 
-    /// Steps every robot under its slip model, drawing noise when `with_noise`.
-    pub fn step(&mut self, inputs: &[Input], with_noise: bool) -> Result<&[State], DynamicsError> {
-        check_len("inputs", self.states.len(), inputs.len())?;
-        let params = self.params;
-        let one = |x: &mut State, u: &Input, m: &SlipModel, n: &mut NoiseSource| {
-            let nu = if with_noise { n.sample() } else { [0.0; 3] };
-            *x = m.step(*x, *u, nu, &params);
-        };
-        if self.states.len() >= PAR_THRESHOLD {
-            self.states
-                .par_iter_mut()
-                .zip(inputs.par_iter())
-                .zip(self.models.par_iter())
-                .zip(self.noise.par_iter_mut())
-                .for_each(|(((x, u), m), n)| one(x, u, m, n));
-        } else {
-            for (((x, u), m), n) in self
-                .states
-                .iter_mut()
-                .zip(inputs)
-                .zip(&self.models)
-                .zip(&mut self.noise)
-            {
-                one(x, u, m, n);
-            }
-        }
-        Ok(&self.states)
+    fn states(&self) -> &[State] {
+        self.robots.states()
+    }
+
+    fn set_states(&mut self, states: &[State]) -> Result<(), DynamicsError> {
+        self.robots.set_states(states)
+    }
+
+    fn reseed(&mut self, seed: u64) {
+        self.robots.reseed(seed);
+    }
+
+    /// Steps every robot under its slip model.
+    fn step(&mut self, inputs: &[Input], with_noise: bool) -> Result<&[State], DynamicsError> {
+        let params = *self.robots.params();
+        let models = &self.models;
+        self.robots.step_with(inputs, with_noise, |i, x, u, nu| {
+            models[i].step(x, u, nu, &params)
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{step_projected, Simulator};
+    use crate::dynamics::{step_projected, PAR_THRESHOLD};
 
     fn model(wheel: Wheel, slip: f64) -> SlipModel {
         SlipModel::new(WheelGeometry::default(), wheel, slip).unwrap()

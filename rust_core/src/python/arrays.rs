@@ -28,7 +28,8 @@ fn shape_text(shape: &[usize]) -> String {
 }
 
 /// `obj` as a read-only C-contiguous float64 array: `obj` itself when it already is one (no
-/// copy, no call into numpy), else `numpy.ascontiguousarray(obj, dtype=float64)`.
+/// copy, no call into numpy), else `numpy.asarray(obj, dtype=float64)` made C-contiguous (the
+/// number of dimensions kept: a scalar stays 0-d).
 fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         if arr.is_c_contiguous() {
@@ -41,8 +42,9 @@ fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyA
     let np = py.import("numpy")?;
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", "float64")?;
+    kwargs.set_item("order", "C")?;
     let arr = np
-        .getattr("ascontiguousarray")?
+        .getattr("asarray")?
         .call((obj,), Some(&kwargs))
         .map_err(|e| ShapeError::new_err(format!("{name} must be a float array: {e}")))?;
     let arr = arr

@@ -1,12 +1,13 @@
 //! Python bindings for [`crate::dynamics`]: `RobotParams`, `sinc`, `project_inputs`, `step`,
-//! `Simulator`.
+//! `Simulator`, and the batch-step conversions that `SlipSimulator` shares ([`step_args`],
+//! [`batch_states`], [`batch_set_states`], [`batch_step`]).
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use super::arrays::{from_rows, rows, rows_n};
 use super::errors::{ShapeError, SkillweaveError};
-use crate::dynamics::{self as core, DynamicsError};
+use crate::dynamics::{self as core, DynamicsError, Input, RobotBatch, State};
 
 /// Maps a dynamics error to its Python exception.
 pub(crate) fn to_py(e: DynamicsError) -> PyErr {
@@ -140,6 +141,24 @@ fn project_inputs<'py>(
     from_rows(py, &out)
 }
 
+/// The arguments of a batch step: (N, 3) states, (N, 2) inputs and optional (N, 3) noise, all
+/// with the states' N.
+pub(crate) type StepArgs = (Vec<State>, Vec<Input>, Option<Vec<State>>);
+
+/// Reads the arguments of a batch step (see [`StepArgs`]).
+pub(crate) fn step_args(
+    states: &Bound<'_, PyAny>,
+    inputs: &Bound<'_, PyAny>,
+    noise: Option<&Bound<'_, PyAny>>,
+) -> PyResult<StepArgs> {
+    let x = rows::<3>(states, "states")?;
+    let u = rows_n::<2>(inputs, "inputs", x.len())?;
+    let nu = noise
+        .map(|n| rows_n::<3>(n, "noise", x.len()))
+        .transpose()?;
+    Ok((x, u, nu))
+}
+
 /// One exact-discretised step of (N, 3) states with (N, 2) inputs (projected first) and optional
 /// (N, 3) noise.
 #[pyfunction]
@@ -151,15 +170,41 @@ fn step<'py>(
     noise: Option<&Bound<'py, PyAny>>,
     params: &PyRobotParams,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let mut x = rows::<3>(states, "states")?;
-    let u = rows_n::<2>(inputs, "inputs", x.len())?;
-    let nu = noise
-        .map(|n| rows_n::<3>(n, "noise", x.len()))
-        .transpose()?;
+    let (mut x, u, nu) = step_args(states, inputs, noise)?;
     let p = params.inner;
     py.detach(|| core::step_batch(&mut x, &u, nu.as_deref(), &p))
         .map_err(to_py)?;
     from_rows(py, &x)
+}
+
+/// The `states` getter of a batch simulator: (N, 3).
+pub(crate) fn batch_states<'py>(
+    py: Python<'py>,
+    sim: &impl RobotBatch,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    from_rows(py, sim.states())
+}
+
+/// `set_states` of a batch simulator: (N, 3) finite states, N its number of robots.
+pub(crate) fn batch_set_states(
+    sim: &mut impl RobotBatch,
+    states: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let x = rows_n::<3>(states, "states", sim.num_robots())?;
+    sim.set_states(&x).map_err(to_py)
+}
+
+/// `step` of a batch simulator: (N, 2) inputs, stepped with the GIL released; the new states.
+pub(crate) fn batch_step<'py>(
+    py: Python<'py>,
+    sim: &mut (impl RobotBatch + Send),
+    inputs: &Bound<'py, PyAny>,
+    noise: bool,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let u = rows_n::<2>(inputs, "inputs", sim.num_robots())?;
+    py.detach(|| sim.step(&u, noise).map(|_| ()))
+        .map_err(to_py)?;
+    batch_states(py, sim)
 }
 
 /// N robots with their own seeded noise streams.
@@ -185,12 +230,11 @@ impl PySimulator {
 
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        from_rows(py, self.inner.states())
+        batch_states(py, &self.inner)
     }
 
     fn set_states(&mut self, states: &Bound<'_, PyAny>) -> PyResult<()> {
-        let x = rows_n::<3>(states, "states", self.inner.num_robots())?;
-        self.inner.set_states(&x).map_err(to_py)
+        batch_set_states(&mut self.inner, states)
     }
 
     fn reseed(&mut self, seed: u64) {
@@ -204,11 +248,7 @@ impl PySimulator {
         inputs: &Bound<'py, PyAny>,
         noise: bool,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-        let u = rows_n::<2>(inputs, "inputs", self.inner.num_robots())?;
-        let sim = &mut self.inner;
-        py.detach(|| sim.step(&u, noise).map(|_| ()))
-            .map_err(to_py)?;
-        from_rows(py, self.inner.states())
+        batch_step(py, &mut self.inner, inputs, noise)
     }
 }
 

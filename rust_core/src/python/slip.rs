@@ -1,14 +1,17 @@
 //! Python bindings for [`crate::dynamics::slip`]: `SlipModel` (one slipping robot model, batch
 //! functions over inputs and states) and `SlipSimulator` (N slipping robots with the nominal
-//! simulator's seeded noise streams).
+//! simulator's seeded noise streams). The batch conversions are those of [`super::dynamics`].
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use super::arrays::{floats, from_rows, rows, rows_n};
-use super::dynamics::{to_py, PyRobotParams};
-use super::errors::{ShapeError, SkillweaveError};
+use super::arrays::{flat, floats, from_rows, rows};
+use super::dynamics::{
+    batch_set_states, batch_states, batch_step, step_args, to_py, PyRobotParams,
+};
+use super::errors::SkillweaveError;
 use crate::dynamics::slip::{self as core, step_batch_slip, SlipModel, SlipSimulator, Wheel};
+use crate::dynamics::RobotBatch;
 
 fn parse_wheel(name: &str) -> PyResult<Wheel> {
     match name {
@@ -25,27 +28,6 @@ fn wheel_name(w: Wheel) -> &'static str {
         Wheel::Left => "left",
         Wheel::Right => "right",
     }
-}
-
-/// A 1-D array of finite floats (any array-like; numpy converts it).
-fn flat_floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    let np = obj.py().import("numpy")?;
-    let arr = np
-        .getattr("asarray")?
-        .call1((obj, "float64"))
-        .map_err(|e| ShapeError::new_err(format!("{name} must be a float array: {e}")))?;
-    let ndim: usize = arr.getattr("ndim")?.extract()?;
-    if ndim != 1 {
-        let shape = arr.getattr("shape")?.str()?.to_string();
-        return Err(ShapeError::new_err(format!(
-            "{name} must have shape (N,), got {shape}"
-        )));
-    }
-    let column = arr.call_method1("reshape", ((-1i64, 1i64),))?;
-    Ok(rows::<1>(&column, name)?
-        .into_iter()
-        .map(|r| r[0])
-        .collect())
 }
 
 /// A differential-drive robot whose `wheel` delivers `(1 − slip)` of its commanded speed.
@@ -136,11 +118,7 @@ impl PySlipModel {
         noise: Option<&Bound<'py, PyAny>>,
         params: &PyRobotParams,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut x = rows::<3>(states, "states")?;
-        let u = rows_n::<2>(inputs, "inputs", x.len())?;
-        let nu = noise
-            .map(|n| rows_n::<3>(n, "noise", x.len()))
-            .transpose()?;
+        let (mut x, u, nu) = step_args(states, inputs, noise)?;
         let models = vec![self.inner; x.len()];
         let p = params.inner;
         py.detach(|| step_batch_slip(&mut x, &u, nu.as_deref(), &models, &p))
@@ -178,7 +156,7 @@ impl PySlipSimulator {
         wheel_radius: f64,
         track: f64,
     ) -> PyResult<Self> {
-        let s = flat_floats(slips, "slips")?;
+        let s = flat(slips, "slips")?;
         let geometry = core::WheelGeometry {
             wheel_radius,
             track,
@@ -207,18 +185,17 @@ impl PySlipSimulator {
     }
 
     fn set_slips(&mut self, slips: &Bound<'_, PyAny>) -> PyResult<()> {
-        let s = flat_floats(slips, "slips")?;
+        let s = flat(slips, "slips")?;
         self.inner.set_slips(&s).map_err(to_py)
     }
 
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        from_rows(py, self.inner.states())
+        batch_states(py, &self.inner)
     }
 
     fn set_states(&mut self, states: &Bound<'_, PyAny>) -> PyResult<()> {
-        let x = rows_n::<3>(states, "states", self.inner.num_robots())?;
-        self.inner.set_states(&x).map_err(to_py)
+        batch_set_states(&mut self.inner, states)
     }
 
     fn reseed(&mut self, seed: u64) {
@@ -232,11 +209,7 @@ impl PySlipSimulator {
         inputs: &Bound<'py, PyAny>,
         noise: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let u = rows_n::<2>(inputs, "inputs", self.inner.num_robots())?;
-        let sim = &mut self.inner;
-        py.detach(|| sim.step(&u, noise).map(|_| ()))
-            .map_err(to_py)?;
-        from_rows(py, self.inner.states())
+        batch_step(py, &mut self.inner, inputs, noise)
     }
 }
 
