@@ -3,21 +3,24 @@
 //! region inflated by the radius, or outside the shrunk workspace), truncation at `max_steps`,
 //! and same-step autoreset.
 
+use rand_chacha::ChaCha8Rng;
+
 use super::{action_to_input, noise_stream, start_stream, EnvError, RewardConfig};
 use crate::dynamics::noise::seeded_rng;
 use crate::dynamics::{step_projected, NoiseSource, RobotParams, State};
 use crate::geometry::{Label, Region};
 use crate::observation::{ObservationTransform, GOAL_RELATIVE_V1};
 use crate::scenario::{InitialSet, Scenario};
-use rand_chacha::ChaCha8Rng;
 
 /// Batches of at least this many episodes are stepped in parallel: an episode step (noise,
-/// dynamics, goal and collision tests, observation, reward) costs far more than a bare dynamics
-/// step, so parallelism pays off earlier than [`crate::dynamics::PAR_THRESHOLD`].
+/// dynamics, goal and collision tests, observation, reward) costs about 80 ns, far more than a
+/// bare dynamics step, so parallelism pays off earlier than [`crate::dynamics::PAR_THRESHOLD`].
 pub const ENV_PAR_THRESHOLD: usize = 512;
 
-/// The fewest episodes one rayon task steps (smaller pieces cost more in scheduling than they
-/// gain).
+/// The fewest episodes one rayon task steps: a batch is halved (`rayon::join`) into about two
+/// tasks per thread but never below this (1,024 episodes on 2 threads: 4 tasks of 256, some
+/// 20 µs each, against a few µs of scheduling per task; smaller pieces cost more than they
+/// gain, and with fewer pieces a thread preempted by other load holds up the whole step).
 pub const ENV_MIN_CHUNK: usize = 256;
 
 /// Candidates drawn for one free start before falling back to the start found at construction.
