@@ -2,10 +2,11 @@
 //!
 //! Precision: weights are stored as `F32` in the file and widened exactly to `f64` on load; every
 //! computation is in `f64`. A batch of `M` inputs (row-major `(M, in)`) is cut into blocks of
-//! [`BLOCK_ROWS`] rows; each block goes through the layers as matrix products
-//! `Y = X Wᵀ + 1 bᵀ` (matrixmultiply's `dgemm`), the activation applied in place after every layer
-//! but the last. Blocks run in parallel on the rayon pool when there is more than one. The block
-//! decomposition does not depend on the thread count, so results are bit-identical between runs.
+//! [`BLOCK_ROWS`] rows; each block goes through the layers with the SIMD kernel of
+//! [`super::tile`] (`Y = X Wᵀ + 1 bᵀ` per layer, the activation after every layer but the last).
+//! Blocks run in parallel on the rayon pool when there is more than one. A row's result depends
+//! only on the row (and on whether the CPU has fused multiply–adds), never on the batch or the
+//! thread count, so results are bit-identical between runs.
 
 use rayon::prelude::*;
 
@@ -93,36 +94,6 @@ impl Layer {
     pub fn bias(&self) -> &[f64] {
         &self.bias
     }
-
-    /// `out = x Wᵀ + b` for `rows` inputs (row-major; `x` holds `rows * in`, `out` `rows * out`).
-    fn apply_block(&self, x: &[f64], out: &mut [f64], rows: usize) {
-        assert!(x.len() >= rows * self.cols && out.len() >= rows * self.rows);
-        for row in out[..rows * self.rows].chunks_exact_mut(self.rows) {
-            row.copy_from_slice(&self.bias);
-        }
-        // SAFETY: A = x is (rows × cols) with strides (cols, 1), B = Wᵀ is (cols × out) read from
-        // the row-major weight with strides (1, cols), C = out is (rows × out) with strides
-        // (out, 1); the assertion above guarantees every addressed element is in bounds, and C
-        // does not alias A or B (distinct borrows).
-        unsafe {
-            matrixmultiply::dgemm(
-                rows,
-                self.cols,
-                self.rows,
-                1.0,
-                x.as_ptr(),
-                self.cols as isize,
-                1,
-                self.weight.as_ptr(),
-                1,
-                self.cols as isize,
-                1.0,
-                out.as_mut_ptr(),
-                self.rows as isize,
-                1,
-            );
-        }
-    }
 }
 
 /// A multilayer perceptron: affine layers with one activation after each but the last.
@@ -182,14 +153,6 @@ impl Mlp {
         s
     }
 
-    fn widest_hidden(&self) -> usize {
-        self.layers[..self.layers.len() - 1]
-            .iter()
-            .map(|l| l.rows)
-            .max()
-            .unwrap_or(0)
-    }
-
     /// Forward pass of a batch: `inputs` row-major `(M, input_dim)` → row-major `(M, output_dim)`.
     pub fn forward(&self, inputs: &[f64]) -> Result<Vec<f64>, PolicyError> {
         let d = self.input_dim();
@@ -223,29 +186,7 @@ impl Mlp {
     }
 
     fn forward_block(&self, x: &[f64], y: &mut [f64], rows: usize) {
-        let last = self.layers.len() - 1;
-        if last == 0 {
-            self.layers[0].apply_block(x, y, rows);
-            return;
-        }
-        let w = self.widest_hidden();
-        let mut a = vec![0.0; rows * w];
-        let mut b = vec![0.0; rows * w];
-        self.layers[0].apply_block(x, &mut a, rows);
-        self.activate(&mut a[..rows * self.layers[0].rows]);
-        for layer in &self.layers[1..last] {
-            layer.apply_block(&a, &mut b, rows);
-            self.activate(&mut b[..rows * layer.rows]);
-            std::mem::swap(&mut a, &mut b);
-        }
-        self.layers[last].apply_block(&a, y, rows);
-    }
-
-    fn activate(&self, v: &mut [f64]) {
-        match self.activation {
-            Activation::Relu => v.iter_mut().for_each(|x| *x = x.max(0.0)),
-            Activation::Tanh => v.iter_mut().for_each(|x| *x = x.tanh()),
-        }
+        super::tile::forward(&self.layers, self.activation, x, y, rows);
     }
 }
 
@@ -285,7 +226,10 @@ mod tests {
                 })
                 .collect();
             if li + 1 < mlp.layers.len() {
-                mlp.activate(&mut next);
+                match mlp.activation {
+                    Activation::Relu => next.iter_mut().for_each(|x| *x = x.max(0.0)),
+                    Activation::Tanh => next.iter_mut().for_each(|x| *x = x.tanh()),
+                }
             }
             h = next;
         }

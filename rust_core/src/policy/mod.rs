@@ -6,7 +6,7 @@
 //! - [`container`]: the raw safetensors layout (read/write).
 //! - [`format`]: the metadata schema and its field-precise reader.
 //! - [`load`]: file → validated [`Skill`].
-//! - [`mlp`]: layers and the batched forward pass.
+//! - [`mlp`]: layers and the batched forward pass; `tile`: its SIMD kernel.
 //! - [`normalize`]: VecNormalize observation normalisation.
 //! - [`action`]: clip / tanh-squash post-processing and input scaling.
 //! - [`observation`]: the [`ObservationFn`] seam and the stand-in `goal_relative_v1` transform.
@@ -25,6 +25,7 @@ pub mod mlp;
 pub mod normalize;
 pub mod observation;
 pub mod skill;
+mod tile;
 
 pub use error::PolicyError;
 pub use format::{
