@@ -2,8 +2,9 @@
 //!
 //! [`Hull::of_points`] never fails on a non-empty finite point set:
 //!
-//! 1. an Akl–Toussaint pre-filter drops points strictly inside the hull of the extreme points in
-//!    26 fixed directions (exact: those points cannot be hull vertices);
+//! 1. the exact pre-filter of [`super::prefilter`] drops points strictly inside the hull of
+//!    extreme points along fixed directions (those points cannot be hull vertices), in linear
+//!    time;
 //! 2. the affine dimension of the rest is read from the widths along the principal axes
 //!    (relative tolerance [`FLAT_TOLERANCE`]);
 //! 3. a full-dimensional cloud goes to parry3d's quickhull (`try_convex_hull`); a flat cloud
@@ -28,14 +29,12 @@ use rayon::prelude::*;
 use crate::geometry::relation::convex_hull;
 
 use super::error::{check_finite, ReachError};
+use super::prefilter::prefilter;
 use super::vec3::{add, cross, dist2_triangle, dot, norm, scale, sub, V3};
 
 /// Widths below this fraction of the largest width count as zero when deciding whether a cloud
 /// is flat (see the module docs).
 pub const FLAT_TOLERANCE: f64 = 1e-9;
-
-/// Clouds smaller than this skip the pre-filter.
-const PREFILTER_MIN: usize = 2048;
 
 /// A planar face of a hull: `n·x ≤ b` on the hull, `n` a unit vector.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -316,133 +315,6 @@ fn measured_slack(hull: &Hull, candidates: &[V3]) -> f64 {
     measured.max(floor)
 }
 
-/// The 26 directions of `{−1, 0, 1}³ \ {0}`, normalised.
-pub(crate) fn directions() -> Vec<V3> {
-    let mut d = Vec::with_capacity(26);
-    for i in -1i32..=1 {
-        for j in -1i32..=1 {
-            for k in -1i32..=1 {
-                if (i, j, k) != (0, 0, 0) {
-                    let v = [i as f64, j as f64, k as f64];
-                    d.push(scale(v, 1.0 / norm(v)));
-                }
-            }
-        }
-    }
-    d
-}
-
-/// `n` unit directions spread over the sphere (a Fibonacci lattice).
-fn fibonacci_directions(n: usize) -> Vec<V3> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let a = golden * i as f64;
-            [r * a.cos(), r * a.sin(), z]
-        })
-        .collect()
-}
-
-/// Akl–Toussaint in two rounds: keep the points not strictly inside the hull of the extreme
-/// points in 26 directions, then, among those, not strictly inside the hull of the extremes in
-/// 26 + 96 directions. Dropped points are strictly inside the hull of other input points, so they
-/// are not hull vertices and the hull is unchanged.
-fn prefilter(points: &[V3]) -> Vec<V3> {
-    if points.len() < PREFILTER_MIN {
-        return points.to_vec();
-    }
-    let first = filter_round(points, &half_directions());
-    if first.len() < PREFILTER_MIN {
-        return first;
-    }
-    let mut dirs = half_directions();
-    dirs.extend(fibonacci_directions(96).into_iter().filter(|d| d[2] > 0.0));
-    filter_round(&first, &dirs)
-}
-
-/// One direction of each of the 13 antipodal pairs of [`directions`].
-fn half_directions() -> Vec<V3> {
-    directions()
-        .into_iter()
-        .filter(|d| (d[2], d[1], d[0]) > (0.0, 0.0, 0.0))
-        .collect()
-}
-
-/// One Akl–Toussaint round with the directions `±dirs` (see [`prefilter`]): one dot product per
-/// pair gives both extremes.
-fn filter_round(points: &[V3], dirs: &[V3]) -> Vec<V3> {
-    let nd = dirs.len();
-    let init = || vec![(f64::NEG_INFINITY, 0usize, f64::INFINITY, 0usize); nd];
-    let best = points
-        .par_iter()
-        .enumerate()
-        .fold(init, |mut acc, (i, p)| {
-            for (k, d) in dirs.iter().enumerate() {
-                let v = dot(*d, *p);
-                let a = &mut acc[k];
-                if v > a.0 {
-                    a.0 = v;
-                    a.1 = i;
-                }
-                if v < a.2 {
-                    a.2 = v;
-                    a.3 = i;
-                }
-            }
-            acc
-        })
-        .reduce(init, |mut a, b| {
-            for k in 0..nd {
-                if b[k].0 > a[k].0 {
-                    a[k].0 = b[k].0;
-                    a[k].1 = b[k].1;
-                }
-                if b[k].2 < a[k].2 {
-                    a[k].2 = b[k].2;
-                    a[k].3 = b[k].3;
-                }
-            }
-            a
-        });
-    let mut ext: Vec<V3> = best
-        .iter()
-        .flat_map(|b| [points[b.1], points[b.3]])
-        .collect();
-    dedup(&mut ext);
-    let Some(inner) = solid(&ext) else {
-        return points.to_vec();
-    };
-    let (lo, hi) = inner.bounds();
-    let extent = norm(sub(hi, lo));
-    if inner
-        .faces
-        .iter()
-        .any(|f| !f.normal.iter().all(|x| x.is_finite()))
-        || extent == 0.0
-    {
-        return points.to_vec();
-    }
-    let margin = 1e-9 * extent;
-    // Structure-of-arrays planes for a tight loop; a point is dropped only when strictly inside
-    // every face by the margin.
-    let planes: Vec<[f64; 4]> = inner
-        .faces
-        .iter()
-        .map(|f| [f.normal[0], f.normal[1], f.normal[2], f.offset - margin])
-        .collect();
-    points
-        .par_iter()
-        .filter(|p| {
-            planes
-                .iter()
-                .any(|q| q[0] * p[0] + q[1] * p[1] + q[2] * p[2] >= q[3])
-        })
-        .copied()
-        .collect()
-}
-
 fn dedup(points: &mut Vec<V3>) {
     points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     points.dedup();
@@ -450,7 +322,7 @@ fn dedup(points: &mut Vec<V3>) {
 
 /// parry's quickhull on a full-dimensional cloud; `None` when parry rejects it or returns a
 /// degenerate mesh.
-fn solid(points: &[V3]) -> Option<Hull> {
+pub(super) fn solid(points: &[V3]) -> Option<Hull> {
     let mut pts = points.to_vec();
     dedup(&mut pts);
     if pts.len() < 4 {

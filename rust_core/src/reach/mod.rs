@@ -7,7 +7,8 @@
 //! transition is two [`Guard`]s over region labels.
 //!
 //! Files: [`error`] ([`ReachError`]), [`vec3`] (3-vectors, point–triangle distance),
-//! [`scaling`] (the diagonal state scaling), [`hull`] ([`Hull`]), [`set`] ([`ReachSet`]: box or
+//! [`scaling`] (the diagonal state scaling), [`hull`] ([`Hull`]; its exact pre-filter in
+//! `prefilter`), [`set`] ([`ReachSet`]: box or
 //! padded hull), [`sample`] (uniform sampling), [`project`] (hull to position-plane polygon),
 //! [`law`] ([`FeedbackLaw`] and hand-written laws), [`guard`] ([`Guard`], [`Dnf`]),
 //! [`probability`] (δ_t, bounds, sample size), [`verdict`] (results), [`propagate`] ([`run`]).
@@ -17,6 +18,7 @@ pub mod error;
 pub mod guard;
 pub mod hull;
 pub mod law;
+mod prefilter;
 pub mod probability;
 pub mod project;
 pub mod propagate;

@@ -89,7 +89,7 @@ struct Quick {
 
 impl Quick {
     fn new(hull: &Hull, r: f64) -> Self {
-        let dirs = crate::reach::hull::directions();
+        let dirs = crate::reach::prefilter::directions();
         let verts = hull.vertices();
         let mut ext: Vec<V3> = dirs
             .iter()
