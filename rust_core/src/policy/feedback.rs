@@ -1,19 +1,23 @@
 //! Glue: a loaded [`Skill`] with its built-in observation transform as a
 //! [`crate::reach::FeedbackLaw`] (state → physical input, before `Proj_U`), with the sound
-//! Lipschitz bound of [`Skill::lipschitz_state_to_input`] over the workspace.
+//! Lipschitz bound of [`Skill::lipschitz_state_to_input`] over the workspace, and the check that
+//! the skill fits the robot and workspace it is asked to drive
+//! ([`FeedbackLaw::check_system`]).
 
 use std::sync::Arc;
 
 use super::observation::PositionBox;
 use super::{PolicyError, Skill};
-use crate::dynamics::{Input, State};
-use crate::reach::FeedbackLaw;
+use crate::dynamics::{Input, RobotParams, State};
+use crate::geometry::Layout;
+use crate::reach::{FeedbackLaw, ReachError};
 
 /// A skill driving the closed loop.
 #[derive(Debug, Clone)]
 pub struct SkillLaw {
     skill: Arc<Skill>,
     u_max: [f64; 2],
+    domain: PositionBox,
     lipschitz: f64,
     name: String,
 }
@@ -31,6 +35,7 @@ impl SkillLaw {
         Ok(Self {
             skill,
             u_max,
+            domain: *domain,
             lipschitz,
             name: name.to_string(),
         })
@@ -63,5 +68,57 @@ impl FeedbackLaw for SkillLaw {
 
     fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The skill must have been set up for this robot and workspace: its input scaling is the
+    /// robot's `(u1_max, u2_max)`, its Lipschitz bound was taken over this workspace, its
+    /// observation's goal point lies in the workspace, and its goal is a region of the layout.
+    fn check_system(&self, robot: &RobotParams, layout: &Layout) -> Result<(), ReachError> {
+        let mismatch = |field: &str, value: String, expected: String| {
+            Err(ReachError::LawMismatch {
+                law: self.name.clone(),
+                field: field.to_string(),
+                value,
+                expected,
+            })
+        };
+        let robot_u = [robot.u1_max, robot.u2_max];
+        if self.u_max != robot_u {
+            return mismatch(
+                "input scaling (u1_max, u2_max)",
+                format!("{:?}", self.u_max),
+                format!("the robot's input bounds are {robot_u:?}"),
+            );
+        }
+        let ws = layout.workspace();
+        let [x0, x1, y0, y1] = ws.bounds();
+        let d = self.domain;
+        if [d.xmin, d.xmax, d.ymin, d.ymax] != [x0, x1, y0, y1] {
+            return mismatch(
+                "Lipschitz domain (xmin, xmax, ymin, ymax)",
+                format!("{:?}", (d.xmin, d.xmax, d.ymin, d.ymax)),
+                format!("the workspace is {:?}", (x0, x1, y0, y1)),
+            );
+        }
+        let meta = self.skill.metadata();
+        let g = meta.observation.goal;
+        if !ws.contains(g, 0.0) {
+            return mismatch(
+                &format!("observation.params (goal_x, goal_y) of `{}`", meta.observation.id),
+                format!("{:?}", (g[0], g[1])),
+                format!("the goal point must lie in the workspace {:?}", (x0, x1, y0, y1)),
+            );
+        }
+        if layout.region_index(&meta.goal).is_err() {
+            return mismatch(
+                "goal",
+                format!("{:?}", meta.goal),
+                format!(
+                    "the goal must be a region of the layout ({})",
+                    layout.region_names().join(", ")
+                ),
+            );
+        }
+        Ok(())
     }
 }

@@ -48,6 +48,20 @@ pub enum ReachError {
         /// The input returned.
         input: [f64; 2],
     },
+    /// The feedback law does not fit the system it is asked to drive (checked before any
+    /// computation): e.g. a skill whose observation transform or input scaling was made for
+    /// another robot or workspace.
+    #[error("feedback law `{law}` does not match the system: its {field} is {value}, but {expected}")]
+    LawMismatch {
+        /// The law's name.
+        law: String,
+        /// The law's field that does not fit (e.g. `observation.params (goal_x, goal_y)`).
+        field: String,
+        /// The law's value, formatted.
+        value: String,
+        /// What the robot or workspace requires, with the scenario's value.
+        expected: String,
+    },
     /// A propagated state left the finite range (the law or dynamics diverged).
     #[error("state of particle {index} became non-finite at step {step}: {value:?}")]
     Diverged {

@@ -3,7 +3,9 @@
 //! with analytic Lipschitz bounds, for tests, the Python layer and the benchmark until trained
 //! skills exist.
 
-use crate::dynamics::{Input, State};
+use super::error::ReachError;
+use crate::dynamics::{Input, RobotParams, State};
+use crate::geometry::Layout;
 
 /// A state-feedback law `u = ξ(x)`.
 ///
@@ -21,6 +23,15 @@ pub trait FeedbackLaw: Sync {
 
     /// A short name for reports.
     fn name(&self) -> &str;
+
+    /// Checks, before any computation, that the law fits the robot and the workspace it is
+    /// about to drive; [`super::run`] calls it first. A mismatch is a
+    /// [`ReachError::LawMismatch`] naming the law's field. Hand-written laws have nothing to
+    /// check (the default).
+    fn check_system(&self, robot: &RobotParams, layout: &Layout) -> Result<(), ReachError> {
+        let _ = (robot, layout);
+        Ok(())
+    }
 }
 
 /// A constant input (Lipschitz constant 0).

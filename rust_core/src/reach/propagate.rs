@@ -192,6 +192,7 @@ pub fn run(
 ) -> Result<ReachResult, ReachError> {
     params.validate()?;
     system.robot.validate()?;
+    system.law.check_system(system.robot, system.layout)?;
     let t_run = Instant::now();
     let mut tm = Timings::default();
     let s = params.scaling;

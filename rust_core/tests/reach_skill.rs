@@ -1,0 +1,203 @@
+//! A trained skill drives `reach::run` through the `FeedbackLaw` trait, and a skill that does not
+//! fit the robot or workspace is rejected with a typed error naming the field, before anything
+//! is computed.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use skillweave_core::policy::feedback::SkillLaw;
+use skillweave_core::policy::{load_skill, PositionBox, Skill};
+use skillweave_core::reach::{
+    run, BoxSet, Dnf, Mode, ReachError, ReachParams, ReachSet, Start, System, Transition, Verdict,
+};
+use skillweave_core::scenario::Scenario;
+
+fn shipped(goal: &str) -> Option<Arc<Skill>> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../agents/skills/paper")
+        .join(format!("{goal}.safetensors"));
+    load_skill(&path, None).ok().map(Arc::new)
+}
+
+fn workspace_box(sc: &Scenario) -> PositionBox {
+    let [x0, x1, y0, y1] = sc.layout().workspace().bounds();
+    PositionBox::new(x0, x1, y0, y1).unwrap()
+}
+
+/// Runs the first Sec. V transition with `law`; counts the progress calls (0: nothing computed).
+fn first_leg(sc: &Scenario, law: &SkillLaw, m: usize) -> (Result<Verdict, ReachError>, usize) {
+    let n = sc.regions().len();
+    let i = |name: &str| sc.layout().region_index(name).unwrap();
+    let stay = Dnf::new(vec![(vec![], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
+    let reach = Dnf::new(vec![(vec![i("l3")], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
+    let init = sc.initial_set("sec5").unwrap();
+    let start = Start::Set(ReachSet::Box(BoxSet::new(init.lower, init.upper).unwrap()));
+    let mut calls = 0;
+    let res = run(
+        System {
+            robot: sc.robot(),
+            law,
+            layout: sc.layout(),
+        },
+        &start,
+        Transition {
+            stay: Some(&stay),
+            reach: &reach,
+        },
+        &ReachParams {
+            num_samples: m,
+            horizon: 12,
+            mode: Mode::Segment,
+            ..Default::default()
+        },
+        &mut |_| {
+            calls += 1;
+            true
+        },
+    );
+    (res.map(|r| r.verdict), calls)
+}
+
+#[test]
+fn a_shipped_skill_verifies_the_first_section_v_transition() {
+    let sc = Scenario::builtin("paper").unwrap();
+    let Some(skill) = shipped("l3") else {
+        eprintln!("shipped skills not in this checkout: skipped");
+        return;
+    };
+    let r = sc.robot();
+    let law = SkillLaw::new("l3", skill, [r.u1_max, r.u2_max], &workspace_box(&sc)).unwrap();
+    let (verdict, calls) = first_leg(&sc, &law, 20_000);
+    // The skill drives straight into l3 (7 steps in the scenario's design notes).
+    match verdict.unwrap() {
+        Verdict::Verified { horizon } => assert!((5..=10).contains(&horizon), "H = {horizon}"),
+        other => panic!("not verified: {other:?}"),
+    }
+    assert!(calls >= 5);
+}
+
+fn expect_mismatch(sc: &Scenario, law: &SkillLaw, field_part: &str, value_part: &str) {
+    let (res, calls) = first_leg(sc, law, 1000);
+    match res {
+        Err(ReachError::LawMismatch { field, value, .. }) => {
+            assert!(field.contains(field_part), "field {field:?}");
+            assert!(value.contains(value_part), "value {value:?}");
+        }
+        other => panic!("expected a mismatch on {field_part}, got {other:?}"),
+    }
+    assert_eq!(calls, 0, "computed before the check");
+    let msg = res_message(sc, law);
+    assert!(msg.contains(value_part), "{msg}");
+}
+
+fn res_message(sc: &Scenario, law: &SkillLaw) -> String {
+    first_leg(sc, law, 1000).0.unwrap_err().to_string()
+}
+
+#[test]
+fn a_skill_that_does_not_fit_the_robot_or_workspace_is_a_typed_error() {
+    let sc = Scenario::builtin("paper").unwrap();
+    let Some(skill) = shipped("l3") else {
+        eprintln!("shipped skills not in this checkout: skipped");
+        return;
+    };
+    let ws = workspace_box(&sc);
+    // Input scaling of another robot.
+    let law = SkillLaw::new("l3", skill.clone(), [0.3, 0.15], &ws).unwrap();
+    expect_mismatch(&sc, &law, "u1_max", "0.3");
+    // Lipschitz bound taken over another workspace.
+    let small = PositionBox::new(0.0, 2.0, 0.0, 5.0).unwrap();
+    let law = SkillLaw::new("l3", skill.clone(), [0.22, 0.15], &small).unwrap();
+    expect_mismatch(&sc, &law, "Lipschitz domain", "2.0");
+    // A workspace that does not contain the skill's observation goal point (2.6, 1.8), and a
+    // layout without its goal region.
+    let narrow = small_scenario(2.8, "l3");
+    let law = SkillLaw::new("l3", skill.clone(), [0.22, 0.15], &workspace_box(&narrow)).unwrap();
+    expect_mismatch(&narrow, &law, "observation.params", "2.6");
+    let renamed = small_scenario(0.0, "l7");
+    let law = SkillLaw::new("l3", skill, [0.22, 0.15], &workspace_box(&renamed)).unwrap();
+    let (res, calls) = first_leg_renamed(&renamed, &law);
+    match res {
+        Err(ReachError::LawMismatch { field, value, .. }) => {
+            assert_eq!(field, "goal");
+            assert_eq!(value, "\"l3\"");
+        }
+        other => panic!("expected a goal mismatch, got {other:?}"),
+    }
+    assert_eq!(calls, 0);
+}
+
+/// A scenario with the paper's robot and Sec. V start, workspace `[xmin, 5] × [0, 5]`, and the
+/// target of the first leg named `target`.
+fn small_scenario(xmin: f64, target: &str) -> Scenario {
+    let text = format!(
+        r#"
+name = "small"
+description = "test"
+[workspace]
+xmin = {xmin}
+xmax = 5.0
+ymin = 0.0
+ymax = 5.0
+outside_is_collision = true
+[robot]
+u1_max = 0.22
+u2_max = 0.15
+tau = 1.0
+noise_bound = 0.002
+radius = 0.1
+[[regions]]
+name = "l1"
+kind = "target"
+rect = [3.0, 3.5, 4.0, 4.5]
+[[regions]]
+name = "{target}"
+kind = "target"
+rect = [3.0, 3.6, 1.4, 2.2]
+[[regions]]
+name = "l4"
+kind = "obstacle"
+rect = [4.0, 4.5, 0.5, 1.0]
+[[regions]]
+name = "l5"
+kind = "obstacle"
+rect = [4.0, 4.5, 2.4, 2.9]
+[initial_sets.sec5]
+lower = [3.2, 3.2, 4.24]
+upper = [3.3, 3.3, 4.26]
+"#
+    );
+    Scenario::from_toml(&text, "small").unwrap()
+}
+
+/// As [`first_leg`] over a layout whose target is `l7`.
+fn first_leg_renamed(sc: &Scenario, law: &SkillLaw) -> (Result<Verdict, ReachError>, usize) {
+    let n = sc.regions().len();
+    let i = |name: &str| sc.layout().region_index(name).unwrap();
+    let reach = Dnf::new(vec![(vec![i("l7")], vec![])], n).unwrap();
+    let init = sc.initial_set("sec5").unwrap();
+    let start = Start::Set(ReachSet::Box(BoxSet::new(init.lower, init.upper).unwrap()));
+    let mut calls = 0;
+    let res = run(
+        System {
+            robot: sc.robot(),
+            law,
+            layout: sc.layout(),
+        },
+        &start,
+        Transition {
+            stay: None,
+            reach: &reach,
+        },
+        &ReachParams {
+            num_samples: 1000,
+            horizon: 3,
+            ..Default::default()
+        },
+        &mut |_| {
+            calls += 1;
+            true
+        },
+    );
+    (res.map(|r| r.verdict), calls)
+}
