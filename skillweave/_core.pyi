@@ -547,7 +547,7 @@ class ReachResult:
 
 def reach(
     scenario: Scenario,
-    law: GoToPoint | ConstantInput,
+    law: GoToPoint | ConstantInput | Skill | ComposeSkill | str | PathLike[str],
     start: ReachSet | F64,
     reach: GuardSpec,
     stay: GuardSpec | None = None,
@@ -562,7 +562,10 @@ def reach(
     confidence: float = 0.9996,
     progress: Callable[[int, int, float], bool | None] | None = None,
 ) -> ReachResult:
-    """Decides one DFA transition (GIL released). ``start``: a ReachSet, or (M, 3) particles in
+    """Decides one DFA transition (GIL released). ``law``: a hand-written law, a loaded Skill
+    (driven with the scenario's input bounds), a ComposeSkill, or a skill file path (checked
+    against the scenario's hash); a skill that does not fit the robot or workspace raises
+    SkillError before anything is computed. ``start``: a ReachSet, or (M, 3) particles in
     trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels."""
 
 def reach_sample_size(

@@ -9,17 +9,22 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from os import PathLike
 
 from skillweave._core import (
+    ComposeSkill,
     ConstantInput,
     GoToPoint,
     ReachResult,
     ReachSet,
     Scenario,
+    Skill,
     reach,
 )
 
 GuardSpec = Sequence[tuple[Sequence[str], Sequence[str]]]
+Law = GoToPoint | ConstantInput | Skill | ComposeSkill | str | PathLike[str]
+"""What drives a leg: a hand-written law, a loaded skill, the composer's skill, or a skill file."""
 
 
 def initial_box(scenario: Scenario, name: str) -> ReachSet:
@@ -30,10 +35,10 @@ def initial_box(scenario: Scenario, name: str) -> ReachSet:
 
 @dataclass(frozen=True)
 class Leg:
-    """One DFA transition of a strategy: the law and the two guards (``stay=None``: no
-    self-loop)."""
+    """One DFA transition of a strategy: the law (see :data:`Law`) and the two guards
+    (``stay=None``: no self-loop)."""
 
-    law: GoToPoint | ConstantInput
+    law: Law
     reach: GuardSpec
     stay: GuardSpec | None = None
 

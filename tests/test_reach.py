@@ -13,6 +13,7 @@ from skillweave._core import (
     Scenario,
     ScenarioError,
     ShapeError,
+    SkillError,
     convex_hull_3d,
     reach,
     reach_sample_size,
@@ -185,7 +186,10 @@ def test_bad_input_is_typed(paper: Scenario) -> None:
     with pytest.raises(ScenarioError):
         reach(paper, law, box, [(["nowhere"], [])], STAY0)
     with pytest.raises(ReachError):
-        reach(paper, "not a law", box, REACH0, STAY0)  # type: ignore[arg-type]
+        reach(paper, 42, box, REACH0, STAY0)  # type: ignore[arg-type]
+    # A string is a skill file path: a missing file is a skill error.
+    with pytest.raises(SkillError, match="not a law"):
+        reach(paper, "not a law", box, REACH0, STAY0)
     with pytest.raises(ReachError):
         GoToPoint((1.0, 1.0), max_distance=0.0)
 

@@ -1,15 +1,25 @@
 //! Python bindings for [`crate::reach`]: the hand-written laws `GoToPoint` and `ConstantInput`,
 //! `ReachSet`, `ReachStep`, `ReachResult`, `reach(...)` (the GIL released for the whole run, the
 //! progress callback called every step with the GIL reacquired briefly) and `reach_sample_size`.
+//! `reach` drives the closed loop with a hand-written law, a loaded `Skill`, a `ComposeSkill` (the
+//! composer's object) or a skill file path, all through the same `FeedbackLaw` trait.
 //! Every core error maps to a typed exception: `ShapeError` for shapes and non-finite values,
-//! `ScenarioError`/`GeometryError` for unknown regions, `ReachError` for everything else.
+//! `ScenarioError`/`GeometryError` for unknown regions, `SkillError` for a skill that does not fit
+//! the robot or workspace (or a skill file that does not load), `ReachError` for everything else.
+
+use std::path::PathBuf;
+use std::sync::Arc;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use super::arrays::{from_rows, matrix, rows, vector};
-use super::errors::{ReachError as PyReachError, ShapeError};
+use super::compose::PyComposeSkill;
+use super::errors::{ReachError as PyReachError, ShapeError, SkillError};
+use super::policy::PySkill;
 use super::scenario::PyScenario;
+use crate::policy::feedback::SkillLaw;
+use crate::policy::{PolicyError, PositionBox};
 use crate::reach::{
     self as core, Dnf, FeedbackLaw, GuardCheck, Mode, ReachError, ReachParams, ReachSet,
     RegionAnswer, Scaling, Start, System, Transition,
@@ -22,6 +32,7 @@ pub(crate) fn to_py(e: ReachError) -> PyErr {
             ShapeError::new_err(e.to_string())
         }
         ReachError::Dynamics(d) => super::dynamics::to_py(d),
+        ReachError::LawMismatch { .. } => SkillError::new_err(e.to_string()),
         _ => PyReachError::new_err(e.to_string()),
     }
 }
@@ -482,6 +493,8 @@ fn dnf(sc: &crate::scenario::Scenario, spec: GuardSpec) -> PyResult<Dnf> {
 enum Law {
     Go(core::GoToPoint),
     Constant(core::ConstantInput),
+    Skill(SkillLaw),
+    Shared(Arc<dyn FeedbackLaw + Send + Sync>),
 }
 
 impl Law {
@@ -489,13 +502,73 @@ impl Law {
         match self {
             Law::Go(g) => g,
             Law::Constant(c) => c,
+            Law::Skill(s) => s,
+            Law::Shared(s) => s.as_ref(),
         }
     }
 }
 
+fn skill_error(what: &str, e: PolicyError) -> PyErr {
+    SkillError::new_err(format!("{what}: {e}"))
+}
+
+/// A skill as the law of `sc`'s robot: input scaling `(u1_max, u2_max)` and the Lipschitz bound
+/// over the workspace.
+fn skill_law(
+    sc: &crate::scenario::Scenario,
+    name: &str,
+    skill: Arc<crate::policy::Skill>,
+) -> PyResult<SkillLaw> {
+    let [x0, x1, y0, y1] = sc.layout().workspace().bounds();
+    let domain = PositionBox::new(x0, x1, y0, y1).map_err(|e| skill_error("workspace", e))?;
+    let r = sc.robot();
+    SkillLaw::new(name, skill, [r.u1_max, r.u2_max], &domain).map_err(|e| skill_error(name, e))
+}
+
+/// The law argument of [`reach`]: a hand-written law, a `Skill`, a `ComposeSkill` or a skill file
+/// path (loaded and checked against the scenario's hash).
+fn law_of(
+    py: Python<'_>,
+    sc: &crate::scenario::Scenario,
+    law: &Bound<'_, PyAny>,
+) -> PyResult<Law> {
+    if let Ok(g) = law.cast::<PyGoToPoint>() {
+        return Ok(Law::Go(g.get().inner.clone()));
+    }
+    if let Ok(c) = law.cast::<PyConstantInput>() {
+        return Ok(Law::Constant(c.get().inner));
+    }
+    if let Ok(s) = law.cast::<PySkill>() {
+        let skill = s.get().inner().clone();
+        let name = format!("skill for {}", skill.metadata().goal);
+        return skill_law(sc, &name, skill).map(Law::Skill);
+    }
+    if let Ok(c) = law.cast::<PyComposeSkill>() {
+        return Ok(Law::Shared(c.get().inner.law.clone()));
+    }
+    if let Ok(path) = law.extract::<PathBuf>() {
+        let hash = sc.hash();
+        let skill = py
+            .detach(|| crate::policy::load_skill(&path, Some(&hash)))
+            .map_err(|e| skill_error(&format!("skill file {}", path.display()), e))?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "skill".into());
+        return skill_law(sc, &name, Arc::new(skill)).map(Law::Skill);
+    }
+    Err(PyReachError::new_err(format!(
+        "law must be a GoToPoint, ConstantInput, Skill, ComposeSkill or a skill file path, got {}",
+        law.get_type().name()?
+    )))
+}
+
 /// Decides one DFA transition with ε-RandUP (see `reach::propagate`).
 ///
-/// `start` is a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF
+/// `law` is a `GoToPoint`, a `ConstantInput`, a loaded `Skill` (driven with the scenario's input
+/// bounds), a `ComposeSkill`, or the path of a skill file (checked against the scenario's hash). A
+/// skill that does not fit the scenario's robot or workspace raises `SkillError` before anything
+/// is computed. `start` is a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF
 /// lists of `(positive region names, negative region names)` terms; `stay=None` means no
 /// self-loop. `progress(step, horizon, elapsed)` is called before every step; returning `False`
 /// cancels the run (`ReachError`), an exception it raises is re-raised.
@@ -532,16 +605,7 @@ fn reach(
         confidence,
     };
     params.validate().map_err(to_py)?;
-    let law = if let Ok(g) = law.cast::<PyGoToPoint>() {
-        Law::Go(g.get().inner.clone())
-    } else if let Ok(c) = law.cast::<PyConstantInput>() {
-        Law::Constant(c.get().inner)
-    } else {
-        return Err(PyReachError::new_err(format!(
-            "law must be a GoToPoint or ConstantInput, got {}",
-            law.get_type().name()?
-        )));
-    };
+    let law = law_of(py, sc, law)?;
     let start = if let Ok(s) = start.cast::<PyReachSet>() {
         Start::Set(s.get().inner.clone())
     } else {
