@@ -1,11 +1,13 @@
 """Benchmark of the ε-RandUP engine on the Section V task of the ``paper`` scenario.
 
-Runs the task's two DFA transitions (start -> l3, then l3 -> l1, the second from the first's final
-set) with stand-in go-to-point laws (until trained skills exist), M = 600,000 and eps = 0.03, in
-``segment`` and ``step`` modes, and prints the time per stage, sample-steps per second, and the
-same computation by a straightforward NumPy/SciPy implementation (``scipy.spatial.ConvexHull``,
-exact rejection sampling with a vectorised point-to-triangle distance) measured in the same run,
-with the ratio. Then times segment mode against M in {50k, 150k, 600k} (2.4M with ``--big``).
+Runs the task's two DFA transitions (start -> l3 with the shipped skill
+``agents/skills/paper/l3.safetensors``, then l3 -> l1 with ``l1.safetensors``, the second from the
+first's final set; the first from the scenario's ``sec5`` initial set), M = 600,000 and eps = 0.03,
+in ``segment`` and ``step`` modes, and prints the time per stage, sample-steps per second, and the
+same computation by a straightforward NumPy/SciPy implementation (the same network with NumPy
+matmuls, ``scipy.spatial.ConvexHull``, exact rejection sampling with a vectorised
+point-to-triangle distance) measured in the same run, with the ratio. Then times segment mode
+against M in {50k, 150k, 600k} (2.4M with ``--big``).
 
 Usage: ``python scripts/bench_reach.py [--modes segment step] [--big] [--skip-numpy]``
 """
@@ -23,42 +25,90 @@ from scipy.spatial import ConvexHull
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from skillweave._core import GoToPoint, Scenario  # noqa: E402
+from safetensors.numpy import load as load_tensors  # noqa: E402
+
+from skillweave._core import Scenario, Skill, load_skill  # noqa: E402
 from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
 
 F64 = np.ndarray
 
 OBST = ["l4", "l5"]
+SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 
 
-def legs(sc: Scenario) -> list[tuple[Leg, dict[str, float]]]:
-    """The two transitions with their stand-in laws (GoToPoint parameters)."""
-    g0, p0 = sc.region("l3").centroid, {"k_lin": 1.0, "c_lin": 0.22}
-    # Toward a point in the upper right of l1: the arc then clears l5 (the centroid does not).
-    g1, p1 = (0.77, 4.3), {"k_lin": 0.08, "c_lin": 2.75}
+@dataclass
+class NpSkill:
+    """A skill for the NumPy baseline: the same weights, normalisation and action map."""
+
+    layers: list[tuple[F64, F64]]
+    activation: str
+    goal: F64
+    mean: F64 | None
+    std: F64 | None
+    clip: float
+    low: F64
+    high: F64
+    kind: str
+    u_max: F64
+
+    @staticmethod
+    def of(skill: Skill, sc: Scenario) -> NpSkill:
+        t = load_tensors(skill.to_bytes())
+        m = skill.metadata
+        obs, act = m["observation"], m["action"]  # type: ignore[index]
+        norm = obs.get("normalize")
+        n = len(m["layer_sizes"]) - 1  # type: ignore[arg-type]
+        return NpSkill(
+            layers=[
+                (
+                    t[f"layers.{i}.weight"].astype(np.float64),
+                    t[f"layers.{i}.bias"].astype(np.float64),
+                )
+                for i in range(n)
+            ],
+            activation=str(m["activation"]),
+            goal=np.array([obs["params"]["goal_x"], obs["params"]["goal_y"]]),
+            mean=None if norm is None else np.asarray(norm["mean"]),
+            std=None if norm is None else np.sqrt(np.asarray(norm["var"]) + norm["epsilon"]),
+            clip=0.0 if norm is None else float(norm["clip"]),
+            low=np.asarray(act["low"]),
+            high=np.asarray(act["high"]),
+            kind=str(act["kind"]),
+            u_max=np.array([sc.robot.u1_max, sc.robot.u2_max]),
+        )
+
+    def __call__(self, x: F64) -> F64:
+        """Physical inputs (N, 2) for states (N, 3): goal_relative_v1, VecNormalize, MLP, clip."""
+        c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
+        d = self.goal - x[:, :2]
+        obs = np.column_stack(
+            [x[:, 0], x[:, 1], c, s, c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]]
+        )
+        if self.mean is not None and self.std is not None:
+            obs = np.clip((obs - self.mean) / self.std, -self.clip, self.clip)
+        h = obs
+        for i, (w, b) in enumerate(self.layers):
+            h = h @ w.T + b
+            if i + 1 < len(self.layers):
+                h = np.maximum(h, 0.0) if self.activation == "relu" else np.tanh(h)
+        if self.kind == "clip":
+            a = np.clip(h, self.low, self.high)
+        else:
+            a = self.low + 0.5 * (np.tanh(h) + 1.0) * (self.high - self.low)
+        return a * self.u_max
+
+
+def legs(sc: Scenario) -> list[tuple[Leg, NpSkill]]:
+    """The two transitions with the shipped skills (and their NumPy twins)."""
+    s3, s1 = load_skill(SKILLS / "l3.safetensors"), load_skill(SKILLS / "l1.safetensors")
     return [
-        (
-            Leg(GoToPoint(g0, **p0), [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]),
-            {"goal": g0, **p0},
-        ),
-        (Leg(GoToPoint(g1, **p1), [(["l1"], OBST)], [([], OBST)]), {"goal": g1, **p1}),
+        (Leg(s3, [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]), NpSkill.of(s3, sc)),
+        (Leg(s1, [(["l1"], OBST)], [([], OBST)]), NpSkill.of(s1, sc)),
     ]
 
 
 # ----------------------------------------------------------------------------------------------
 # The straightforward NumPy/SciPy implementation (same semantics, no acceleration).
-
-
-def np_law(
-    x: F64, goal: tuple[float, float], k_lin: float, c_lin: float, d_max: float = 7.5
-) -> F64:
-    e = np.asarray(goal) - x[:, :2]
-    n = np.linalg.norm(e, axis=1, keepdims=True)
-    e = np.where(n > d_max, e * d_max / np.maximum(n, 1e-300), e)
-    c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
-    ex = c * e[:, 0] + s * e[:, 1]
-    ey = -s * e[:, 0] + c * e[:, 1]
-    return np.column_stack([k_lin * np.clip(ex, 0.0, c_lin), np.clip(ey, -0.15, 0.15)])
 
 
 def np_step(x: F64, u: F64, noise: F64 | None) -> F64:
@@ -203,7 +253,7 @@ def np_run(
     x = rng.uniform(lo, hi, size=(m, 3))
     tm.sampling += time.perf_counter() - t
     current: ConvexHull | None = None
-    for leg, p in legs(sc):
+    for leg, net in legs(sc):
         spec_reach = [(list(a), list(b)) for a, b in leg.reach]
         spec_stay = [(list(a), list(b)) for a, b in leg.stay or []]
         if current is not None:
@@ -218,7 +268,7 @@ def np_run(
                 x, _ = np_sample_padded(current, eps, m, rng)
                 tm.sampling += time.perf_counter() - t
             t = time.perf_counter()
-            u = np_law(x, p["goal"], p["k_lin"], p["c_lin"])
+            u = net(x)
             tm.network += time.perf_counter() - t
             t = time.perf_counter()
             noise = rng.uniform(-v, v, size=(m, 3)) if mode == "segment" else None
@@ -253,8 +303,11 @@ def np_run(
 
 
 def rust_run(
-    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int
+    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int, relaxed: bool = False
 ) -> tuple[dict[str, float], list[int], list[str]]:
+    """The Rust engine on both legs. ``relaxed``: every stay guard replaced by ``true`` (each leg
+    then runs until its reach guard holds or the horizon), to time the full horizon the skills
+    need when a strict leg fails early."""
     tot = {
         "sampling": 0.0,
         "network": 0.0,
@@ -263,10 +316,13 @@ def rust_run(
         "checks": 0.0,
         "total": 0.0,
     }
+    chain = [leg for leg, _ in legs(sc)]
+    if relaxed:
+        chain = [Leg(leg.law, leg.reach, [([], [])]) for leg in chain]
     results = run_chain(
         sc,
         initial_box(sc, "sec5"),
-        [leg for leg, _ in legs(sc)],
+        chain,
         mode=mode,
         seed=seed,
         num_samples=m,
@@ -279,6 +335,15 @@ def rust_run(
     steps = [len([s for s in res.steps if s.step > 0]) for res in results]
     verdicts = [str(res.verdict) for res in results]
     return tot, steps, verdicts
+
+
+def report(mode: str, label: str, m: int, tot: dict[str, float], steps: list[int]) -> None:
+    n_steps = sum(steps)
+    print(
+        f"[{mode}] Rust engine{label}: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
+        f"{m * n_steps / tot['total']:.3g} sample-steps/s"
+    )
+    print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
 
 
 def main() -> None:
@@ -307,17 +372,22 @@ def main() -> None:
     args = ap.parse_args()
     sc = Scenario.builtin("paper")
     m, eps = args.samples, args.epsilon
-    print(f"paper scenario, Section V task, M = {m:,}, eps = {eps}, stand-in GoToPoint laws")
+    print(
+        f"paper scenario, Section V task, M = {m:,}, eps = {eps}, shipped skills l3 then l1 "
+        f"({SKILLS})"
+    )
     for mode in args.modes:
         tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0)
-        n_steps = sum(steps)
-        print(
-            f"\n[{mode}] Rust engine: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
-            f"{m * n_steps / tot['total']:.3g} sample-steps/s"
-        )
+        print()
+        report(mode, "", m, tot, steps)
         for v in verdicts:
             print(f"    verdict: {v}")
-        print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
+        if len(verdicts) < 2 or any("verified" not in v for v in verdicts):
+            tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0, relaxed=True)
+            report(mode, " (stay guards relaxed to true: the full horizon)", m, tot, steps)
+            for v in verdicts:
+                print(f"    verdict: {v}")
+        n_steps = sum(steps)
         if not args.skip_numpy:
             if mode == "step" and args.numpy_step_samples != m:
                 ms = args.numpy_step_samples
