@@ -104,9 +104,15 @@ impl FeedbackLaw for SkillLaw {
         let g = meta.observation.goal;
         if !ws.contains(g, 0.0) {
             return mismatch(
-                &format!("observation.params (goal_x, goal_y) of `{}`", meta.observation.id),
+                &format!(
+                    "observation.params (goal_x, goal_y) of `{}`",
+                    meta.observation.id
+                ),
                 format!("{:?}", (g[0], g[1])),
-                format!("the goal point must lie in the workspace {:?}", (x0, x1, y0, y1)),
+                format!(
+                    "the goal point must lie in the workspace {:?}",
+                    (x0, x1, y0, y1)
+                ),
             );
         }
         if layout.region_index(&meta.goal).is_err() {

@@ -527,11 +527,7 @@ fn skill_law(
 
 /// The law argument of [`reach`]: a hand-written law, a `Skill`, a `ComposeSkill` or a skill file
 /// path (loaded and checked against the scenario's hash).
-fn law_of(
-    py: Python<'_>,
-    sc: &crate::scenario::Scenario,
-    law: &Bound<'_, PyAny>,
-) -> PyResult<Law> {
+fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>) -> PyResult<Law> {
     if let Ok(g) = law.cast::<PyGoToPoint>() {
         return Ok(Law::Go(g.get().inner.clone()));
     }

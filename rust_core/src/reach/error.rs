@@ -51,7 +51,9 @@ pub enum ReachError {
     /// The feedback law does not fit the system it is asked to drive (checked before any
     /// computation): e.g. a skill whose observation transform or input scaling was made for
     /// another robot or workspace.
-    #[error("feedback law `{law}` does not match the system: its {field} is {value}, but {expected}")]
+    #[error(
+        "feedback law `{law}` does not match the system: its {field} is {value}, but {expected}"
+    )]
     LawMismatch {
         /// The law's name.
         law: String,
