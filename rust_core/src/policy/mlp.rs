@@ -3,7 +3,7 @@
 //! Precision: weights are stored as `F32` in the file and widened exactly to `f64` on load; every
 //! computation is in `f64`. A batch of `M` inputs (row-major `(M, in)`) is cut into blocks of
 //! [`BLOCK_ROWS`] rows; each block goes through the layers with the SIMD kernel of
-//! [`super::tile`] (`Y = X Wᵀ + 1 bᵀ` per layer, the activation after every layer but the last).
+//! `tile.rs` (`Y = X Wᵀ + 1 bᵀ` per layer, the activation after every layer but the last).
 //! Blocks run in parallel on the rayon pool when there is more than one. A row's result depends
 //! only on the row (and on whether the CPU has fused multiply–adds), never on the batch or the
 //! thread count, so results are bit-identical between runs.

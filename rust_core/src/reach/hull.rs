@@ -2,7 +2,7 @@
 //!
 //! [`Hull::of_points`] never fails on a non-empty finite point set:
 //!
-//! 1. the exact pre-filter of [`super::prefilter`] drops points strictly inside the hull of
+//! 1. the exact pre-filter (`prefilter.rs`) drops points strictly inside the hull of
 //!    extreme points along fixed directions (those points cannot be hull vertices), in linear
 //!    time;
 //! 2. the affine dimension of the rest is read from the widths along the principal axes
