@@ -105,7 +105,12 @@ fn a_skill_that_does_not_fit_the_robot_or_workspace_is_a_typed_error() {
     // Input scaling of another robot.
     let law = SkillLaw::new("l3", skill.clone(), [0.3, 0.15], &ws).unwrap();
     expect_mismatch(&sc, &law, "u1_max", "0.3");
-    // Lipschitz bound taken over another workspace.
+    // A Lipschitz bound over a larger domain still holds in the workspace (the composer checks
+    // sets against the workspace shrunk by the robot radius): accepted.
+    let big = PositionBox::new(-1.0, 6.0, -1.0, 6.0).unwrap();
+    let law = SkillLaw::new("l3", skill.clone(), [0.22, 0.15], &big).unwrap();
+    assert!(first_leg(&sc, &law, 1000).0.is_ok());
+    // Lipschitz bound taken over a domain that misses part of the workspace.
     let small = PositionBox::new(0.0, 2.0, 0.0, 5.0).unwrap();
     let law = SkillLaw::new("l3", skill.clone(), [0.22, 0.15], &small).unwrap();
     expect_mismatch(&sc, &law, "Lipschitz domain", "2.0");

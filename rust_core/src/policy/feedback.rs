@@ -71,7 +71,8 @@ impl FeedbackLaw for SkillLaw {
     }
 
     /// The skill must have been set up for this robot and workspace: its input scaling is the
-    /// robot's `(u1_max, u2_max)`, its Lipschitz bound was taken over this workspace, its
+    /// robot's `(u1_max, u2_max)`, its Lipschitz bound was taken over a domain containing the
+    /// workspace, its
     /// observation's goal point lies in the workspace, and its goal is a region of the layout.
     fn check_system(&self, robot: &RobotParams, layout: &Layout) -> Result<(), ReachError> {
         let mismatch = |field: &str, value: String, expected: String| {
@@ -93,11 +94,14 @@ impl FeedbackLaw for SkillLaw {
         let ws = layout.workspace();
         let [x0, x1, y0, y1] = ws.bounds();
         let d = self.domain;
-        if [d.xmin, d.xmax, d.ymin, d.ymax] != [x0, x1, y0, y1] {
+        if !(d.xmin <= x0 && x1 <= d.xmax && d.ymin <= y0 && y1 <= d.ymax) {
             return mismatch(
                 "Lipschitz domain (xmin, xmax, ymin, ymax)",
                 format!("{:?}", (d.xmin, d.xmax, d.ymin, d.ymax)),
-                format!("the workspace is {:?}", (x0, x1, y0, y1)),
+                format!(
+                    "it must contain the workspace {:?} for the bound to hold there",
+                    (x0, x1, y0, y1)
+                ),
             );
         }
         let meta = self.skill.metadata();
