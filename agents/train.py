@@ -25,7 +25,9 @@ is set (the shipped skills: 2M of 3M steps):
 
 Start states are uniform over the free workspace outside the goal, the other target regions
 included (a task's next leg starts in the previous target); the avoided regions are the
-scenario's obstacles only.
+scenario's obstacles only. With ``near_fraction`` > 0 that share of the episodes (in both phases)
+starts instead in the band within ``near_margin`` of an inflated obstacle or a wall
+(:mod:`agents.starts`), where the uniformly trained skills' failures start.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from agents.evaluate import TEST_SEED, success_report
 from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
 from agents.manifest import write_manifest
+from agents.starts import NearStarts, StartMix
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import RewardConfig, Scenario, load_skill
@@ -128,6 +131,10 @@ class TrainConfig:
         }
     )
     log_std_init: float = -0.5
+    near_fraction: float = 0.0
+    """Share of the training episodes started near an obstacle or a wall (:mod:`agents.starts`)."""
+    near_margin: float = 0.3
+    """Width (m) of that band around the inflated obstacles and the shrunk workspace border."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     warmup_reward: RewardSpec = field(
@@ -212,19 +219,24 @@ def make_env(
 ) -> ReachVecEnv:
     """The training env of one skill: the SB3 adapter with the shaped reward (``reward``,
     default ``config.reward``), noise on, starts uniform over the free workspace outside
-    ``goal``, the obstacles avoided."""
+    ``goal`` (a share ``config.near_fraction`` near the obstacles and walls), the obstacles
+    avoided."""
     spec = config.reward if reward is None else reward
+    avoid = obstacles(scenario)
     env = ReachVecEnv(
         config.n_envs if n_envs is None else n_envs,
         scenario=scenario,
         goal=goal,
-        avoid=obstacles(scenario),
+        avoid=avoid,
         reward_config=spec.core_config(),
         noise=True,
         max_episode_steps=config.max_episode_steps,
         seed=seed,
     )
-    field = GeodesicField(scenario, goal, obstacles(scenario)) if spec.geodesic else None
+    if config.near_fraction > 0:
+        pool = NearStarts(scenario, goal, config.near_margin, seed, avoid)
+        env.core = StartMix(env.core, pool, config.near_fraction, seed)
+    field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
     env.core = ShapedCore(env.core, spec.centre, spec.speed, field, spec.progress)
     return env
 
@@ -386,7 +398,8 @@ def train_skill(
         "test_seed": TEST_SEED,
         "horizon": report.horizon,
         "collision_rate": report.collision_rate,
-        "median_steps": report.median_steps,
+        # None when no test state succeeded (NaN is not JSON: the loader would reject the file)
+        "median_steps": report.median_steps if np.isfinite(report.median_steps) else None,
     }
     export_skill(model, skill_path, training=training, **export)  # type: ignore[arg-type]
     env.close()
@@ -457,6 +470,24 @@ def parser() -> argparse.ArgumentParser:
         default=TrainConfig.warmup_steps,
         help="first phase with episodes ending on reaching (part of --steps)",
     )
+    p.add_argument(
+        "--near-fraction",
+        type=float,
+        default=TrainConfig.near_fraction,
+        help="share of training episodes started near an obstacle or a wall",
+    )
+    p.add_argument(
+        "--near-margin",
+        type=float,
+        default=TrainConfig.near_margin,
+        help="width (m) of the band around the inflated obstacles and walls",
+    )
+    p.add_argument(
+        "--collision-penalty",
+        type=float,
+        default=RewardSpec.collision_penalty,
+        help="collision penalty of both reward phases",
+    )
     p.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
     p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
     p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
@@ -471,6 +502,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit("--steps, --n-envs, --max-episode-steps and --threads must be positive")
     if not 0 <= args.warmup_steps < args.steps:
         raise SystemExit("--warmup-steps must be in [0, --steps)")
+    if not 0.0 <= args.near_fraction <= 1.0 or not args.near_margin > 0:
+        raise SystemExit("--near-fraction must be in [0, 1] and --near-margin positive")
+    if not args.collision_penalty >= 0:
+        raise SystemExit("--collision-penalty must be non-negative")
+    base = TrainConfig()
     config = TrainConfig(
         algo=args.algo,
         steps=args.steps,
@@ -482,6 +518,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         warmup_steps=args.warmup_steps,
         threads=args.threads,
         eval_states=args.eval_states,
+        near_fraction=args.near_fraction,
+        near_margin=args.near_margin,
+        reward=replace(base.reward, collision_penalty=args.collision_penalty),
+        warmup_reward=replace(base.warmup_reward, collision_penalty=args.collision_penalty),
     )
     goals = [g.strip() for g in args.skills.split(",") if g.strip()]
     command = "python -m agents.train " + " ".join(

@@ -14,6 +14,7 @@ import skillweave
 from agents.evaluate import rollout, success_report, with_radius
 from agents.manifest import read_manifest, write_manifest
 from agents.parity import action_parity, closed_loop_parity, load_trained
+from agents.starts import NearStarts, StartMix
 from agents.train import ShapedCore, TrainConfig, main, make_env, skill_targets, train_skill
 from skillweave._core import ReachCore, RewardConfig, Scenario
 
@@ -204,3 +205,76 @@ def test_two_phase_training_counts_both_phases(tmp_path: Path, paper: Scenario) 
     assert (
         action_parity(trained, skill=skillweave.load_skill(res.skill_path), scenario=paper) <= 1e-5
     )
+
+
+def _clearance(scenario: Scenario, xy: np.ndarray) -> np.ndarray:
+    """Oracle: distance from each position to the nearest obstacle or wall, less the radius."""
+    r = scenario.robot.radius
+    x0, x1, y0, y1 = scenario.bounds
+    walls = np.min(np.column_stack([xy[:, 0] - x0, x1 - xy[:, 0], xy[:, 1] - y0, y1 - xy[:, 1]]), 1)
+    obst = [g for g in scenario.regions if g.kind == "obstacle"]
+    sd = np.array([[g.signed_distance(float(x), float(y)) for g in obst] for x, y in xy])
+    return np.minimum(walls, sd.min(axis=1)) - r
+
+
+def test_near_starts_lie_in_the_band(paper: Scenario) -> None:
+    """Every pool state is free, outside the goal, and within the margin of an obstacle or wall;
+    the pool covers both the walls and each obstacle, and a seed reproduces it."""
+    pool = NearStarts(paper, "l2", 0.3, seed=1, size=2000)
+    assert len(pool) == 2000
+    c = _clearance(paper, pool.states[:, :2])
+    assert c.min() > 0.0 and c.max() <= 0.3 + 1e-9
+    col = paper.region_names.index("l2")
+    assert not paper.label_matrix(np.ascontiguousarray(pool.states[:, :2]), "reach")[:, col].any()
+    for name in ("l4", "l5", "l6"):  # each obstacle has pool states beside it
+        g = paper.region(name)
+        sd = np.array([g.signed_distance(float(x), float(y)) for x, y in pool.states[:, :2]])
+        assert (sd <= 0.1 + 0.3).sum() > 20, name
+    assert np.array_equal(pool.states, NearStarts(paper, "l2", 0.3, seed=1, size=2000).states)
+    # Uniform starts lie in the band much less often than pool starts (always).
+    uniform = paper.sample_free(4000, 9, exclude=["l2"])
+    assert 0.1 < (_clearance(paper, uniform[:, :2]) <= 0.3).mean() < 0.9
+    with pytest.raises(ValueError, match="margin"):
+        NearStarts(paper, "l2", 0.0, seed=1)
+
+
+def test_start_mix_restarts_from_the_pool(paper: Scenario) -> None:
+    """fraction 1: every reset and every restarted episode starts in the pool (its first
+    observation returned); fraction 0: the core's uniform starts, as without the wrapper."""
+    pool = NearStarts(paper, "l3", 0.3, seed=2, size=500)
+    members = {tuple(s) for s in pool.states}
+    n = 32
+    core = StartMix(ReachCore(paper, "l3", n, seed=5, max_steps=3), pool, 1.0, seed=0)
+    obs = core.reset()
+    assert all(tuple(s) in members for s in core.states)
+    np.testing.assert_array_equal(obs, core.transform(core.states))
+    for _ in range(3):  # every episode is truncated at the third step and restarted
+        obs, *_ = core.step(np.zeros((n, 2)))
+    assert all(tuple(s) in members for s in core.states) and (core.elapsed == 0).all()
+    np.testing.assert_array_equal(obs, core.transform(core.states))
+    plain = ReachCore(paper, "l3", n, seed=5, max_steps=3)
+    none = StartMix(ReachCore(paper, "l3", n, seed=5, max_steps=3), pool, 0.0, seed=0)
+    np.testing.assert_array_equal(plain.reset(), none.reset())
+    for _ in range(3):
+        np.testing.assert_array_equal(
+            plain.step(np.zeros((n, 2)))[0], none.step(np.zeros((n, 2)))[0]
+        )
+    half = StartMix(ReachCore(paper, "l3", 2000, seed=5), pool, 0.5, seed=0)
+    half.reset()
+    share = np.mean([tuple(s) in members for s in half.states])
+    assert 0.45 < share < 0.55
+
+
+def test_cli_near_starts_and_collision_penalty_are_recorded(tmp_path: Path) -> None:
+    out = tmp_path / "near"
+    argv = ["--out", str(out), "--skills", "l1", "--steps", "1024", "--n-envs", "8"]
+    extra = ["--near-fraction", "0.4", "--near-margin", "0.25", "--collision-penalty", "20"]
+    assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
+    t = skillweave.load_skill(read_manifest(out).by_goal("l1").path).metadata["training"]
+    cfg = t["config"]
+    assert (cfg["near_fraction"], cfg["near_margin"]) == (0.4, 0.25)
+    assert cfg["reward"]["collision_penalty"] == 20 == cfg["warmup_reward"]["collision_penalty"]
+    env = make_env(Scenario.builtin("paper"), "l1", TrainConfig(n_envs=4, near_fraction=0.5), 0)
+    assert isinstance(env.core, ShapedCore)
+    with pytest.raises(SystemExit):
+        main([*argv, "--near-fraction", "1.5"])
