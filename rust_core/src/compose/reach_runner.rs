@@ -13,7 +13,7 @@ use super::leg::{
     GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict, RunAnswer,
     SetStatus, StepSummary,
 };
-use super::semantics::{checked_guards, EdgeRule};
+use super::semantics::{checked_guards, edge_guards};
 use super::verifier::ComposeSkill;
 use super::ComposeError;
 use crate::dfa::Guard;
@@ -129,20 +129,21 @@ impl<'a> ReachRunner<'a> {
         // The guards each edge's sets are checked against (`semantics::checked_guards`): under
         // the settling rule, (X_{q→q} ∨ X_{q→q'}) ∧ X_{q'→q'} before H and X_{q→q'} ∧ X_{q'→q'}
         // at H; under the strict rule the DFA's guards themselves.
-        for (i, e) in graph.edges.iter().enumerate() {
-            let s = e.stay.as_ref().map(|g| to_dnf(g, layout)).transpose()?;
-            let r = to_dnf(&e.reach, layout)?;
-            let (rule, stay_text, reach_text) = checked_guards(graph, i);
-            match (rule, loops.get(e.target).and_then(|l| l.as_ref())) {
-                (EdgeRule::Settling, Some(after)) => {
-                    stay.push(s.map(|s| s.or(&r).and(after)));
-                    reach.push(r.and(after));
+        for i in 0..graph.edges.len() {
+            let g = edge_guards(graph, i);
+            let s = g.stay.map(|g| to_dnf(g, layout)).transpose()?;
+            let r = to_dnf(g.reach, layout)?;
+            match g.after.map(|a| to_dnf(a, layout)).transpose()? {
+                Some(after) => {
+                    stay.push(s.map(|s| s.or(&r).and(&after)));
+                    reach.push(r.and(&after));
                 }
-                _ => {
+                None => {
                     stay.push(s);
                     reach.push(r);
                 }
             }
+            let (_, stay_text, reach_text) = checked_guards(graph, i);
             texts.push((stay_text.unwrap_or_else(|| "none".into()), reach_text));
         }
         // The regions every term of an edge's checked guard names positively.

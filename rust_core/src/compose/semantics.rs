@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use super::graph::TaskGraph;
 use super::leg::LegKind;
 use super::outcome::ChosenLeg;
-use crate::dfa::Dfa;
+use crate::dfa::{Dfa, Guard};
 
 /// How an edge leg's sets are checked (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -55,21 +55,47 @@ impl EdgeRule {
     }
 }
 
-/// The guards the sets of edge `edge` of `graph` are checked against, as text: the guard for
-/// the steps `1 ≤ t < H` (`None` when the source has no self-loop, so `H = 1`) and the guard at
-/// `H`. Under [`EdgeRule::Strict`] these are the DFA's `X_{q→q}` and `X_{q→q'}`.
-pub fn checked_guards(graph: &TaskGraph, edge: usize) -> (EdgeRule, Option<String>, String) {
+/// The DFA guards an edge leg's sets are checked against, by its rule: before `H`,
+/// `(stay ∨ reach) ∧ after` (settling) or `stay` (strict); at `H`, `reach ∧ after` or `reach`.
+#[derive(Debug, Clone, Copy)]
+pub struct EdgeGuards<'a> {
+    /// The rule.
+    pub rule: EdgeRule,
+    /// `X_{q→q}` (`None` when the source has no self-loop, so `H = 1`).
+    pub stay: Option<&'a Guard>,
+    /// `X_{q→q'}`.
+    pub reach: &'a Guard,
+    /// `X_{q'→q'}` under [`EdgeRule::Settling`], `None` under [`EdgeRule::Strict`].
+    pub after: Option<&'a Guard>,
+}
+
+/// The [`EdgeGuards`] of edge `edge` of `graph`.
+pub fn edge_guards(graph: &TaskGraph, edge: usize) -> EdgeGuards<'_> {
     let e = &graph.edges[edge];
     let rule = EdgeRule::of(&graph.dfa, e.target);
-    let stay = e.stay.as_ref().map(|g| g.to_string());
-    let reach = e.reach.to_string();
-    match (rule, graph.stay_guard(e.target)) {
-        (EdgeRule::Settling, Some(after)) => (
-            rule,
+    EdgeGuards {
+        rule,
+        stay: e.stay.as_ref(),
+        reach: &e.reach,
+        after: graph
+            .stay_guard(e.target)
+            .filter(|_| rule == EdgeRule::Settling),
+    }
+}
+
+/// The guards of [`edge_guards`] as text: the rule, the guard for the steps `1 ≤ t < H` and the
+/// guard at `H`. Under [`EdgeRule::Strict`] these are the DFA's `X_{q→q}` and `X_{q→q'}`.
+pub fn checked_guards(graph: &TaskGraph, edge: usize) -> (EdgeRule, Option<String>, String) {
+    let g = edge_guards(graph, edge);
+    let reach = g.reach.to_string();
+    let stay = g.stay.map(|s| s.to_string());
+    match g.after {
+        Some(after) => (
+            g.rule,
             stay.map(|s| format!("(({s}) | ({reach})) & ({after})")),
             format!("({reach}) & ({after})"),
         ),
-        _ => (EdgeRule::Strict, stay, reach),
+        None => (g.rule, stay, reach),
     }
 }
 

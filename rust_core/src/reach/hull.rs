@@ -602,11 +602,12 @@ fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::dynamics::noise::{seeded_rng, uniform};
 
-    fn cloud(n: usize, seed: u64, f: impl Fn([f64; 3]) -> V3) -> Vec<V3> {
+    /// `n` points `f(u)`, `u` uniform in [−1, 1]³ (seeded): the reach tests' point clouds.
+    pub(crate) fn cloud(n: usize, seed: u64, f: impl Fn([f64; 3]) -> V3) -> Vec<V3> {
         let mut rng = seeded_rng(seed, 0);
         (0..n)
             .map(|_| {

@@ -371,20 +371,7 @@ impl ColumnGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::noise::{seeded_rng, uniform};
-
-    fn cloud(n: usize, seed: u64, f: impl Fn([f64; 3]) -> V3) -> Vec<V3> {
-        let mut rng = seeded_rng(seed, 0);
-        (0..n)
-            .map(|_| {
-                f([
-                    uniform(&mut rng, -1.0, 1.0),
-                    uniform(&mut rng, -1.0, 1.0),
-                    uniform(&mut rng, -1.0, 1.0),
-                ])
-            })
-            .collect()
-    }
+    use crate::reach::hull::tests::cloud;
 
     /// The interior test against the brute-force test over every face, on points inside,
     /// outside, on the faces and near the vertices of an inner polytope.
