@@ -24,12 +24,15 @@ fn workspace_box(sc: &Scenario) -> PositionBox {
     PositionBox::new(x0, x1, y0, y1).unwrap()
 }
 
-/// Runs the first Sec. V transition with `law`; counts the progress calls (0: nothing computed).
-fn first_leg(sc: &Scenario, law: &SkillLaw, m: usize) -> (Result<Verdict, ReachError>, usize) {
-    let n = sc.regions().len();
-    let i = |name: &str| sc.layout().region_index(name).unwrap();
-    let stay = Dnf::new(vec![(vec![], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
-    let reach = Dnf::new(vec![(vec![i("l3")], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
+/// Runs one transition from the `sec5` initial set with `law`; counts the progress calls (0:
+/// nothing computed).
+fn run_from_sec5(
+    sc: &Scenario,
+    law: &SkillLaw,
+    stay: Option<&Dnf>,
+    reach: &Dnf,
+    params: ReachParams,
+) -> (Result<Verdict, ReachError>, usize) {
     let init = sc.initial_set("sec5").unwrap();
     let start = Start::Set(ReachSet::Box(BoxSet::new(init.lower, init.upper).unwrap()));
     let mut calls = 0;
@@ -41,21 +44,31 @@ fn first_leg(sc: &Scenario, law: &SkillLaw, m: usize) -> (Result<Verdict, ReachE
         },
         &start,
         Transition {
-            stay: Some(&stay),
-            reach: &reach,
+            stay: stay.map(|g| g as &dyn skillweave_core::reach::Guard),
+            reach,
         },
-        &ReachParams {
-            num_samples: m,
-            horizon: 12,
-            mode: Mode::Segment,
-            ..Default::default()
-        },
+        &params,
         &mut |_| {
             calls += 1;
             true
         },
     );
     (res.map(|r| r.verdict), calls)
+}
+
+/// Runs the first Sec. V transition with `law`.
+fn first_leg(sc: &Scenario, law: &SkillLaw, m: usize) -> (Result<Verdict, ReachError>, usize) {
+    let n = sc.regions().len();
+    let i = |name: &str| sc.layout().region_index(name).unwrap();
+    let stay = Dnf::new(vec![(vec![], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
+    let reach = Dnf::new(vec![(vec![i("l3")], vec![i("l1"), i("l4"), i("l5")])], n).unwrap();
+    let params = ReachParams {
+        num_samples: m,
+        horizon: 12,
+        mode: Mode::Segment,
+        ..Default::default()
+    };
+    run_from_sec5(sc, law, Some(&stay), &reach, params)
 }
 
 #[test]
@@ -180,29 +193,10 @@ fn first_leg_renamed(sc: &Scenario, law: &SkillLaw) -> (Result<Verdict, ReachErr
     let n = sc.regions().len();
     let i = |name: &str| sc.layout().region_index(name).unwrap();
     let reach = Dnf::new(vec![(vec![i("l7")], vec![])], n).unwrap();
-    let init = sc.initial_set("sec5").unwrap();
-    let start = Start::Set(ReachSet::Box(BoxSet::new(init.lower, init.upper).unwrap()));
-    let mut calls = 0;
-    let res = run(
-        System {
-            robot: sc.robot(),
-            law,
-            layout: sc.layout(),
-        },
-        &start,
-        Transition {
-            stay: None,
-            reach: &reach,
-        },
-        &ReachParams {
-            num_samples: 1000,
-            horizon: 3,
-            ..Default::default()
-        },
-        &mut |_| {
-            calls += 1;
-            true
-        },
-    );
-    (res.map(|r| r.verdict), calls)
+    let params = ReachParams {
+        num_samples: 1000,
+        horizon: 3,
+        ..Default::default()
+    };
+    run_from_sec5(sc, law, None, &reach, params)
 }
