@@ -289,7 +289,7 @@ pub fn write(container: &Container) -> Vec<u8> {
         header.insert(name.clone(), Value::Object(info));
     }
     let mut text = Value::Object(header).to_string();
-    while text.len() % 8 != 0 {
+    while !text.len().is_multiple_of(8) {
         text.push(' ');
     }
     let mut out = Vec::with_capacity(8 + text.len() + buffer.len());

@@ -156,7 +156,7 @@ impl Mlp {
     /// Forward pass of a batch: `inputs` row-major `(M, input_dim)` → row-major `(M, output_dim)`.
     pub fn forward(&self, inputs: &[f64]) -> Result<Vec<f64>, PolicyError> {
         let d = self.input_dim();
-        if inputs.len() % d != 0 {
+        if !inputs.len().is_multiple_of(d) {
             return Err(PolicyError::InputShape {
                 argument: "inputs".into(),
                 expected: format!("(M, {d}) row-major"),

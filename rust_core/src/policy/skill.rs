@@ -92,7 +92,7 @@ impl Skill {
     /// row-major `(M, 2)`.
     pub fn evaluate(&self, observations: &[f64]) -> Result<Vec<f64>, PolicyError> {
         let d = self.obs_dim();
-        if observations.len() % d != 0 {
+        if !observations.len().is_multiple_of(d) {
             return Err(PolicyError::InputShape {
                 argument: "observations".into(),
                 expected: format!("(M, {d})"),
@@ -119,7 +119,7 @@ impl Skill {
     ) -> Result<Vec<f64>, PolicyError> {
         self.check_transform(obs_fn)?;
         check_input_bounds(u_max)?;
-        if states.len() % 3 != 0 {
+        if !states.len().is_multiple_of(3) {
             return Err(PolicyError::InputShape {
                 argument: "states".into(),
                 expected: "(M, 3)".into(),

@@ -5,9 +5,10 @@
 //! multiply–adds.
 //!
 //! The kernel is written once over a small SIMD-register abstraction (`Lanes`) and instantiated
-//! twice (AVX2 + FMA with 8-row tiles, and a scalar fallback); the AVX2 one is chosen at run time
-//! when the CPU has it. (An AVX-512 instantiation, about 1.6× faster on this project's machine,
-//! needs Rust 1.89 for its intrinsics; the crate's minimum is 1.85.)
+//! three times: AVX-512F (24-row tiles, eight outputs per pass: 24 of the 32 vector registers
+//! hold accumulators), AVX2 + FMA (8-row tiles, four outputs per pass: 8 of 16) and a scalar
+//! fallback; the widest one the CPU has is chosen at run time. (Tile shapes measured on the
+//! 6–40–40–2 skills: AVX-512 ≈ 61 ns per row on one core, 1.6× AVX2's ≈ 98 ns.)
 //! Every computation is in `f64`. Output `j` of a row is
 //! `(…((b_j + w_j0 x_0) + w_j1 x_1) + …) + w_j,n−1 x_n−1`, summed in input order from the bias,
 //! with fused multiply–adds where the CPU has them; the choice depends on the machine only, never
@@ -16,14 +17,16 @@
 use super::format::Activation;
 use super::mlp::Layer;
 
-/// Outputs accumulated together.
-const GROUP: usize = 4;
-
 /// `out = act(x Wᵀ + b)` for `n` rows through every layer: `x` row-major `(n, in)`, `out`
 /// row-major `(n, out)`; `act` after every layer but the last.
 pub(crate) fn forward(layers: &[Layer], act: Activation, x: &[f64], out: &mut [f64], n: usize) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the feature the function is compiled for (checked just
+            // above).
+            return unsafe { x86::forward_avx512(layers, act, x, out, n) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports the features the function is compiled for (checked
@@ -32,7 +35,7 @@ pub(crate) fn forward(layers: &[Layer], act: Activation, x: &[f64], out: &mut [f
         }
     }
     // SAFETY: the scalar lanes need no CPU feature.
-    unsafe { forward_impl::<Scalar, 8>(layers, act, x, out, n) }
+    unsafe { forward_impl::<Scalar, 8, 4>(layers, act, x, out, n) }
 }
 
 /// A SIMD register of `N` doubles (the operations the kernel needs).
@@ -126,16 +129,59 @@ mod x86 {
         out: &mut [f64],
         n: usize,
     ) {
-        forward_impl::<Avx2, 2>(layers, act, x, out, n)
+        forward_impl::<Avx2, 2, 4>(layers, act, x, out, n)
+    }
+
+    /// Eight doubles (AVX-512F, which includes the fused multiply–add).
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx512(__m512d);
+
+    impl Lanes for Avx512 {
+        const N: usize = 8;
+        #[inline(always)]
+        unsafe fn splat(v: f64) -> Self {
+            Avx512(_mm512_set1_pd(v))
+        }
+        #[inline(always)]
+        unsafe fn load(p: *const f64) -> Self {
+            Avx512(_mm512_loadu_pd(p))
+        }
+        #[inline(always)]
+        unsafe fn store(self, p: *mut f64) {
+            _mm512_storeu_pd(p, self.0)
+        }
+        #[inline(always)]
+        unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
+            Avx512(_mm512_fmadd_pd(w.0, a.0, acc.0))
+        }
+        #[inline(always)]
+        unsafe fn relu(self) -> Self {
+            // VMAXPD returns the second operand when either is NaN, as f64::max(NaN, 0) does.
+            Avx512(_mm512_max_pd(self.0, _mm512_setzero_pd()))
+        }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn forward_avx512(
+        layers: &[Layer],
+        act: Activation,
+        x: &[f64],
+        out: &mut [f64],
+        n: usize,
+    ) {
+        forward_impl::<Avx512, 3, 8>(layers, act, x, out, n)
     }
 }
 
-/// The kernel over tiles of `T = V::N * C` rows (see the module docs).
+/// The kernel over tiles of `T = V::N * C` rows, `G` outputs accumulated together (see the
+/// module docs).
 ///
 /// # Safety
 /// `V`'s instructions must be supported by the CPU.
 #[inline(always)]
-unsafe fn forward_impl<V: Lanes, const C: usize>(
+unsafe fn forward_impl<V: Lanes, const C: usize, const G: usize>(
     layers: &[Layer],
     act: Activation,
     x: &[f64],
@@ -165,7 +211,7 @@ unsafe fn forward_impl<V: Lanes, const C: usize>(
         for (li, l) in layers.iter().enumerate() {
             let hidden = li < last;
             let (rows, cols) = (l.out_dim(), l.in_dim());
-            layer::<V, C>(
+            layer::<V, C, G>(
                 l,
                 &a[..cols * t],
                 &mut b[..rows * t],
@@ -185,12 +231,13 @@ unsafe fn forward_impl<V: Lanes, const C: usize>(
     }
 }
 
-/// One layer on one tile: `input` is `cols × T`, `output` `rows × T` (feature-major).
+/// One layer on one tile: `input` is `cols × T`, `output` `rows × T` (feature-major); `G`
+/// outputs per pass over the input.
 ///
 /// # Safety
 /// `V`'s instructions must be supported; the slices must have exactly those sizes.
 #[inline(always)]
-unsafe fn layer<V: Lanes, const C: usize>(
+unsafe fn layer<V: Lanes, const C: usize, const G: usize>(
     l: &Layer,
     input: &[f64],
     output: &mut [f64],
@@ -202,8 +249,8 @@ unsafe fn layer<V: Lanes, const C: usize>(
     let (ip, op) = (input.as_ptr(), output.as_mut_ptr());
     let finish = |v: V| if relu { v.relu() } else { v };
     let mut j = 0;
-    while j + GROUP <= rows {
-        let mut acc = [[V::splat(0.0); C]; GROUP];
+    while j + G <= rows {
+        let mut acc = [[V::splat(0.0); C]; G];
         for (q, row) in acc.iter_mut().enumerate() {
             *row = [V::splat(bias[j + q]); C];
         }
@@ -223,7 +270,7 @@ unsafe fn layer<V: Lanes, const C: usize>(
                 finish(*v).store(op.add((j + q) * t + c * V::N));
             }
         }
-        j += GROUP;
+        j += G;
     }
     while j < rows {
         let mut acc = [V::splat(bias[j]); C];
@@ -244,7 +291,7 @@ unsafe fn layer<V: Lanes, const C: usize>(
 mod tests {
     use super::*;
 
-    /// The three instantiations agree with the textbook sum in input order (exactly without
+    /// The instantiations agree with the textbook sum in input order (exactly without
     /// FMA; within the FMA rounding otherwise), for tile remainders and output remainders.
     #[test]
     fn every_variant_matches_the_ordered_sum() {
@@ -294,7 +341,7 @@ mod tests {
                 let o = sizes[sizes.len() - 1];
                 let mut plain = vec![0.0; n * o];
                 // SAFETY: scalar lanes need no CPU feature.
-                unsafe { forward_impl::<Scalar, 8>(&layers, act, &x, &mut plain, n) };
+                unsafe { forward_impl::<Scalar, 8, 4>(&layers, act, &x, &mut plain, n) };
                 assert_eq!(plain, want, "baseline, n = {n}");
                 let mut dispatched = vec![0.0; n * o];
                 forward(&layers, act, &x, &mut dispatched, n);
@@ -310,6 +357,13 @@ mod tests {
                     unsafe { x86::forward_avx2(&layers, act, &x, &mut avx2, n) };
                     for (c, b) in avx2.iter().zip(&want) {
                         assert!((c - b).abs() <= 1e-13 * (1.0 + b.abs()), "{c} vs {b}");
+                    }
+                    if std::arch::is_x86_feature_detected!("avx512f") {
+                        let mut avx512 = vec![0.0; n * o];
+                        // SAFETY: the feature was detected.
+                        unsafe { x86::forward_avx512(&layers, act, &x, &mut avx512, n) };
+                        // The same fused sums in the same order as AVX2 + FMA: bit for bit.
+                        assert_eq!(avx512, avx2, "AVX-512 vs AVX2, n = {n}");
                     }
                 }
             }

@@ -465,7 +465,7 @@ mod tests {
         let mut cube = cloud(30_000, 23, |p| p);
         cube.extend(cloud(12_000, 24, |p| {
             let k = ((p[0] + 1.0) * 3.0).floor() as usize % 6;
-            let mut q = [p[1], p[2], if k % 2 == 0 { 1.0 } else { -1.0 }];
+            let mut q = [p[1], p[2], if k.is_multiple_of(2) { 1.0 } else { -1.0 }];
             q.rotate_right(k / 2);
             q
         }));
