@@ -203,6 +203,41 @@ def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     return Section("Section V: the task", lines)
 
 
+def closest_approach(doc: Certificate | Diagnosis, regions: Sequence[str]) -> list[str]:
+    """Markdown lines: per leg, the smallest clearance of its sets from each of ``regions`` (the
+    distance by which a padded set misses the region inflated by the robot radius; a padding ε
+    larger by less than that would not have touched it)."""
+    lines = []
+    for k, leg in enumerate(doc.data.get("strategy") or []):
+        gaps = {
+            name: min(s["clearance"][name] for s in leg.get("steps", []))
+            for name in regions
+            if leg.get("steps") and all(name in s.get("clearance", {}) for s in leg["steps"])
+        }
+        if gaps:
+            text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
+            lines.append(f"  - leg {k + 1} ({leg.get('skill') or 'prefix'}): {text}")
+    return lines
+
+
+def tradeoff_gap_note(doc: Certificate | Diagnosis) -> list[str]:
+    """Why the paper's outcome (second transition fails on obstacles) does or does not appear."""
+    legs = doc.data.get("strategy") or []
+    if not isinstance(doc, Certificate) or len(legs) < 2:
+        return []
+    steps = legs[1].get("steps", [])
+    gap = min((min(s["clearance"][o] for o in ("l4", "l5")) for s in steps), default=None)
+    if gap is None:
+        return []
+    return [
+        f"- unlike the paper, the second transition verifies at this ε: its sets clear the "
+        f"inflated obstacles by {gap:.3f} m, so the padding would have to grow by that much "
+        "before they touch. The layout puts the gap between l4 and l5 on the straight route "
+        "from l3 to l1 (`rust_core/scenarios/paper.toml`), where a go-to-goal law passes within "
+        "0.08 m of them; the RL-trained ξ1 detours north of l4 instead (see the figure)."
+    ]
+
+
 def first_failure(doc: Certificate | Diagnosis) -> str:
     """``verified`` or the failing leg of a diagnosis (after the legs that verified)."""
     if isinstance(doc, Certificate):
@@ -230,6 +265,10 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         *describe(doc, rt),
         "- legs tried:",
         *tried,
+        "- closest approach of the certified sets to the obstacles (clearance from the obstacle "
+        "inflated by the robot radius, the sets padded by ε):",
+        *closest_approach(doc, ("l4", "l5")),
+        *tradeoff_gap_note(doc),
         "",
         "![trade-off](fig5_tradeoff.png)",
         "",

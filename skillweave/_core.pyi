@@ -510,6 +510,10 @@ class ReachStep:
     def answers(self) -> dict[str, str]:
         """Region name -> "inside" | "disjoint" | "undetermined"."""
     @property
+    def clearances(self) -> dict[str, float]:
+        """Region name -> distance by which the padded set misses the region inflated by the
+        robot radius (<= 0: they meet; > 0 for the "disjoint" answer)."""
+    @property
     def in_workspace(self) -> bool | None: ...
     @property
     def stay(self) -> bool | None: ...
@@ -563,8 +567,10 @@ def reach(
     progress: Callable[[int, int, float], bool | None] | None = None,
 ) -> ReachResult:
     """Decides one DFA transition (GIL released). ``law``: a hand-written law, a loaded Skill
-    (driven with the scenario's input bounds), a ComposeSkill, or a skill file path (checked
-    against the scenario's hash); a skill that does not fit the robot or workspace raises
+    (driven with the scenario's input bounds; its scenario hash is checked by
+    ``load_skill(path, scenario_hash)`` at load, not here, so a skill may be tried on a variant of
+    its scenario), a ComposeSkill, or a skill file path (checked against the scenario's hash); a
+    skill that does not fit the robot or workspace raises
     SkillError before anything is computed. ``start``: a ReachSet, or (M, 3) particles in
     trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels."""
 

@@ -60,6 +60,18 @@ def test_first_transition_of_section_v_verifies(paper: Scenario) -> None:
     verts = last.vertices[:, :2]
     for v in last.polygon:
         assert np.min(np.linalg.norm(verts - v, axis=1)) < 1e-12
+    # Clearances: one per region, positive exactly for the "disjoint" answers, and for the
+    # obstacles no larger than any polygon vertex's distance to the inflated, padded obstacle.
+    r = paper.robot.radius
+    for s in res.steps:
+        assert set(s.clearances) == set(s.answers)
+        for name, c in s.clearances.items():
+            assert (c > 0) == (s.answers[name] == "disjoint"), (s.step, name, c)
+        for name in ("l4", "l5"):
+            region = paper.region(name)
+            vertex_gap = min(region.signed_distance(*v) for v in s.polygon) - r - s.padding
+            assert 0 < s.clearances[name] <= vertex_gap + 1e-12
+    assert last.clearances["l3"] < 0  # inside l3: they meet
 
 
 def test_sets_contain_independent_rollouts(paper: Scenario) -> None:

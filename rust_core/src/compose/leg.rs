@@ -4,6 +4,7 @@
 //! X_{q→q}, the completeness extension of Remark 1 b.i). A [`LegRunner`] decides legs; the
 //! searches treat its start sets as opaque values.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
@@ -142,6 +143,10 @@ pub struct StepSummary {
     pub polygon: Vec<[f64; 2]>,
     /// The disc radius the polygon is padded by (physical units).
     pub padding: f64,
+    /// Per region: the distance by which the padded set misses the region inflated by the robot
+    /// radius (`≤ 0`: they meet; see [`crate::reach::SetChecks::clearances`]).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub clearance: BTreeMap<String, f64>,
     /// The hull vertices `(x, y, θ)` (physical), when recorded.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hull_vertices: Vec<[f64; 3]>,

@@ -369,6 +369,11 @@ impl<'a> ReachRunner<'a> {
                     status,
                     polygon: r.projection.polygon.clone(),
                     padding: r.projection.padding,
+                    clearance: names
+                        .iter()
+                        .cloned()
+                        .zip(r.checks.clearances.iter().copied())
+                        .collect(),
                     hull_vertices: if self.record_hulls {
                         r.set.outline_points()
                     } else {

@@ -139,6 +139,22 @@ pub fn convex_distance(a: &[Point], b: &[Point]) -> f64 {
     best
 }
 
+/// Clearance of `conv(points) ⊕ B_epsilon` from `poly` inflated by `margin ≥ 0`:
+/// `d(conv(points), poly) − epsilon − margin`. Positive: the padded set misses the inflated
+/// polygon by that distance; `≤ 0`: they meet (then the value is not a penetration depth). It is
+/// positive when [`relation`] answers [`SetRelation::Outside`] for the same `margin` (the same
+/// distance decides both, up to the rounding of one subtraction at the boundary).
+///
+/// ```
+/// use skillweave_core::geometry::{relation::clearance, ConvexPolygon};
+/// let unit = ConvexPolygon::new(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]).unwrap();
+/// // A point 2 m right of the square, padded by 0.25, square inflated by 0.5: 1.25 m apart.
+/// assert!((clearance(&[[3.0, 0.5]], 0.25, &unit, 0.5) - 1.25).abs() < 1e-12);
+/// ```
+pub fn clearance(points: &[Point], epsilon: f64, poly: &ConvexPolygon, margin: f64) -> f64 {
+    convex_distance(&convex_hull(points), poly.vertices()) - epsilon - margin
+}
+
 /// Relation of `conv(points) ⊕ B_epsilon` to `poly` offset by `margin` (see the module docs).
 /// An empty point set is `Outside`.
 pub fn relation(points: &[Point], epsilon: f64, poly: &ConvexPolygon, margin: f64) -> SetRelation {
@@ -259,6 +275,48 @@ mod tests {
             if any_in && any_out {
                 assert_eq!(rel, SetRelation::Partial);
             }
+        }
+    }
+
+    /// Clearance against an oracle: the smallest sampled distance from the padded set to the
+    /// polygon (dense points of the hull offset by ε, the region's signed distance) minus the
+    /// margin; and its sign agrees with `relation`'s `Outside`.
+    #[test]
+    fn clearance_agrees_with_sampling_and_relation() {
+        let mut rng = seeded_rng(4, 0);
+        let region = ConvexPolygon::new(&[[1.0, 1.0], [3.0, 1.2], [2.6, 2.8], [1.2, 2.5]]).unwrap();
+        for _ in 0..300 {
+            let c = [uniform(&mut rng, -1.0, 5.0), uniform(&mut rng, -1.0, 5.0)];
+            let pts: Vec<Point> = (0..5)
+                .map(|_| {
+                    [
+                        c[0] + uniform(&mut rng, -0.4, 0.4),
+                        c[1] + uniform(&mut rng, -0.4, 0.4),
+                    ]
+                })
+                .collect();
+            let eps = uniform(&mut rng, 0.0, 0.2);
+            let margin = uniform(&mut rng, 0.0, 0.3);
+            let got = clearance(&pts, eps, &region, margin);
+            let outside = relation(&pts, eps, &region, margin) == SetRelation::Outside;
+            assert_eq!(got > 0.0, outside, "clearance {got} vs relation");
+            if got <= 0.0 {
+                continue;
+            }
+            // The set misses the polygon: the sampled minimum over the padded set's boundary
+            // approaches the exact clearance from above.
+            let hull = convex_hull(&pts);
+            let mut best = f64::INFINITY;
+            for i in 0..hull.len() {
+                let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+                for t in 0..=200 {
+                    let t = t as f64 / 200.0;
+                    let p = [a[0] * (1.0 - t) + b[0] * t, a[1] * (1.0 - t) + b[1] * t];
+                    best = best.min(region.signed_distance(p) - eps - margin);
+                }
+            }
+            assert!(got <= best + 1e-12, "{got} above the sampled {best}");
+            assert!(best - got < 0.01, "{got} far below the sampled {best}");
         }
     }
 }

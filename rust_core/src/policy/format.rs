@@ -267,6 +267,19 @@ impl<'a> Fields<'a> {
 }
 
 impl SkillMetadata {
+    /// Whether the skill was trained for the scenario with hash `expected`
+    /// ([`PolicyError::ScenarioMismatch`] otherwise).
+    pub fn check_scenario_hash(&self, expected: &str) -> Result<(), PolicyError> {
+        if expected == self.scenario_hash {
+            Ok(())
+        } else {
+            Err(PolicyError::ScenarioMismatch {
+                expected: expected.to_string(),
+                found: self.scenario_hash.clone(),
+            })
+        }
+    }
+
     /// Reads the document from JSON text, naming the first missing or invalid field.
     pub fn from_json_str(text: &str) -> Result<Self, PolicyError> {
         let v: Value = serde_json::from_str(text).map_err(|e| PolicyError::MetadataJson {

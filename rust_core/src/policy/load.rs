@@ -50,12 +50,7 @@ pub fn skill_from_container(
     let meta = SkillMetadata::from_json_str(text)?;
 
     if let Some(expected) = expected_scenario_hash {
-        if expected != meta.scenario_hash {
-            return Err(PolicyError::ScenarioMismatch {
-                expected: expected.to_string(),
-                found: meta.scenario_hash.clone(),
-            });
-        }
+        meta.check_scenario_hash(expected)?;
     }
 
     let observation = transform_for(&meta.observation, &meta.goal)?;

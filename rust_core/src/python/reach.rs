@@ -336,6 +336,16 @@ impl PyReachStep {
         }
         Ok(d)
     }
+    /// Region name to the set's clearance: the distance by which the padded set misses the
+    /// region inflated by the robot radius (`≤ 0`: they meet; positive for `"disjoint"`).
+    #[getter]
+    fn clearances<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, c) in self.names.iter().zip(&self.record.checks.clearances) {
+            d.set_item(name, *c)?;
+        }
+        Ok(d)
+    }
     /// Whether the set is inside the radius-shrunk workspace (`None`: not a collision here).
     #[getter]
     fn in_workspace(&self) -> Option<bool> {
@@ -562,8 +572,9 @@ fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>
 /// Decides one DFA transition with ε-RandUP (see `reach::propagate`).
 ///
 /// `law` is a `GoToPoint`, a `ConstantInput`, a loaded `Skill` (driven with the scenario's input
-/// bounds), a `ComposeSkill`, or the path of a skill file (checked against the scenario's hash). A
-/// skill that does not fit the scenario's robot or workspace raises `SkillError` before anything
+/// bounds), a `ComposeSkill`, or the path of a skill file (checked against the scenario's hash; a
+/// `Skill` object is taken as loaded: `load_skill(path, scenario_hash)` checks the hash at load,
+/// so a skill may be tried on a variant of its scenario on purpose). A skill that does not fit the scenario's robot or workspace raises `SkillError` before anything
 /// is computed. `start` is a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF
 /// lists of `(positive region names, negative region names)` terms; `stay=None` means no
 /// self-loop. `progress(step, horizon, elapsed)` is called before every step; returning `False`

@@ -9,7 +9,7 @@
 
 use super::guard::{evaluate, Guard, GuardOutcome, RegionAnswer};
 use super::project::Projection;
-use crate::geometry::relation::relation;
+use crate::geometry::relation::{clearance, relation};
 use crate::geometry::{Layout, SetRelation};
 
 /// The answers for one set.
@@ -17,6 +17,11 @@ use crate::geometry::{Layout, SetRelation};
 pub struct SetChecks {
     /// One answer per region, in layout order.
     pub answers: Vec<RegionAnswer>,
+    /// Per region, in layout order: the distance by which the padded set misses the region
+    /// inflated by the robot radius ([`clearance`]; `≤ 0` when they meet). Positive when the
+    /// answer is [`RegionAnswer::Disjoint`] (the same distance decides both, up to the rounding
+    /// of one subtraction at the boundary).
+    pub clearances: Vec<f64>,
     /// Whether the set lies in the workspace shrunk by the radius; `None` when leaving the
     /// workspace is not a collision (not checked).
     pub in_workspace: Option<bool>,
@@ -39,11 +44,17 @@ pub fn check_set(layout: &Layout, radius: f64, set: &Projection) -> SetChecks {
             }
         })
         .collect();
+    let clearances = layout
+        .regions()
+        .iter()
+        .map(|region| clearance(pts, pad, region.polygon(), radius))
+        .collect();
     let in_workspace = layout
         .outside_is_collision()
         .then(|| relation(pts, pad, layout.workspace().polygon(), -radius) == SetRelation::Inside);
     SetChecks {
         answers,
+        clearances,
         in_workspace,
     }
 }
