@@ -242,9 +242,13 @@ def first_failure(doc: Certificate | Diagnosis) -> str:
     """``verified`` or the failing leg of a diagnosis (after the legs that verified)."""
     if isinstance(doc, Certificate):
         return f"verified ({', '.join(str(s) for s in doc.skills)}, F = {sum(doc.horizons)})"
-    reasons = Diagnosis(doc.data).reasons()
-    ok = [r.split(":")[0] for r in reasons if "verified with" in r]
-    bad = next((r for r in reasons if "verified with" not in r), "no leg tried")
+    d = Diagnosis(doc.data)
+    ok = [d.attempt_name(a) for a in d.attempts if a["verdict"]["kind"] == "verified"]
+    failed = [a for a in d.attempts if a["verdict"]["kind"] != "verified"]
+    if failed:
+        bad = f"{d.attempt_name(failed[0])}: {d.outcome(failed[0])}"
+    else:
+        bad = next(iter(d.reasons()), "no leg tried")
     return ("; ".join(f"{r} verified" for r in ok) + "; " if ok else "") + bad
 
 

@@ -172,28 +172,34 @@ class Certificate(Document):
 class Diagnosis(Document):
     """Why nothing verified: every leg tried with skill, horizon reached and failing condition."""
 
+    def attempt_name(self, attempt: dict[str, Any]) -> str:
+        """The DFA move an attempted leg made (``q0->q2`` or a self-loop prefix) and its skill."""
+        names = [s["name"] for s in self.data["skills"]]
+        kind = attempt["kind"]
+        what = (
+            f"q{attempt['from_state']}->q{attempt['to_state']}"
+            if kind["kind"] == "edge"
+            else f"self-loop of q{attempt['from_state']} for {kind.get('steps')} steps"
+        )
+        return f"{what} with {names[attempt['skill']]}"
+
+    @staticmethod
+    def outcome(attempt: dict[str, Any]) -> str:
+        """What happened to an attempted leg, in words."""
+        v = attempt["verdict"]
+        if v["kind"] == "failed":
+            return f"failed at step {v['step']}: {v['reason']}"
+        if v["kind"] == "not_reached":
+            return f"not reached by H̄ = {v['horizon_bound']}"
+        return f"verified with H = {v['horizon']}"
+
     def reasons(self) -> list[str]:
         """One line per edge tried (and per initial-set or budget problem)."""
-        names = [s["name"] for s in self.data["skills"]]
         out = []
         if self.data.get("initial_failure"):
             out.append(f"initial set: {self.data['initial_failure']}")
         out.extend(self.data.get("no_candidates", []))
-        for a in self.attempts:
-            kind = a["kind"]
-            what = (
-                f"q{a['from_state']}->q{a['to_state']}"
-                if kind["kind"] == "edge"
-                else f"self-loop of q{a['from_state']} for {kind.get('steps')} steps"
-            )
-            v = a["verdict"]
-            if v["kind"] == "failed":
-                why = f"failed at step {v['step']}: {v['reason']}"
-            elif v["kind"] == "not_reached":
-                why = f"not reached by H̄ = {v['horizon_bound']}"
-            else:
-                why = f"verified with H = {v['horizon']}"
-            out.append(f"{what} with {names[a['skill']]}: {why}")
+        out.extend(f"{self.attempt_name(a)}: {self.outcome(a)}" for a in self.attempts)
         if self.data.get("budget_exhausted"):
             out.append("the search stopped on its run budget (max_runs)")
         return out
