@@ -13,13 +13,20 @@ and a robot that left its set gets the fallback, stop (zero action), from then o
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from skillweave._core import CertifiedTube, ComposeSkill, Monitor, Scenario
+from skillweave._core import (
+    CertifiedTube,
+    ComposeSkill,
+    Monitor,
+    Scenario,
+    certificate_admitted_states,
+)
 
 F64 = npt.NDArray[np.float64]
 
@@ -27,20 +34,12 @@ F64 = npt.NDArray[np.float64]
 def admitted_states(cert: dict[str, Any]) -> list[frozenset[int]]:
     """The DFA states a certificate admits after reading ``L(x_0..x_t)``, ``t = 0..F``
     (``docs/semantics.md``): an edge leg's source state during its steps ``1..H-1`` (with its
-    target too when the edge's rule is ``settling``), exactly its target at ``H``."""
-    edges = cert["dfa"]["edges"]
-    out = [frozenset({int(cert["dfa"]["initial"])})]
-    for leg in cert["strategy"]:
-        kind, to = leg["kind"], int(leg["to_state"])
-        if kind["kind"] == "jump":
-            out[-1] = frozenset({to})
-            continue
-        during = {int(leg["from_state"])}
-        if kind["kind"] == "edge" and edges[int(kind["edge"])]["rule"] == "settling":
-            during.add(to)
-        out += [frozenset(during)] * (int(leg["horizon"]) - 1)
-        out.append(frozenset({to}))
-    return out
+    target too when the edge's rule is ``settling``), exactly its target at ``H``. Computed by the
+    Rust core (``Certificate::admitted_states``, the same function the validator uses)."""
+    return [
+        frozenset({state} if early is None else {state, early})
+        for state, early in certificate_admitted_states(json.dumps(cert))
+    ]
 
 
 class CompositePolicy:

@@ -798,5 +798,8 @@ def check_certificate(
     """The check report as JSON text; raises CertificateError naming the field."""
 
 def parse_certificate(text: str) -> str: ...
+def certificate_admitted_states(text: str) -> list[tuple[int, int | None]]:
+    """Per step t = 0..F the admitted DFA state and the settling leg's target it may enter early
+    (``docs/semantics.md``); CertificateError for a malformed document."""
 
 # END compose / certificate

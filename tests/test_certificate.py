@@ -93,3 +93,25 @@ def test_tampering_is_rejected_naming_the_field(
         Document.from_json(json.dumps({**doc.data, "version": 7}))
     with pytest.raises(CertificateError):
         Document.from_json("[1, 2]")
+
+
+def test_admitted_states_follow_the_legs(
+    setup: tuple[Scenario, list[ComposeSkill], Certificate],
+) -> None:
+    from agents.composite import admitted_states
+
+    _, _, doc = setup
+    states = admitted_states(doc.data)
+    assert len(states) == sum(doc.horizons) + 1
+    assert states[0] == {doc.data["dfa"]["initial"]}
+    t = 0
+    for leg in doc.strategy:
+        h = leg["horizon"]
+        assert states[t + h] == {leg["to_state"]}, "exactly the target at H"
+        for s in states[t + 1 : t + h]:
+            assert leg["from_state"] in s and s <= {leg["from_state"], leg["to_state"]}
+        t += h
+    # The per-step clearances recorded beside each set: positive from the obstacle the legs avoid.
+    assert all(s["clearance"]["o"] > 0 for leg in doc.strategy for s in leg["steps"])
+    with pytest.raises(CertificateError):
+        admitted_states({"format": "nonsense"})

@@ -6,6 +6,7 @@
 use skillweave_core::certificate::{check, Certificate, CertificateError};
 use skillweave_core::compose::leg::LegVerdict;
 use skillweave_core::compose::rollout::{rollout, RolloutConfig};
+use skillweave_core::compose::semantics::expected_states;
 use skillweave_core::compose::{ComposeSkill, SearchMode, Verifier, VerifyOptions};
 use skillweave_core::scenario::Scenario;
 
@@ -90,6 +91,16 @@ fn a_region_no_skill_targets_is_diagnosed() {
 fn certificates_round_trip_check_and_reject_tampering() {
     let (sc, skills, mut v) = setup();
     let cert = verify(&mut v, "a_then_b", SearchMode::Complete);
+    // The admitted DFA states read from the document (each edge's recorded rule) are those of
+    // the run's DFA and strategy.
+    let spec = v.resolve("a_then_b", None).unwrap();
+    let run = v
+        .verify(&spec, &options(SearchMode::Complete), &mut |_, _| true)
+        .unwrap();
+    let legs = run.result.strategy.as_deref().unwrap();
+    let from_run = expected_states(&run.graph.dfa, legs);
+    assert_eq!(cert.admitted_states(), from_run);
+    assert!(from_run.iter().any(|a| a.early.is_some()), "a settling leg");
     let text = cert.to_json();
     let back = Certificate::from_json(&text).unwrap();
     assert_eq!(back, cert);

@@ -556,6 +556,30 @@ impl Certificate {
 }
 
 impl Certificate {
+    /// The DFA states the certificate admits after reading `L(x_0) … L(x_t)`, `t = 0..=F`
+    /// ([`crate::compose::semantics::expected_states`], with each edge's recorded rule).
+    pub fn admitted_states(&self) -> Vec<crate::compose::semantics::Admitted> {
+        use crate::compose::semantics::{admitted_along, EdgeRule};
+        let legs: Vec<crate::compose::ChosenLeg> = self
+            .strategy
+            .iter()
+            .map(|leg| crate::compose::ChosenLeg {
+                kind: leg.kind,
+                skill: None,
+                horizon: leg.horizon,
+                from_state: leg.from_state,
+                to_state: leg.to_state,
+                record: None,
+            })
+            .collect();
+        let edges = &self.dfa.edges;
+        admitted_along(self.dfa.initial, &legs, |q| {
+            edges
+                .iter()
+                .any(|e| e.target == q && e.rule == EdgeRule::Settling)
+        })
+    }
+
     /// The bound recomputed from the strategy's legs (equal to [`Certificate::bound`] for an
     /// untampered document).
     pub fn bound_recomputed(&self) -> BoundDoc {

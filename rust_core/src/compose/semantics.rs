@@ -124,17 +124,27 @@ impl Admitted {
 /// The admitted DFA states after reading `L(x_0) … L(x_t)`, for `t = 0..=F`, along a strategy
 /// started in the initial state of `dfa` (see the module docs).
 pub fn expected_states(dfa: &Dfa, legs: &[ChosenLeg]) -> Vec<Admitted> {
+    admitted_along(dfa.initial(), legs, |q| settles(dfa, q))
+}
+
+/// [`expected_states`] from the initial state `initial`, with `settles(q)` telling whether edge
+/// legs into `q` follow the settling rule (a certificate records it per edge, so a document can
+/// be read without rebuilding its DFA).
+pub fn admitted_along(
+    initial: usize,
+    legs: &[ChosenLeg],
+    settles: impl Fn(usize) -> bool,
+) -> Vec<Admitted> {
     let exactly = |state| Admitted { state, early: None };
-    let mut out = vec![exactly(dfa.initial())];
+    let mut out = vec![exactly(initial)];
     for leg in legs {
         match leg.kind {
             LegKind::Jump { .. } => {
                 *out.last_mut().expect("never empty") = exactly(leg.to_state);
             }
             LegKind::Edge { .. } | LegKind::Prefix { .. } => {
-                let early = (matches!(leg.kind, LegKind::Edge { .. })
-                    && settles(dfa, leg.to_state))
-                .then_some(leg.to_state);
+                let early = (matches!(leg.kind, LegKind::Edge { .. }) && settles(leg.to_state))
+                    .then_some(leg.to_state);
                 for _ in 1..leg.horizon {
                     out.push(Admitted {
                         state: leg.from_state,

@@ -1,6 +1,7 @@
 //! Python bindings for [`crate::certificate`]: `check_certificate` (re-run a certificate with its
 //! seed or another; tampered documents raise `CertificateError` naming the field) and
-//! `parse_certificate` (validate the format and version, return normalised JSON).
+//! `parse_certificate` (validate the format and version, return normalised JSON) and
+//! `certificate_admitted_states` (the DFA states the document admits at every step).
 
 use pyo3::prelude::*;
 
@@ -40,9 +41,22 @@ fn parse_certificate(text: &str) -> PyResult<String> {
     Ok(Certificate::from_json(text).map_err(cert_to_py)?.to_json())
 }
 
+/// The DFA states a certificate (JSON text) admits after reading `L(x_0..x_t)`, `t = 0..F`: per
+/// step `(state, early)`, `early` being the target a settling leg may enter before its last step.
+#[pyfunction]
+fn certificate_admitted_states(text: &str) -> PyResult<Vec<(usize, Option<usize>)>> {
+    let cert = Certificate::from_json(text).map_err(cert_to_py)?;
+    Ok(cert
+        .admitted_states()
+        .into_iter()
+        .map(|a| (a.state, a.early))
+        .collect())
+}
+
 /// Adds the certificate functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_certificate, m)?)?;
     m.add_function(wrap_pyfunction!(parse_certificate, m)?)?;
+    m.add_function(wrap_pyfunction!(certificate_admitted_states, m)?)?;
     Ok(())
 }
