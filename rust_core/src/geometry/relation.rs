@@ -226,21 +226,31 @@ mod tests {
         assert_eq!(relation(&[], 0.1, &sq, 0.0), SetRelation::Outside);
     }
 
+    /// The quadrilateral the random tests classify sets against.
+    fn test_region() -> ConvexPolygon {
+        ConvexPolygon::new(&[[1.0, 1.0], [3.0, 1.2], [2.6, 2.8], [1.2, 2.5]]).unwrap()
+    }
+
+    /// `n` points within ±0.4 of a centre uniform in `[lo, hi]²`.
+    fn random_cloud(rng: &mut rand_chacha::ChaCha8Rng, n: usize, lo: f64, hi: f64) -> Vec<Point> {
+        let c = [uniform(rng, lo, hi), uniform(rng, lo, hi)];
+        (0..n)
+            .map(|_| {
+                [
+                    c[0] + uniform(rng, -0.4, 0.4),
+                    c[1] + uniform(rng, -0.4, 0.4),
+                ]
+            })
+            .collect()
+    }
+
     /// Oracle: dense sampling of `conv(points) ⊕ B_ε` (points of the hull plus ε-disc offsets).
     #[test]
     fn random_relations_agree_with_sampling() {
         let mut rng = seeded_rng(3, 0);
-        let region = ConvexPolygon::new(&[[1.0, 1.0], [3.0, 1.2], [2.6, 2.8], [1.2, 2.5]]).unwrap();
+        let region = test_region();
         for _ in 0..300 {
-            let c = [uniform(&mut rng, 0.0, 4.0), uniform(&mut rng, 0.0, 4.0)];
-            let pts: Vec<Point> = (0..6)
-                .map(|_| {
-                    [
-                        c[0] + uniform(&mut rng, -0.4, 0.4),
-                        c[1] + uniform(&mut rng, -0.4, 0.4),
-                    ]
-                })
-                .collect();
+            let pts = random_cloud(&mut rng, 6, 0.0, 4.0);
             let eps = uniform(&mut rng, 0.0, 0.2);
             let margin = uniform(&mut rng, -0.3, 0.3);
             let rel = relation(&pts, eps, &region, margin);
@@ -284,17 +294,9 @@ mod tests {
     #[test]
     fn clearance_agrees_with_sampling_and_relation() {
         let mut rng = seeded_rng(4, 0);
-        let region = ConvexPolygon::new(&[[1.0, 1.0], [3.0, 1.2], [2.6, 2.8], [1.2, 2.5]]).unwrap();
+        let region = test_region();
         for _ in 0..300 {
-            let c = [uniform(&mut rng, -1.0, 5.0), uniform(&mut rng, -1.0, 5.0)];
-            let pts: Vec<Point> = (0..5)
-                .map(|_| {
-                    [
-                        c[0] + uniform(&mut rng, -0.4, 0.4),
-                        c[1] + uniform(&mut rng, -0.4, 0.4),
-                    ]
-                })
-                .collect();
+            let pts = random_cloud(&mut rng, 5, -1.0, 5.0);
             let eps = uniform(&mut rng, 0.0, 0.2);
             let margin = uniform(&mut rng, 0.0, 0.3);
             let got = clearance(&pts, eps, &region, margin);

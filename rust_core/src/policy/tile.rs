@@ -90,88 +90,73 @@ mod x86 {
     use crate::policy::format::Activation;
     use crate::policy::mlp::Layer;
 
-    /// Four doubles (AVX2 + FMA).
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx2(__m256d);
+    /// A [`Lanes`] register type over one x86 vector width and the kernel entry point compiled
+    /// for its target features. (The max instructions return the second operand when either is
+    /// NaN, as `f64::max(NaN, 0)` does.)
+    macro_rules! x86_lanes {
+        (
+            $(#[$doc:meta])* $name:ident($reg:ty, $n:literal), features = $features:literal,
+            tile = ($c:literal, $g:literal), entry = $entry:ident,
+            ops = ($set1:ident, $loadu:ident, $storeu:ident, $fmadd:ident, $max:ident, $zero:ident)
+        ) => {
+            $(#[$doc])*
+            #[derive(Clone, Copy)]
+            pub(super) struct $name($reg);
 
-    impl Lanes for Avx2 {
-        const N: usize = 4;
-        #[inline(always)]
-        unsafe fn splat(v: f64) -> Self {
-            Avx2(_mm256_set1_pd(v))
-        }
-        #[inline(always)]
-        unsafe fn load(p: *const f64) -> Self {
-            Avx2(_mm256_loadu_pd(p))
-        }
-        #[inline(always)]
-        unsafe fn store(self, p: *mut f64) {
-            _mm256_storeu_pd(p, self.0)
-        }
-        #[inline(always)]
-        unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
-            Avx2(_mm256_fmadd_pd(w.0, a.0, acc.0))
-        }
-        #[inline(always)]
-        unsafe fn relu(self) -> Self {
-            // MAXPD returns the second operand when either is NaN, as f64::max(NaN, 0) does.
-            Avx2(_mm256_max_pd(self.0, _mm256_setzero_pd()))
-        }
+            impl Lanes for $name {
+                const N: usize = $n;
+                #[inline(always)]
+                unsafe fn splat(v: f64) -> Self {
+                    $name($set1(v))
+                }
+                #[inline(always)]
+                unsafe fn load(p: *const f64) -> Self {
+                    $name($loadu(p))
+                }
+                #[inline(always)]
+                unsafe fn store(self, p: *mut f64) {
+                    $storeu(p, self.0)
+                }
+                #[inline(always)]
+                unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
+                    $name($fmadd(w.0, a.0, acc.0))
+                }
+                #[inline(always)]
+                unsafe fn relu(self) -> Self {
+                    $name($max(self.0, $zero()))
+                }
+            }
+
+            /// The kernel on this register type.
+            ///
+            /// # Safety
+            #[doc = concat!("The CPU must support `", $features, "`.")]
+            #[target_feature(enable = $features)]
+            pub(super) unsafe fn $entry(
+                layers: &[Layer],
+                act: Activation,
+                x: &[f64],
+                out: &mut [f64],
+                n: usize,
+            ) {
+                forward_impl::<$name, $c, $g>(layers, act, x, out, n)
+            }
+        };
     }
 
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn forward_avx2(
-        layers: &[Layer],
-        act: Activation,
-        x: &[f64],
-        out: &mut [f64],
-        n: usize,
-    ) {
-        forward_impl::<Avx2, 2, 4>(layers, act, x, out, n)
+    x86_lanes! {
+        /// Four doubles (AVX2 + FMA); 8-row tiles, four outputs per pass.
+        Avx2(__m256d, 4), features = "avx2,fma", tile = (2, 4), entry = forward_avx2,
+        ops = (_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_max_pd,
+               _mm256_setzero_pd)
     }
 
-    /// Eight doubles (AVX-512F, which includes the fused multiply–add).
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx512(__m512d);
-
-    impl Lanes for Avx512 {
-        const N: usize = 8;
-        #[inline(always)]
-        unsafe fn splat(v: f64) -> Self {
-            Avx512(_mm512_set1_pd(v))
-        }
-        #[inline(always)]
-        unsafe fn load(p: *const f64) -> Self {
-            Avx512(_mm512_loadu_pd(p))
-        }
-        #[inline(always)]
-        unsafe fn store(self, p: *mut f64) {
-            _mm512_storeu_pd(p, self.0)
-        }
-        #[inline(always)]
-        unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
-            Avx512(_mm512_fmadd_pd(w.0, a.0, acc.0))
-        }
-        #[inline(always)]
-        unsafe fn relu(self) -> Self {
-            // VMAXPD returns the second operand when either is NaN, as f64::max(NaN, 0) does.
-            Avx512(_mm512_max_pd(self.0, _mm512_setzero_pd()))
-        }
-    }
-
-    /// # Safety
-    /// The CPU must support AVX-512F.
-    #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn forward_avx512(
-        layers: &[Layer],
-        act: Activation,
-        x: &[f64],
-        out: &mut [f64],
-        n: usize,
-    ) {
-        forward_impl::<Avx512, 3, 8>(layers, act, x, out, n)
+    x86_lanes! {
+        /// Eight doubles (AVX-512F, which includes the fused multiply–add); 24-row tiles, eight
+        /// outputs per pass.
+        Avx512(__m512d, 8), features = "avx512f", tile = (3, 8), entry = forward_avx512,
+        ops = (_mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd, _mm512_fmadd_pd, _mm512_max_pd,
+               _mm512_setzero_pd)
     }
 }
 
