@@ -28,7 +28,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--scenario", default="paper", help="built-in name or TOML path")
     v.add_argument("--task", required=True, help="a task name of the scenario or LTL text")
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
-    v.add_argument("--samples", type=int, default=None, help="M, samples per set")
+    v.add_argument("--samples", type=int, default=None, help="M, samples per set (default 20,000)")
     v.add_argument("--eps", type=float, default=0.03, help="padding ε")
     v.add_argument("--mode", default="segment", choices=["segment", "step", "trajectory"])
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
@@ -65,7 +65,7 @@ def _verify(a: argparse.Namespace) -> int:
         sc,
         a.task,
         init=a.init,
-        samples=a.samples or DEFAULT_SAMPLES,
+        samples=DEFAULT_SAMPLES if a.samples is None else a.samples,
         eps=a.eps,
         mode=a.mode,
         search=a.search,

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from skillweave.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,3 +79,19 @@ def test_dfa_and_console_script(tmp_path: Path) -> None:
         check=False,
     )
     assert r.returncode == 0, r.stderr
+
+
+def test_bad_parameters_exit_2_naming_the_parameter(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    base = ["verify", "--scenario", CORRIDOR, "--task", "a_then_b", "--skills", "goto", "--quiet"]
+    for flag, value, name in (
+        ("--samples", "0", "num_samples"),
+        ("--eps", "0", "epsilon"),
+        ("--horizon", "0", "horizon"),
+    ):
+        out = tmp_path / flag.strip("-")
+        assert main([*base, flag, value, "--out", str(out)]) == 2, flag
+        err = capsys.readouterr().err
+        assert name in err and value in err, err
+        assert not out.exists(), "nothing written for rejected parameters"
