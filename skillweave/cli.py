@@ -22,13 +22,20 @@ from skillweave._core import SkillweaveError
 
 
 def _parser() -> argparse.ArgumentParser:
+    from skillweave.verify import DEFAULT_SAMPLES
+
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("verify", help="verify a task with the scenario's skills")
     v.add_argument("--scenario", default="paper", help="built-in name or TOML path")
     v.add_argument("--task", required=True, help="a task name of the scenario or LTL text")
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
-    v.add_argument("--samples", type=int, default=None, help="M, samples per set (default 20,000)")
+    v.add_argument(
+        "--samples",
+        type=int,
+        default=None,
+        help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
+    )
     v.add_argument("--eps", type=float, default=0.03, help="padding ε")
     v.add_argument("--mode", default="segment", choices=["segment", "step", "trajectory"])
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
