@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use super::bound::SetBound;
+use super::bound::{Motion, SetBound};
 use super::cache::{key_u64, CacheKey, KeyBuilder, LegCache};
 use super::graph::TaskGraph;
 use super::labels::verification_layout;
@@ -165,10 +165,20 @@ impl<'a> ReachRunner<'a> {
             .iter()
             .map(|r| r.polygon().vertices().to_vec())
             .collect();
-        let mut speed = robot.tau * robot.u1_max + std::f64::consts::SQRT_2 * robot.noise_bound;
-        if params.mode == Mode::Step {
-            speed += params.epsilon / params.scaling.position;
-        }
+        let jump = if params.mode == Mode::Step {
+            [
+                params.epsilon / params.scaling.position,
+                params.epsilon / params.scaling.heading,
+            ]
+        } else {
+            [0.0; 2]
+        };
+        let motion = Motion {
+            step: robot.tau * robot.u1_max,
+            turn: robot.tau * robot.u2_max,
+            noise: robot.noise_bound,
+            jump,
+        };
         let bound = SetBound::new(
             graph.edges.iter().map(|e| (e.source, e.target)).collect(),
             need,
@@ -176,7 +186,7 @@ impl<'a> ReachRunner<'a> {
             (0..graph.dfa.num_states())
                 .map(|q| graph.is_accepting(q))
                 .collect(),
-            speed,
+            motion,
         );
         Ok(Self {
             scenario,
@@ -470,19 +480,23 @@ impl LegRunner for ReachRunner<'_> {
     }
 
     fn remaining_sets(&self, q: usize, start: &SharedStart) -> usize {
-        let (polygon, padding) = match start.as_ref() {
+        let (polygon, padding, heading) = match start.as_ref() {
             Start::Set(s) => {
                 let p = project(s);
-                (p.polygon, p.padding)
+                (p.polygon, p.padding, s.heading_range())
             }
             Start::Particles(x) => (
                 crate::geometry::relation::convex_hull(
                     &x.iter().map(|s| [s[0], s[1]]).collect::<Vec<_>>(),
                 ),
                 0.0,
+                x.iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                        (lo.min(s[2]), hi.max(s[2]))
+                    }),
             ),
         };
-        self.bound.remaining(q, &polygon, padding)
+        self.bound.remaining(q, &polygon, padding, heading)
     }
 
     fn per_set_risk(&self) -> f64 {

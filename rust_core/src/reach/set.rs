@@ -171,6 +171,22 @@ impl ReachSet {
         }
     }
 
+    /// The smallest and largest heading of a state in the set (physical radians): the outline's
+    /// range, widened by the padding radius over `s_heading` for a padded hull.
+    pub fn heading_range(&self) -> (f64, f64) {
+        let pad = match self {
+            Self::Box(_) => 0.0,
+            Self::Padded(p) => p.radius() / p.scaling().heading,
+        };
+        let (lo, hi) = self
+            .outline_points()
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x[2]), hi.max(x[2]))
+            });
+        (lo - pad, hi + pad)
+    }
+
     /// The radius of the disc the projected outline is padded by: 0 for a box, `(ε + slack) /
     /// s_pos` for a padded hull (projection of `H ⊕ B(ε)` = projection of `H` ⊕ disc).
     pub fn position_padding(&self) -> f64 {
