@@ -100,29 +100,30 @@ PAPER_SKILLS = sorted((SKILLS_ROOT / "paper").glob("*.safetensors"))
 
 @pytest.mark.skipif(not PAPER_SKILLS, reason="the shipped paper skills are not in this checkout")
 @pytest.mark.parametrize(
-    ("task", "sequence", "with_best"),
+    ("task", "sequence"),
     [
-        ("sec5", ["l3", "l1"], True),
-        ("hardware", ["l2", "l1"], True),
-        # `best` on appendix_b explores ~1,900 legs (~95 s): left to scripts/reproduce_paper.py.
-        ("appendix_b", ["l3", "l2", "l1"], False),
+        ("sec5", ["l3", "l1"]),
+        ("hardware", ["l2", "l1"]),
+        # `best` on appendix_b explores ~1,030 legs (~45 s): the slowest test, kept because the
+        # issue's acceptance names its sequence.
+        ("appendix_b", ["l3", "l2", "l1"]),
     ],
 )
-def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str], with_best: bool) -> None:
+def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str]) -> None:
     sc = Scenario.builtin("paper")
     session = Verifier(sc, [ComposeSkill.from_file(f, sc) for f in PAPER_SKILLS])
     goals = {s.name: s.goal for s in session.skills()}
     docs = {}
-    for search in ("paper", "complete", "best") if with_best else ("paper", "complete"):
+    for search in ("paper", "complete", "best"):
         doc = verify(sc, task, search=search, samples=5000, verifier=session, progress=False)
         assert isinstance(doc, Certificate), doc.summary()
         docs[search] = doc
     paper = docs["paper"]
     # The paper's task order is one verified order; the DFA allows others for sec5/hardware.
     assert sorted(goals[s] for s in paper.skills) == sorted(sequence)
-    if with_best:
-        assert [goals[s] for s in docs["best"].skills] == sequence
-        assert docs["best"].bound["value"] >= paper.bound["value"] - 1e-12
+    assert [goals[s] for s in docs["best"].skills] == sequence
+    for other in ("paper", "complete"):
+        assert docs["best"].bound["value"] >= docs[other].bound["value"] - 1e-12
     # Every edge into a state with a self-loop is checked by the settling rule.
     assert all(e["rule"] == "settling" for e in paper.data["dfa"]["edges"])
     stats = validate(paper, rollouts=2000, seed=1, scenario=sc, skills=session.skills())
