@@ -281,7 +281,7 @@ def _build_model(config: TrainConfig, env: Any, tensorboard: str | None) -> Any:
     arch = {"pi": list(config.net), "vf": list(config.critic_net), "qf": list(config.critic_net)}
     if config.algo == "ppo":
         kwargs = {"net_arch": {"pi": arch["pi"], "vf": arch["vf"]}}
-        return PPO(
+        model = PPO(
             "MlpPolicy",
             env,
             seed=config.seed,
@@ -295,16 +295,23 @@ def _build_model(config: TrainConfig, env: Any, tensorboard: str | None) -> Any:
             },
             **config.ppo,
         )
-    return SAC(
-        "MlpPolicy",
-        env,
-        seed=config.seed,
-        device="cpu",
-        verbose=0,
-        tensorboard_log=tensorboard,
-        policy_kwargs={"net_arch": {"pi": arch["pi"], "qf": arch["qf"]}},
-        **config.sac,
-    )
+    else:
+        model = SAC(
+            "MlpPolicy",
+            env,
+            seed=config.seed,
+            device="cpu",
+            verbose=0,
+            tensorboard_log=tensorboard,
+            policy_kwargs={"net_arch": {"pi": arch["pi"], "qf": arch["qf"]}},
+            **config.sac,
+        )
+    if tensorboard is None:
+        # Without an explicit logger SB3 makes an empty /tmp/SB3-<time> folder on every run.
+        from stable_baselines3.common.logger import Logger
+
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def tensorboard_dir(requested: str | None) -> str | None:

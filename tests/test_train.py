@@ -80,6 +80,20 @@ def test_training_is_reproducible(tmp_path: Path, paper: Scenario) -> None:
     assert np.abs(ea - ec).max() > 1e-4
 
 
+def test_training_leaves_no_logger_folders(
+    tmp_path: Path, paper: Scenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import tempfile
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    config = TrainConfig(steps=2048, n_envs=16, eval_states=20, seed=3)
+    res = train_skill(paper, "l2", tmp_path / "out", config, progress_bar=False)
+    assert res.skill_path.exists()
+    assert list(scratch.iterdir()) == [], "SB3's default logger folder was created"
+
+
 def test_targets_are_the_task_targets(paper: Scenario) -> None:
     assert skill_targets(paper) == ["l1", "l2", "l3"]
     source = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "paper.toml"
