@@ -20,6 +20,7 @@ from typing import Any
 from skillweave._core import (
     ComposeSkill,
     Scenario,
+    VerificationError,
     Verifier,
     check_certificate,
     parse_certificate,
@@ -300,6 +301,8 @@ def validate(
     """``rollouts`` Monte-Carlo runs of the certified strategy from x0 uniform in X0 with noise
     in the bound: counts acceptance, violations (collision, DFA departure from the certified run,
     no acceptance) and states outside the certified sets."""
+    if rollouts < 1:
+        raise VerificationError(f"rollouts = {rollouts} is invalid: must be >= 1")
     c = cert if isinstance(cert, Certificate) else Document.load(cert)
     sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
     stats: dict[str, Any] = json.loads(

@@ -95,3 +95,22 @@ def test_bad_parameters_exit_2_naming_the_parameter(
         err = capsys.readouterr().err
         assert name in err and value in err, err
         assert not out.exists(), "nothing written for rejected parameters"
+    cert = tmp_path / "ok"
+    assert main([*base, "--samples", "3000", "--eps", "0.01", "--out", str(cert)]) == 0
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "validate",
+                str(cert / "certificate.json"),
+                "--scenario",
+                CORRIDOR,
+                "--skills",
+                "goto",
+                "--rollouts",
+                "0",
+            ]
+        )
+        == 2
+    )
+    assert "rollouts = 0" in capsys.readouterr().err
