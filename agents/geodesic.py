@@ -3,7 +3,8 @@
 Owns :class:`GeodesicField`: the shortest-path length from every point of the workspace to the
 goal region's centroid through the free space (positions not in collision: avoided regions
 inflated by the robot radius, and the workspace border when leaving it is a collision), computed
-once by Dijkstra's algorithm on an 8-connected grid and read by bilinear interpolation.
+once by Dijkstra's algorithm on an 8-connected grid (:mod:`agents.grid`) and read by bilinear
+interpolation.
 
 Used as the potential of the training reward's progress term: ``progress · (D(x) − D(x'))``
 rewards moving along the shortest route around obstacles rather than straight at the goal (the
@@ -25,6 +26,7 @@ from typing import TypeAlias
 import numpy as np
 import numpy.typing as npt
 
+from agents.grid import WorkspaceGrid
 from skillweave._core import Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
@@ -60,23 +62,18 @@ class GeodesicField:
         avoid: Sequence[str] | None = None,
         resolution: float = 0.025,
     ) -> None:
-        if not resolution > 0:
-            raise ValueError(f"resolution must be positive, got {resolution}")
-        x0, x1, y0, y1 = scenario.bounds
-        self.h = float(resolution)
-        self.origin = (float(x0), float(y0))
-        xs = np.arange(x0, x1 + 0.5 * self.h, self.h)
-        ys = np.arange(y0, y1 + 0.5 * self.h, self.h)
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        pts = np.ascontiguousarray(np.column_stack([gx.ravel(), gy.ravel()]))
-        free = ~scenario.in_collision(pts, None if avoid is None else list(avoid))
-        free = free.reshape(gx.shape)
+        self.grid = WorkspaceGrid(scenario, resolution)
+        g = self.grid
+        self.h = g.h
+        self.origin = g.origin
+        free = ~scenario.in_collision(g.points(), None if avoid is None else list(avoid))
+        free = free.reshape(g.shape)
         cx, cy = scenario.region(goal).centroid
-        ci, cj = round((cx - x0) / self.h), round((cy - y0) / self.h)
+        ci, cj = g.node(cx, cy)
         if not free[ci, cj]:
             raise ValueError(f"the centroid of {goal!r} is in collision")
-        dist = np.full(gx.shape, np.inf)
-        dist[ci, cj] = math.hypot(xs[ci] - cx, ys[cj] - cy)
+        dist = np.full(g.shape, np.inf)
+        dist[ci, cj] = math.hypot(g.xs[ci] - cx, g.ys[cj] - cy)
         _dijkstra(dist, free, self.h)
         _dijkstra(dist, np.ones_like(free), self.h)  # continue into the cells in collision
         self.values = dist
@@ -84,17 +81,4 @@ class GeodesicField:
 
     def __call__(self, positions: npt.ArrayLike) -> F64:
         """(M, >=2) positions -> (M,) distances (bilinear; clamped to the grid)."""
-        p = np.asarray(positions, dtype=np.float64)
-        nx, ny = self.values.shape
-        u = np.clip((p[:, 0] - self.origin[0]) / self.h, 0.0, nx - 1.0)
-        v = np.clip((p[:, 1] - self.origin[1]) / self.h, 0.0, ny - 1.0)
-        i = np.minimum(u.astype(np.int64), nx - 2)
-        j = np.minimum(v.astype(np.int64), ny - 2)
-        fu, fv = u - i, v - j
-        d = self.values
-        return (
-            d[i, j] * (1 - fu) * (1 - fv)
-            + d[i + 1, j] * fu * (1 - fv)
-            + d[i, j + 1] * (1 - fu) * fv
-            + d[i + 1, j + 1] * fu * fv
-        )
+        return self.grid.interpolate(self.values, positions)

@@ -28,6 +28,11 @@ included (a task's next leg starts in the previous target); the avoided regions 
 scenario's obstacles only. With ``near_fraction`` > 0 that share of the episodes (in both phases)
 starts instead in the band within ``near_margin`` of an inflated obstacle or a wall
 (:mod:`agents.starts`), where the uniformly trained skills' failures start.
+
+Options measured for the near-obstacle failures (off by default): a potential-based clearance
+shaping term in both phases (``RewardSpec.clearance``, :mod:`agents.clearance`), and linear
+decays of PPO's learning rate and entropy coefficient over the last phase (``lr_final``,
+``ent_final``, :class:`LinearDecay`).
 """
 
 from __future__ import annotations
@@ -45,7 +50,9 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
+from stable_baselines3.common.callbacks import BaseCallback
 
+from agents.clearance import ClearanceField
 from agents.evaluate import TEST_SEED, success_report
 from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
@@ -78,6 +85,11 @@ class RewardSpec:
     geodesic: bool = True
     """Progress measured on the geodesic distance around the obstacles (:mod:`agents.geodesic`)
     instead of the core's Euclidean distance to the centroid."""
+    clearance: float = 0.0
+    """Scale ``k`` of the potential-based clearance shaping ``γ·Φ(x') − Φ(x)`` with
+    ``Φ = −k·max(0, c − d)`` (:mod:`agents.clearance`; 0: off)."""
+    clearance_margin: float = 0.3
+    """Its band ``c`` (m): the clearance below which the potential falls."""
 
     def core_config(self) -> RewardConfig:
         """The part computed by the Rust core."""
@@ -137,6 +149,12 @@ class TrainConfig:
     """Width (m) of that band around the inflated obstacles and the shrunk workspace border."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
+    lr_final: float | None = None
+    """PPO: the learning rate falls linearly from ``ppo["learning_rate"]`` to this value over
+    the last phase (the steps after ``warmup_steps``); None: constant."""
+    ent_final: float | None = None
+    """PPO: the entropy coefficient falls linearly from ``ppo["ent_coef"]`` to this value over
+    the last phase; None: constant."""
     warmup_reward: RewardSpec = field(
         default_factory=lambda: RewardSpec(
             reach_bonus=10.0,
@@ -165,7 +183,11 @@ class ShapedCore:
     arrays in numpy: the distance to the centroid is the norm of the observation's goal-relative
     part (of the final observation for episodes that ended this step), and with a ``field`` the
     progress term ``progress · (D(x) − D(x'))`` on its potential ``D`` (the wrapped core's own
-    progress weight should then be 0).
+    progress weight should then be 0); with a ``clearance`` field the potential-based term
+    ``γ·Φ(x') − Φ(x)``, ``Φ = clearance.potential(·, clearance_scale, clearance_margin)``. For an
+    episode that ended this step ``x'`` is its final position: at a collision (clearance ≤ 0)
+    ``Φ(x') = −k·c`` instead of the 0 of an absorbing state in Ng et al.'s invariance argument, so
+    the term is the invariant shaping plus ``γ·k·c`` more collision penalty.
     """
 
     def __init__(
@@ -175,12 +197,19 @@ class ShapedCore:
         speed: float,
         field: GeodesicField | None = None,
         progress: float = 0.0,
+        clearance: ClearanceField | None = None,
+        clearance_scale: float = 0.0,
+        clearance_margin: float = 0.3,
+        gamma: float = 0.99,
     ) -> None:
         self._core = core
         self._centre = float(centre)
         self._speed = float(speed)
         self._field = field
         self._progress = float(progress)
+        self._clearance = clearance
+        self._clear = (float(clearance_scale), float(clearance_margin))
+        self._gamma = float(gamma)
         self._prev: F64 | None = None
 
     def __getattr__(self, name: str) -> Any:
@@ -201,12 +230,56 @@ class ShapedCore:
         dist = np.hypot(last[:, 4], last[:, 5])
         a1 = np.abs(np.clip(acts[:, 0], -1.0, 1.0))
         reward = reward - reached * (self._centre * dist + self._speed * a1)
+        prev = self._prev if self._prev is not None else last[:, :2]
         if self._field is not None:
-            prev = self._prev if self._prev is not None else last[:, :2]
             gain = self._field(prev) - self._field(last)
             reward = reward + self._progress * np.where(collided, 0.0, gain)
+        if self._clearance is not None:
+            k, c = self._clear
+            phi = self._clearance.potential
+            reward = reward + self._gamma * phi(last, k, c) - phi(prev, k, c)
         self._prev = obs[:, :2].copy()
         return obs, reward, terminated, truncated, final_obs, reached, collided
+
+
+class LinearDecay(BaseCallback):
+    """Sets PPO's learning rate and entropy coefficient before each update: linear in the step
+    count from their initial values at ``start`` to ``lr_final`` / ``ent_final`` at ``end``
+    (None: that one is left alone)."""
+
+    def __init__(
+        self, start: int, end: int, lr_final: float | None, ent_final: float | None
+    ) -> None:
+        super().__init__()
+        if not end > start:
+            raise ValueError(f"the decay needs end > start, got {start}..{end}")
+        self.span = (int(start), int(end))
+        self.finals = (lr_final, ent_final)
+        self.initial: tuple[float, float] | None = None
+
+    def fraction(self) -> float:
+        """Share of the decay done at the model's current step count (clipped to [0, 1])."""
+        start, end = self.span
+        return float(np.clip((self.model.num_timesteps - start) / (end - start), 0.0, 1.0))
+
+    def _on_training_start(self) -> None:
+        if self.initial is None:
+            self.initial = (float(self.model.lr_schedule(1.0)), float(self.model.ent_coef))
+
+    def _on_rollout_end(self) -> None:
+        from stable_baselines3.common.utils import ConstantSchedule
+
+        assert self.initial is not None
+        f = self.fraction()
+        lr_final, ent_final = self.finals
+        if lr_final is not None:
+            lr = self.initial[0] + f * (float(lr_final) - self.initial[0])
+            self.model.lr_schedule = ConstantSchedule(lr)
+        if ent_final is not None:
+            self.model.ent_coef = self.initial[1] + f * (float(ent_final) - self.initial[1])
+
+    def _on_step(self) -> bool:
+        return True
 
 
 def make_env(
@@ -237,7 +310,19 @@ def make_env(
         pool = NearStarts(scenario, goal, config.near_margin, seed, avoid)
         env.core = StartMix(env.core, pool, config.near_fraction, seed)
     field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
-    env.core = ShapedCore(env.core, spec.centre, spec.speed, field, spec.progress)
+    clear = ClearanceField(scenario, avoid) if spec.clearance > 0 else None
+    gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
+    env.core = ShapedCore(
+        env.core,
+        spec.centre,
+        spec.speed,
+        field,
+        spec.progress,
+        clear,
+        spec.clearance,
+        spec.clearance_margin,
+        gamma,
+    )
     return env
 
 
@@ -349,6 +434,9 @@ def train_skill(
             VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
         )
 
+    decay = None
+    if config.algo == "ppo" and (config.lr_final is not None or config.ent_final is not None):
+        decay = LinearDecay(config.warmup_steps, config.steps, config.lr_final, config.ent_final)
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
         warm = normalized(config.warmup_reward)
@@ -359,6 +447,7 @@ def train_skill(
         model.set_env(env)
         model.learn(
             int(config.steps) - int(model.num_timesteps),
+            callback=decay,
             progress_bar=progress_bar,
             tb_log_name=goal,
             reset_num_timesteps=False,
@@ -366,7 +455,7 @@ def train_skill(
     else:
         env = normalized(config.reward)
         model = _build_model(config, env, tensorboard)
-        model.learn(int(config.steps), progress_bar=progress_bar, tb_log_name=goal)
+        model.learn(int(config.steps), callback=decay, progress_bar=progress_bar, tb_log_name=goal)
     wall = time.perf_counter() - start
     model_path = out / f"{goal}.zip"
     model.save(model_path)
@@ -488,6 +577,30 @@ def parser() -> argparse.ArgumentParser:
         default=RewardSpec.collision_penalty,
         help="collision penalty of both reward phases",
     )
+    p.add_argument(
+        "--clearance-shaping",
+        type=float,
+        default=RewardSpec.clearance,
+        help="scale k of the potential-based clearance shaping, both phases (0: off)",
+    )
+    p.add_argument(
+        "--clearance-margin",
+        type=float,
+        default=RewardSpec.clearance_margin,
+        help="band c (m) of the clearance shaping",
+    )
+    p.add_argument(
+        "--lr-final",
+        type=float,
+        default=None,
+        help="PPO: learning rate reached linearly at the end of the last phase",
+    )
+    p.add_argument(
+        "--ent-final",
+        type=float,
+        default=None,
+        help="PPO: entropy coefficient reached linearly at the end of the last phase",
+    )
     p.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
     p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
     p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
@@ -506,7 +619,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit("--near-fraction must be in [0, 1] and --near-margin positive")
     if not args.collision_penalty >= 0:
         raise SystemExit("--collision-penalty must be non-negative")
+    if not args.clearance_shaping >= 0 or not args.clearance_margin > 0:
+        raise SystemExit("--clearance-shaping must be non-negative and --clearance-margin positive")
+    for name in ("lr_final", "ent_final"):
+        value = getattr(args, name)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise SystemExit(f"--{name.replace('_', '-')} must be non-negative, got {value}")
     base = TrainConfig()
+    shaping = {
+        "collision_penalty": args.collision_penalty,
+        "clearance": args.clearance_shaping,
+        "clearance_margin": args.clearance_margin,
+    }
     config = TrainConfig(
         algo=args.algo,
         steps=args.steps,
@@ -520,8 +644,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         eval_states=args.eval_states,
         near_fraction=args.near_fraction,
         near_margin=args.near_margin,
-        reward=replace(base.reward, collision_penalty=args.collision_penalty),
-        warmup_reward=replace(base.warmup_reward, collision_penalty=args.collision_penalty),
+        lr_final=args.lr_final,
+        ent_final=args.ent_final,
+        reward=replace(base.reward, **shaping),
+        warmup_reward=replace(base.warmup_reward, **shaping),
     )
     goals = [g.strip() for g in args.skills.split(",") if g.strip()]
     command = "python -m agents.train " + " ".join(

@@ -11,11 +11,21 @@ import numpy as np
 import pytest
 
 import skillweave
+from agents.clearance import ClearanceField
 from agents.evaluate import rollout, success_report, with_radius
 from agents.manifest import read_manifest, write_manifest
 from agents.parity import action_parity, closed_loop_parity, load_trained
 from agents.starts import NearStarts, StartMix
-from agents.train import ShapedCore, TrainConfig, main, make_env, skill_targets, train_skill
+from agents.train import (
+    LinearDecay,
+    RewardSpec,
+    ShapedCore,
+    TrainConfig,
+    main,
+    make_env,
+    skill_targets,
+    train_skill,
+)
 from skillweave._core import ReachCore, RewardConfig, Scenario
 
 PARITY_TOL = 1e-5
@@ -278,3 +288,98 @@ def test_cli_near_starts_and_collision_penalty_are_recorded(tmp_path: Path) -> N
     assert isinstance(env.core, ShapedCore)
     with pytest.raises(SystemExit):
         main([*argv, "--near-fraction", "1.5"])
+
+
+def test_clearance_field_matches_the_exact_clearance(paper: Scenario) -> None:
+    """The grid field equals the exact clearance at its nodes and is within the bilinear error
+    (h / 2 for a 1-Lipschitz function) between them; the potential is the closed form."""
+    field = ClearanceField(paper)
+    nodes = field.grid.points()[::97]
+    np.testing.assert_allclose(field(nodes), _clearance(paper, nodes), atol=1e-9)
+    xy = np.random.default_rng(3).uniform(0.0, 5.0, size=(3000, 2))
+    exact = _clearance(paper, xy)
+    assert np.abs(field(xy) - exact).max() <= 0.5 * field.grid.h
+    phi = field.potential(xy, 20.0, 0.25)
+    np.testing.assert_allclose(phi, -20.0 * np.maximum(0.0, 0.25 - field(xy)), atol=1e-12)
+    assert (phi[exact > 0.25 + field.grid.h] == 0.0).all() and phi.min() < -5.0
+
+
+def test_clearance_shaping_is_potential_based(paper: Scenario) -> None:
+    """The shaped reward minus the unshaped one is gamma * Phi(x') - Phi(x) at every step, so its
+    discounted sum over an episode telescopes to gamma^T Phi(x_T) - Phi(x_0)."""
+    reward = RewardConfig(stay_bonus=0.0, terminate_on_goal=False)
+    field = ClearanceField(paper)
+    gamma, k, c = 0.9, 20.0, 0.4
+    raw = ReachCore(paper, "l3", 2, noise=False, reward=reward, max_steps=100)
+    shaped = ShapedCore(
+        ReachCore(paper, "l3", 2, noise=False, reward=reward, max_steps=100),
+        0.0,
+        0.0,
+        clearance=field,
+        clearance_scale=k,
+        clearance_margin=c,
+        gamma=gamma,
+    )
+    starts = np.array([[4.0, 0.6, 0.0], [1.0, 4.0, np.pi / 2]])  # driving at the walls x, y = 4.9
+    raw.reset(starts)
+    shaped.reset(starts)
+    acts = np.array([[1.0, 0.0], [1.0, 0.0]])
+    total, discount = np.zeros(2), 1.0
+    path = [starts[:, :2] + t * 0.22 * np.array([[1.0, 0.0], [0.0, 1.0]]) for t in range(4)]
+    for t in range(3):  # the third step ends 0.14 m from the walls, before any collision
+        diff = shaped.step(acts)[1] - raw.step(acts)[1]
+        expected = gamma * field.potential(path[t + 1], k, c) - field.potential(path[t], k, c)
+        np.testing.assert_allclose(diff, expected, atol=1e-12)
+        total += discount * diff
+        discount *= gamma
+    np.testing.assert_allclose(
+        total, discount * field.potential(path[3], k, c) - field.potential(path[0], k, c), atol=1e-9
+    )
+    assert (total < -1.0).all()  # both drove into the band toward the wall
+
+
+def test_linear_decay_sets_lr_and_entropy() -> None:
+    """Closed form: v0 + f (v1 - v0), f the share of the last phase done (clipped)."""
+    from types import SimpleNamespace
+
+    from stable_baselines3.common.utils import ConstantSchedule
+
+    model = SimpleNamespace(num_timesteps=0, lr_schedule=ConstantSchedule(5e-4), ent_coef=0.01)
+    decay = LinearDecay(1000, 3000, lr_final=1e-4, ent_final=None)
+    decay.model = model  # type: ignore[assignment]
+    decay._on_training_start()
+    for steps, f in ((500, 0.0), (1500, 0.25), (3000, 1.0), (4000, 1.0)):
+        model.num_timesteps = steps
+        decay._on_rollout_end()
+        assert decay.fraction() == f
+        assert model.lr_schedule(0.3) == pytest.approx(5e-4 + f * (1e-4 - 5e-4), abs=1e-15)
+        assert model.ent_coef == 0.01
+    with pytest.raises(ValueError, match="end > start"):
+        LinearDecay(5, 5, 0.0, 0.0)
+
+
+def test_cli_shaping_and_decay_options_are_used_and_recorded(tmp_path: Path) -> None:
+    """Tiny two-phase run: the options reach the metadata and the trained model ends the last
+    phase at the final learning rate and entropy coefficient."""
+    from stable_baselines3 import PPO
+
+    out = tmp_path / "opts"
+    argv = ["--out", str(out), "--skills", "l1", "--steps", "2048", "--n-envs", "8"]
+    extra = ["--warmup-steps", "1024", "--clearance-shaping", "15", "--clearance-margin", "0.2"]
+    extra += ["--lr-final", "0", "--ent-final", "0.001"]
+    assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
+    t = skillweave.load_skill(read_manifest(out).by_goal("l1").path).metadata["training"]
+    cfg = t["config"]
+    assert (cfg["lr_final"], cfg["ent_final"]) == (0.0, 0.001)
+    for phase in ("reward", "warmup_reward"):
+        assert (cfg[phase]["clearance"], cfg[phase]["clearance_margin"]) == (15.0, 0.2)
+    model = PPO.load(out / "l1.zip", device="cpu")
+    assert model.ent_coef == pytest.approx(0.001)
+    assert model.policy.optimizer.param_groups[0]["lr"] == 0.0  # the last update's rate
+    env = make_env(
+        Scenario.builtin("paper"), "l1", TrainConfig(n_envs=4, reward=RewardSpec(clearance=5.0)), 0
+    )
+    assert isinstance(env.core, ShapedCore) and env.core._clearance is not None
+    for bad in (["--clearance-shaping", "-1"], ["--clearance-margin", "0"], ["--lr-final", "-1"]):
+        with pytest.raises(SystemExit):
+            main([*argv, *bad])
