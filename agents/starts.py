@@ -1,8 +1,10 @@
 """A training start distribution biased toward the obstacles and the walls (a curriculum term).
 
-Owns :class:`NearStarts`, a pool of start states near the avoided regions, and
-:class:`StartMix`, a ``ReachCore`` wrapper that restarts a fraction of the episodes from that
-pool instead of the core's uniform draw.
+Owns :class:`NearStarts`, a pool of start states near the avoided regions,
+:class:`FailureStarts`, a pool of the start states from which the current policy fails
+(refreshed during training by :class:`FailureRefresh`), and :class:`StartMix`, a ``ReachCore``
+wrapper that restarts a fraction of the episodes from such a pool instead of the core's uniform
+draw.
 
 Near means: free (not in collision for the robot radius ``r``) and not in the goal (shrunk by
 ``r``), but in collision for the radius ``r + margin``, i.e. within ``margin`` of an avoided region
@@ -19,14 +21,15 @@ episodes from the band shows the policy more of them.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, TypeAlias
+from collections.abc import Callable, Sequence
+from typing import Any, TypeAlias, cast
 
 import numpy as np
 import numpy.typing as npt
+from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.evaluate import with_radius
-from skillweave._core import Scenario
+from agents.evaluate import rollout, with_radius
+from skillweave._core import Scenario, Skill
 
 F64: TypeAlias = npt.NDArray[np.float64]
 
@@ -80,6 +83,112 @@ class NearStarts:
         return self.states[rng.integers(0, len(self.states), size=int(n))]
 
 
+class _Actor:
+    """The ``goal`` / ``evaluate`` face of a Python policy, for :func:`agents.evaluate.rollout`."""
+
+    def __init__(self, goal: str, act: Callable[[F64], F64]) -> None:
+        self.goal = goal
+        self.evaluate = act
+
+
+class FailureStarts:
+    """Start states from which the current policy fails (a curriculum pool; see the module docs).
+
+    :meth:`refresh` rolls the policy (deterministic, noise on, ``steps`` steps) from ``probes``
+    fresh start states (half uniform over the free workspace outside the goal, half from
+    ``near`` when given) and keeps those that do not succeed (collision or not reached in time).
+    Until the first refresh with a failure the pool is ``near``'s states (or uniform ones). The
+    probe starts and noise are drawn from ``seed`` and the refresh count: reproducible.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        goal: str,
+        seed: int,
+        avoid: Sequence[str] | None = None,
+        near: NearStarts | None = None,
+        probes: int = 2048,
+        steps: int = 40,
+    ) -> None:
+        if int(probes) < 2 or int(steps) < 1:
+            raise ValueError(f"probes must be >= 2 and steps >= 1, got {probes}, {steps}")
+        self.scenario = scenario
+        self.goal = goal
+        self.avoid = None if avoid is None else list(avoid)
+        self.near = near
+        self.probes = int(probes)
+        self.steps = int(steps)
+        self.seed = int(seed)
+        self.refreshes = 0
+        self.failure_rate = float("nan")
+        """Share of the last refresh's probes that failed."""
+        self.states: F64 = (
+            near.states
+            if near is not None
+            else scenario.sample_free(self.probes, self._seed(), self.avoid, [goal])
+        )
+
+    def _seed(self) -> int:
+        return self.seed * 1_000_003 + 7_919 * self.refreshes + 1
+
+    def __len__(self) -> int:
+        return int(len(self.states))
+
+    def refresh(self, act: Callable[[F64], F64]) -> F64:
+        """Rolls ``act`` ((M, 6) observations -> (M, 2) normalised actions) from new probe
+        starts; the failing ones become the pool (kept as before when none fails). Returns
+        the probe starts' success flags' complement (the failures, (probes,) bool)."""
+        self.refreshes += 1
+        seed = self._seed()
+        n_near = self.probes // 2 if self.near is not None else 0
+        starts = self.scenario.sample_free(
+            self.probes - n_near, seed, avoid=self.avoid, exclude=[self.goal]
+        )
+        if self.near is not None:
+            rng = np.random.default_rng(seed)
+            starts = np.concatenate([starts, self.near.draw(rng, n_near)])
+        actor = cast(Skill, _Actor(self.goal, act))
+        result = rollout(actor, self.scenario, starts, self.steps, avoid=self.avoid, seed=seed)
+        failed = ~result.success
+        self.failure_rate = float(failed.mean())
+        if failed.any():
+            self.states = starts[failed]
+        return failed
+
+    def draw(self, rng: np.random.Generator, n: int) -> F64:
+        """``n`` states of the pool, uniformly with replacement."""
+        return self.states[rng.integers(0, len(self.states), size=int(n))]
+
+
+class FailureRefresh(BaseCallback):
+    """Refreshes a :class:`FailureStarts` pool every ``every`` rollouts with the model's
+    deterministic policy (observations normalised by the training ``VecNormalize``)."""
+
+    def __init__(self, pool: FailureStarts, every: int) -> None:
+        super().__init__()
+        if int(every) < 1:
+            raise ValueError(f"every must be at least 1, got {every}")
+        self.pool = pool
+        self.every = int(every)
+        self.rollouts = 0
+
+    def act(self, obs: F64) -> F64:
+        """The model's deterministic action for raw observations."""
+        env = self.model.get_vec_normalize_env()
+        x = env.normalize_obs(obs) if env is not None else obs
+        actions, _ = self.model.predict(x, deterministic=True)
+        return np.asarray(actions, dtype=np.float64)
+
+    def _on_rollout_end(self) -> None:
+        self.rollouts += 1
+        if self.rollouts % self.every == 0:
+            self.pool.refresh(self.act)
+
+    def _on_step(self) -> bool:
+        return True
+
+
 class StartMix:
     """A ``ReachCore`` whose restarts come from ``pool`` with probability ``fraction``.
 
@@ -90,7 +199,9 @@ class StartMix:
     step, like the adapter's info dicts). Everything else is delegated to the wrapped core.
     """
 
-    def __init__(self, core: Any, pool: NearStarts, fraction: float, seed: int) -> None:
+    def __init__(
+        self, core: Any, pool: NearStarts | FailureStarts, fraction: float, seed: int
+    ) -> None:
         if not 0.0 <= fraction <= 1.0:
             raise ValueError(f"fraction must be in [0, 1], got {fraction}")
         self._core = core

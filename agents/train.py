@@ -50,14 +50,14 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from agents.clearance import ClearanceField
 from agents.evaluate import TEST_SEED, success_report
 from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
 from agents.manifest import write_manifest
-from agents.starts import NearStarts, StartMix
+from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import RewardConfig, Scenario, load_skill
@@ -147,6 +147,13 @@ class TrainConfig:
     """Share of the training episodes started near an obstacle or a wall (:mod:`agents.starts`)."""
     near_margin: float = 0.3
     """Width (m) of that band around the inflated obstacles and the shrunk workspace border."""
+    hard_fraction: float = 0.0
+    """Share of the training episodes (both phases) started from the states where the current
+    policy fails (:class:`agents.starts.FailureStarts`; 0: off)."""
+    hard_every: int = 8
+    """Rollouts between two refreshes of that pool."""
+    hard_probes: int = 2048
+    """Probe starts per refresh (half near the obstacles when ``near_fraction`` > 0)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -289,11 +296,12 @@ def make_env(
     seed: int,
     n_envs: int | None = None,
     reward: RewardSpec | None = None,
+    hard: FailureStarts | None = None,
 ) -> ReachVecEnv:
     """The training env of one skill: the SB3 adapter with the shaped reward (``reward``,
     default ``config.reward``), noise on, starts uniform over the free workspace outside
-    ``goal`` (a share ``config.near_fraction`` near the obstacles and walls), the obstacles
-    avoided."""
+    ``goal`` (a share ``config.near_fraction`` near the obstacles and walls, and with a ``hard``
+    pool a share ``config.hard_fraction`` from it), the obstacles avoided."""
     spec = config.reward if reward is None else reward
     avoid = obstacles(scenario)
     env = ReachVecEnv(
@@ -309,6 +317,8 @@ def make_env(
     if config.near_fraction > 0:
         pool = NearStarts(scenario, goal, config.near_margin, seed, avoid)
         env.core = StartMix(env.core, pool, config.near_fraction, seed)
+    if hard is not None and config.hard_fraction > 0:
+        env.core = StartMix(env.core, hard, config.hard_fraction, seed + 1)
     field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
     clear = ClearanceField(scenario, avoid) if spec.clearance > 0 else None
     gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
@@ -428,26 +438,42 @@ def train_skill(
     out.mkdir(parents=True, exist_ok=True)
     gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
 
+    hard = None
+    callbacks: list[BaseCallback] = []
+    if config.hard_fraction > 0:
+        avoid = obstacles(scen)
+        near = None
+        if config.near_fraction > 0:
+            near = NearStarts(scen, goal, config.near_margin, config.seed, avoid)
+        hard = FailureStarts(scen, goal, config.seed, avoid, near, config.hard_probes)
+        callbacks.append(FailureRefresh(hard, config.hard_every))
+
     def normalized(reward: RewardSpec) -> VecNormalize:
-        venv = make_env(scen, goal, config, seed=config.seed, reward=reward)
+        venv = make_env(scen, goal, config, seed=config.seed, reward=reward, hard=hard)
         return VecNormalize(
             VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
         )
 
-    decay = None
+    last = list(callbacks)
     if config.algo == "ppo" and (config.lr_final is not None or config.ent_final is not None):
         decay = LinearDecay(config.warmup_steps, config.steps, config.lr_final, config.ent_final)
+        last.append(decay)
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
         warm = normalized(config.warmup_reward)
         model = _build_model(config, warm, tensorboard)
-        model.learn(int(config.warmup_steps), progress_bar=progress_bar, tb_log_name=goal)
+        model.learn(
+            int(config.warmup_steps),
+            callback=CallbackList(callbacks),
+            progress_bar=progress_bar,
+            tb_log_name=goal,
+        )
         env = normalized(config.reward)
         env.obs_rms = warm.obs_rms.copy()
         model.set_env(env)
         model.learn(
             int(config.steps) - int(model.num_timesteps),
-            callback=decay,
+            callback=CallbackList(last),
             progress_bar=progress_bar,
             tb_log_name=goal,
             reset_num_timesteps=False,
@@ -455,7 +481,12 @@ def train_skill(
     else:
         env = normalized(config.reward)
         model = _build_model(config, env, tensorboard)
-        model.learn(int(config.steps), callback=decay, progress_bar=progress_bar, tb_log_name=goal)
+        model.learn(
+            int(config.steps),
+            callback=CallbackList(last),
+            progress_bar=progress_bar,
+            tb_log_name=goal,
+        )
     wall = time.perf_counter() - start
     model_path = out / f"{goal}.zip"
     model.save(model_path)
@@ -467,6 +498,11 @@ def train_skill(
         extra={
             "wall_time_s": round(wall, 1),
             "config": config.summary(),
+            **(
+                {"hard_starts": {"refreshes": hard.refreshes, "failure_rate": hard.failure_rate}}
+                if hard is not None
+                else {}
+            ),
             "versions": {
                 "python": platform.python_version(),
                 "torch": torch.__version__,
@@ -578,6 +614,18 @@ def parser() -> argparse.ArgumentParser:
         help="collision penalty of both reward phases",
     )
     p.add_argument(
+        "--hard-fraction",
+        type=float,
+        default=TrainConfig.hard_fraction,
+        help="share of training episodes started where the current policy fails",
+    )
+    p.add_argument(
+        "--hard-every",
+        type=int,
+        default=TrainConfig.hard_every,
+        help="rollouts between refreshes of the failure-start pool",
+    )
+    p.add_argument(
         "--clearance-shaping",
         type=float,
         default=RewardSpec.clearance,
@@ -619,6 +667,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit("--near-fraction must be in [0, 1] and --near-margin positive")
     if not args.collision_penalty >= 0:
         raise SystemExit("--collision-penalty must be non-negative")
+    if not 0.0 <= args.hard_fraction <= 1.0 or args.hard_every < 1:
+        raise SystemExit("--hard-fraction must be in [0, 1] and --hard-every positive")
     if not args.clearance_shaping >= 0 or not args.clearance_margin > 0:
         raise SystemExit("--clearance-shaping must be non-negative and --clearance-margin positive")
     for name in ("lr_final", "ent_final"):
@@ -644,6 +694,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         eval_states=args.eval_states,
         near_fraction=args.near_fraction,
         near_margin=args.near_margin,
+        hard_fraction=args.hard_fraction,
+        hard_every=args.hard_every,
         lr_final=args.lr_final,
         ent_final=args.ent_final,
         reward=replace(base.reward, **shaping),

@@ -15,7 +15,7 @@ from agents.clearance import ClearanceField
 from agents.evaluate import rollout, success_report, with_radius
 from agents.manifest import read_manifest, write_manifest
 from agents.parity import action_parity, closed_loop_parity, load_trained
-from agents.starts import NearStarts, StartMix
+from agents.starts import FailureStarts, NearStarts, StartMix
 from agents.train import (
     LinearDecay,
     RewardSpec,
@@ -381,5 +381,69 @@ def test_cli_shaping_and_decay_options_are_used_and_recorded(tmp_path: Path) -> 
     )
     assert isinstance(env.core, ShapedCore) and env.core._clearance is not None
     for bad in (["--clearance-shaping", "-1"], ["--clearance-margin", "0"], ["--lr-final", "-1"]):
+        with pytest.raises(SystemExit):
+            main([*argv, *bad])
+
+
+def test_failure_starts_keep_the_probes_failed_from(paper: Scenario, tmp_path: Path) -> None:
+    """Standing still fails from every probe (none starts in the goal); a constant forward policy
+    fails exactly where the same rollout of the equivalent Rust skill fails (the oracle); half
+    the probes come from the near pool; a seed reproduces the pool."""
+    from agents.export import write_skill
+
+    avoid = ["l4", "l5", "l6"]
+    near = NearStarts(paper, "l3", 0.2, seed=1, size=1000)
+    pool = FailureStarts(paper, "l3", 4, avoid, near, probes=400, steps=30)
+    assert np.array_equal(pool.states, near.states) and pool.refreshes == 0
+    failed = pool.refresh(lambda obs: np.zeros((len(obs), 2)))
+    assert failed.all() and len(pool) == 400 and pool.failure_rate == 1.0
+    members = {tuple(s) for s in near.states}
+    assert all(tuple(s) in members for s in pool.states[200:])
+    assert not any(tuple(s) in members for s in pool.states[:200])
+    probes = pool.states.copy()
+
+    meta = {
+        "format_version": 1,
+        "activation": "relu",
+        "layer_sizes": [6, 1, 2],
+        "observation": {
+            "id": "goal_relative_v1",
+            "dim": 6,
+            "params": dict(zip(("goal_x", "goal_y"), paper.region("l3").centroid, strict=True)),
+        },
+        "action": {"kind": "clip", "low": [-1.0, -1.0], "high": [1.0, 1.0]},
+        "goal": "l3",
+        "scenario_hash": paper.hash,
+        "training": {"algorithm": "none", "steps": 0, "seed": 0},
+    }
+    w = [np.zeros((1, 6)), np.zeros((2, 1))]
+    b = [np.zeros(1), np.array([1.0, 0.0])]
+    fwd = skillweave.load_skill(write_skill(tmp_path / "fwd.safetensors", w, b, meta))
+    again = FailureStarts(paper, "l3", 4, avoid, near, probes=400, steps=30)
+    again.refresh(lambda obs: np.zeros((len(obs), 2)))
+    np.testing.assert_array_equal(again.states, probes)  # same seed, same probes
+    failed = again.refresh(lambda obs: np.tile([1.0, 0.0], (len(obs), 1)))
+    second = np.concatenate(
+        [
+            paper.sample_free(200, again._seed(), avoid=avoid, exclude=["l3"]),
+            near.draw(np.random.default_rng(again._seed()), 200),
+        ]
+    )
+    oracle = rollout(fwd, paper, second, 30, avoid=avoid, seed=again._seed())
+    np.testing.assert_array_equal(failed, ~oracle.success)
+    assert 0 < failed.sum() < 400
+    np.testing.assert_array_equal(again.states, second[~oracle.success])
+
+
+def test_cli_failure_starts_are_refreshed_and_recorded(tmp_path: Path) -> None:
+    """4 rollouts of 1,024 steps (2 per phase), a refresh every second one: 2 refreshes."""
+    out = tmp_path / "hard"
+    argv = ["--out", str(out), "--skills", "l3", "--steps", "4096", "--n-envs", "8"]
+    extra = ["--warmup-steps", "2048", "--hard-fraction", "0.5", "--hard-every", "2"]
+    assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
+    t = skillweave.load_skill(read_manifest(out).by_goal("l3").path).metadata["training"]
+    assert (t["config"]["hard_fraction"], t["config"]["hard_every"]) == (0.5, 2)
+    assert t["hard_starts"]["refreshes"] == 2 and 0.0 <= t["hard_starts"]["failure_rate"] <= 1.0
+    for bad in (["--hard-fraction", "2"], ["--hard-every", "0"]):
         with pytest.raises(SystemExit):
             main([*argv, *bad])
