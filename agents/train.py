@@ -150,6 +150,8 @@ class TrainConfig:
     hard_fraction: float = 0.0
     """Share of the training episodes (both phases) started from the states where the current
     policy fails (:class:`agents.starts.FailureStarts`; 0: off)."""
+    hard_last: bool = True
+    """Use that pool in the last phase too (False: in the warm-up phase only)."""
     hard_every: int = 8
     """Rollouts between two refreshes of that pool."""
     hard_probes: int = 2048
@@ -448,19 +450,20 @@ def train_skill(
         hard = FailureStarts(scen, goal, config.seed, avoid, near, config.hard_probes)
         callbacks.append(FailureRefresh(hard, config.hard_every))
 
-    def normalized(reward: RewardSpec) -> VecNormalize:
+    def normalized(reward: RewardSpec, hard: FailureStarts | None) -> VecNormalize:
         venv = make_env(scen, goal, config, seed=config.seed, reward=reward, hard=hard)
         return VecNormalize(
             VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
         )
 
-    last = list(callbacks)
+    last_hard = hard if config.hard_last or config.warmup_steps == 0 else None
+    last = list(callbacks) if last_hard is not None else []
     if config.algo == "ppo" and (config.lr_final is not None or config.ent_final is not None):
         decay = LinearDecay(config.warmup_steps, config.steps, config.lr_final, config.ent_final)
         last.append(decay)
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
-        warm = normalized(config.warmup_reward)
+        warm = normalized(config.warmup_reward, hard)
         model = _build_model(config, warm, tensorboard)
         model.learn(
             int(config.warmup_steps),
@@ -468,7 +471,7 @@ def train_skill(
             progress_bar=progress_bar,
             tb_log_name=goal,
         )
-        env = normalized(config.reward)
+        env = normalized(config.reward, last_hard)
         env.obs_rms = warm.obs_rms.copy()
         model.set_env(env)
         model.learn(
@@ -479,7 +482,7 @@ def train_skill(
             reset_num_timesteps=False,
         )
     else:
-        env = normalized(config.reward)
+        env = normalized(config.reward, hard)
         model = _build_model(config, env, tensorboard)
         model.learn(
             int(config.steps),
@@ -626,6 +629,11 @@ def parser() -> argparse.ArgumentParser:
         help="rollouts between refreshes of the failure-start pool",
     )
     p.add_argument(
+        "--hard-warmup-only",
+        action="store_true",
+        help="use the failure-start pool in the warm-up phase only",
+    )
+    p.add_argument(
         "--clearance-shaping",
         type=float,
         default=RewardSpec.clearance,
@@ -696,6 +704,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         near_margin=args.near_margin,
         hard_fraction=args.hard_fraction,
         hard_every=args.hard_every,
+        hard_last=not args.hard_warmup_only,
         lr_final=args.lr_final,
         ent_final=args.ent_final,
         reward=replace(base.reward, **shaping),

@@ -444,6 +444,11 @@ def test_cli_failure_starts_are_refreshed_and_recorded(tmp_path: Path) -> None:
     t = skillweave.load_skill(read_manifest(out).by_goal("l3").path).metadata["training"]
     assert (t["config"]["hard_fraction"], t["config"]["hard_every"]) == (0.5, 2)
     assert t["hard_starts"]["refreshes"] == 2 and 0.0 <= t["hard_starts"]["failure_rate"] <= 1.0
+    assert t["config"]["hard_last"] is True
+    # In the warm-up phase only: its 2 rollouts, 1 refresh; the last phase's env has no pool.
+    assert main([*argv, *extra, "--hard-warmup-only", "--eval-states", "20", "--no-progress"]) == 0
+    t = skillweave.load_skill(read_manifest(out).by_goal("l3").path).metadata["training"]
+    assert t["config"]["hard_last"] is False and t["hard_starts"]["refreshes"] == 1
     for bad in (["--hard-fraction", "2"], ["--hard-every", "0"]):
         with pytest.raises(SystemExit):
             main([*argv, *bad])
