@@ -16,7 +16,7 @@ from skillweave._core import Scenario
 
 SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 GOALS = ["l1", "l2", "l3"]
-SUCCESS_FLOOR = 0.85
+SUCCESS_FLOOR = 0.95
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +45,8 @@ def test_metadata(goal: str, paper: Scenario) -> None:
     t = meta["training"]
     assert t["algorithm"] in ("PPO", "SAC") and t["steps"] > 0 and t["wall_time_s"] > 0
     assert t["evaluation"]["test_states"] >= 1200
-    # Regression floor, not the aim: issue 4 aims at >= 95% for every skill; the shipped skills
-    # reach 89.2-95.8% (agents/skills/paper/README.md). The recorded rate is the Table 1 figure.
+    # Issue 4's aim as a regression floor: >= 95% for every skill (the shipped skills reach
+    # 95.9-97.4%, agents/skills/paper/README.md). The recorded rate is the Table 1 figure.
     assert t["success_rate"] >= SUCCESS_FLOOR
     assert t["evaluation"]["horizon"] == 200
     with pytest.raises(skillweave.SkillError):
