@@ -16,7 +16,10 @@ headings uniform; with a seed it is reproducible.
 
 Why: the Table 1 failures of the uniformly trained skills are collisions from start states close
 to an obstacle or a wall, a small share of the uniform starts; drawing a fraction of the training
-episodes from the band shows the policy more of them.
+episodes from the band shows the policy more of them. The failure pool goes further: it follows
+the policy during training and shows it the very start states it currently fails from (most of
+them in the band, some behind obstacles); for the shipped skills this is what lifted every skill
+above 95% (agents/skills/paper/README.md).
 """
 
 from __future__ import annotations
@@ -135,10 +138,10 @@ class FailureStarts:
     def __len__(self) -> int:
         return int(len(self.states))
 
-    def refresh(self, act: Callable[[F64], F64]) -> F64:
+    def refresh(self, act: Callable[[F64], F64]) -> npt.NDArray[np.bool_]:
         """Rolls ``act`` ((M, 6) observations -> (M, 2) normalised actions) from new probe
-        starts; the failing ones become the pool (kept as before when none fails). Returns
-        the probe starts' success flags' complement (the failures, (probes,) bool)."""
+        starts; the failing ones become the pool (the pool is kept when none fails). Returns
+        the (probes,) failure flags of the probe starts."""
         self.refreshes += 1
         seed = self._seed()
         n_near = self.probes // 2 if self.near is not None else 0

@@ -29,10 +29,12 @@ scenario's obstacles only. With ``near_fraction`` > 0 that share of the episodes
 starts instead in the band within ``near_margin`` of an inflated obstacle or a wall
 (:mod:`agents.starts`), where the uniformly trained skills' failures start.
 
-Options measured for the near-obstacle failures (off by default): a potential-based clearance
-shaping term in both phases (``RewardSpec.clearance``, :mod:`agents.clearance`), and linear
-decays of PPO's learning rate and entropy coefficient over the last phase (``lr_final``,
-``ent_final``, :class:`LinearDecay`).
+Options measured for the near-obstacle failures (off by default): a share ``hard_fraction`` of
+the episodes started from the states where the current policy fails (a pool refreshed every
+``hard_every`` rollouts, :class:`agents.starts.FailureStarts`; the shipped skills use it), a
+potential-based clearance shaping term in both phases (``RewardSpec.clearance``,
+:mod:`agents.clearance`), and linear decays of PPO's learning rate and entropy coefficient over
+the last phase (``lr_final``, ``ent_final``, :class:`LinearDecay`).
 """
 
 from __future__ import annotations
