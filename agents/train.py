@@ -28,6 +28,13 @@ included (a task's next leg starts in the previous target); the avoided regions 
 scenario's obstacles only. With ``near_fraction`` > 0 that share of the episodes (in both phases)
 starts instead in the band within ``near_margin`` of an inflated obstacle or a wall
 (:mod:`agents.starts`), where the uniformly trained skills' failures start.
+
+Options measured for the near-obstacle failures (off by default): a share ``hard_fraction`` of
+the episodes started from the states where the current policy fails (a pool refreshed every
+``hard_every`` rollouts, :class:`agents.starts.FailureStarts`; the shipped skills use it), a
+potential-based clearance shaping term in both phases (``RewardSpec.clearance``,
+:mod:`agents.clearance`), and linear decays of PPO's learning rate and entropy coefficient over
+the last phase (``lr_final``, ``ent_final``, :class:`LinearDecay`).
 """
 
 from __future__ import annotations
@@ -45,12 +52,14 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
+from agents.clearance import ClearanceField
 from agents.evaluate import TEST_SEED, success_report
 from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
 from agents.manifest import write_manifest
-from agents.starts import NearStarts, StartMix
+from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import RewardConfig, Scenario, load_skill
@@ -78,6 +87,11 @@ class RewardSpec:
     geodesic: bool = True
     """Progress measured on the geodesic distance around the obstacles (:mod:`agents.geodesic`)
     instead of the core's Euclidean distance to the centroid."""
+    clearance: float = 0.0
+    """Scale ``k`` of the potential-based clearance shaping ``γ·Φ(x') − Φ(x)`` with
+    ``Φ = −k·max(0, c − d)`` (:mod:`agents.clearance`; 0: off)."""
+    clearance_margin: float = 0.3
+    """Its band ``c`` (m): the clearance below which the potential falls."""
 
     def core_config(self) -> RewardConfig:
         """The part computed by the Rust core."""
@@ -135,8 +149,23 @@ class TrainConfig:
     """Share of the training episodes started near an obstacle or a wall (:mod:`agents.starts`)."""
     near_margin: float = 0.3
     """Width (m) of that band around the inflated obstacles and the shrunk workspace border."""
+    hard_fraction: float = 0.0
+    """Share of the training episodes (both phases) started from the states where the current
+    policy fails (:class:`agents.starts.FailureStarts`; 0: off)."""
+    hard_last: bool = True
+    """Use that pool in the last phase too (False: in the warm-up phase only)."""
+    hard_every: int = 8
+    """Rollouts between two refreshes of that pool."""
+    hard_probes: int = 2048
+    """Probe starts per refresh (half near the obstacles when ``near_fraction`` > 0)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
+    lr_final: float | None = None
+    """PPO: the learning rate falls linearly from ``ppo["learning_rate"]`` to this value over
+    the last phase (the steps after ``warmup_steps``); None: constant."""
+    ent_final: float | None = None
+    """PPO: the entropy coefficient falls linearly from ``ppo["ent_coef"]`` to this value over
+    the last phase; None: constant."""
     warmup_reward: RewardSpec = field(
         default_factory=lambda: RewardSpec(
             reach_bonus=10.0,
@@ -165,7 +194,11 @@ class ShapedCore:
     arrays in numpy: the distance to the centroid is the norm of the observation's goal-relative
     part (of the final observation for episodes that ended this step), and with a ``field`` the
     progress term ``progress · (D(x) − D(x'))`` on its potential ``D`` (the wrapped core's own
-    progress weight should then be 0).
+    progress weight should then be 0); with a ``clearance`` field the potential-based term
+    ``γ·Φ(x') − Φ(x)``, ``Φ = clearance.potential(·, clearance_scale, clearance_margin)``. For an
+    episode that ended this step ``x'`` is its final position: at a collision (clearance ≤ 0)
+    ``Φ(x') = −k·c`` instead of the 0 of an absorbing state in Ng et al.'s invariance argument, so
+    the term is the invariant shaping plus ``γ·k·c`` more collision penalty.
     """
 
     def __init__(
@@ -175,12 +208,19 @@ class ShapedCore:
         speed: float,
         field: GeodesicField | None = None,
         progress: float = 0.0,
+        clearance: ClearanceField | None = None,
+        clearance_scale: float = 0.0,
+        clearance_margin: float = 0.3,
+        gamma: float = 0.99,
     ) -> None:
         self._core = core
         self._centre = float(centre)
         self._speed = float(speed)
         self._field = field
         self._progress = float(progress)
+        self._clearance = clearance
+        self._clear = (float(clearance_scale), float(clearance_margin))
+        self._gamma = float(gamma)
         self._prev: F64 | None = None
 
     def __getattr__(self, name: str) -> Any:
@@ -201,12 +241,56 @@ class ShapedCore:
         dist = np.hypot(last[:, 4], last[:, 5])
         a1 = np.abs(np.clip(acts[:, 0], -1.0, 1.0))
         reward = reward - reached * (self._centre * dist + self._speed * a1)
+        prev = self._prev if self._prev is not None else last[:, :2]
         if self._field is not None:
-            prev = self._prev if self._prev is not None else last[:, :2]
             gain = self._field(prev) - self._field(last)
             reward = reward + self._progress * np.where(collided, 0.0, gain)
+        if self._clearance is not None:
+            k, c = self._clear
+            phi = self._clearance.potential
+            reward = reward + self._gamma * phi(last, k, c) - phi(prev, k, c)
         self._prev = obs[:, :2].copy()
         return obs, reward, terminated, truncated, final_obs, reached, collided
+
+
+class LinearDecay(BaseCallback):
+    """Sets PPO's learning rate and entropy coefficient before each update: linear in the step
+    count from their initial values at ``start`` to ``lr_final`` / ``ent_final`` at ``end``
+    (None: that one is left alone)."""
+
+    def __init__(
+        self, start: int, end: int, lr_final: float | None, ent_final: float | None
+    ) -> None:
+        super().__init__()
+        if not end > start:
+            raise ValueError(f"the decay needs end > start, got {start}..{end}")
+        self.span = (int(start), int(end))
+        self.finals = (lr_final, ent_final)
+        self.initial: tuple[float, float] | None = None
+
+    def fraction(self) -> float:
+        """Share of the decay done at the model's current step count (clipped to [0, 1])."""
+        start, end = self.span
+        return float(np.clip((self.model.num_timesteps - start) / (end - start), 0.0, 1.0))
+
+    def _on_training_start(self) -> None:
+        if self.initial is None:
+            self.initial = (float(self.model.lr_schedule(1.0)), float(self.model.ent_coef))
+
+    def _on_rollout_end(self) -> None:
+        from stable_baselines3.common.utils import ConstantSchedule
+
+        assert self.initial is not None
+        f = self.fraction()
+        lr_final, ent_final = self.finals
+        if lr_final is not None:
+            lr = self.initial[0] + f * (float(lr_final) - self.initial[0])
+            self.model.lr_schedule = ConstantSchedule(lr)
+        if ent_final is not None:
+            self.model.ent_coef = self.initial[1] + f * (float(ent_final) - self.initial[1])
+
+    def _on_step(self) -> bool:
+        return True
 
 
 def make_env(
@@ -216,11 +300,12 @@ def make_env(
     seed: int,
     n_envs: int | None = None,
     reward: RewardSpec | None = None,
+    hard: FailureStarts | None = None,
 ) -> ReachVecEnv:
     """The training env of one skill: the SB3 adapter with the shaped reward (``reward``,
     default ``config.reward``), noise on, starts uniform over the free workspace outside
-    ``goal`` (a share ``config.near_fraction`` near the obstacles and walls), the obstacles
-    avoided."""
+    ``goal`` (a share ``config.near_fraction`` near the obstacles and walls, and with a ``hard``
+    pool a share ``config.hard_fraction`` from it), the obstacles avoided."""
     spec = config.reward if reward is None else reward
     avoid = obstacles(scenario)
     env = ReachVecEnv(
@@ -236,8 +321,22 @@ def make_env(
     if config.near_fraction > 0:
         pool = NearStarts(scenario, goal, config.near_margin, seed, avoid)
         env.core = StartMix(env.core, pool, config.near_fraction, seed)
+    if hard is not None and config.hard_fraction > 0:
+        env.core = StartMix(env.core, hard, config.hard_fraction, seed + 1)
     field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
-    env.core = ShapedCore(env.core, spec.centre, spec.speed, field, spec.progress)
+    clear = ClearanceField(scenario, avoid) if spec.clearance > 0 else None
+    gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
+    env.core = ShapedCore(
+        env.core,
+        spec.centre,
+        spec.speed,
+        field,
+        spec.progress,
+        clear,
+        spec.clearance,
+        spec.clearance_margin,
+        gamma,
+    )
     return env
 
 
@@ -350,30 +449,56 @@ def train_skill(
     out.mkdir(parents=True, exist_ok=True)
     gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
 
-    def normalized(reward: RewardSpec) -> VecNormalize:
-        venv = make_env(scen, goal, config, seed=config.seed, reward=reward)
+    hard = None
+    callbacks: list[BaseCallback] = []
+    if config.hard_fraction > 0:
+        avoid = obstacles(scen)
+        near = None
+        if config.near_fraction > 0:
+            near = NearStarts(scen, goal, config.near_margin, config.seed, avoid)
+        hard = FailureStarts(scen, goal, config.seed, avoid, near, config.hard_probes)
+        callbacks.append(FailureRefresh(hard, config.hard_every))
+
+    def normalized(reward: RewardSpec, hard: FailureStarts | None) -> VecNormalize:
+        venv = make_env(scen, goal, config, seed=config.seed, reward=reward, hard=hard)
         return VecNormalize(
             VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
         )
 
+    last_hard = hard if config.hard_last or config.warmup_steps == 0 else None
+    last = list(callbacks) if last_hard is not None else []
+    if config.algo == "ppo" and (config.lr_final is not None or config.ent_final is not None):
+        decay = LinearDecay(config.warmup_steps, config.steps, config.lr_final, config.ent_final)
+        last.append(decay)
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
-        warm = normalized(config.warmup_reward)
+        warm = normalized(config.warmup_reward, hard)
         model = _build_model(config, warm, tensorboard)
-        model.learn(int(config.warmup_steps), progress_bar=progress_bar, tb_log_name=goal)
-        env = normalized(config.reward)
+        model.learn(
+            int(config.warmup_steps),
+            callback=CallbackList(callbacks),
+            progress_bar=progress_bar,
+            tb_log_name=goal,
+        )
+        env = normalized(config.reward, last_hard)
         env.obs_rms = warm.obs_rms.copy()
         model.set_env(env)
         model.learn(
             int(config.steps) - int(model.num_timesteps),
+            callback=CallbackList(last),
             progress_bar=progress_bar,
             tb_log_name=goal,
             reset_num_timesteps=False,
         )
     else:
-        env = normalized(config.reward)
+        env = normalized(config.reward, hard)
         model = _build_model(config, env, tensorboard)
-        model.learn(int(config.steps), progress_bar=progress_bar, tb_log_name=goal)
+        model.learn(
+            int(config.steps),
+            callback=CallbackList(last),
+            progress_bar=progress_bar,
+            tb_log_name=goal,
+        )
     wall = time.perf_counter() - start
     model_path = out / f"{goal}.zip"
     model.save(model_path)
@@ -385,6 +510,11 @@ def train_skill(
         extra={
             "wall_time_s": round(wall, 1),
             "config": config.summary(),
+            **(
+                {"hard_starts": {"refreshes": hard.refreshes, "failure_rate": hard.failure_rate}}
+                if hard is not None
+                else {}
+            ),
             "versions": {
                 "python": platform.python_version(),
                 "torch": torch.__version__,
@@ -495,6 +625,47 @@ def parser() -> argparse.ArgumentParser:
         default=RewardSpec.collision_penalty,
         help="collision penalty of both reward phases",
     )
+    p.add_argument(
+        "--hard-fraction",
+        type=float,
+        default=TrainConfig.hard_fraction,
+        help="share of training episodes started where the current policy fails",
+    )
+    p.add_argument(
+        "--hard-every",
+        type=int,
+        default=TrainConfig.hard_every,
+        help="rollouts between refreshes of the failure-start pool",
+    )
+    p.add_argument(
+        "--hard-warmup-only",
+        action="store_true",
+        help="use the failure-start pool in the warm-up phase only",
+    )
+    p.add_argument(
+        "--clearance-shaping",
+        type=float,
+        default=RewardSpec.clearance,
+        help="scale k of the potential-based clearance shaping, both phases (0: off)",
+    )
+    p.add_argument(
+        "--clearance-margin",
+        type=float,
+        default=RewardSpec.clearance_margin,
+        help="band c (m) of the clearance shaping",
+    )
+    p.add_argument(
+        "--lr-final",
+        type=float,
+        default=None,
+        help="PPO: learning rate reached linearly at the end of the last phase",
+    )
+    p.add_argument(
+        "--ent-final",
+        type=float,
+        default=None,
+        help="PPO: entropy coefficient reached linearly at the end of the last phase",
+    )
     p.add_argument("--tensorboard", default=None, help="TensorBoard log directory")
     p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
     p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
@@ -513,7 +684,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise SystemExit("--near-fraction must be in [0, 1] and --near-margin positive")
     if not args.collision_penalty >= 0:
         raise SystemExit("--collision-penalty must be non-negative")
+    if not 0.0 <= args.hard_fraction <= 1.0 or args.hard_every < 1:
+        raise SystemExit("--hard-fraction must be in [0, 1] and --hard-every positive")
+    if not args.clearance_shaping >= 0 or not args.clearance_margin > 0:
+        raise SystemExit("--clearance-shaping must be non-negative and --clearance-margin positive")
+    for name in ("lr_final", "ent_final"):
+        value = getattr(args, name)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise SystemExit(f"--{name.replace('_', '-')} must be non-negative, got {value}")
     base = TrainConfig()
+    shaping = {
+        "collision_penalty": args.collision_penalty,
+        "clearance": args.clearance_shaping,
+        "clearance_margin": args.clearance_margin,
+    }
     config = TrainConfig(
         algo=args.algo,
         steps=args.steps,
@@ -527,8 +711,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         eval_states=args.eval_states,
         near_fraction=args.near_fraction,
         near_margin=args.near_margin,
-        reward=replace(base.reward, collision_penalty=args.collision_penalty),
-        warmup_reward=replace(base.warmup_reward, collision_penalty=args.collision_penalty),
+        hard_fraction=args.hard_fraction,
+        hard_every=args.hard_every,
+        hard_last=not args.hard_warmup_only,
+        lr_final=args.lr_final,
+        ent_final=args.ent_final,
+        reward=replace(base.reward, **shaping),
+        warmup_reward=replace(base.warmup_reward, **shaping),
     )
     goals = [g.strip() for g in args.skills.split(",") if g.strip()]
     command = "python -m agents.train " + " ".join(
