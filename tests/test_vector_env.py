@@ -231,9 +231,11 @@ def test_sb3_seed_applies_at_next_reset() -> None:
 
 def test_sb3_ppo_trains_on_the_adapter() -> None:
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     env = make_reach_vec_env(8, seed=0, goal="l3")
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu")
+    model.set_logger(Logger(folder=None, output_formats=[]))  # no /tmp/SB3-<time> folder
     model.learn(2000)
     assert model.num_timesteps >= 2000
     action, _ = model.predict(np.asarray(env.reset()), deterministic=True)
