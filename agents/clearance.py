@@ -52,7 +52,7 @@ class ClearanceField:
         d = np.full(len(pts), float(np.hypot(x1 - x0, y1 - y0)))  # finite with nothing avoided
         for name in names:
             region = scenario.region(name)
-            sd = np.array([region.signed_distance(float(x), float(y)) for x, y in pts])
+            sd = region.signed_distances(pts)
             d = np.minimum(d, sd)
         if scenario.outside_is_collision:
             border = np.min(

@@ -79,6 +79,8 @@ class Region:
         """Point in the region offset by ``margin`` (negative shrinks, positive inflates)."""
     def signed_distance(self, x: float, y: float) -> float:
         """Negative inside, positive outside (Euclidean)."""
+    def signed_distances(self, positions: F64) -> F64:
+        """(N, 2) positions -> (N,) signed distances; ShapeError for another shape or NaN."""
 
 class InitialSet:
     name: str

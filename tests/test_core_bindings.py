@@ -247,3 +247,17 @@ def test_pickling(paper: c.Scenario) -> None:
     assert back.initial_sets["sec5"].lower.tolist() == [3.2, 3.2, 4.24]
     params = c.RobotParams(u1_max=0.3, radius=0.05)
     assert pickle.loads(pickle.dumps(params)) == params
+
+
+def test_region_signed_distances_batch_matches_the_scalar_call() -> None:
+    region = c.Scenario.builtin("paper").region("l4")
+    pts = np.random.default_rng(0).uniform(0.0, 5.0, size=(500, 2))
+    batch = region.signed_distances(pts)
+    assert batch.shape == (500,)
+    assert np.array_equal(batch, [region.signed_distance(float(x), float(y)) for x, y in pts])
+    inside = region.signed_distances(np.array([region.centroid]))
+    assert inside[0] < 0
+    with pytest.raises(c.ShapeError, match=r"positions"):
+        region.signed_distances(np.zeros((3, 3)))
+    with pytest.raises(c.ShapeError, match=r"positions"):
+        region.signed_distances(np.array([[np.nan, 1.0]]))

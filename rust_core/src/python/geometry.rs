@@ -2,7 +2,7 @@
 
 use pyo3::prelude::*;
 
-use super::arrays::matrix;
+use super::arrays::{floats, matrix, rows};
 use super::errors::{GeometryError as PyGeometryError, ScenarioError as PyScenarioError};
 use crate::geometry::{GeometryError, Region};
 
@@ -70,6 +70,18 @@ impl PyRegion {
         Ok(self
             .inner
             .signed_distance([finite("x", x)?, finite("y", y)?]))
+    }
+
+    /// `(N, 2)` finite positions → `(N,)` signed distances (GIL released).
+    fn signed_distances<'py>(
+        &self,
+        py: Python<'py>,
+        positions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let p = rows::<2>(positions, "positions")?;
+        let r = &self.inner;
+        let d = py.detach(|| p.iter().map(|q| r.signed_distance(*q)).collect());
+        Ok(floats(py, d))
     }
 
     fn __repr__(&self) -> String {
