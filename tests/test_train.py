@@ -131,31 +131,35 @@ def test_shaped_reward_terms(paper: Scenario) -> None:
     assert isinstance(env.core, ShapedCore) and env.num_envs == 4
 
 
-def test_rollout_matches_closed_form_and_counts_collisions(paper: Scenario, tmp_path: Path) -> None:
-    """A constant-action skill: straight driving (closed form), collision frozen, success."""
+def constant_skill(
+    paper: Scenario, a1: float, a2: float, goal: str, path: Path
+) -> skillweave.Skill:
+    """An exported skill whose action is always ``(a1, a2)`` (zero weights, the action as bias)."""
     from agents.export import write_skill
 
-    def constant(a1: float, a2: float, goal: str, path: Path) -> skillweave.Skill:
-        meta = {
-            "format_version": 1,
-            "activation": "relu",
-            "layer_sizes": [6, 1, 2],
-            "observation": {
-                "id": "goal_relative_v1",
-                "dim": 6,
-                "params": dict(zip(("goal_x", "goal_y"), paper.region(goal).centroid, strict=True)),
-            },
-            "action": {"kind": "clip", "low": [-1.0, -1.0], "high": [1.0, 1.0]},
-            "goal": goal,
-            "scenario_hash": paper.hash,
-            "training": {"algorithm": "none", "steps": 0, "seed": 0},
-        }
-        w = [np.zeros((1, 6)), np.zeros((2, 1))]
-        b = [np.zeros(1), np.array([a1, a2])]
-        return skillweave.load_skill(write_skill(path, w, b, meta))
+    meta = {
+        "format_version": 1,
+        "activation": "relu",
+        "layer_sizes": [6, 1, 2],
+        "observation": {
+            "id": "goal_relative_v1",
+            "dim": 6,
+            "params": dict(zip(("goal_x", "goal_y"), paper.region(goal).centroid, strict=True)),
+        },
+        "action": {"kind": "clip", "low": [-1.0, -1.0], "high": [1.0, 1.0]},
+        "goal": goal,
+        "scenario_hash": paper.hash,
+        "training": {"algorithm": "none", "steps": 0, "seed": 0},
+    }
+    w = [np.zeros((1, 6)), np.zeros((2, 1))]
+    b = [np.zeros(1), np.array([a1, a2])]
+    return skillweave.load_skill(write_skill(path, w, b, meta))
 
+
+def test_rollout_matches_closed_form_and_counts_collisions(paper: Scenario, tmp_path: Path) -> None:
+    """A constant-action skill: straight driving (closed form), collision frozen, success."""
     # Facing +y below l3 (x in [2.2, 3.0], y in [1.4, 2.2], shrunk: y >= 1.5): full speed.
-    fwd = constant(1.0, 0.0, "l3", tmp_path / "fwd.safetensors")
+    fwd = constant_skill(paper, 1.0, 0.0, "l3", tmp_path / "fwd.safetensors")
     starts = np.array([[2.6, 0.95, np.pi / 2], [4.5, 4.5, 0.0]])  # reaches / hits x = 4.9 wall
     r = rollout(fwd, paper, starts, 10, noise=False)
     np.testing.assert_allclose(r.states[:, 0, 1], 0.95 + 0.22 * np.arange(11), atol=1e-12)
@@ -403,8 +407,6 @@ def test_failure_starts_keep_the_probes_failed_from(paper: Scenario, tmp_path: P
     """Standing still fails from every probe (none starts in the goal); a constant forward policy
     fails exactly where the same rollout of the equivalent Rust skill fails (the oracle); half
     the probes come from the near pool; a seed reproduces the pool."""
-    from agents.export import write_skill
-
     avoid = ["l4", "l5", "l6"]
     near = NearStarts(paper, "l3", 0.2, seed=1, size=1000)
     pool = FailureStarts(paper, "l3", 4, avoid, near, probes=400, steps=30)
@@ -415,24 +417,7 @@ def test_failure_starts_keep_the_probes_failed_from(paper: Scenario, tmp_path: P
     assert all(tuple(s) in members for s in pool.states[200:])
     assert not any(tuple(s) in members for s in pool.states[:200])
     probes = pool.states.copy()
-
-    meta = {
-        "format_version": 1,
-        "activation": "relu",
-        "layer_sizes": [6, 1, 2],
-        "observation": {
-            "id": "goal_relative_v1",
-            "dim": 6,
-            "params": dict(zip(("goal_x", "goal_y"), paper.region("l3").centroid, strict=True)),
-        },
-        "action": {"kind": "clip", "low": [-1.0, -1.0], "high": [1.0, 1.0]},
-        "goal": "l3",
-        "scenario_hash": paper.hash,
-        "training": {"algorithm": "none", "steps": 0, "seed": 0},
-    }
-    w = [np.zeros((1, 6)), np.zeros((2, 1))]
-    b = [np.zeros(1), np.array([1.0, 0.0])]
-    fwd = skillweave.load_skill(write_skill(tmp_path / "fwd.safetensors", w, b, meta))
+    fwd = constant_skill(paper, 1.0, 0.0, "l3", tmp_path / "fwd.safetensors")
     again = FailureStarts(paper, "l3", 4, avoid, near, probes=400, steps=30)
     again.refresh(lambda obs: np.zeros((len(obs), 2)))
     np.testing.assert_array_equal(again.states, probes)  # same seed, same probes
