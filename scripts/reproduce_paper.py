@@ -203,18 +203,23 @@ def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     return Section("Section V: the task", lines)
 
 
+def leg_gaps(leg: dict[str, Any], regions: Sequence[str]) -> dict[str, float]:
+    """The smallest clearance of a leg's sets from each of ``regions`` that every set records (the
+    distance by which a padded set misses the region inflated by the robot radius)."""
+    steps = leg.get("steps") or []
+    return {
+        name: min(s["clearance"][name] for s in steps)
+        for name in regions
+        if steps and all(name in s.get("clearance", {}) for s in steps)
+    }
+
+
 def closest_approach(doc: Certificate | Diagnosis, regions: Sequence[str]) -> list[str]:
-    """Markdown lines: per leg, the smallest clearance of its sets from each of ``regions`` (the
-    distance by which a padded set misses the region inflated by the robot radius; a padding ε
-    larger by less than that would not have touched it)."""
+    """Markdown lines: per leg, :func:`leg_gaps` (a padding ε larger by less than a gap would not
+    have touched that region)."""
     lines = []
     for k, leg in enumerate(doc.data.get("strategy") or []):
-        gaps = {
-            name: min(s["clearance"][name] for s in leg.get("steps", []))
-            for name in regions
-            if leg.get("steps") and all(name in s.get("clearance", {}) for s in leg["steps"])
-        }
-        if gaps:
+        if gaps := leg_gaps(leg, regions):
             text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
             lines.append(f"  - leg {k + 1} ({leg.get('skill') or 'prefix'}): {text}")
     return lines
@@ -225,10 +230,10 @@ def tradeoff_gap_note(doc: Certificate | Diagnosis) -> list[str]:
     legs = doc.data.get("strategy") or []
     if not isinstance(doc, Certificate) or len(legs) < 2:
         return []
-    steps = legs[1].get("steps", [])
-    gap = min((min(s["clearance"][o] for o in ("l4", "l5")) for s in steps), default=None)
-    if gap is None:
+    gaps = leg_gaps(legs[1], ("l4", "l5"))
+    if not gaps:
         return []
+    gap = min(gaps.values())
     return [
         f"- unlike the paper, the second transition verifies at this ε: its sets clear the "
         f"inflated obstacles by {gap:.3f} m, so the padding would have to grow by that much "
