@@ -52,3 +52,27 @@ def test_quick_run_writes_the_report(tmp_path: Path) -> None:
     assert n >= 200 and fired == 0
     n, fired, collided, warned = rows["slipping"]
     assert n >= 200 and fired > 0 and warned == collided
+
+
+def test_layout_study_reads_a_candidate_file(tmp_path: Path) -> None:
+    """``scripts/layout_study.py`` on the shipped layout (as a candidate file) and skills: the
+    Sec. V task verifies and every leg reports its clearance from both obstacles, which the
+    certified sets never touch; a larger ε leaves less clearance on the second leg."""
+    from scripts.layout_study import study
+
+    candidate = tmp_path / "candidate.toml"
+    candidate.write_text((ROOT / "rust_core" / "scenarios" / "paper.toml").read_text())
+    lines = study(
+        candidate, ROOT / "agents" / "skills" / "paper", False, [(5000, 0.03), (5000, 0.1)]
+    )
+    assert lines[0].startswith(f"candidate `{candidate}`")
+    outcomes = [line for line in lines if line.startswith("- M = ")]
+    assert len(outcomes) == 2 and all("verified (" in line for line in outcomes)
+    gaps = [
+        {k: float(v) for k, v in re.findall(r"(l[45]) (-?[\d.]+) m", line)}
+        for line in lines
+        if line.startswith("  - leg 2")
+    ]
+    assert len(gaps) == 2 and all(g.keys() == {"l4", "l5"} for g in gaps)
+    assert all(v > 0 for g in gaps for v in g.values())
+    assert gaps[1]["l4"] < gaps[0]["l4"]
