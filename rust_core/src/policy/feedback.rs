@@ -2,12 +2,13 @@
 //! [`crate::reach::FeedbackLaw`] (state → physical input, before `Proj_U`), with the sound
 //! Lipschitz bound of [`Skill::lipschitz_state_to_input`] over the workspace, and the check that
 //! the skill fits the robot and workspace it is asked to drive
-//! ([`FeedbackLaw::check_system`]).
+//! ([`FeedbackLaw::check_system`]). The law evaluates the network in its [`NetworkPrecision`]
+//! (`f64` unless [`SkillLaw::with_precision`] says otherwise).
 
 use std::sync::Arc;
 
 use super::observation::PositionBox;
-use super::{PolicyError, Skill};
+use super::{NetworkPrecision, PolicyError, Skill};
 use crate::dynamics::{Input, RobotParams, State};
 use crate::geometry::Layout;
 use crate::reach::{FeedbackLaw, ReachError};
@@ -20,11 +21,12 @@ pub struct SkillLaw {
     domain: PositionBox,
     lipschitz: f64,
     name: String,
+    precision: NetworkPrecision,
 }
 
 impl SkillLaw {
     /// The law of `skill` with input bounds `u_max` (the robot's), its Lipschitz bound taken over
-    /// states whose position lies in `domain` (the workspace).
+    /// states whose position lies in `domain` (the workspace); the network in `f64`.
     pub fn new(
         name: &str,
         skill: Arc<Skill>,
@@ -38,7 +40,18 @@ impl SkillLaw {
             domain: *domain,
             lipschitz,
             name: name.to_string(),
+            precision: NetworkPrecision::F64,
         })
+    }
+
+    /// The same law with the network evaluated in `precision`.
+    pub fn with_precision(self, precision: NetworkPrecision) -> Self {
+        Self { precision, ..self }
+    }
+
+    /// The precision the network is evaluated in.
+    pub fn precision(&self) -> NetworkPrecision {
+        self.precision
     }
 
     /// The skill.
@@ -52,7 +65,10 @@ impl FeedbackLaw for SkillLaw {
     /// reports as an error instead of panicking.
     fn inputs(&self, states: &[State], out: &mut [Input]) {
         let flat: Vec<f64> = states.iter().flatten().copied().collect();
-        match self.skill.skill_action(&flat, self.u_max) {
+        match self
+            .skill
+            .skill_action_in(&flat, self.u_max, self.precision)
+        {
             Ok(u) => {
                 for (o, row) in out.iter_mut().zip(u.chunks_exact(2)) {
                     *o = [row[0], row[1]];
@@ -62,8 +78,11 @@ impl FeedbackLaw for SkillLaw {
         }
     }
 
+    /// The spectral-norm bound in `f64`; `None` in `f32`, whose rounded evaluation is not the
+    /// exact map the bound is about (so step mode reports no finite-sample bound for it).
     fn lipschitz_bound(&self) -> Option<f64> {
-        self.lipschitz.is_finite().then_some(self.lipschitz)
+        (self.precision == NetworkPrecision::F64 && self.lipschitz.is_finite())
+            .then_some(self.lipschitz)
     }
 
     fn name(&self) -> &str {

@@ -1,7 +1,9 @@
 //! The feed-forward network and its batched forward pass.
 //!
-//! Precision: weights are stored as `F32` in the file and widened exactly to `f64` on load; every
-//! computation is in `f64`. A batch of `M` inputs (row-major `(M, in)`) is cut into blocks of
+//! Precision: weights are stored as `F32` in the file and widened exactly to `f64` on load; a
+//! layer keeps them in both types (the `f32` copy is the file's values exactly; for weights that
+//! did not come from a file it is their rounding to nearest). [`Mlp::forward`] computes in `f64`,
+//! [`Mlp::forward_f32`] in `f32` (as torch runs the network). A batch of `M` inputs (row-major `(M, in)`) is cut into blocks of
 //! [`BLOCK_ROWS`] rows; each block goes through the layers with the SIMD kernel of
 //! `tile.rs` (`Y = X Wᵀ + 1 bᵀ` per layer, the activation after every layer but the last).
 //! Blocks run in parallel on the rayon pool when there is more than one. A row's result depends
@@ -12,6 +14,7 @@ use rayon::prelude::*;
 
 use super::error::PolicyError;
 use super::format::{Activation, SkillMetadata};
+use super::tile::Element;
 
 /// Rows per block of the batched forward pass (the unit of parallel work).
 pub const BLOCK_ROWS: usize = 1024;
@@ -21,6 +24,8 @@ pub const BLOCK_ROWS: usize = 1024;
 pub struct Layer {
     weight: Vec<f64>,
     bias: Vec<f64>,
+    weight_f32: Vec<f32>,
+    bias_f32: Vec<f32>,
     rows: usize,
     cols: usize,
 }
@@ -68,6 +73,8 @@ impl Layer {
             });
         }
         Ok(Layer {
+            weight_f32: weight.iter().map(|&v| v as f32).collect(),
+            bias_f32: bias.iter().map(|&v| v as f32).collect(),
             weight,
             bias,
             rows,
@@ -93,6 +100,17 @@ impl Layer {
     /// The bias.
     pub fn bias(&self) -> &[f64] {
         &self.bias
+    }
+
+    /// The weight rounded to `f32` (exactly the file's values for a loaded skill), row-major
+    /// `(out, in)`.
+    pub fn weight_f32(&self) -> &[f32] {
+        &self.weight_f32
+    }
+
+    /// The bias rounded to `f32`.
+    pub fn bias_f32(&self) -> &[f32] {
+        &self.bias_f32
     }
 }
 
@@ -153,8 +171,20 @@ impl Mlp {
         s
     }
 
-    /// Forward pass of a batch: `inputs` row-major `(M, input_dim)` → row-major `(M, output_dim)`.
+    /// Forward pass of a batch in `f64`: `inputs` row-major `(M, input_dim)` → row-major
+    /// `(M, output_dim)`.
     pub fn forward(&self, inputs: &[f64]) -> Result<Vec<f64>, PolicyError> {
+        self.forward_checked(inputs)
+    }
+
+    /// Forward pass of a batch in `f32` (the `f32` weights, `f32` arithmetic with fused
+    /// multiply–adds; bit-identical on every CPU, see `tile.rs`): `inputs` row-major
+    /// `(M, input_dim)` → row-major `(M, output_dim)`.
+    pub fn forward_f32(&self, inputs: &[f32]) -> Result<Vec<f32>, PolicyError> {
+        self.forward_checked(inputs)
+    }
+
+    fn forward_checked<E: Element>(&self, inputs: &[E]) -> Result<Vec<E>, PolicyError> {
         let d = self.input_dim();
         if !inputs.len().is_multiple_of(d) {
             return Err(PolicyError::InputShape {
@@ -164,14 +194,14 @@ impl Mlp {
             });
         }
         let m = inputs.len() / d;
-        let mut out = vec![0.0; m * self.output_dim()];
+        let mut out = vec![E::ZERO; m * self.output_dim()];
         self.forward_into(inputs, &mut out);
         Ok(out)
     }
 
-    /// Forward pass into a preallocated output; `inputs.len() / input_dim` rows (the lengths must
-    /// agree: `out.len() == rows * output_dim`).
-    pub(crate) fn forward_into(&self, inputs: &[f64], out: &mut [f64]) {
+    /// Forward pass into a preallocated output, in the element type `E`; `inputs.len() /
+    /// input_dim` rows (the lengths must agree: `out.len() == rows * output_dim`).
+    pub(crate) fn forward_into<E: Element>(&self, inputs: &[E], out: &mut [E]) {
         let (d, o) = (self.input_dim(), self.output_dim());
         let m = inputs.len() / d;
         assert_eq!(out.len(), m * o, "forward_into: output length");
@@ -185,7 +215,7 @@ impl Mlp {
         }
     }
 
-    fn forward_block(&self, x: &[f64], y: &mut [f64], rows: usize) {
+    fn forward_block<E: Element>(&self, x: &[E], y: &mut [E], rows: usize) {
         super::tile::forward(&self.layers, self.activation, x, y, rows);
     }
 }

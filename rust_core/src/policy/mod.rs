@@ -1,6 +1,6 @@
 //! Skills: the neural-network controllers that the verifier composes. This module owns the skill
 //! file format (one `.safetensors` file, weights `layers.{i}.weight`/`.bias` plus a JSON metadata
-//! document), loading with validation, the batched MLP forward pass in `f64`, the SB3-exact action
+//! document), loading with validation, the batched MLP forward pass in `f64` (or `f32`), the SB3-exact action
 //! post-processing, and sound Lipschitz bounds (paper Sec. V-A; derivation in `docs/lipschitz.md`).
 //!
 //! - [`container`]: the raw safetensors layout (read/write).
@@ -11,6 +11,8 @@
 //! - [`action`]: clip / tanh-squash post-processing and input scaling.
 //! - [`observation`]: the [`ObservationFn`] seam and the stand-in `goal_relative_v1` transform.
 //! - [`lipschitz`]: spectral-norm bounds.
+//! - [`precision`]: [`NetworkPrecision`], the arithmetic the network is evaluated in (`f64` or
+//!   `f32`).
 //! - [`skill`]: the loaded skill and its evaluation pipeline.
 //! - [`feedback`]: a skill as the reachability engine's feedback law (glue).
 
@@ -24,6 +26,7 @@ pub mod load;
 pub mod mlp;
 pub mod normalize;
 pub mod observation;
+pub mod precision;
 pub mod skill;
 mod tile;
 
@@ -34,4 +37,5 @@ pub use format::{
 };
 pub use load::{load_skill, skill_from_bytes, skill_from_container, ACTION_DIM};
 pub use observation::{goal_relative_v1, ObservationFn, PositionBox};
+pub use precision::NetworkPrecision;
 pub use skill::{Skill, SkillLipschitz};

@@ -11,6 +11,7 @@ use super::lipschitz::{network_bound, NetworkBound};
 use super::mlp::{Mlp, BLOCK_ROWS};
 use super::normalize::Normalizer;
 use super::observation::{ObservationFn, PositionBox};
+use super::precision::NetworkPrecision;
 
 /// A validated skill: metadata, network, normaliser, action map and observation transform.
 pub struct Skill {
@@ -88,9 +89,19 @@ impl Skill {
     }
 
     /// Actions in the action box for row-major `(M, obs_dim)` raw (unnormalised) observations,
-    /// exactly what SB3's `predict(normalize_obs(obs), deterministic=True)` returns. Returns
-    /// row-major `(M, 2)`.
+    /// exactly what SB3's `predict(normalize_obs(obs), deterministic=True)` returns, with the
+    /// network in `f64`. Returns row-major `(M, 2)`.
     pub fn evaluate(&self, observations: &[f64]) -> Result<Vec<f64>, PolicyError> {
+        self.evaluate_in(observations, NetworkPrecision::F64)
+    }
+
+    /// As [`Skill::evaluate`] with the network evaluated in `precision` (see
+    /// [`NetworkPrecision`]).
+    pub fn evaluate_in(
+        &self,
+        observations: &[f64],
+        precision: NetworkPrecision,
+    ) -> Result<Vec<f64>, PolicyError> {
         let d = self.obs_dim();
         if !observations.len().is_multiple_of(d) {
             return Err(PolicyError::InputShape {
@@ -100,13 +111,25 @@ impl Skill {
             });
         }
         check_finite_input("observations", observations, d)?;
-        Ok(self.run(observations, d, None, |x, obs| obs.copy_from_slice(x)))
+        Ok(self.run(observations, d, None, precision, |x, obs| {
+            obs.copy_from_slice(x)
+        }))
     }
 
     /// Physical inputs `u = a ⊙ (u1_max, u2_max)` for row-major `(M, 3)` states, through the
-    /// built-in observation transform. Returns row-major `(M, 2)`.
+    /// built-in observation transform, with the network in `f64`. Returns row-major `(M, 2)`.
     pub fn skill_action(&self, states: &[f64], u_max: [f64; 2]) -> Result<Vec<f64>, PolicyError> {
-        self.skill_action_with(self.observation.as_ref(), states, u_max)
+        self.skill_action_in(states, u_max, NetworkPrecision::F64)
+    }
+
+    /// As [`Skill::skill_action`] with the network evaluated in `precision`.
+    pub fn skill_action_in(
+        &self,
+        states: &[f64],
+        u_max: [f64; 2],
+        precision: NetworkPrecision,
+    ) -> Result<Vec<f64>, PolicyError> {
+        self.skill_action_with_in(self.observation.as_ref(), states, u_max, precision)
     }
 
     /// As [`Skill::skill_action`] with an external observation transform, which must have the id
@@ -116,6 +139,17 @@ impl Skill {
         obs_fn: &dyn ObservationFn,
         states: &[f64],
         u_max: [f64; 2],
+    ) -> Result<Vec<f64>, PolicyError> {
+        self.skill_action_with_in(obs_fn, states, u_max, NetworkPrecision::F64)
+    }
+
+    /// As [`Skill::skill_action_with`] with the network evaluated in `precision`.
+    pub fn skill_action_with_in(
+        &self,
+        obs_fn: &dyn ObservationFn,
+        states: &[f64],
+        u_max: [f64; 2],
+        precision: NetworkPrecision,
     ) -> Result<Vec<f64>, PolicyError> {
         self.check_transform(obs_fn)?;
         check_input_bounds(u_max)?;
@@ -128,7 +162,7 @@ impl Skill {
         }
         check_finite_input("states", states, 3)?;
         let d = self.obs_dim();
-        Ok(self.run(states, 3, Some(u_max), |x, obs| {
+        Ok(self.run(states, 3, Some(u_max), precision, |x, obs| {
             for (s, o) in x.chunks_exact(3).zip(obs.chunks_exact_mut(d)) {
                 obs_fn.observe([s[0], s[1], s[2]], o);
             }
@@ -155,8 +189,16 @@ impl Skill {
     }
 
     /// The pipeline over row blocks (parallel when there are several): `prep` fills the
-    /// observation block from an input block of `width` columns.
-    fn run<F>(&self, inputs: &[f64], width: usize, u_max: Option<[f64; 2]>, prep: F) -> Vec<f64>
+    /// observation block from an input block of `width` columns. In `f32` the normalised
+    /// observations are rounded to `f32` and the network's outputs widened (exactly) to `f64`.
+    fn run<F>(
+        &self,
+        inputs: &[f64],
+        width: usize,
+        u_max: Option<[f64; 2]>,
+        precision: NetworkPrecision,
+        prep: F,
+    ) -> Vec<f64>
     where
         F: Fn(&[f64], &mut [f64]) + Sync,
     {
@@ -170,7 +212,17 @@ impl Skill {
             if let Some(n) = &self.normalizer {
                 obs.chunks_exact_mut(d).for_each(|r| n.apply(r));
             }
-            self.mlp.forward_into(&obs, y);
+            match precision {
+                NetworkPrecision::F64 => self.mlp.forward_into(&obs, y),
+                NetworkPrecision::F32 => {
+                    let obs32: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+                    let mut y32 = vec![0.0f32; y.len()];
+                    self.mlp.forward_into(&obs32, &mut y32);
+                    for (a, b) in y.iter_mut().zip(&y32) {
+                        *a = f64::from(*b);
+                    }
+                }
+            }
             y.chunks_exact_mut(o).for_each(|r| self.action.apply(r));
             if let Some(u) = u_max {
                 scale_to_inputs(y, u);
