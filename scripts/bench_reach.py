@@ -7,9 +7,12 @@ in ``segment`` and ``step`` modes, and prints the time per stage, sample-steps p
 same computation by a straightforward NumPy/SciPy implementation (the same network with NumPy
 matmuls, ``scipy.spatial.ConvexHull``, exact rejection sampling with a vectorised
 point-to-triangle distance) measured in the same run, with the ratio. Then times segment mode
-against M in {50k, 150k, 600k} (2.4M with ``--big``).
+against M in {50k, 150k, 600k} (2.4M with ``--big``). ``--precision f64 f32`` runs every Rust
+measurement once per network precision, in the same run (step mode is f64 only: f32 is skipped
+there).
 
-Usage: ``python scripts/bench_reach.py [--modes segment step] [--big] [--skip-numpy]``
+Usage: ``python scripts/bench_reach.py [--modes segment step] [--precision f64 f32] [--big]
+[--skip-numpy]``
 """
 
 from __future__ import annotations
@@ -303,11 +306,18 @@ def np_run(
 
 
 def rust_run(
-    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int, relaxed: bool = False
+    sc: Scenario,
+    mode: str,
+    m: int,
+    eps: float,
+    horizon: int,
+    seed: int,
+    relaxed: bool = False,
+    precision: str = "f64",
 ) -> tuple[dict[str, float], list[int], list[str]]:
-    """The Rust engine on both legs. ``relaxed``: every stay guard replaced by ``true`` (each leg
-    then runs until its reach guard holds or the horizon), to time the full horizon the skills
-    need when a strict leg fails early."""
+    """The Rust engine on both legs, the networks in ``precision``. ``relaxed``: every stay guard
+    replaced by ``true`` (each leg then runs until its reach guard holds or the horizon), to time
+    the full horizon the skills need when a strict leg fails early."""
     tot = {
         "sampling": 0.0,
         "network": 0.0,
@@ -328,6 +338,7 @@ def rust_run(
         num_samples=m,
         epsilon=eps,
         horizon=horizon,
+        precision=precision,
     )
     for res in results:
         for k, v in res.timings.items():
@@ -351,6 +362,14 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--modes", nargs="+", default=["segment", "step"])
+    ap.add_argument(
+        "--precision",
+        nargs="+",
+        default=["f64"],
+        choices=["f64", "f32"],
+        help="network precision(s) of the Rust runs, each measured in this run (f32: segment "
+        "and trajectory modes only)",
+    )
     ap.add_argument("--samples", type=int, default=600_000)
     ap.add_argument("--epsilon", type=float, default=0.03)
     ap.add_argument("--horizon", type=int, default=40)
@@ -377,16 +396,29 @@ def main() -> None:
         f"({SKILLS})"
     )
     for mode in args.modes:
-        tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0)
-        print()
-        report(mode, "", m, tot, steps)
-        for v in verdicts:
-            print(f"    verdict: {v}")
-        if len(verdicts) < 2 or any("verified" not in v for v in verdicts):
-            tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0, relaxed=True)
-            report(mode, " (stay guards relaxed to true: the full horizon)", m, tot, steps)
+        precisions = [p for p in args.precision if mode != "step" or p == "f64"]
+        if not precisions:
+            print(f"\n[{mode}] skipped: step mode runs the networks in f64 only")
+            continue
+        for prec in precisions:
+            tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0, precision=prec)
+            print()
+            report(mode, f" [{prec}]", m, tot, steps)
             for v in verdicts:
                 print(f"    verdict: {v}")
+            if len(verdicts) < 2 or any("verified" not in v for v in verdicts):
+                tot, steps, verdicts = rust_run(
+                    sc, mode, m, eps, args.horizon, seed=0, relaxed=True, precision=prec
+                )
+                report(
+                    mode,
+                    f" [{prec}] (stay guards relaxed to true: the full horizon)",
+                    m,
+                    tot,
+                    steps,
+                )
+                for v in verdicts:
+                    print(f"    verdict: {v}")
         n_steps = sum(steps)
         if not args.skip_numpy:
             if mode == "step" and args.numpy_step_samples != m:
@@ -411,19 +443,20 @@ def main() -> None:
             per_rust = tot["total"] / max(n_steps, 1)
             per_np = total / max(sum(npt.steps), 1)
             print(
-                f"[{mode}] speed-up (per step) {per_np / per_rust:.1f}x; "
+                f"[{mode}] speed-up of [{precisions[-1]}] (per step) {per_np / per_rust:.1f}x; "
                 f"(whole run) {total / tot['total']:.1f}x"
             )
     sizes = [50_000, 150_000, 600_000] + ([2_400_000] if args.big else [])
     print("\n[segment] scaling in M (Rust, both transitions):")
     for mm in sizes:
-        tot, steps, _ = rust_run(sc, "segment", mm, eps, args.horizon, seed=0)
-        n = sum(steps)
-        print(
-            f"    M = {mm:>9,}: {tot['total']:.3f} s for {n} steps "
-            f"({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
-            f"{mm * n / tot['total']:.3g} sample-steps/s)"
-        )
+        for prec in args.precision:
+            tot, steps, _ = rust_run(sc, "segment", mm, eps, args.horizon, seed=0, precision=prec)
+            n = sum(steps)
+            print(
+                f"    M = {mm:>9,} [{prec}]: {tot['total']:.3f} s for {n} steps "
+                f"({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
+                f"{mm * n / tot['total']:.3g} sample-steps/s)"
+            )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ a non-finite value raises :class:`ShapeError` naming the argument and the shape 
 
 from collections.abc import Callable, Iterable, Sequence
 from os import PathLike
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -13,6 +14,8 @@ import numpy.typing as npt
 __version__: str
 
 F64 = npt.NDArray[np.float64]
+Precision = Literal["f64", "f32"]
+"""The arithmetic of a skill's network: "f64" (default) or "f32" (as torch evaluates it)."""
 
 # ---------------------------------------------------------------------------------------------
 # errors (src/python/errors.rs)
@@ -301,12 +304,16 @@ class Skill:
     def goal(self) -> str: ...
     @property
     def scenario_hash(self) -> str: ...
-    def evaluate(self, observations: npt.ArrayLike) -> F64:
+    def evaluate(self, observations: npt.ArrayLike, *, precision: Precision = "f64") -> F64:
         """(M, obs_dim) raw observations -> (M, 2) actions in the action box, equal to SB3's
-        ``predict(normalize_obs(obs), deterministic=True)``. GIL released."""
-    def skill_action(self, states: npt.ArrayLike, u_max: tuple[float, float]) -> F64:
+        ``predict(normalize_obs(obs), deterministic=True)``; the network in ``precision``
+        ("f64", or "f32" as torch runs it; another value raises SkillError). GIL released."""
+    def skill_action(
+        self, states: npt.ArrayLike, u_max: tuple[float, float], *, precision: Precision = "f64"
+    ) -> F64:
         """(M, 3) states -> (M, 2) physical inputs ``a * u_max`` through the skill's observation
-        transform (goal_relative_v1 with the goal point in the metadata). GIL released."""
+        transform (goal_relative_v1 with the goal point in the metadata); the network in
+        ``precision``. GIL released."""
     def lipschitz_bound(
         self,
         workspace: tuple[float, float, float, float] | None = None,
@@ -567,6 +574,7 @@ def reach(
     check_initial: bool = False,
     confidence: float = 0.9996,
     progress: Callable[[int, int, float], bool | None] | None = None,
+    precision: Precision = "f64",
 ) -> ReachResult:
     """Decides one DFA transition (GIL released). ``law``: a hand-written law, a loaded Skill
     (driven with the scenario's input bounds; its scenario hash is checked by
@@ -574,7 +582,9 @@ def reach(
     its scenario), a ComposeSkill, or a skill file path (checked against the scenario's hash); a
     skill that does not fit the robot or workspace raises
     SkillError before anything is computed. ``start``: a ReachSet, or (M, 3) particles in
-    trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels."""
+    trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels.
+    ``precision``: the arithmetic of a skill's network ("f64", or "f32" as torch runs it; a
+    hand-written law ignores it); "f32" in step mode, or another value, raises ReachError."""
 
 def reach_sample_size(
     set: ReachSet,
@@ -749,8 +759,9 @@ class ComposeSkill:
     def hash(self) -> str: ...
     @property
     def lipschitz(self) -> float | None: ...
-    def inputs(self, states: npt.ArrayLike) -> F64:
-        """(N, 3) states -> (N, 2) physical inputs (before Proj_U)."""
+    def inputs(self, states: npt.ArrayLike, *, precision: Precision = "f64") -> F64:
+        """(N, 3) states -> (N, 2) physical inputs (before Proj_U), the network in
+        ``precision`` (a hand-written law is the same in both)."""
 
 class Verifier:
     """A verification session (scenario, skills, cache of leg results)."""
@@ -772,8 +783,11 @@ class Verifier:
         confidence: float = 0.9996,
         scaling: tuple[float, float] = (1.0, 1.0),
         progress: Callable[[str, int, int], object] | None = None,
+        precision: Precision = "f64",
     ) -> str:
-        """The certificate (or diagnosis) as JSON text."""
+        """The certificate (or diagnosis) as JSON text. ``precision``: the arithmetic of the
+        skills' networks, recorded as ``parameters.precision`` ("f32" is refused in step mode;
+        a bad value raises VerificationError)."""
     def dot(self, task: str) -> str: ...
     def cache_len(self) -> int: ...
     def clear_cache(self) -> None: ...

@@ -1,10 +1,12 @@
 """The ``skillweave`` console script.
 
 * ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
-  --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H --skills DIR
-  --out DIR]``: exit status 0 iff verified; writes the certificate (or diagnosis), per-transition
-  plots, the DFA drawing and a Markdown report into ``--out``.
-* ``skillweave check CERT [--seed S]``: re-runs a certificate; exit 0 iff it checks.
+  --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H
+  --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
+  certificate (or diagnosis), per-transition plots, the DFA drawing and a Markdown report into
+  ``--out``.
+* ``skillweave check CERT [--seed S]``: re-runs a certificate (in its recorded precision); exit 0
+  iff it checks.
 * ``skillweave validate CERT --rollouts N [--seed S]``: Monte-Carlo rollouts; exit 0 iff zero
   violations.
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA.
@@ -41,6 +43,14 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
     v.add_argument("--seed", type=int, default=0)
     v.add_argument("--horizon", type=int, default=50, help="H̄, the horizon bound per leg")
+    v.add_argument(
+        "--precision",
+        default="f64",
+        choices=["f64", "f32"],
+        help="arithmetic of the skills' networks: f64 (default), or f32 as torch evaluates them "
+        "(faster; segment and trajectory modes only: step mode's finite-sample bound needs the "
+        "exact f64 map); recorded in the certificate",
+    )
     v.add_argument("--skills", default=None, help="folder of .safetensors skills, or 'goto'")
     v.add_argument("--out", default=None, help="output folder (certificate, plots, report)")
     v.add_argument("--rollouts", type=int, default=20, help="rollouts overlaid on the plots")
@@ -78,6 +88,7 @@ def _verify(a: argparse.Namespace) -> int:
         search=a.search,
         seed=a.seed,
         horizon=a.horizon,
+        precision=a.precision,
         progress=not a.quiet,
         skills=a.skills,
     )

@@ -51,7 +51,7 @@ def run_chain(
     mode: str = "segment",
     seed: int = 0,
     progress: Callable[[int, int, float], bool | None] | None = None,
-    **params: float | int | bool | tuple[float, float],
+    **params: float | int | bool | str | tuple[float, float],
 ) -> list[ReachResult]:
     """Runs ``legs`` in order, each from the previous leg's final set (or particles in
     trajectory mode), stopping after the first leg that is not verified. Leg ``k`` uses seed

@@ -15,7 +15,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from skillweave._core import (
     ComposeSkill,
@@ -26,6 +26,9 @@ from skillweave._core import (
     parse_certificate,
     rollout_certificate,
 )
+
+if TYPE_CHECKING:
+    from skillweave._core import Precision
 
 SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
 """Where shipped skills live: one folder per scenario name."""
@@ -236,6 +239,7 @@ def verify(
     progress: bool | Callable[[str, int, int], bool] = True,
     skills: SkillsLike = None,
     verifier: Verifier | None = None,
+    precision: Precision = "f64",
     **options: Any,
 ) -> Certificate | Diagnosis:
     """Verifies ``task`` (a scenario task name or co-safe LTL text) with the scenario's skills.
@@ -243,7 +247,9 @@ def verify(
     Returns a :class:`Certificate` when a composition verified, else a :class:`Diagnosis`.
     ``verifier`` reuses a session (and its cache of leg results) across calls; further keyword
     ``options`` go to :meth:`Verifier.verify` (``prefix_lengths``, ``max_runs``,
-    ``record_hulls``, ``confidence``, ``scaling``).
+    ``record_hulls``, ``confidence``, ``scaling``). ``precision`` is the arithmetic of the
+    skills' networks: ``"f64"``, or ``"f32"`` as torch evaluates them (segment and trajectory
+    modes only; recorded in the certificate, which ``check`` re-runs in the same precision).
     """
     sc = as_scenario(scenario)
     if verifier is None:
@@ -259,6 +265,7 @@ def verify(
         seed=seed,
         horizon=horizon,
         progress=cb,
+        precision=precision,
         **options,
     )
     return Document.from_json(text)

@@ -2,7 +2,9 @@
 //! automaton, strategy shape), then every leg is re-run with the certified parameters and the
 //! certified seed (or another one) and must verify with the certified horizon. With the same seed
 //! the re-run is identical (the engine is deterministic); with another seed the same strategy
-//! verifies again with high probability. Any mismatch is reported naming the field.
+//! verifies again with high probability. The re-run evaluates the networks in the certified
+//! precision (`parameters.precision`, `f64` for documents without it). Any mismatch is reported
+//! naming the field.
 
 use serde::{Deserialize, Serialize};
 
@@ -242,6 +244,7 @@ pub fn check(
             max_runs: p.max_runs,
         },
         record_hulls: p.record_hulls,
+        precision: p.precision,
     };
     let init = InitialSet {
         name: cert.task.init.clone(),

@@ -8,6 +8,7 @@ use crate::compose::leg::{LegKind, LegVerdict, StepSummary};
 use crate::compose::outcome::{total_horizon, Attempt};
 use crate::compose::semantics::{checked_guards, EdgeRule};
 use crate::compose::{ComposeSkill, VerifyRun};
+use crate::policy::NetworkPrecision;
 use crate::reach::{Mode, Scaling};
 use crate::scenario::Scenario;
 
@@ -141,6 +142,12 @@ pub struct ParamsDoc {
     pub max_runs: usize,
     /// Whether hull vertices were recorded.
     pub record_hulls: bool,
+    /// The arithmetic the skills' networks were evaluated in: `f64`, or `f32` (the certificate
+    /// then covers the closed loop with the networks in single precision, as torch evaluates
+    /// them; see `docs/reachability.md`). Always `f64` in step mode. Documents written before
+    /// the field existed read as `f64`.
+    #[serde(default)]
+    pub precision: NetworkPrecision,
 }
 
 /// One leg of the strategy.
@@ -380,6 +387,7 @@ impl Certificate {
                 prefix_lengths: o.search.prefix_lengths.clone(),
                 max_runs: o.search.max_runs,
                 record_hulls: o.record_hulls,
+                precision: o.precision,
             },
             bound: BoundDoc {
                 total_horizon: run.result.strategy.as_ref().map_or(0, |s| total_horizon(s)),

@@ -1,7 +1,8 @@
 //! The [`LegRunner`] over the ε-RandUP engine: a leg becomes one [`reach::run`] with the leg's
 //! guards translated to region-index DNFs, a seed derived from the leg's cache key, and the
 //! result summarised into a [`LegRecord`] (verdict, risk, per-step projections, probability
-//! report, timings). Results are memoised in the session's [`LegCache`].
+//! report, timings). Results are memoised in the session's [`LegCache`]. The skills' laws are taken
+//! in the runner's [`NetworkPrecision`].
 
 use std::sync::Arc;
 
@@ -19,6 +20,7 @@ use super::ComposeError;
 use crate::dfa::Guard;
 use crate::dynamics::RobotParams;
 use crate::geometry::Layout;
+use crate::policy::NetworkPrecision;
 use crate::reach::{
     self, check_set, guard_on_set, project, Dnf, FailedCheck, Mode, ProbabilityReport, Progress,
     ReachParams, ReachSet, Start, System, Transition, Verdict,
@@ -96,6 +98,9 @@ pub struct ReachRunner<'a> {
     /// Called before every step of every computed leg with a description of the leg; returning
     /// `false` cancels.
     pub progress: &'a mut dyn FnMut(&str, Progress) -> bool,
+    /// The arithmetic of the skills' networks (`F64` unless set after [`ReachRunner::new`]; the
+    /// caller checks that it fits the mode, see `VerifyOptions::validate`).
+    pub precision: NetworkPrecision,
     layout: Layout,
     robot: RobotParams,
     stay: Vec<Option<Dnf>>,
@@ -197,6 +202,7 @@ impl<'a> ReachRunner<'a> {
             cache,
             record_hulls,
             progress,
+            precision: NetworkPrecision::F64,
             layout: vlayout.clone(),
             robot,
             stay,
@@ -209,6 +215,8 @@ impl<'a> ReachRunner<'a> {
 
     /// The cache key of a leg and the seed of its random streams. A prefix's seed leaves out its
     /// length, so a longer prefix of the same skill from the same start extends a shorter one.
+    /// The precision is part of the key only when it is `f32`, so `f64` keys and seeds are those
+    /// of certificates written before the precision existed.
     fn key(&self, start: &Start, spec: &LegSpec) -> Result<(CacheKey, u64), ComposeError> {
         let skill = self.skill(spec.skill)?;
         let p = &self.params;
@@ -229,6 +237,10 @@ impl<'a> ReachRunner<'a> {
             .part("seed", &p.seed.to_le_bytes())
             .part("robot", format!("{:?}", self.scenario.robot()).as_bytes())
             .part("layout", self.scenario.hash().as_bytes());
+        let base = match self.precision {
+            NetworkPrecision::F64 => base,
+            p => base.part("precision", p.as_str().as_bytes()),
+        };
         Ok(match spec.kind {
             LegKind::Edge { edge } => {
                 let (stay, reach) = self.texts.get(edge).ok_or(ComposeError::OutOfRange {
@@ -307,7 +319,7 @@ impl<'a> ReachRunner<'a> {
         };
         let system = System {
             robot: &self.robot,
-            law: skill.law.as_ref(),
+            law: skill.law_in(self.precision).as_ref(),
             layout: &self.layout,
         };
         let transition = Transition {

@@ -1,7 +1,8 @@
 //! The session object: a scenario, its skills and the leg cache shared by every search and task of
 //! the session. [`Verifier::verify`] resolves a task (a scenario task name or LTL text), builds its
 //! task graph (DFA pruned to the scenario's realisable labels), and runs the chosen search with a
-//! [`ReachRunner`].
+//! [`ReachRunner`]. [`VerifyOptions::precision`] picks the arithmetic of the skills' networks
+//! (each [`ComposeSkill`] built from a file carries its law in both precisions).
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
@@ -18,12 +19,12 @@ use super::{ComposeError, SearchParams};
 use crate::dfa::Dfa;
 use crate::geometry::realisable::realisable_labels;
 use crate::policy::feedback::SkillLaw;
-use crate::policy::{PositionBox, Skill};
-use crate::reach::{BoxSet, FeedbackLaw, GoToPoint, Progress, ReachParams, ReachSet, Start};
+use crate::policy::{NetworkPrecision, PositionBox, Skill};
+use crate::reach::{BoxSet, FeedbackLaw, GoToPoint, Mode, Progress, ReachParams, ReachSet, Start};
 use crate::scenario::{InitialSet, Scenario};
 
 /// A skill as the composer uses it: a name, the region it drives to, a content hash and the
-/// closed-loop law.
+/// closed-loop law (in both network precisions when it has a network).
 #[derive(Clone)]
 pub struct ComposeSkill {
     /// Its name (unique in a session).
@@ -32,8 +33,11 @@ pub struct ComposeSkill {
     pub goal: String,
     /// SHA-256 (hex) of the skill file, or of a hand-written law's description.
     pub hash: String,
-    /// The feedback law.
+    /// The feedback law, its network (if any) evaluated in `f64`.
     pub law: Arc<dyn FeedbackLaw + Send + Sync>,
+    /// The same law with its network evaluated in `f32`; `None` for a hand-written law, which
+    /// has no network (it is evaluated in `f64` whatever the precision asked).
+    pub law_f32: Option<Arc<dyn FeedbackLaw + Send + Sync>>,
 }
 
 impl std::fmt::Debug for ComposeSkill {
@@ -83,8 +87,27 @@ impl ComposeSkill {
             name: name.into(),
             goal,
             hash: sha256_hex(file_bytes),
+            law_f32: Some(Arc::new(law.clone().with_precision(NetworkPrecision::F32))),
             law: Arc::new(law),
         })
+    }
+
+    /// The law with its network evaluated in `precision` (a hand-written law is the same in
+    /// both).
+    pub fn law_in(&self, precision: NetworkPrecision) -> &Arc<dyn FeedbackLaw + Send + Sync> {
+        match (precision, &self.law_f32) {
+            (NetworkPrecision::F32, Some(l)) => l,
+            _ => &self.law,
+        }
+    }
+
+    /// This skill with [`ComposeSkill::law`] replaced by the law in `precision` (for code that
+    /// uses `law` directly, such as rollouts).
+    pub fn at_precision(&self, precision: NetworkPrecision) -> Self {
+        Self {
+            law: self.law_in(precision).clone(),
+            ..self.clone()
+        }
     }
 
     /// A hand-written go-to-point law toward the centroid of `region` (a stand-in for a trained
@@ -107,6 +130,7 @@ impl ComposeSkill {
             goal: region.into(),
             hash,
             law: Arc::new(law),
+            law_f32: None,
         })
     }
 }
@@ -134,6 +158,9 @@ pub struct VerifyOptions {
     pub search: SearchParams,
     /// Keep hull vertices per step (for plots and rollout containment checks).
     pub record_hulls: bool,
+    /// The arithmetic of the skills' networks. `F32` is refused in step mode, whose
+    /// finite-sample theorem needs the Lipschitz bound of the exact (`f64`) map.
+    pub precision: NetworkPrecision,
 }
 
 impl Default for VerifyOptions {
@@ -142,7 +169,29 @@ impl Default for VerifyOptions {
             reach: ReachParams::default(),
             search: SearchParams::default(),
             record_hulls: true,
+            precision: NetworkPrecision::F64,
         }
+    }
+}
+
+impl VerifyOptions {
+    /// Checks the reachability parameters and that the precision fits the mode.
+    pub fn validate(&self) -> Result<(), ComposeError> {
+        self.reach
+            .validate()
+            .map_err(|source| ComposeError::Reach {
+                leg: "parameters".into(),
+                source,
+            })?;
+        if self.reach.mode == Mode::Step && self.precision != NetworkPrecision::F64 {
+            return Err(ComposeError::param(
+                "precision",
+                "f64 in step mode (its finite-sample theorem needs the Lipschitz bound of the \
+                 exact map; use f32 with segment or trajectory mode)",
+                self.precision,
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -318,13 +367,7 @@ impl Verifier {
         progress: &mut dyn FnMut(&str, Progress) -> bool,
         body: impl FnOnce(&mut ReachRunner<'_>) -> Result<T, ComposeError>,
     ) -> Result<T, ComposeError> {
-        options
-            .reach
-            .validate()
-            .map_err(|source| ComposeError::Reach {
-                leg: "parameters".into(),
-                source,
-            })?;
+        options.validate()?;
         let initial = Self::initial_start(init)?;
         let mut runner = ReachRunner::new(
             &self.scenario,
@@ -336,6 +379,7 @@ impl Verifier {
             options.record_hulls,
             progress,
         )?;
+        runner.precision = options.precision;
         body(&mut runner)
     }
 

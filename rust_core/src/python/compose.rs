@@ -10,12 +10,14 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 
 use super::errors::{CertificateError as PyCertificateError, ShapeError, VerificationError};
+use super::policy::precision_of;
 use super::scenario::PyScenario;
 use crate::certificate::{Certificate, CertificateError};
 use crate::compose::rollout::{rollout, RolloutConfig};
 use crate::compose::{
     ComposeError, ComposeSkill, SearchMode, SearchParams, Verifier, VerifyOptions,
 };
+use crate::policy::NetworkPrecision;
 use crate::reach::{Mode, Progress, ReachParams, Scaling};
 use crate::scenario::InitialSet;
 
@@ -96,14 +98,18 @@ impl PyComposeSkill {
         self.inner.law.lipschitz_bound()
     }
 
-    /// Physical inputs (before `Proj_U`) for `(N, 3)` states; returns `(N, 2)`.
+    /// Physical inputs (before `Proj_U`) for `(N, 3)` states, the network in `precision`
+    /// (`"f64"` or `"f32"`; a hand-written law is the same in both); returns `(N, 2)`.
+    #[pyo3(signature = (states, *, precision="f64"))]
     fn inputs<'py>(
         &self,
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
+        precision: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let precision = precision_of(precision)?;
         let x = super::arrays::rows::<3>(states, "states")?;
-        let law = self.inner.law.clone();
+        let law = self.inner.law_in(precision).clone();
         let u = py.detach(move || {
             let mut u = vec![[0.0; 2]; x.len()];
             law.inputs(&x, &mut u);
@@ -158,7 +164,7 @@ impl PyVerifier {
     /// diagnosis, `verified = false`) as JSON text.
     #[pyo3(signature = (task, init=None, samples=600_000, eps=0.03, mode="segment", search="paper",
         seed=0, horizon=50, prefix_lengths=vec![2, 4, 8, 16], max_runs=2000, record_hulls=true,
-        confidence=0.9996, scaling=(1.0, 1.0), progress=None))]
+        confidence=0.9996, scaling=(1.0, 1.0), progress=None, precision="f64"))]
     #[allow(clippy::too_many_arguments)]
     fn verify(
         &mut self,
@@ -177,8 +183,11 @@ impl PyVerifier {
         confidence: f64,
         scaling: (f64, f64),
         progress: Option<Py<PyAny>>,
+        precision: &str,
     ) -> PyResult<String> {
         let mode = Mode::parse(mode).map_err(|e| VerificationError::new_err(e.to_string()))?;
+        let precision = NetworkPrecision::parse(precision)
+            .map_err(|e| VerificationError::new_err(e.to_string()))?;
         let search = SearchMode::parse(search).map_err(to_py)?;
         let options = VerifyOptions {
             reach: ReachParams {
@@ -201,7 +210,9 @@ impl PyVerifier {
                 max_runs,
             },
             record_hulls,
+            precision,
         };
+        options.validate().map_err(to_py)?;
         let spec = self.inner.resolve(task, init).map_err(to_py)?;
         let verifier = &mut self.inner;
         let text = py.detach(move || {
@@ -251,8 +262,9 @@ impl PyVerifier {
     }
 }
 
-/// Monte-Carlo rollouts of a certificate's strategy in the batch simulator; returns the
-/// statistics as JSON text (see `compose::rollout::RolloutStats`).
+/// Monte-Carlo rollouts of a certificate's strategy in the batch simulator, the skills' networks
+/// in the certified precision; returns the statistics as JSON text (see
+/// `compose::rollout::RolloutStats`).
 #[pyfunction]
 #[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=true, keep=0))]
 #[allow(clippy::too_many_arguments)]
@@ -267,7 +279,11 @@ fn rollout_certificate(
     keep: usize,
 ) -> PyResult<String> {
     let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
-    let skills = skills_of(&skills);
+    let precision = cert.parameters.precision;
+    let skills: Vec<ComposeSkill> = skills_of(&skills)
+        .iter()
+        .map(|s| s.at_precision(precision))
+        .collect();
     let sc = scenario.inner.clone();
     py.detach(move || {
         let plan = cert.rollout_plan(&skills).map_err(cert_to_py_detached)?;

@@ -20,6 +20,12 @@ fn to_py(e: PolicyError) -> PyErr {
     }
 }
 
+/// Parses a `precision` argument (`"f64"` or `"f32"`); another value raises `SkillError`
+/// quoting it.
+pub(crate) fn precision_of(name: &str) -> PyResult<policy::NetworkPrecision> {
+    policy::NetworkPrecision::parse(name).map_err(|e| SkillError::new_err(e.to_string()))
+}
+
 /// Reads a 2-D array-like with `cols` columns as a row-major float64 buffer and its row count.
 fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(Vec<f64>, usize)> {
     let py = obj.py();
@@ -169,28 +175,40 @@ impl PySkill {
     }
 
     /// Actions in the action box for raw (M, obs_dim) observations (as SB3's deterministic
-    /// `predict` on the VecNormalize-normalised observations).
+    /// `predict` on the VecNormalize-normalised observations); the network in `precision`
+    /// (`"f64"` or `"f32"`).
+    #[pyo3(signature = (observations, *, precision="f64"))]
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         observations: &Bound<'py, PyAny>,
+        precision: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let precision = precision_of(precision)?;
         let (data, rows) = matrix(observations, "observations", self.inner.obs_dim())?;
-        let out = py.detach(|| self.inner.evaluate(&data)).map_err(to_py)?;
+        let out = py
+            .detach(|| self.inner.evaluate_in(&data, precision))
+            .map_err(to_py)?;
         rows_to_array(py, out, rows, self.inner.action_dim())
     }
 
     /// Physical inputs u = a * (u1_max, u2_max) for (M, 3) states through the skill's
-    /// observation transform.
+    /// observation transform; the network in `precision` (`"f64"` or `"f32"`).
+    #[pyo3(signature = (states, u_max, *, precision="f64"))]
     fn skill_action<'py>(
         &self,
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
         u_max: (f64, f64),
+        precision: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let precision = precision_of(precision)?;
         let (data, rows) = matrix(states, "states", 3)?;
         let out = py
-            .detach(|| self.inner.skill_action(&data, [u_max.0, u_max.1]))
+            .detach(|| {
+                self.inner
+                    .skill_action_in(&data, [u_max.0, u_max.1], precision)
+            })
             .map_err(to_py)?;
         rows_to_array(py, out, rows, 2)
     }

@@ -19,7 +19,7 @@ use super::errors::{ReachError as PyReachError, ShapeError, SkillError};
 use super::policy::PySkill;
 use super::scenario::PyScenario;
 use crate::policy::feedback::SkillLaw;
-use crate::policy::{PolicyError, PositionBox};
+use crate::policy::{NetworkPrecision, PolicyError, PositionBox};
 use crate::reach::{
     self as core, Dnf, FeedbackLaw, GuardCheck, Mode, ReachError, ReachParams, ReachSet,
     RegionAnswer, Scaling, Start, System, Transition,
@@ -523,21 +523,29 @@ fn skill_error(what: &str, e: PolicyError) -> PyErr {
 }
 
 /// A skill as the law of `sc`'s robot: input scaling `(u1_max, u2_max)` and the Lipschitz bound
-/// over the workspace.
+/// over the workspace; the network in `precision`.
 fn skill_law(
     sc: &crate::scenario::Scenario,
     name: &str,
     skill: Arc<crate::policy::Skill>,
+    precision: NetworkPrecision,
 ) -> PyResult<SkillLaw> {
     let [x0, x1, y0, y1] = sc.layout().workspace().bounds();
     let domain = PositionBox::new(x0, x1, y0, y1).map_err(|e| skill_error("workspace", e))?;
     let r = sc.robot();
-    SkillLaw::new(name, skill, [r.u1_max, r.u2_max], &domain).map_err(|e| skill_error(name, e))
+    SkillLaw::new(name, skill, [r.u1_max, r.u2_max], &domain)
+        .map(|l| l.with_precision(precision))
+        .map_err(|e| skill_error(name, e))
 }
 
 /// The law argument of [`reach`]: a hand-written law, a `Skill`, a `ComposeSkill` or a skill file
 /// path (loaded and checked against the scenario's hash).
-fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>) -> PyResult<Law> {
+fn law_of(
+    py: Python<'_>,
+    sc: &crate::scenario::Scenario,
+    law: &Bound<'_, PyAny>,
+    precision: NetworkPrecision,
+) -> PyResult<Law> {
     if let Ok(g) = law.cast::<PyGoToPoint>() {
         return Ok(Law::Go(g.get().inner.clone()));
     }
@@ -547,10 +555,10 @@ fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>
     if let Ok(s) = law.cast::<PySkill>() {
         let skill = s.get().inner().clone();
         let name = format!("skill for {}", skill.metadata().goal);
-        return skill_law(sc, &name, skill).map(Law::Skill);
+        return skill_law(sc, &name, skill, precision).map(Law::Skill);
     }
     if let Ok(c) = law.cast::<PyComposeSkill>() {
-        return Ok(Law::Shared(c.get().inner.law.clone()));
+        return Ok(Law::Shared(c.get().inner.law_in(precision).clone()));
     }
     if let Ok(path) = law.extract::<PathBuf>() {
         let hash = sc.hash();
@@ -561,7 +569,7 @@ fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "skill".into());
-        return skill_law(sc, &name, Arc::new(skill)).map(Law::Skill);
+        return skill_law(sc, &name, Arc::new(skill), precision).map(Law::Skill);
     }
     Err(PyReachError::new_err(format!(
         "law must be a GoToPoint, ConstantInput, Skill, ComposeSkill or a skill file path, got {}",
@@ -578,9 +586,11 @@ fn law_of(py: Python<'_>, sc: &crate::scenario::Scenario, law: &Bound<'_, PyAny>
 /// is computed. `start` is a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF
 /// lists of `(positive region names, negative region names)` terms; `stay=None` means no
 /// self-loop. `progress(step, horizon, elapsed)` is called before every step; returning `False`
-/// cancels the run (`ReachError`), an exception it raises is re-raised.
+/// cancels the run (`ReachError`), an exception it raises is re-raised. `precision` (`"f64"` or
+/// `"f32"`) is the arithmetic of a skill's network (a hand-written law ignores it); `"f32"` is
+/// refused in step mode (its finite-sample theorem needs the exact map's Lipschitz bound).
 #[pyfunction]
-#[pyo3(signature = (scenario, law, start, reach, stay=None, *, num_samples=600_000, epsilon=0.03, horizon=50, mode="segment", seed=0, scaling=(1.0, 1.0), check_initial=false, confidence=0.9996, progress=None))]
+#[pyo3(signature = (scenario, law, start, reach, stay=None, *, num_samples=600_000, epsilon=0.03, horizon=50, mode="segment", seed=0, scaling=(1.0, 1.0), check_initial=false, confidence=0.9996, progress=None, precision="f64"))]
 #[allow(clippy::too_many_arguments)]
 fn reach(
     py: Python<'_>,
@@ -598,9 +608,18 @@ fn reach(
     check_initial: bool,
     confidence: f64,
     progress: Option<Py<PyAny>>,
+    precision: &str,
 ) -> PyResult<PyReachResult> {
     let sc = &scenario.inner;
     let mode = Mode::parse(mode).map_err(to_py)?;
+    let precision =
+        NetworkPrecision::parse(precision).map_err(|e| PyReachError::new_err(e.to_string()))?;
+    if mode == Mode::Step && precision != NetworkPrecision::F64 {
+        return Err(PyReachError::new_err(format!(
+            "precision = \"{precision}\" is invalid in step mode: must be \"f64\" (the \
+             finite-sample theorem needs the Lipschitz bound of the exact map)"
+        )));
+    }
     let params = ReachParams {
         num_samples,
         epsilon,
@@ -612,7 +631,7 @@ fn reach(
         confidence,
     };
     params.validate().map_err(to_py)?;
-    let law = law_of(py, sc, law)?;
+    let law = law_of(py, sc, law, precision)?;
     let start = if let Ok(s) = start.cast::<PyReachSet>() {
         Start::Set(s.get().inner.clone())
     } else {
