@@ -101,11 +101,29 @@ pub struct Hull {
 impl Hull {
     /// The convex hull of `points` (non-empty, finite). See the module docs for the method.
     pub fn of_points(points: &[V3]) -> Result<Self, ReachError> {
+        Self::of_points_seeded(points, &[]).map(|(hull, _)| hull)
+    }
+
+    /// [`Hull::of_points`], with the pre-filter's first inner polytope spanned by the points
+    /// `seed` (indices into `points`; out-of-range ones are ignored) instead of a scan for
+    /// extreme points. Also returns, for a [`HullKind::Solid`] hull, an index into `points` of
+    /// each vertex, in the order of [`Hull::vertices`] (empty for the other kinds).
+    ///
+    /// The hull is the same whatever the seed: any sample points span an inner polytope, so the
+    /// pre-filter still keeps every vertex, and the hull is stored in a canonical order (below)
+    /// that does not depend on which non-vertex points reached quickhull. In `segment` and
+    /// `trajectory` modes the particles move a little per step, so the images of the previous
+    /// step's vertices span a polytope close to the new hull and few points survive its test.
+    pub fn of_points_seeded(
+        points: &[V3],
+        seed: &[usize],
+    ) -> Result<(Self, Vec<usize>), ReachError> {
         if points.is_empty() {
             return Err(ReachError::Empty { what: "points" });
         }
         check_finite("points", points)?;
-        let candidates = prefilter(points);
+        let kept = prefilter(points, seed);
+        let candidates: Vec<V3> = kept.iter().map(|&i| points[i]).collect();
         let frame = Frame::of(&candidates);
         let wmax = frame.width[0].max(frame.width[1]).max(frame.width[2]);
         let dims = frame
@@ -113,15 +131,16 @@ impl Hull {
             .iter()
             .filter(|w| **w > FLAT_TOLERANCE * wmax)
             .count();
-        let mut hull = match dims {
-            3 => {
-                solid(&candidates).unwrap_or_else(|| prism(&frame, &candidates, HullKind::Fallback))
-            }
-            2 => prism(&frame, &candidates, HullKind::Flat),
-            _ => prism(&frame, &candidates, HullKind::Linear),
+        let (mut hull, vertex_of) = match dims {
+            3 => match solid_indexed(&candidates) {
+                Some((hull, at)) => (hull, at.into_iter().map(|c| kept[c]).collect()),
+                None => (prism(&frame, &candidates, HullKind::Fallback), Vec::new()),
+            },
+            2 => (prism(&frame, &candidates, HullKind::Flat), Vec::new()),
+            _ => (prism(&frame, &candidates, HullKind::Linear), Vec::new()),
         };
         hull.slack = measured_slack(&hull, &candidates);
-        Ok(hull)
+        Ok((hull, vertex_of))
     }
 
     /// The hull's vertices (deduplicated; for a prism, both layers).
@@ -323,17 +342,65 @@ fn dedup(points: &mut Vec<V3>) {
 /// parry's quickhull on a full-dimensional cloud; `None` when parry rejects it or returns a
 /// degenerate mesh.
 pub(super) fn solid(points: &[V3]) -> Option<Hull> {
-    let mut pts = points.to_vec();
-    dedup(&mut pts);
-    if pts.len() < 4 {
+    solid_indexed(points).map(|(hull, _)| hull)
+}
+
+/// [`solid`], with an index into `points` of each vertex. The hull is canonical: vertices in
+/// lexicographic order, each triangle rotated to start at its smallest vertex index (keeping its
+/// orientation) and the triangles in lexicographic order, so it depends only on quickhull's
+/// triangulation, not on the order in which quickhull met the points.
+fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .partial_cmp(&points[b])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    order.dedup_by(|a, b| points[*a] == points[*b]);
+    if order.len() < 4 {
         return None;
     }
-    let input: Vec<PVec> = pts.iter().map(|p| PVec::new(p[0], p[1], p[2])).collect();
+    let input: Vec<PVec> = order
+        .iter()
+        .map(|&i| PVec::new(points[i][0], points[i][1], points[i][2]))
+        .collect();
     let (verts, idx) = try_convex_hull(&input).ok()?;
     if idx.len() < 4 {
         return None;
     }
-    let vertices: Vec<V3> = verts.iter().map(|v| [v.x, v.y, v.z]).collect();
+    // parry returns a subset of its input points (exact coordinates), in its own order.
+    let mut rank: Vec<usize> = (0..verts.len()).collect();
+    let key = |v: &PVec| [v.x, v.y, v.z];
+    rank.sort_by(|&a, &b| {
+        key(&verts[a])
+            .partial_cmp(&key(&verts[b]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let vertices: Vec<V3> = rank.iter().map(|&r| key(&verts[r])).collect();
+    let mut new_of = vec![0u32; verts.len()];
+    for (k, &r) in rank.iter().enumerate() {
+        new_of[r] = k as u32;
+    }
+    let mut idx: Vec<[u32; 3]> = idx
+        .iter()
+        .map(|t| {
+            let t = t.map(|i| new_of[i as usize]);
+            let first = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+            [t[first], t[(first + 1) % 3], t[(first + 2) % 3]]
+        })
+        .collect();
+    idx.sort_unstable();
+    let mut at = Vec::with_capacity(vertices.len());
+    for v in &vertices {
+        let k = order
+            .binary_search_by(|&i| {
+                points[i]
+                    .partial_cmp(v)
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .ok()?;
+        at.push(order[k]);
+    }
     let centre = scale(
         vertices.iter().fold([0.0; 3], |a, v| add(a, *v)),
         1.0 / vertices.len() as f64,
@@ -386,7 +453,7 @@ pub(super) fn solid(points: &[V3]) -> Option<Hull> {
         return None; // not a closed two-manifold: let the caller fall back
     }
     let (lower, upper) = bounds_of(&vertices);
-    Some(Hull {
+    let hull = Hull {
         vertices,
         faces,
         triangles,
@@ -400,7 +467,8 @@ pub(super) fn solid(points: &[V3]) -> Option<Hull> {
         },
         lower,
         upper,
-    })
+    };
+    Some((hull, at))
 }
 
 fn bounds_of(points: &[V3]) -> (V3, V3) {
@@ -417,16 +485,18 @@ fn bounds_of(points: &[V3]) -> (V3, V3) {
 
 /// The principal frame of a cloud: centroid, orthonormal axes by decreasing variance, and the
 /// cloud's extent `[min, max]` along each axis.
-struct Frame {
+pub(super) struct Frame {
     centre: V3,
-    axes: [V3; 3],
+    /// Orthonormal, right-handed, by decreasing variance.
+    pub(super) axes: [V3; 3],
     min: V3,
     max: V3,
     width: V3,
 }
 
 impl Frame {
-    fn of(points: &[V3]) -> Self {
+    /// The frame of a non-empty cloud.
+    pub(super) fn of(points: &[V3]) -> Self {
         let n = points.len() as f64;
         let centre = scale(points.iter().fold([0.0; 3], |a, p| add(a, *p)), 1.0 / n);
         let mut cov = nalgebra::Matrix3::<f64>::zeros();
@@ -761,7 +831,7 @@ pub(crate) mod tests {
     #[test]
     fn prefilter_keeps_the_hull() {
         let pts = cloud(50_000, 8, |p| [p[0], 0.3 * p[1] + 0.1 * p[0], 0.05 * p[2]]);
-        let kept = prefilter(&pts);
+        let kept = prefilter(&pts, &[]);
         assert!(kept.len() < pts.len() / 2, "{} kept", kept.len());
         let full = solid(&pts).unwrap();
         let filtered = Hull::of_points(&pts).unwrap();
@@ -770,6 +840,77 @@ pub(crate) mod tests {
         dedup(&mut a);
         dedup(&mut b);
         assert_eq!(a, b);
+    }
+
+    /// Two hulls are the same bit for bit.
+    fn assert_same(a: &Hull, b: &Hull) {
+        assert_eq!(a.kind(), b.kind());
+        assert_eq!(a.vertices(), b.vertices());
+        assert_eq!(a.faces(), b.faces());
+        assert_eq!(a.triangles(), b.triangles());
+        assert_eq!(a.slack(), b.slack());
+        assert_eq!(a.steiner(), b.steiner());
+        assert_eq!(a.bounds(), b.bounds());
+    }
+
+    /// The hull is canonical: the same, bit for bit, whatever the order of the input points,
+    /// and the same from its own vertices (which is how certificates rebuild it).
+    #[test]
+    fn hull_is_canonical() {
+        let pts = cloud(30_000, 51, |p| [p[0], 0.4 * p[1] + 0.3 * p[2], p[2] * p[2]]);
+        let h = Hull::of_points(&pts).unwrap();
+        let mut shuffled = pts.clone();
+        let mut rng = seeded_rng(52, 0);
+        for i in (1..shuffled.len()).rev() {
+            let j = (uniform(&mut rng, 0.0, 1.0) * (i + 1) as f64) as usize;
+            shuffled.swap(i, j.min(i));
+        }
+        assert_same(&h, &Hull::of_points(&shuffled).unwrap());
+        let again = Hull::of_points(h.vertices()).unwrap();
+        assert_eq!(again.vertices(), h.vertices());
+        assert_eq!(again.triangles(), h.triangles());
+        assert_eq!(again.faces(), h.faces());
+    }
+
+    /// `of_points_seeded` gives the hull of `of_points` whatever the seed, and an input index of
+    /// every vertex; a sequence of moving clouds seeded step to step as in segment mode.
+    #[test]
+    fn seeded_hull_is_the_hull() {
+        let mut pts = cloud(100_000, 53, |p| [p[0], 0.6 * p[1], 0.3 * p[2]]);
+        let mut rng = seeded_rng(54, 0);
+        let mut seed: Vec<usize> = Vec::new();
+        for step in 0..6 {
+            let plain = Hull::of_points(&pts).unwrap();
+            let (h, at) = Hull::of_points_seeded(&pts, &seed).unwrap();
+            assert_same(&plain, &h);
+            assert_hull_of(&h, &pts);
+            assert_eq!(at.len(), h.vertices().len());
+            for (k, &i) in at.iter().enumerate() {
+                assert_eq!(pts[i], h.vertices()[k], "step {step}");
+            }
+            for bad in [
+                vec![usize::MAX, 0, 0],
+                (0..pts.len()).step_by(1000).collect(),
+            ] {
+                assert_same(&plain, &Hull::of_points_seeded(&pts, &bad).unwrap().0);
+            }
+            seed = at;
+            // A step of a turning, drifting, noisy particle set (indices kept).
+            for p in pts.iter_mut() {
+                let (s, c) = (0.2f64.sin(), 0.2f64.cos());
+                let q = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2] + 0.05 * p[0]];
+                *p = [
+                    q[0] + 0.1 + uniform(&mut rng, -0.02, 0.02),
+                    q[1] + uniform(&mut rng, -0.02, 0.02),
+                    q[2] + uniform(&mut rng, -0.02, 0.02),
+                ];
+            }
+        }
+        // Kinds other than solid return no indices.
+        let flat = cloud(5000, 55, |p| [p[0], p[1], 0.0]);
+        let (h, at) = Hull::of_points_seeded(&flat, &[0, 1, 2, 3]).unwrap();
+        assert_eq!(h.kind(), HullKind::Flat);
+        assert!(at.is_empty());
     }
 
     #[test]

@@ -23,7 +23,7 @@
 
 use rayon::prelude::*;
 
-use super::hull::{solid, Hull};
+use super::hull::{solid, Frame, Hull};
 use super::vec3::{dot, norm, scale, sub, V3};
 
 /// Clouds smaller than this are returned unchanged.
@@ -39,15 +39,31 @@ const GRID: usize = 32;
 /// exact extremes).
 const ROUNDS: [(usize, usize); 3] = [(8, 48), (1, 160), (1, 320)];
 
-/// The points of `points` that are not strictly inside an inner polytope (see the module docs).
-pub(crate) fn prefilter(points: &[V3]) -> Vec<V3> {
-    if points.len() < PREFILTER_MIN {
-        return points.to_vec();
+/// Indices (ascending) of the points of `points` that are not strictly inside an inner polytope
+/// (see the module docs). With a `seed` (indices into `points`; out-of-range ones are ignored)
+/// spanning a full-dimensional polytope, that polytope replaces the first round's: in `segment`
+/// and `trajectory` modes the images of the previous step's hull vertices span a polytope close
+/// to the new hull at no scan cost. Any set of sample points spans an inner polytope, so the
+/// result is exact whatever the seed.
+pub(crate) fn prefilter(points: &[V3], seed: &[usize]) -> Vec<usize> {
+    let n = points.len();
+    if n < PREFILTER_MIN {
+        return (0..n).collect();
     }
-    let mut kept: Option<Vec<V3>> = None;
-    for (stride, extra) in ROUNDS {
-        let current = kept.as_deref().unwrap_or(points);
-        if current.len() < PREFILTER_MIN {
+    let mut kept: Option<Vec<usize>> = None;
+    let mut rounds = &ROUNDS[..];
+    let seed_points: Vec<V3> = seed
+        .iter()
+        .filter(|&&i| i < n)
+        .map(|&i| points[i])
+        .collect();
+    if let Some(k) = filter_round(points, None, &seed_points) {
+        kept = Some(k);
+        rounds = &ROUNDS[1..];
+    }
+    for &(stride, extra) in rounds {
+        let len = kept.as_ref().map_or(n, Vec::len);
+        if len < PREFILTER_MIN {
             break;
         }
         let mut dirs = half_directions();
@@ -56,9 +72,12 @@ pub(crate) fn prefilter(points: &[V3]) -> Vec<V3> {
                 .into_iter()
                 .filter(|d| d[2] > 0.0),
         );
-        kept = Some(filter_round(current, stride, &dirs));
+        let ext = extremes(points, kept.as_deref(), stride, &dirs);
+        if let Some(k) = filter_round(points, kept.as_deref(), &ext) {
+            kept = Some(k);
+        }
     }
-    kept.unwrap_or_else(|| points.to_vec())
+    kept.unwrap_or_else(|| (0..n).collect())
 }
 
 /// The 26 directions of `{−1, 0, 1}³ \ {0}`, normalised.
@@ -98,26 +117,29 @@ fn fibonacci_directions(n: usize) -> Vec<V3> {
         .collect()
 }
 
-/// The extreme points along `±dirs` of every `stride`-th point (one dot product per pair gives
-/// both).
-fn extremes(points: &[V3], stride: usize, dirs: &[V3]) -> Vec<V3> {
+/// The extreme points along `±dirs` of every `stride`-th point of `subset` (indices into
+/// `points`; all points when `None`); one dot product per pair gives both.
+fn extremes(points: &[V3], subset: Option<&[usize]>, stride: usize, dirs: &[V3]) -> Vec<V3> {
+    let len = subset.map_or(points.len(), <[usize]>::len);
+    let at = |i: usize| subset.map_or(i, |s| s[i]);
     let nd = dirs.len();
     let init = || vec![(f64::NEG_INFINITY, 0usize, f64::INFINITY, 0usize); nd];
     let block = 4096 * stride;
-    let best = points
-        .par_chunks(block)
-        .enumerate()
-        .fold(init, |mut acc, (c, chunk)| {
-            for (i, p) in chunk.iter().enumerate().step_by(stride) {
+    let best = (0..len.div_ceil(block))
+        .into_par_iter()
+        .fold(init, |mut acc, c| {
+            for i in (c * block..len.min((c + 1) * block)).step_by(stride) {
+                let j = at(i);
+                let p = points[j];
                 for (k, d) in dirs.iter().enumerate() {
-                    let v = dot(*d, *p);
+                    let v = dot(*d, p);
                     let a = &mut acc[k];
                     if v > a.0 {
-                        *a = (v, c * block + i, a.2, a.3);
+                        *a = (v, j, a.2, a.3);
                     }
                     if v < a.2 {
                         a.2 = v;
-                        a.3 = c * block + i;
+                        a.3 = j;
                     }
                 }
             }
@@ -141,25 +163,26 @@ fn extremes(points: &[V3], stride: usize, dirs: &[V3]) -> Vec<V3> {
         .collect()
 }
 
-/// One round: the inner polytope of the extremes along `±dirs` of every `stride`-th point, and
-/// the points not strictly inside it.
-fn filter_round(points: &[V3], stride: usize, dirs: &[V3]) -> Vec<V3> {
-    let Some(inner) = solid(&extremes(points, stride, dirs)) else {
-        return points.to_vec();
-    };
-    let Some(test) = InnerTest::new(&inner) else {
-        return points.to_vec();
-    };
-    points
-        .par_iter()
-        .filter(|p| !test.strictly_inside(**p))
-        .copied()
-        .collect()
+/// One round: the indices among `subset` (all points when `None`) of the points not strictly
+/// inside the hull of `spanning` (sample points); `None` when that hull is not
+/// full-dimensional (nothing can be dropped).
+fn filter_round(points: &[V3], subset: Option<&[usize]>, spanning: &[V3]) -> Option<Vec<usize>> {
+    if spanning.len() < 4 {
+        return None;
+    }
+    let test = InnerTest::new(&solid(spanning)?)?;
+    let keep = |&i: &usize| !test.strictly_inside(points[i]);
+    Some(match subset {
+        None => (0..points.len()).into_par_iter().filter(keep).collect(),
+        Some(s) => s.par_iter().copied().filter(keep).collect(),
+    })
 }
 
 /// The exact interior test of the module docs.
 struct InnerTest {
-    /// `(n, b − m)` of every face.
+    /// The frame of the test: `P`'s principal axes (rows of a rotation).
+    axes: [V3; 3],
+    /// `(n, b − m)` of every face, in the frame.
     planes: Vec<[f64; 4]>,
     grids: Vec<ColumnGrid>,
 }
@@ -168,10 +191,15 @@ struct InnerTest {
 /// whole prism `column × (lo, hi)` lies in `P` shrunk by `m`: the prism is the hull of the four
 /// corner chords cut to their common range, each inside the shrunk polytope. A point strictly
 /// in it needs no face test.
+///
+/// The face list holds the listed faces with `n_a < 0` (`faces[first..mid]`, the *lower* faces)
+/// then those with `n_a > 0` (`faces[mid..end]`, the *upper* ones); faces parallel to the axis
+/// are not needed (see [`InnerTest::strictly_inside`]).
 #[derive(Clone, Copy)]
 struct Column {
     first: u32,
-    count: u32,
+    mid: u32,
+    end: u32,
     lo: f64,
     hi: f64,
 }
@@ -184,17 +212,39 @@ struct ColumnGrid {
     uv: [usize; 2],
     origin: [f64; 2],
     inv_step: [f64; 2],
-    /// Per column: `(first, count)` into `faces` (`count == u32::MAX` for a column that is not
-    /// interior) and the fast interval (see [`ColumnGrid::column`]).
+    /// Per column: its lower and upper face lists in `faces` (`end == u32::MAX` for a column
+    /// that is not interior) and the fast interval (see [`ColumnGrid::column`]).
     cells: Vec<Column>,
+    /// `(lo, hi)` of every column's fast prism, apart for a compact lookup (empty when none).
+    fast: Vec<[f64; 2]>,
     faces: Vec<u32>,
+    /// The volume of the union of the fast prisms.
+    fast_volume: f64,
 }
 
 impl InnerTest {
     fn new(p: &Hull) -> Option<Self> {
-        let (lo, hi) = p.bounds();
-        let extent = norm(sub(hi, lo));
-        let reach = (0..3).fold(0.0f64, |a, i| a.max(lo[i].abs()).max(hi[i].abs()));
+        // Work in P's principal frame: a thin, tilted cloud is a thin slab there, whose columns
+        // along the thin axis are nearly all fast prism (in the sample frame few would be).
+        let axes = Frame::of(p.vertices()).axes;
+        let rotate = |x: V3| [dot(axes[0], x), dot(axes[1], x), dot(axes[2], x)];
+        let (lo0, hi0) = p.bounds();
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in p.vertices() {
+            let r = rotate(*v);
+            for k in 0..3 {
+                lo[k] = lo[k].min(r[k]);
+                hi[k] = hi[k].max(r[k]);
+            }
+        }
+        let extent = norm(sub(hi, lo)).max(norm(sub(hi0, lo0)));
+        let reach = (0..3).fold(0.0f64, |a, i| {
+            a.max(lo[i].abs())
+                .max(hi[i].abs())
+                .max(lo0[i].abs())
+                .max(hi0[i].abs())
+        });
         if !(extent > 0.0 && extent.is_finite()) {
             return None;
         }
@@ -202,45 +252,94 @@ impl InnerTest {
         let planes: Vec<[f64; 4]> = p
             .faces()
             .iter()
-            .map(|f| [f.normal[0], f.normal[1], f.normal[2], f.offset - m])
+            .map(|f| {
+                let n = rotate(f.normal);
+                [n[0], n[1], n[2], f.offset - m]
+            })
             .collect();
         if planes.iter().flatten().any(|v| !v.is_finite()) {
             return None;
         }
-        let grids = (0..3)
-            .filter_map(|axis| ColumnGrid::new(p, &planes, axis, m, lo, hi, reach))
+        // Each face's bounding box in the frame.
+        let boxes: Vec<(V3, V3)> = p
+            .faces()
+            .iter()
+            .map(|f| {
+                let tris = &p.triangles()[f.first as usize..(f.first + f.count) as usize];
+                let mut bmin = [f64::INFINITY; 3];
+                let mut bmax = [f64::NEG_INFINITY; 3];
+                for v in tris.iter().flatten() {
+                    let r = rotate(*v);
+                    for k in 0..3 {
+                        bmin[k] = bmin[k].min(r[k]);
+                        bmax[k] = bmax[k].max(r[k]);
+                    }
+                }
+                (bmin, bmax)
+            })
             .collect();
-        Some(Self { planes, grids })
+        let mut grids: Vec<ColumnGrid> = (0..3)
+            .into_par_iter()
+            .filter_map(|axis| ColumnGrid::new(&boxes, &planes, axis, m, lo, hi, reach))
+            .collect();
+        // The grid whose fast prisms fill most of P first (most points then need one lookup).
+        grids.sort_by(|a, b| b.fast_volume.total_cmp(&a.fast_volume));
+        Some(Self {
+            axes,
+            planes,
+            grids,
+        })
     }
 
     /// Whether `p` is (provably) in the interior of the polytope.
+    ///
+    /// In an interior column, a point above the fast prism (`z ≥ hi`) needs only the column's
+    /// upper faces: below it at the same `(u, v)` lies a point `q` of the prism, inside `P`
+    /// shrunk by `m`, so every face with `n_a ≤ 0` has `n·p ≤ n·q ≤ b − m` at `p`; and the exit
+    /// face of the line through `p` is an upper face (a line leaving through a face parallel to
+    /// it would lie in that face, on the boundary of `P`'s projection, which the column does not
+    /// touch). Symmetrically below the prism with the lower faces. A column whose corner chords
+    /// have no common range keeps its whole list (as the lower one, with `lo = hi = ∞`).
+    ///
+    /// Every grid's fast prism is tried before the face test, which runs in the first grid whose
+    /// column holding `p` is interior.
     #[inline]
     fn strictly_inside(&self, p: V3) -> bool {
+        let a = &self.axes;
+        let p = [dot(a[0], p), dot(a[1], p), dot(a[2], p)];
+        let mut first: Option<(&ColumnGrid, usize)> = None;
         for g in &self.grids {
-            if let Some(c) = g.column(p) {
+            if let Some(k) = g.cell(p) {
+                let [lo, hi] = g.fast[k];
                 let z = p[g.axis];
-                if z > c.lo && z < c.hi {
+                if z > lo && z < hi {
                     return true;
                 }
-                let list = &g.faces[c.first as usize..(c.first + c.count) as usize];
-                return list
-                    .iter()
-                    .map(|&f| {
-                        let q = &self.planes[f as usize];
-                        q[0] * p[0] + q[1] * p[1] + q[2] * p[2] - q[3]
-                    })
-                    .fold(f64::NEG_INFINITY, f64::max)
-                    < 0.0;
+                if first.is_none() && g.cells[k].end != u32::MAX {
+                    first = Some((g, k));
+                }
             }
         }
-        false
+        let Some((g, k)) = first else {
+            return false;
+        };
+        let c = &g.cells[k];
+        let range = if p[g.axis] >= c.hi {
+            c.mid as usize..c.end as usize
+        } else {
+            c.first as usize..c.mid as usize
+        };
+        g.faces[range].iter().all(|&f| {
+            let q = &self.planes[f as usize];
+            q[0] * p[0] + q[1] * p[1] + q[2] * p[2] - q[3] < 0.0
+        })
     }
 }
 
 impl ColumnGrid {
     #[allow(clippy::too_many_arguments)]
     fn new(
-        p: &Hull,
+        boxes: &[(V3, V3)],
         planes: &[[f64; 4]],
         axis: usize,
         m: f64,
@@ -260,6 +359,7 @@ impl ColumnGrid {
         // than 2m.
         let n1 = GRID + 1;
         let chords: Vec<Option<(f64, f64)>> = (0..n1 * n1)
+            .into_par_iter()
             .map(|id| {
                 let (i, j) = (id % n1, id / n1);
                 let (u, v) = (
@@ -289,18 +389,9 @@ impl ColumnGrid {
         let cell_of = |x: f64, k: usize| {
             (((x - origin[k]) * inv_step[k]).floor().max(0.0) as usize).min(GRID - 1)
         };
-        for (fi, f) in p.faces().iter().enumerate() {
-            let tris = &p.triangles()[f.first as usize..(f.first + f.count) as usize];
-            let mut bmin = [f64::INFINITY; 2];
-            let mut bmax = [f64::NEG_INFINITY; 2];
-            for t in tris {
-                for v in t {
-                    for k in 0..2 {
-                        bmin[k] = bmin[k].min(v[uv[k]]);
-                        bmax[k] = bmax[k].max(v[uv[k]]);
-                    }
-                }
-            }
+        for (fi, (bmin, bmax)) in boxes.iter().enumerate() {
+            let bmin = [bmin[uv[0]], bmin[uv[1]]];
+            let bmax = [bmax[uv[0]], bmax[uv[1]]];
             let (i0, i1) = (cell_of(bmin[0] - m, 0), cell_of(bmax[0] + m, 0));
             let (j0, j1) = (cell_of(bmin[1] - m, 1), cell_of(bmax[1] + m, 1));
             for j in j0..=j1 {
@@ -326,18 +417,36 @@ impl ColumnGrid {
                         .iter()
                         .flatten()
                         .fold(f64::INFINITY, |a, c| a.min(c.1));
-                    let c = Column {
-                        first: faces.len() as u32,
-                        count: list.len() as u32,
-                        lo: lo + m,
-                        hi: hi - m,
-                    };
-                    faces.extend_from_slice(list);
-                    c
+                    let (lo, hi) = (lo + m, hi - m);
+                    let first = faces.len() as u32;
+                    if lo < hi {
+                        faces.extend(list.iter().filter(|&&f| planes[f as usize][axis] < 0.0));
+                        let mid = faces.len() as u32;
+                        faces.extend(list.iter().filter(|&&f| planes[f as usize][axis] > 0.0));
+                        Column {
+                            first,
+                            mid,
+                            end: faces.len() as u32,
+                            lo,
+                            hi,
+                        }
+                    } else {
+                        // No prism: every listed face, tested as the "lower" list (z < lo).
+                        faces.extend_from_slice(list);
+                        let end = faces.len() as u32;
+                        Column {
+                            first,
+                            mid: end,
+                            end,
+                            lo: f64::INFINITY,
+                            hi: f64::INFINITY,
+                        }
+                    }
                 } else {
                     Column {
                         first: 0,
-                        count: u32::MAX,
+                        mid: 0,
+                        end: u32::MAX,
                         lo: f64::INFINITY,
                         hi: f64::NEG_INFINITY,
                     }
@@ -345,26 +454,35 @@ impl ColumnGrid {
                 cells.push(column);
             }
         }
+        let fast_volume = cells
+            .iter()
+            .filter(|c| c.lo < c.hi)
+            .map(|c| c.hi - c.lo)
+            .sum::<f64>()
+            * step[0]
+            * step[1];
+        let fast = cells.iter().map(|c| [c.lo, c.hi]).collect();
         Some(Self {
             axis,
             uv,
             origin,
             inv_step,
             cells,
+            fast,
             faces,
+            fast_volume,
         })
     }
 
-    /// The interior column holding `p`, if it is one.
+    /// The index of the column holding `p` (in the grid's frame), if `p` is over the grid.
     #[inline]
-    fn column(&self, p: V3) -> Option<&Column> {
+    fn cell(&self, p: V3) -> Option<usize> {
         let a = (p[self.uv[0]] - self.origin[0]) * self.inv_step[0];
         let b = (p[self.uv[1]] - self.origin[1]) * self.inv_step[1];
         if !(a >= 0.0 && b >= 0.0 && a < GRID as f64 && b < GRID as f64) {
             return None;
         }
-        let c = &self.cells[a as usize + GRID * b as usize];
-        (c.count != u32::MAX).then_some(c)
+        Some(a as usize + GRID * b as usize)
     }
 }
 
@@ -373,21 +491,20 @@ mod tests {
     use super::*;
     use crate::reach::hull::tests::cloud;
 
-    /// The interior test against the brute-force test over every face, on points inside,
-    /// outside, on the faces and near the vertices of an inner polytope.
-    #[test]
-    fn interior_test_agrees_with_every_face_up_to_the_margin() {
-        let pts = cloud(60_000, 11, |p| {
-            [p[0], 0.6 * p[1] + 0.2 * p[0], 0.5 * p[2] + 3.0]
-        });
-        let inner = solid(&extremes(&pts, 1, &half_directions())).unwrap();
+    /// The interior test of the inner polytope of `pts` against the brute-force test over every
+    /// face, on `probes` and on points on the faces (triangle barycentres) and at the vertices:
+    /// every dropped point is inside by the margin; returns the inner polytope, the test, the
+    /// number of dropped probes and of probes inside by more than `deep`.
+    fn check_interior_test(
+        pts: &[V3],
+        mut probes: Vec<V3>,
+        deep: f64,
+    ) -> (Hull, InnerTest, usize, usize) {
+        let inner = solid(&extremes(pts, None, 1, &half_directions())).unwrap();
         let test = InnerTest::new(&inner).unwrap();
         let (lo, hi) = inner.bounds();
-        let m = 1e-9 * (norm(sub(hi, lo)) + 3.5);
-        let mut probes = cloud(60_000, 12, |p| {
-            [1.2 * p[0], 0.8 * p[1] + 0.2 * p[0], 0.6 * p[2] + 3.0]
-        });
-        // Points on the faces (triangle barycentres) and the vertices themselves.
+        let reach = (0..3).fold(0.0f64, |a, i| a.max(lo[i].abs()).max(hi[i].abs()));
+        let m = 1e-9 * (norm(sub(hi, lo)) + reach);
         probes.extend(inner.triangles().iter().map(|t| {
             scale(
                 [
@@ -399,30 +516,81 @@ mod tests {
             )
         }));
         probes.extend_from_slice(inner.vertices());
-        let mut dropped = 0;
+        let (mut dropped, mut deep_inside) = (0, 0);
         for p in &probes {
             let worst = inner
                 .faces()
                 .iter()
                 .map(|f| dot(f.normal, *p) - f.offset)
                 .fold(f64::NEG_INFINITY, f64::max);
+            deep_inside += usize::from(worst < -deep);
             if test.strictly_inside(*p) {
                 dropped += 1;
                 assert!(worst < -m * 0.5, "{p:?} dropped at violation {worst}");
-            } else {
-                // Kept: outside, near the boundary, or in columns that are not interior (which
-                // only happens within a column width of the boundary).
-                assert!(worst > -0.2, "{p:?} kept deep inside ({worst})");
             }
         }
-        assert!(dropped > probes.len() / 4, "{dropped} of {}", probes.len());
+        (inner, test, dropped, deep_inside)
+    }
+
+    /// The interior test against the brute-force test over every face, on points inside,
+    /// outside, on the faces and near the vertices of an inner polytope.
+    #[test]
+    fn interior_test_agrees_with_every_face_up_to_the_margin() {
+        let pts = cloud(60_000, 11, |p| {
+            [p[0], 0.6 * p[1] + 0.2 * p[0], 0.5 * p[2] + 3.0]
+        });
+        let probes = cloud(60_000, 12, |p| {
+            [1.2 * p[0], 0.8 * p[1] + 0.2 * p[0], 0.6 * p[2] + 3.0]
+        });
+        let n = probes.len();
+        let (_, _, dropped, deep) = check_interior_test(&pts, probes, 0.2);
+        // Kept: outside, near the boundary, or in columns that are not interior (which only
+        // happens within a column width of the boundary).
+        assert!(dropped >= deep, "{dropped} dropped, {deep} deep inside");
+        assert!(dropped > n / 4, "{dropped} of {n}");
+    }
+
+    /// A thin slab tilted against every coordinate axis (the shape of some Section V clouds),
+    /// probed inside, beside it, far above and below it and on its faces. In the slab's
+    /// principal frame the fast prisms fill most of it (in the sample frame they would not).
+    #[test]
+    fn interior_test_on_a_tilted_slab() {
+        let (e1, e2) = (
+            scale([1.0, 1.0, 1.0], 1.0 / 3f64.sqrt()),
+            scale([1.0, -1.0, 0.0], 1.0 / 2f64.sqrt()),
+        );
+        let e3 = crate::reach::vec3::cross(e1, e2);
+        let slab = |p: V3, t: f64| {
+            let q = [p[0], 0.7 * p[1], t * p[2]];
+            [
+                5.0 + q[0] * e1[0] + q[1] * e2[0] + q[2] * e3[0],
+                -2.0 + q[0] * e1[1] + q[1] * e2[1] + q[2] * e3[1],
+                1.0 + q[0] * e1[2] + q[1] * e2[2] + q[2] * e3[2],
+            ]
+        };
+        let pts = cloud(80_000, 31, |p| slab(p, 0.03));
+        // Inside, just outside the faces, and far off along the thin axis.
+        let mut probes = cloud(40_000, 32, |p| slab(p, 0.033));
+        probes.extend(cloud(5_000, 33, |p| slab(p, 40.0)));
+        let (inner, test, dropped, deep) = check_interior_test(&pts, probes, 0.005);
+        assert!(
+            dropped * 10 >= deep * 9,
+            "{dropped} dropped, {deep} deep inside"
+        );
+        let best = test.grids[0].fast_volume / inner.steiner().volume;
+        assert!(best > 0.7, "fast prisms fill {best} of the slab");
     }
 
     /// Brute force: every dropped point is strictly inside the hull of the kept ones (so the hull
     /// is unchanged), and the hull of the kept points has the support function of the hull of
     /// all points in every direction.
     fn assert_exact(points: &[V3]) -> usize {
-        let kept = prefilter(points);
+        assert_exact_seeded(points, &[])
+    }
+
+    /// [`assert_exact`] with a seed.
+    fn assert_exact_seeded(points: &[V3], seed: &[usize]) -> usize {
+        let kept: Vec<V3> = prefilter(points, seed).iter().map(|&i| points[i]).collect();
         assert!(kept.len() <= points.len());
         let full = solid(points).expect("full-dimensional");
         let part = solid(&kept).expect("full-dimensional");
@@ -481,11 +649,52 @@ mod tests {
         assert_exact(&dup);
     }
 
+    /// Seeds of every kind keep the pre-filter exact: the vertices of the previous cloud of a
+    /// moving particle set (the segment-mode seed, which also leaves fewer candidates than no
+    /// seed), interior points only, a flat set, out-of-range and repeated indices.
+    #[test]
+    fn exact_with_any_seed() {
+        let before = cloud(120_000, 41, |p| [p[0], 0.5 * p[1], 0.2 * p[2] + 0.1 * p[0]]);
+        let (hull, vertices) = Hull::of_points_seeded(&before, &[]).unwrap();
+        assert_eq!(vertices.len(), hull.vertices().len());
+        let mut jitter = crate::dynamics::noise::seeded_rng(42, 0);
+        let mut noise = || crate::dynamics::noise::uniform(&mut jitter, -0.01, 0.01);
+        let after: Vec<V3> = before
+            .iter()
+            .map(|p| {
+                let (s, c) = (0.1f64.sin(), 0.1f64.cos());
+                [
+                    c * p[0] - s * p[1] + 0.05 + noise(),
+                    s * p[0] + c * p[1] + noise(),
+                    1.02 * p[2] + noise(),
+                ]
+            })
+            .collect();
+        let unseeded = assert_exact_seeded(&after, &[]);
+        let seeded = assert_exact_seeded(&after, &vertices);
+        assert!(seeded < unseeded, "seeded {seeded}, unseeded {unseeded}");
+        let interior: Vec<usize> = (0..after.len()).filter(|&i| norm(after[i]) < 0.1).collect();
+        assert!(interior.len() > 10);
+        assert_exact_seeded(&after, &interior);
+        let flat: Vec<usize> = (0..after.len()).step_by(7).take(50).collect();
+        let flat_cloud: Vec<V3> = after
+            .iter()
+            .enumerate()
+            .map(|(i, p)| if i % 7 == 0 { [p[0], p[1], 0.0] } else { *p })
+            .collect();
+        assert_exact_seeded(&flat_cloud, &flat);
+        let odd = [usize::MAX, after.len(), 3, 3, 3, 17, 17, 17, 17];
+        assert_exact_seeded(&after, &odd);
+    }
+
     #[test]
     fn flat_and_small_clouds_are_unchanged() {
         let flat = cloud(10_000, 13, |p| [p[0], p[1], 0.5]);
-        assert_eq!(prefilter(&flat).len(), flat.len());
+        assert_eq!(prefilter(&flat, &[]).len(), flat.len());
         let small = cloud(100, 14, |p| p);
-        assert_eq!(prefilter(&small), small);
+        assert_eq!(
+            prefilter(&small, &[0, 1, 2, 3]),
+            (0..100).collect::<Vec<_>>()
+        );
     }
 }

@@ -285,6 +285,9 @@ pub fn run(
     let law_l = system.law.lipschitz_bound();
     let big_l = law_l.map(|l| closed_loop_lipschitz(system.robot, &s, l));
     let mut bounds: Vec<StepBound> = Vec::new();
+    // Segment/trajectory: indices of the particles that were the last hull's vertices; their
+    // images seed the next hull's pre-filter (the particle array keeps its order).
+    let mut seed: Vec<usize> = Vec::new();
     let mut t = 0;
     while verdict.is_none() && t < params.horizon {
         t += 1;
@@ -301,7 +304,8 @@ pub fn run(
                 advance(&mut particles, system, Some((params.seed, t)), t, &mut tm)?;
                 let t0 = Instant::now();
                 let z: Vec<[f64; 3]> = particles.par_iter().map(|x| s.to_scaled(*x)).collect();
-                let h = Hull::of_points(&z)?;
+                let (h, vertices) = Hull::of_points_seeded(&z, &seed)?;
+                seed = vertices;
                 tm.hull += t0.elapsed().as_secs_f64();
                 pad(h)?
             }
