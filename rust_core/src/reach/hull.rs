@@ -121,9 +121,18 @@ impl Hull {
         if points.is_empty() {
             return Err(ReachError::Empty { what: "points" });
         }
-        check_finite("points", points)?;
+        // Every non-finite point survives the pre-filter (see `prefilter.rs`), so checking the
+        // kept points (ascending) finds the first bad row without a pass over all of them.
         let kept = prefilter(points, seed);
         let candidates: Vec<V3> = kept.iter().map(|&i| points[i]).collect();
+        if let Err(ReachError::NonFinite { what, row, value }) = check_finite("points", &candidates)
+        {
+            return Err(ReachError::NonFinite {
+                what,
+                row: kept[row],
+                value,
+            });
+        }
         let frame = Frame::of(&candidates);
         let wmax = frame.width[0].max(frame.width[1]).max(frame.width[2]);
         let dims = frame
@@ -817,6 +826,25 @@ pub(crate) mod tests {
             Hull::of_points(&[[0.0, f64::NAN, 0.0]]),
             Err(ReachError::NonFinite { row: 0, .. })
         ));
+        // In a large cloud (pre-filtered), seeded or not, the first bad row is reported.
+        let mut big = cloud(50_000, 9, |p| p);
+        big[31_234] = [0.1, 0.0, f64::INFINITY];
+        big[40_000] = [f64::NAN, 0.0, 0.0];
+        big[45_000] = [0.0, f64::NEG_INFINITY, 0.0];
+        let seeds = [
+            vec![],
+            vec![40_000, 1, 2, 3, 4, 5],
+            (0..50_000).step_by(97).collect(),
+        ];
+        for seed in &seeds {
+            match Hull::of_points_seeded(&big, seed) {
+                Err(ReachError::NonFinite { row, value, .. }) => {
+                    assert_eq!(row, 31_234);
+                    assert_eq!(value[2], f64::INFINITY);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
         let two = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0]]).unwrap();
         assert!((two.distance([0.5, 1.0, 0.0]) - 1.0).abs() < 1e-12);
         let three = Hull::of_points(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).unwrap();

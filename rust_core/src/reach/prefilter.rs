@@ -19,7 +19,9 @@
 //!   - `p` is tested in the first axis whose column holding it is interior; with none it is kept.
 //!
 //! Kept points are therefore a superset of the hull's vertices; a flat or tiny cloud (no
-//! full-dimensional `P`) is returned unchanged.
+//! full-dimensional `P`) is returned unchanged. A point with a non-finite coordinate is never
+//! used to span `P` and always kept (its grid coordinates are not finite), so the caller checks
+//! finiteness on the kept points only.
 
 use rayon::prelude::*;
 
@@ -54,7 +56,7 @@ pub(crate) fn prefilter(points: &[V3], seed: &[usize]) -> Vec<usize> {
     let mut rounds = &ROUNDS[..];
     let seed_points: Vec<V3> = seed
         .iter()
-        .filter(|&&i| i < n)
+        .filter(|&&i| i < n && finite(points[i]))
         .map(|&i| points[i])
         .collect();
     if let Some(k) = filter_round(points, None, &seed_points) {
@@ -78,6 +80,12 @@ pub(crate) fn prefilter(points: &[V3], seed: &[usize]) -> Vec<usize> {
         }
     }
     kept.unwrap_or_else(|| (0..n).collect())
+}
+
+/// Whether every coordinate is finite.
+#[inline]
+fn finite(p: V3) -> bool {
+    p[0].is_finite() && p[1].is_finite() && p[2].is_finite()
 }
 
 /// The 26 directions of `{−1, 0, 1}³ \ {0}`, normalised.
@@ -131,6 +139,9 @@ fn extremes(points: &[V3], subset: Option<&[usize]>, stride: usize, dirs: &[V3])
             for i in (c * block..len.min((c + 1) * block)).step_by(stride) {
                 let j = at(i);
                 let p = points[j];
+                if !finite(p) {
+                    continue;
+                }
                 for (k, d) in dirs.iter().enumerate() {
                     let v = dot(*d, p);
                     let a = &mut acc[k];
@@ -178,11 +189,10 @@ fn filter_round(points: &[V3], subset: Option<&[usize]>, spanning: &[V3]) -> Opt
     })
 }
 
-/// The exact interior test of the module docs.
+/// The exact interior test of the module docs, in `P`'s principal frame (the grids map sample
+/// points to it on the fly; the face tests need no rotation).
 struct InnerTest {
-    /// The frame of the test: `P`'s principal axes (rows of a rotation).
-    axes: [V3; 3],
-    /// `(n, b − m)` of every face, in the frame.
+    /// `(n, b − m)` of every face, in the sample frame.
     planes: Vec<[f64; 4]>,
     grids: Vec<ColumnGrid>,
 }
@@ -204,16 +214,14 @@ struct Column {
     hi: f64,
 }
 
-/// The columns along one axis.
+/// The columns along one axis of the principal frame.
 struct ColumnGrid {
-    /// The column axis.
-    axis: usize,
-    /// The two coordinates spanning the grid.
-    uv: [usize; 2],
-    origin: [f64; 2],
-    inv_step: [f64; 2],
+    /// Rows mapping a sample point `p` to its grid coordinates, `row·p − offset` for the two
+    /// spanning coordinates (in columns) and `row·p` for the column axis.
+    rows: [V3; 3],
+    offsets: [f64; 2],
     /// Per column: its lower and upper face lists in `faces` (`end == u32::MAX` for a column
-    /// that is not interior) and the fast interval (see [`ColumnGrid::column`]).
+    /// that is not interior) and the fast interval (see [`ColumnGrid::cell`]).
     cells: Vec<Column>,
     /// `(lo, hi)` of every column's fast prism, apart for a compact lookup (empty when none).
     fast: Vec<[f64; 2]>,
@@ -252,12 +260,16 @@ impl InnerTest {
         let planes: Vec<[f64; 4]> = p
             .faces()
             .iter()
-            .map(|f| {
-                let n = rotate(f.normal);
-                [n[0], n[1], n[2], f.offset - m]
+            .map(|f| [f.normal[0], f.normal[1], f.normal[2], f.offset - m])
+            .collect();
+        let rotated: Vec<[f64; 4]> = planes
+            .iter()
+            .map(|q| {
+                let n = rotate([q[0], q[1], q[2]]);
+                [n[0], n[1], n[2], q[3]]
             })
             .collect();
-        if planes.iter().flatten().any(|v| !v.is_finite()) {
+        if rotated.iter().flatten().any(|v| !v.is_finite()) {
             return None;
         }
         // Each face's bounding box in the frame.
@@ -280,15 +292,11 @@ impl InnerTest {
             .collect();
         let mut grids: Vec<ColumnGrid> = (0..3)
             .into_par_iter()
-            .filter_map(|axis| ColumnGrid::new(&boxes, &planes, axis, m, lo, hi, reach))
+            .filter_map(|axis| ColumnGrid::new(&boxes, &rotated, &axes, axis, m, lo, hi, reach))
             .collect();
         // The grid whose fast prisms fill most of P first (most points then need one lookup).
         grids.sort_by(|a, b| b.fast_volume.total_cmp(&a.fast_volume));
-        Some(Self {
-            axes,
-            planes,
-            grids,
-        })
+        Some(Self { planes, grids })
     }
 
     /// Whether `p` is (provably) in the interior of the polytope.
@@ -302,29 +310,28 @@ impl InnerTest {
     /// have no common range keeps its whole list (as the lower one, with `lo = hi = ∞`).
     ///
     /// Every grid's fast prism is tried before the face test, which runs in the first grid whose
-    /// column holding `p` is interior.
+    /// column holding `p` is interior. The face planes are tested in the sample frame: they and
+    /// the rotated ones differ by rounding only, far below the margin.
     #[inline]
     fn strictly_inside(&self, p: V3) -> bool {
-        let a = &self.axes;
-        let p = [dot(a[0], p), dot(a[1], p), dot(a[2], p)];
-        let mut first: Option<(&ColumnGrid, usize)> = None;
+        let mut first: Option<(&ColumnGrid, usize, f64)> = None;
         for g in &self.grids {
             if let Some(k) = g.cell(p) {
                 let [lo, hi] = g.fast[k];
-                let z = p[g.axis];
+                let z = dot(g.rows[2], p);
                 if z > lo && z < hi {
                     return true;
                 }
                 if first.is_none() && g.cells[k].end != u32::MAX {
-                    first = Some((g, k));
+                    first = Some((g, k, z));
                 }
             }
         }
-        let Some((g, k)) = first else {
+        let Some((g, k, z)) = first else {
             return false;
         };
         let c = &g.cells[k];
-        let range = if p[g.axis] >= c.hi {
+        let range = if z >= c.hi {
             c.mid as usize..c.end as usize
         } else {
             c.first as usize..c.mid as usize
@@ -341,6 +348,7 @@ impl ColumnGrid {
     fn new(
         boxes: &[(V3, V3)],
         planes: &[[f64; 4]],
+        axes: &[V3; 3],
         axis: usize,
         m: f64,
         lo: V3,
@@ -463,10 +471,12 @@ impl ColumnGrid {
             * step[1];
         let fast = cells.iter().map(|c| [c.lo, c.hi]).collect();
         Some(Self {
-            axis,
-            uv,
-            origin,
-            inv_step,
+            rows: [
+                scale(axes[uv[0]], inv_step[0]),
+                scale(axes[uv[1]], inv_step[1]),
+                axes[axis],
+            ],
+            offsets: [origin[0] * inv_step[0], origin[1] * inv_step[1]],
             cells,
             fast,
             faces,
@@ -474,11 +484,13 @@ impl ColumnGrid {
         })
     }
 
-    /// The index of the column holding `p` (in the grid's frame), if `p` is over the grid.
+    /// The index of the column holding the sample point `p`, if `p` is over the grid. (Rounding
+    /// may put a point within ~10⁻¹⁶ of a column's side in its neighbour, which is harmless:
+    /// prisms are inside `P` by `m`, and face lists take faces within `m` of the column.)
     #[inline]
     fn cell(&self, p: V3) -> Option<usize> {
-        let a = (p[self.uv[0]] - self.origin[0]) * self.inv_step[0];
-        let b = (p[self.uv[1]] - self.origin[1]) * self.inv_step[1];
+        let a = dot(self.rows[0], p) - self.offsets[0];
+        let b = dot(self.rows[1], p) - self.offsets[1];
         if !(a >= 0.0 && b >= 0.0 && a < GRID as f64 && b < GRID as f64) {
             return None;
         }
