@@ -233,8 +233,7 @@ pub fn run(
             }
             check_finite("particles", p)?;
             let t = Instant::now();
-            let z: Vec<[f64; 3]> = p.par_iter().map(|x| s.to_scaled(*x)).collect();
-            let h = Hull::of_points(&z)?;
+            let h = Hull::of_points(&s.scaled_points(p))?;
             tm.hull += t.elapsed().as_secs_f64();
             pad(h)?
         }
@@ -303,8 +302,7 @@ pub fn run(
             Mode::Segment | Mode::Trajectory => {
                 advance(&mut particles, system, Some((params.seed, t)), t, &mut tm)?;
                 let t0 = Instant::now();
-                let z: Vec<[f64; 3]> = particles.par_iter().map(|x| s.to_scaled(*x)).collect();
-                let (h, vertices) = Hull::of_points_seeded(&z, &seed)?;
+                let (h, vertices) = Hull::of_points_seeded(&s.scaled_points(&particles), &seed)?;
                 seed = vertices;
                 tm.hull += t0.elapsed().as_secs_f64();
                 pad(h)?
@@ -324,8 +322,7 @@ pub fn run(
                 }
                 advance(&mut x, system, None, t, &mut tm)?;
                 let t1 = Instant::now();
-                let z: Vec<[f64; 3]> = x.par_iter().map(|x| s.to_scaled(*x)).collect();
-                let h = Hull::of_points(&z)?.minkowski_box(noise_half)?;
+                let h = Hull::of_points(&s.scaled_points(&x))?.minkowski_box(noise_half)?;
                 tm.hull += t1.elapsed().as_secs_f64();
                 pad(h)?
             }

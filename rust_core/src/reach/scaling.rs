@@ -7,6 +7,9 @@
 //! coordinates share one factor so the projection of the padded set to the position plane is a
 //! polygon padded by a *disc* of radius `ε / position`.
 
+use std::borrow::Cow;
+
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::error::ReachError;
@@ -59,6 +62,16 @@ impl Scaling {
         ]
     }
 
+    /// `S x` of every point (in parallel), borrowed when `S` is the identity (`x · 1 = x`
+    /// exactly, so nothing is copied: the hull stage of every step scales all samples).
+    pub fn scaled_points<'a>(&self, x: &'a [State]) -> Cow<'a, [[f64; 3]]> {
+        if self.position == 1.0 && self.heading == 1.0 {
+            Cow::Borrowed(x)
+        } else {
+            Cow::Owned(x.par_iter().map(|p| self.to_scaled(*p)).collect())
+        }
+    }
+
     /// `S⁻¹ z`.
     #[inline]
     pub fn to_physical(&self, z: [f64; 3]) -> State {
@@ -92,6 +105,14 @@ mod tests {
         };
         let x = [1.5, -0.5, 4.0];
         assert_eq!(s.to_scaled(x), [3.0, -1.0, 1.0]);
+        let pts = [x, [-0.0, 2.0, f64::MAX]];
+        assert_eq!(
+            *s.scaled_points(&pts),
+            [s.to_scaled(pts[0]), s.to_scaled(pts[1])]
+        );
+        let id = Scaling::default().scaled_points(&pts);
+        assert!(matches!(id, Cow::Borrowed(_)));
+        assert_eq!(*id, pts.map(|p| Scaling::default().to_scaled(p)));
         assert_eq!(s.to_physical(s.to_scaled(x)), x);
         assert_eq!(s.det(), 1.0);
         assert_eq!(s.condition(), 8.0);
