@@ -826,6 +826,20 @@ pub(crate) mod tests {
             Hull::of_points(&[[0.0, f64::NAN, 0.0]]),
             Err(ReachError::NonFinite { row: 0, .. })
         ));
+        // A large cloud of nothing but non-finite points, or with a few finite ones.
+        let mut nan = vec![[f64::NAN; 3]; 5000];
+        assert!(matches!(
+            Hull::of_points_seeded(&nan, &[1, 2, 3, 4]),
+            Err(ReachError::NonFinite { row: 0, .. })
+        ));
+        nan[0] = [0.0; 3];
+        nan[4000] = [1.0, 0.0, 0.0];
+        nan[4001] = [0.0, 1.0, 0.0];
+        nan[4002] = [0.0, 0.0, 1.0];
+        assert!(matches!(
+            Hull::of_points(&nan),
+            Err(ReachError::NonFinite { row: 1, .. })
+        ));
         // In a large cloud (pre-filtered), seeded or not, the first bad row is reported.
         let mut big = cloud(50_000, 9, |p| p);
         big[31_234] = [0.1, 0.0, f64::INFINITY];

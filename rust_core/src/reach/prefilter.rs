@@ -169,8 +169,15 @@ fn extremes(points: &[V3], subset: Option<&[usize]>, stride: usize, dirs: &[V3])
             }
             a
         });
+    // A direction with no finite point among those looked at has no extreme.
     best.iter()
-        .flat_map(|b| [points[b.1], points[b.3]])
+        .flat_map(|b| {
+            [
+                (b.0 > f64::NEG_INFINITY).then(|| points[b.1]),
+                (b.2 < f64::INFINITY).then(|| points[b.3]),
+            ]
+        })
+        .flatten()
         .collect()
 }
 
