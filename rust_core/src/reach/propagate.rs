@@ -233,8 +233,7 @@ pub fn run(
             }
             check_finite("particles", p)?;
             let t = Instant::now();
-            let z: Vec<[f64; 3]> = p.par_iter().map(|x| s.to_scaled(*x)).collect();
-            let h = Hull::of_points(&z)?;
+            let h = Hull::of_points(&s.scaled_points(p))?;
             tm.hull += t.elapsed().as_secs_f64();
             pad(h)?
         }
@@ -285,6 +284,9 @@ pub fn run(
     let law_l = system.law.lipschitz_bound();
     let big_l = law_l.map(|l| closed_loop_lipschitz(system.robot, &s, l));
     let mut bounds: Vec<StepBound> = Vec::new();
+    // Segment/trajectory: indices of the particles that were the last hull's vertices; their
+    // images seed the next hull's pre-filter (the particle array keeps its order).
+    let mut seed: Vec<usize> = Vec::new();
     let mut t = 0;
     while verdict.is_none() && t < params.horizon {
         t += 1;
@@ -300,8 +302,8 @@ pub fn run(
             Mode::Segment | Mode::Trajectory => {
                 advance(&mut particles, system, Some((params.seed, t)), t, &mut tm)?;
                 let t0 = Instant::now();
-                let z: Vec<[f64; 3]> = particles.par_iter().map(|x| s.to_scaled(*x)).collect();
-                let h = Hull::of_points(&z)?;
+                let (h, vertices) = Hull::of_points_seeded(&s.scaled_points(&particles), &seed)?;
+                seed = vertices;
                 tm.hull += t0.elapsed().as_secs_f64();
                 pad(h)?
             }
@@ -320,8 +322,7 @@ pub fn run(
                 }
                 advance(&mut x, system, None, t, &mut tm)?;
                 let t1 = Instant::now();
-                let z: Vec<[f64; 3]> = x.par_iter().map(|x| s.to_scaled(*x)).collect();
-                let h = Hull::of_points(&z)?.minkowski_box(noise_half)?;
+                let h = Hull::of_points(&s.scaled_points(&x))?.minkowski_box(noise_half)?;
                 tm.hull += t1.elapsed().as_secs_f64();
                 pad(h)?
             }
