@@ -239,8 +239,8 @@ def tradeoff_gap_note(doc: Certificate | Diagnosis) -> list[str]:
         f"inflated obstacles by {gap:.3f} m, so the padding would have to grow by that much "
         "before they touch. The layout puts the gap between l4 and l5 on the straight route "
         "from l3 to l1 (`rust_core/scenarios/paper.toml`), where a go-to-goal law passes within "
-        "0.08 m of them; the RL-trained ξ1 detours north of l4 instead (see the figure; six "
-        "retrained layouts did not give the paper's pattern either: `docs/layout-study.md`)."
+        "0.08 m of them; the RL-trained ξ1 detours north of l4 instead (see the figure; retrained "
+        "layouts: `docs/layout-study.md`)."
     ]
 
 
