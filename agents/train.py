@@ -45,7 +45,7 @@ import platform
 import shlex
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -553,14 +553,21 @@ def train_all(
     progress_bar: bool = True,
     tensorboard: str | None = None,
     command: str = "",
+    clearance_margins: Mapping[str, float] | None = None,
 ) -> list[SkillResult]:
-    """Trains every skill ``goals`` (default :func:`skill_targets`) and writes the manifest."""
+    """Trains every skill ``goals`` (default :func:`skill_targets`) and writes the manifest.
+    ``clearance_margins`` (goal -> margin) overrides the clearance-shaping margin of both reward
+    phases for those goals (:func:`with_clearance_margin`)."""
     scen = resolve_scenario(scenario)
     targets = list(goals) if goals else skill_targets(scen)
+    margins = dict(clearance_margins or {})
+    if unknown := sorted(set(margins) - set(targets)):
+        raise ValueError(f"clearance margins for goals that are not trained: {unknown}")
     results = []
     for goal in targets:
+        cfg = with_clearance_margin(config, margins[goal]) if goal in margins else config
         res = train_skill(
-            scen, goal, out_dir, config, progress_bar=progress_bar, tensorboard=tensorboard
+            scen, goal, out_dir, cfg, progress_bar=progress_bar, tensorboard=tensorboard
         )
         print(
             f"{goal}: {res.steps} steps in {res.wall_time_s:.0f} s, "
@@ -576,6 +583,31 @@ def train_all(
         skills={skill_name(r.goal): (r.goal, r.skill_path.name) for r in results},
     )
     return results
+
+
+def with_clearance_margin(config: TrainConfig, margin: float) -> TrainConfig:
+    """``config`` with the clearance-shaping margin of both reward phases set to ``margin``."""
+    if not margin > 0:
+        raise ValueError(f"clearance margin must be positive, got {margin}")
+    return replace(
+        config,
+        reward=replace(config.reward, clearance_margin=margin),
+        warmup_reward=replace(config.warmup_reward, clearance_margin=margin),
+    )
+
+
+def _goal_margin(text: str) -> tuple[str, float]:
+    """``GOAL=MARGIN`` of ``--clearance-margin-for``."""
+    goal, sep, value = text.partition("=")
+    try:
+        margin = float(value)
+    except ValueError:
+        margin = float("nan")
+    if not sep or not goal.strip() or not margin > 0:
+        raise argparse.ArgumentTypeError(
+            f"expected GOAL=MARGIN with a positive margin in metres, got {text!r}"
+        )
+    return goal.strip(), margin
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -655,6 +687,14 @@ def parser() -> argparse.ArgumentParser:
         help="band c (m) of the clearance shaping",
     )
     p.add_argument(
+        "--clearance-margin-for",
+        type=_goal_margin,
+        action="append",
+        default=[],
+        metavar="GOAL=MARGIN",
+        help="the clearance-shaping band of one skill (repeatable), e.g. l1=0.05",
+    )
+    p.add_argument(
         "--lr-final",
         type=float,
         default=None,
@@ -723,6 +763,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = "python -m agents.train " + " ".join(
         shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)
     )
+    margins = dict(args.clearance_margin_for)
+    if len(margins) < len(args.clearance_margin_for):
+        raise SystemExit("--clearance-margin-for names a goal twice")
+    targets = goals or skill_targets(resolve_scenario(args.scenario))
+    if unknown := sorted(set(margins) - set(targets)):
+        raise SystemExit(
+            f"--clearance-margin-for names goals that are not trained: {unknown} "
+            f"(trained: {targets})"
+        )
     start = time.perf_counter()
     results = train_all(
         args.scenario,
@@ -732,6 +781,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         progress_bar=not args.no_progress,
         tensorboard=tensorboard_dir(args.tensorboard),
         command=command,
+        clearance_margins=margins,
     )
     total = time.perf_counter() - start
     print(

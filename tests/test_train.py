@@ -403,6 +403,36 @@ def test_cli_shaping_and_decay_options_are_used_and_recorded(tmp_path: Path) -> 
             main([*argv, *bad])
 
 
+def test_cli_clearance_margin_per_goal(tmp_path: Path) -> None:
+    """``--clearance-margin-for l1=0.05`` sets that skill's band in both phases and leaves the
+    other skill at ``--clearance-margin``; malformed, non-positive, repeated or untrained goals
+    are refused before any training."""
+    out = tmp_path / "margins"
+    argv = ["--out", str(out), "--skills", "l1,l3", "--steps", "1024", "--n-envs", "8"]
+    argv += ["--warmup-steps", "512", "--clearance-shaping", "5", "--clearance-margin", "0.2"]
+    assert (
+        main([*argv, "--clearance-margin-for", "l1=0.05", "--eval-states", "10", "--no-progress"])
+        == 0
+    )
+    manifest = read_manifest(out)
+    for goal, margin in (("l1", 0.05), ("l3", 0.2)):
+        cfg = skillweave.load_skill(manifest.by_goal(goal).path).metadata["training"]["config"]
+        for phase in ("reward", "warmup_reward"):
+            assert cfg[phase]["clearance_margin"] == margin, (goal, phase)
+    for bad in (
+        ["l1"],
+        ["l1=0"],
+        ["l1=x"],
+        ["=0.1"],
+        ["l2=0.1"],
+        ["l1=0.1", "--clearance-margin-for", "l1=0.2"],
+    ):
+        refused = tmp_path / "refused"
+        with pytest.raises(SystemExit):
+            main([*argv, "--out", str(refused), "--clearance-margin-for", *bad])
+        assert not refused.exists(), bad
+
+
 def test_failure_starts_keep_the_probes_failed_from(paper: Scenario, tmp_path: Path) -> None:
     """Standing still fails from every probe (none starts in the goal); a constant forward policy
     fails exactly where the same rollout of the equivalent Rust skill fails (the oracle); half
