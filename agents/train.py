@@ -177,6 +177,11 @@ class TrainConfig:
         )
     )
 
+    @property
+    def gamma(self) -> float:
+        """The discount factor of the chosen algorithm."""
+        return float(self.ppo["gamma"] if self.algo == "ppo" else self.sac["gamma"])
+
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable form (stored in the metadata)."""
         doc = asdict(self)
@@ -325,7 +330,6 @@ def make_env(
         env.core = StartMix(env.core, hard, config.hard_fraction, seed + 1)
     field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
     clear = ClearanceField(scenario, avoid) if spec.clearance > 0 else None
-    gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
     env.core = ShapedCore(
         env.core,
         spec.centre,
@@ -335,7 +339,7 @@ def make_env(
         clear,
         spec.clearance,
         spec.clearance_margin,
-        gamma,
+        config.gamma,
     )
     return env
 
@@ -447,7 +451,6 @@ def train_skill(
     torch.set_num_threads(int(config.threads))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    gamma = float(config.ppo["gamma"] if config.algo == "ppo" else config.sac["gamma"])
 
     hard = None
     callbacks: list[BaseCallback] = []
@@ -462,7 +465,7 @@ def train_skill(
     def normalized(reward: RewardSpec, hard: FailureStarts | None) -> VecNormalize:
         venv = make_env(scen, goal, config, seed=config.seed, reward=reward, hard=hard)
         return VecNormalize(
-            VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=gamma
+            VecMonitor(venv), norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=config.gamma
         )
 
     last_hard = hard if config.hard_last or config.warmup_steps == 0 else None

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -293,12 +294,17 @@ def test_start_mix_restarts_from_the_pool(paper: Scenario) -> None:
     assert 0.45 < share < 0.55
 
 
+def training_metadata(out: Path, goal: str) -> dict[str, Any]:
+    """The ``training`` metadata of the skill for ``goal`` that a run wrote into ``out``."""
+    return skillweave.load_skill(read_manifest(out).by_goal(goal).path).metadata["training"]
+
+
 def test_cli_near_starts_and_collision_penalty_are_recorded(tmp_path: Path) -> None:
     out = tmp_path / "near"
     argv = ["--out", str(out), "--skills", "l1", "--steps", "1024", "--n-envs", "8"]
     extra = ["--near-fraction", "0.4", "--near-margin", "0.25", "--collision-penalty", "20"]
     assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
-    t = skillweave.load_skill(read_manifest(out).by_goal("l1").path).metadata["training"]
+    t = training_metadata(out, "l1")
     cfg = t["config"]
     assert (cfg["near_fraction"], cfg["near_margin"]) == (0.4, 0.25)
     assert cfg["reward"]["collision_penalty"] == 20 == cfg["warmup_reward"]["collision_penalty"]
@@ -386,7 +392,7 @@ def test_cli_shaping_and_decay_options_are_used_and_recorded(tmp_path: Path) -> 
     extra = ["--warmup-steps", "1024", "--clearance-shaping", "15", "--clearance-margin", "0.2"]
     extra += ["--lr-final", "0", "--ent-final", "0.001"]
     assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
-    t = skillweave.load_skill(read_manifest(out).by_goal("l1").path).metadata["training"]
+    t = training_metadata(out, "l1")
     cfg = t["config"]
     assert (cfg["lr_final"], cfg["ent_final"]) == (0.0, 0.001)
     for phase in ("reward", "warmup_reward"):
@@ -414,9 +420,8 @@ def test_cli_clearance_margin_per_goal(tmp_path: Path) -> None:
         main([*argv, "--clearance-margin-for", "l1=0.05", "--eval-states", "10", "--no-progress"])
         == 0
     )
-    manifest = read_manifest(out)
     for goal, margin in (("l1", 0.05), ("l3", 0.2)):
-        cfg = skillweave.load_skill(manifest.by_goal(goal).path).metadata["training"]["config"]
+        cfg = training_metadata(out, goal)["config"]
         for phase in ("reward", "warmup_reward"):
             assert cfg[phase]["clearance_margin"] == margin, (goal, phase)
     for bad in (
@@ -470,13 +475,13 @@ def test_cli_failure_starts_are_refreshed_and_recorded(tmp_path: Path) -> None:
     argv = ["--out", str(out), "--skills", "l3", "--steps", "4096", "--n-envs", "8"]
     extra = ["--warmup-steps", "2048", "--hard-fraction", "0.5", "--hard-every", "2"]
     assert main([*argv, *extra, "--eval-states", "20", "--no-progress"]) == 0
-    t = skillweave.load_skill(read_manifest(out).by_goal("l3").path).metadata["training"]
+    t = training_metadata(out, "l3")
     assert (t["config"]["hard_fraction"], t["config"]["hard_every"]) == (0.5, 2)
     assert t["hard_starts"]["refreshes"] == 2 and 0.0 <= t["hard_starts"]["failure_rate"] <= 1.0
     assert t["config"]["hard_last"] is True
     # In the warm-up phase only: its 2 rollouts, 1 refresh; the last phase's env has no pool.
     assert main([*argv, *extra, "--hard-warmup-only", "--eval-states", "20", "--no-progress"]) == 0
-    t = skillweave.load_skill(read_manifest(out).by_goal("l3").path).metadata["training"]
+    t = training_metadata(out, "l3")
     assert t["config"]["hard_last"] is False and t["hard_starts"]["refreshes"] == 1
     for bad in (["--hard-fraction", "2"], ["--hard-every", "0"]):
         with pytest.raises(SystemExit):
