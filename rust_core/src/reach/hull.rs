@@ -343,8 +343,14 @@ fn measured_slack(hull: &Hull, candidates: &[V3]) -> f64 {
     measured.max(floor)
 }
 
+/// The lexicographic order of points (the hull's canonical vertex order; every point reaching it
+/// is finite).
+fn lex(a: &V3, b: &V3) -> std::cmp::Ordering {
+    a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal)
+}
+
 fn dedup(points: &mut Vec<V3>) {
-    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    points.sort_by(lex);
     points.dedup();
 }
 
@@ -360,11 +366,7 @@ pub(super) fn solid(points: &[V3]) -> Option<Hull> {
 /// triangulation, not on the order in which quickhull met the points.
 fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by(|&a, &b| {
-        points[a]
-            .partial_cmp(&points[b])
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    order.sort_by(|&a, &b| lex(&points[a], &points[b]));
     order.dedup_by(|a, b| points[*a] == points[*b]);
     if order.len() < 4 {
         return None;
@@ -380,11 +382,7 @@ fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
     // parry returns a subset of its input points (exact coordinates), in its own order.
     let mut rank: Vec<usize> = (0..verts.len()).collect();
     let key = |v: &PVec| [v.x, v.y, v.z];
-    rank.sort_by(|&a, &b| {
-        key(&verts[a])
-            .partial_cmp(&key(&verts[b]))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    rank.sort_by(|&a, &b| lex(&key(&verts[a]), &key(&verts[b])));
     let vertices: Vec<V3> = rank.iter().map(|&r| key(&verts[r])).collect();
     let mut new_of = vec![0u32; verts.len()];
     for (k, &r) in rank.iter().enumerate() {
@@ -401,13 +399,7 @@ fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
     idx.sort_unstable();
     let mut at = Vec::with_capacity(vertices.len());
     for v in &vertices {
-        let k = order
-            .binary_search_by(|&i| {
-                points[i]
-                    .partial_cmp(v)
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            })
-            .ok()?;
+        let k = order.binary_search_by(|&i| lex(&points[i], v)).ok()?;
         at.push(order[k]);
     }
     let centre = scale(
