@@ -50,11 +50,13 @@ from envs.rendering import draw_scene  # noqa: E402
 from scripts.table1 import table1 as make_table1  # noqa: E402
 from skillweave._core import (  # noqa: E402
     CertifiedTube,
+    ReachResult,
     Scenario,
     Simulator,
     SlipSimulator,
     load_skill,
 )
+from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
 from skillweave.verify import (  # noqa: E402
     Certificate,
     Diagnosis,
@@ -225,23 +227,68 @@ def closest_approach(doc: Certificate | Diagnosis, regions: Sequence[str]) -> li
     return lines
 
 
-def tradeoff_gap_note(doc: Certificate | Diagnosis) -> list[str]:
-    """Why the paper's outcome (second transition fails on obstacles) does or does not appear."""
-    legs = doc.data.get("strategy") or []
-    if not isinstance(doc, Certificate) or len(legs) < 2:
-        return []
-    gaps = leg_gaps(legs[1], ("l4", "l5"))
-    if not gaps:
-        return []
-    gap = min(gaps.values())
-    return [
-        f"- unlike the paper, the second transition verifies at this ε: its sets clear the "
-        f"inflated obstacles by {gap:.3f} m, so the padding would have to grow by that much "
-        "before they touch. The layout puts the gap between l4 and l5 on the straight route "
-        "from l3 to l1 (`rust_core/scenarios/paper.toml`), where a go-to-goal law passes within "
-        "0.08 m of them; the RL-trained ξ1 detours north of l4 instead (see the figure; retrained "
-        "layouts: `docs/layout-study.md`)."
+PAPER_ORDER = "F l1 & F l3 & (!l1 U l3) & (!(l4 | l5) U l1) & (!(l4 | l5) U l3)"
+"""The Sec. V task with the order of the paper's strategy (ℓ3 first, then ℓ1) made part of it."""
+
+
+def paper_order_chain(sc: Scenario, samples: int, eps: float, seed: int) -> list[ReachResult]:
+    """The paper's Sec. V strategy leg by leg: ξ3 from X0 into ℓ3, then ξ1 into ℓ1, avoiding ℓ4 and
+    ℓ5 (and ℓ1 on the way to ℓ3), stopping after the first leg that does not verify. Each leg's stay
+    guard is what the composer's settling rule (``docs/semantics.md``) admits before the leg's
+    horizon: the source state's self-loop, the edge and the target's self-loop together (so a set
+    may already be partly inside its goal)."""
+    by_goal = {s.goal: s for s in load_skills(sc)}
+    avoid = ["l4", "l5"]
+    legs = [
+        Leg(by_goal["l3"], [(["l3"], ["l1", *avoid])], [([], ["l1", *avoid])]),
+        Leg(by_goal["l1"], [(["l1"], avoid)], [([], avoid)]),
     ]
+    return run_chain(sc, initial_box(sc, "sec5"), legs, num_samples=samples, epsilon=eps, seed=seed)
+
+
+def chain_lines(results: Sequence[ReachResult], regions: Sequence[str]) -> list[str]:
+    """Markdown lines: per leg of a chain, its outcome and its sets' closest approach to
+    ``regions`` (steps after the start; a set that meets a region has clearance ≤ 0)."""
+    lines = []
+    for k, r in enumerate(results):
+        v = r.verdict
+        what = (
+            f"verified with H = {r.horizon}"
+            if r.verified
+            else f"failed at step {v.get('step')}: {v.get('reason')}"
+            if v["kind"] == "failed"
+            else f"not reached by H̄ = {v.get('horizon_bound')}"
+        )
+        gaps = {
+            name: min(st.clearances[name] for st in r.steps[1:] if name in st.clearances)
+            for name in regions
+            if any(name in st.clearances for st in r.steps[1:])
+        }
+        text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
+        lines.append(f"  - leg {k + 1} ({('ξ3', 'ξ1')[k]}): {what}; closest approach: {text}")
+    return lines
+
+
+def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title: str) -> Path:
+    """The projected sets of a chain's legs; a failing leg's last set (the one that fails its
+    check) filled in red."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_scene(ax, sc)
+    colours = ["tab:orange", "tab:green"]
+    for k, r in enumerate(results):
+        for st in r.steps:
+            poly = np.asarray(st.polygon, dtype=np.float64)
+            if len(poly) >= 2:
+                closed = np.vstack([poly, poly[:1]])
+                ax.plot(closed[:, 0], closed[:, 1], color=colours[k % 2], lw=0.6)
+        if not r.verified and r.steps:
+            poly = np.asarray(r.steps[-1].polygon, dtype=np.float64)
+            if len(poly) >= 3:
+                ax.fill(poly[:, 0], poly[:, 1], color="tab:red", alpha=0.6, lw=0)
+    ax.set_title(title)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def first_failure(doc: Certificate | Diagnosis) -> str:
@@ -259,38 +306,61 @@ def first_failure(doc: Certificate | Diagnosis) -> str:
 
 
 def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
-    doc, rt = timed_verify(sc, "sec5", st.tradeoff_samples, 0.1, st.seed)
-    figure(out / "fig5_tradeoff.png", sc, doc, title="M small, ε = 0.1")
-    tried = [f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]]
+    m = st.tradeoff_samples
+    order_doc, order_rt = timed_verify(sc, PAPER_ORDER, m, 0.1, st.seed, init="sec5")
+    chain = paper_order_chain(sc, m, 0.1, st.seed)
+    chain_figure(out / "fig5_tradeoff.png", sc, chain, title=f"M = {m}, ε = 0.1: ξ3, then ξ1")
+    doc, rt = timed_verify(sc, "sec5", m, 0.1, st.seed)
+    figure(out / "fig5b_tradeoff_task.png", sc, doc, title=f"M = {m}, ε = 0.1: the composer")
+    second = chain[1] if len(chain) > 1 else None
+    if chain[0].verified and second is not None and not second.verified:
+        verdict = "as in the paper, the first transition verifies and the second fails"
+    else:
+        verdict = "unlike the paper, " + (
+            "the first transition fails" if not chain[0].verified else "both transitions verify"
+        )
     # Where the conservatism starts to bite: the same M with growing padding, every task.
     rows = ["| task | ε | outcome (paper search) |", "|---|---|---|"]
     for task in ("sec5", "hardware", "appendix_b"):
         for eps in st.tradeoff_eps:
-            d, _ = timed_verify(sc, task, st.tradeoff_samples, eps, st.seed)
+            d, _ = timed_verify(sc, task, m, eps, st.seed)
             rows.append(f"| {task} | {eps} | {first_failure(d)} |")
-    step_doc, step_rt = timed_verify(sc, "sec5", st.tradeoff_samples, 0.03, st.seed, mode="step")
+    step_doc, step_rt = timed_verify(sc, "sec5", m, 0.03, st.seed, mode="step")
     lines = [
-        f"M = {st.tradeoff_samples}, ε = 0.1 (paper: 12 s; the first transition verifies, the "
-        "second fails because the sets hit obstacles)",
-        *describe(doc, rt),
-        "- legs tried:",
-        *tried,
-        "- closest approach of the certified sets to the obstacles (clearance from the obstacle "
-        "inflated by the robot radius, the sets padded by ε):",
-        *closest_approach(doc, ("l4", "l5")),
-        *tradeoff_gap_note(doc),
+        f"M = {m}, ε = 0.1 (paper: 12 s; the first transition verifies, the second fails because "
+        "the sets hit obstacles).",
+        "",
+        "**The paper's order** (ξ3 into ℓ3, then ξ1 into ℓ1): the composer on the Sec. V task "
+        f"with `!l1 U l3` added (`{PAPER_ORDER}`):",
+        "",
+        *describe(order_doc, order_rt),
+        "- the same two legs run one after the other (`skillweave.reach.run_chain`, drawn below; "
+        "closest approach: how far the padded sets miss each obstacle inflated by the robot "
+        f"radius): {verdict}",
+        *chain_lines(chain, ("l4", "l5")),
         "",
         "![trade-off](fig5_tradeoff.png)",
         "",
-        f"The same M = {st.tradeoff_samples} with growing padding ε: the first ε at which a task "
-        "stops verifying, and which transition fails (the workspace boundary counts as a region "
-        "to avoid in this scenario):",
+        "**The task as stated** (ℓ1 and ℓ3 in either order): Alg. 2 backtracks when a subtree "
+        "fails and tries the DFA's other successor, so it may find the other order:",
+        "",
+        *describe(doc, rt),
+        "- legs tried:",
+        *[f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]],
+        "- closest approach of the certified sets to the obstacles:",
+        *closest_approach(doc, ("l4", "l5")),
+        "",
+        "![trade-off, the composer](fig5b_tradeoff_task.png)",
+        "",
+        f"The same M = {m} with growing padding ε: the first ε at which a task stops verifying, "
+        "and which transition fails (the workspace boundary counts as a region to avoid in this "
+        "scenario):",
         "",
         *rows,
         "",
         f"`step` mode (fresh samples and the padding re-applied at every step, the mode with the "
-        f"finite-sample theorem), same M = {st.tradeoff_samples}, ε = 0.03: the sets grow by the "
-        "padding and the noise box at every step.",
+        f"finite-sample theorem), same M = {m}, ε = 0.03: the sets grow by the padding and the "
+        "noise box at every step.",
         "",
         f"- runtime: {step_rt:.1f} s; outcome: {first_failure(step_doc)}",
     ]

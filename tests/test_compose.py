@@ -121,7 +121,16 @@ def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str]) -> None
     paper = docs["paper"]
     # The paper's task order is one verified order; the DFA allows others for sec5/hardware.
     assert sorted(goals[s] for s in paper.skills) == sorted(sequence)
-    assert [goals[s] for s in docs["best"].skills] == sequence
+    # `best`'s DFA transitions are the paper's; it may wait in q0 first with a self-loop prefix
+    # (Remark 1 b.i) when that lowers F (sec5: 4 steps of l2's skill, F 32 against 33).
+    best = docs["best"].strategy
+    edges = [leg for leg in best if leg["kind"]["kind"] == "edge"]
+    assert [goals[leg["skill"]] for leg in edges] == sequence
+    assert all(
+        leg["kind"] == {"kind": "prefix", "state": 0, "steps": leg["horizon"]}
+        for leg in best[: len(best) - len(edges)]
+    )
+    assert best[len(best) - len(edges) :] == edges
     for other in ("paper", "complete"):
         assert docs["best"].bound["value"] >= docs[other].bound["value"] - 1e-12
     # Every edge into a state with a self-loop is checked by the settling rule.

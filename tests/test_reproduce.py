@@ -38,6 +38,10 @@ def test_quick_run_writes_the_report(tmp_path: Path) -> None:
         assert m is not None, title
         assert int(m.group(1)) == int(m.group(2)) > 0 and int(m.group(3)) == 0, title
     assert "0 left a certified set, 0 collided" in sections["Hardware experiment in simulation"]
+    # The paper's order at the small M and ε = 0.1: the second transition fails on l4.
+    trade = sections["The conservatism trade-off"]
+    assert "as in the paper, the first transition verifies and the second fails" in trade
+    assert re.search(r"leg 2 \(ξ1\): failed at step \d+: .* in l4", trade), trade
     # The ε escalation: one row per task and ε of the quick settings.
     assert len(re.findall(r"^\| (sec5|hardware|appendix_b) \| 0\.\d+ \| ", report, re.M)) == 6
     # The sweep table has one row per (M, ε) of the quick settings.
@@ -76,3 +80,27 @@ def test_layout_study_reads_a_candidate_file(tmp_path: Path) -> None:
     assert len(gaps) == 2 and all(g.keys() == {"l4", "l5"} for g in gaps)
     assert all(v > 0 for g in gaps for v in g.values())
     assert gaps[1]["l4"] < gaps[0]["l4"]
+
+
+def test_tradeoff_paper_order_fails_on_the_second_transition() -> None:
+    """The M/ε trade-off of Sec. V with the shipped skills, in the paper's order (ξ3 into ℓ3, then
+    ξ1 into ℓ1): at M = 50,000 the padding ε = 0.1 lets the first transition verify and makes the
+    second fail because its sets meet ℓ4, both through the composer (the task with the order made
+    part of it) and leg by leg; at M = 600,000 with ε = 0.03 both transitions verify."""
+    from scripts.reproduce_paper import PAPER_ORDER, paper_order_chain
+    from skillweave.verify import Certificate, Diagnosis, as_scenario, verify
+
+    sc = as_scenario("paper")
+    doc = verify(sc, PAPER_ORDER, init="sec5", samples=50_000, eps=0.1, progress=False)
+    assert isinstance(doc, Diagnosis)
+    outcomes = [(d["skill"], d["verdict"]) for d in doc.attempts]
+    names = [s["name"] for s in doc.data["skills"]]
+    assert [names[k] for k, _ in outcomes] == ["l3", "l1"], outcomes
+    assert outcomes[0][1]["kind"] == "verified"
+    assert outcomes[1][1]["kind"] == "failed" and outcomes[1][1]["regions"] == ["l4"]
+    chain = paper_order_chain(sc, 50_000, 0.1, 0)
+    assert [r.verified for r in chain] == [True, False]
+    assert chain[1].verdict["kind"] == "failed" and "l4" in chain[1].verdict["regions"]
+    assert min(s.clearances["l4"] for s in chain[1].steps[1:]) <= 0.0
+    ok = verify(sc, PAPER_ORDER, init="sec5", samples=600_000, eps=0.03, progress=False)
+    assert isinstance(ok, Certificate) and [str(s) for s in ok.skills] == ["l3", "l1"]

@@ -69,5 +69,9 @@ def test_closed_loop_parity(goal: str, paper: Scenario) -> None:
     starts = paper.sample_free(3, 5, exclude=[goal])
     for x0 in starts:
         loop = closed_loop_parity(trained, skill, paper, x0, steps=200)
-        assert loop.max_diff <= 1e-6, (x0, loop.max_diff)
+        # torch runs the actor in float32, Rust in f64: each action differs by up to ~1e-7
+        # relative, and a closed loop whose heading keeps turning (xi3 creeps in its goal)
+        # integrates those differences in theta; 20 starts per shipped skill gave 1.5e-7 to
+        # 4.7e-6 (median 1-4e-7). An observation or dynamics mismatch shows as >= 1e-3.
+        assert loop.max_diff <= 1e-5, (x0, loop.max_diff)
         assert np.all(np.isfinite(loop.rust))

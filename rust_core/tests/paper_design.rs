@@ -1,7 +1,8 @@
 //! Numerical check of the `paper` scenario's design (see the comments in
 //! `rust_core/scenarios/paper.toml`): a simple go-to-goal law reaches every goal of the three
-//! experiments within the horizon without collision, the Sec. V gap between l4 and l5 is wider
-//! than padding 0.03 and narrower than padding 0.1, and the hardware path passes close to l4.
+//! experiments within the horizon without collision, the Sec. V route from l3 to l1 passes l4
+//! farther than padding 0.03 and closer than padding 0.1 (l5 stays well away from it), and the
+//! hardware path passes close to l4.
 //!
 //! The law: steer toward the goal's centroid, `u2 = clip(e, ±u2_max)` with `e` the heading error
 //! wrapped to (−π, π], and drive `u1 = u1_max·max(0, cos e)`. A leg ends for a robot when its
@@ -95,7 +96,7 @@ fn clearance_to(l: &Leg, name: &str) -> f64 {
 }
 
 #[test]
-fn sec5_reaches_l3_then_l1_and_the_gap_separates_the_paddings() {
+fn sec5_reaches_l3_then_l1_passing_l4_between_the_paddings() {
     let s = Scenario::builtin("paper").unwrap();
     let x0 = s.initial_set("sec5").unwrap().sample(N, 1);
     let a = leg(&s, &x0, "l3", &["l1", "l4", "l5"], 10, 0.0);
@@ -114,13 +115,14 @@ fn sec5_reaches_l3_then_l1_and_the_gap_separates_the_paddings() {
         "l3 -> l1 took {} steps (paper: 26)",
         b.steps
     );
-    let gap = min_clearance(&b);
+    let near = clearance_to(&b, "l4");
     assert!(
-        gap > PAD + 0.02 && gap < 0.1 - 0.02,
-        "gap clearance {gap}: {:?}",
+        near > PAD + 0.02 && near < 0.1 - 0.02,
+        "l4 clearance {near}: {:?}",
         b.clearance
     );
-    assert!(clearance_to(&b, "l4") < 0.1 && clearance_to(&b, "l5") < 0.1);
+    // l5 stands on the outer side of the trained xi1's arc, not on the law's straight route.
+    assert!(clearance_to(&b, "l5") > 0.5, "{:?}", b.clearance);
 }
 
 #[test]
