@@ -3,9 +3,10 @@
 Rolls ``gymnasium.make("skillweave/UnicycleTask-v0")`` from the ``sec5`` initial set with a simple
 controller (no learning) that visits ``l3`` and then ``l1``: it plans a shortest path around the
 obstacles (inflated by the robot radius and a clearance) on their visibility graph, then follows
-the waypoints by turning towards the next one and driving forward, slowing down while the heading
-error is large. Prints a summary (steps, regions visited, collisions) and writes
-``DIR/trajectory.png``. Exit status 0 only if the robot visited l3 then l1 without a collision.
+the waypoints by turning towards the next one and driving forward, turning in place while the
+heading error exceeds 0.5 rad and slowing down below that. Prints a summary (steps, regions
+visited, collisions) and writes ``DIR/trajectory.png``. Exit status 0 only if the robot visited
+the regions in order without a collision.
 
 Usage: ``python scripts/go_to_region.py --out DIR [--seed 0]``
 """
@@ -36,6 +37,9 @@ from skillweave._core import Region, Scenario
 
 F64 = npt.NDArray[np.float64]
 Point = tuple[float, float]
+
+TURN_IN_PLACE = 0.5
+"""Heading error (rad) above which the controller turns without driving."""
 
 
 def wrap(angle: float) -> float:
@@ -135,8 +139,10 @@ class GoToRegions:
         wx, wy = self.waypoints[0]
         error = wrap(math.atan2(wy - y, wx - x) - theta)
         turn = float(np.clip(error / self.u2_max, -1.0, 1.0))
-        # drive slowly while facing away (tight turns), full speed when aligned
-        speed = max(0.0, math.cos(error)) ** 2
+        # turn in place while the heading error exceeds TURN_IN_PLACE (driving during a long turn
+        # arcs off the planned segment, towards the obstacle whose corner it rounds), then drive
+        # slower the larger the error
+        speed = max(0.0, math.cos(error)) ** 2 if abs(error) < TURN_IN_PLACE else 0.0
         return np.array([speed, turn], dtype=np.float32)
 
 

@@ -7,7 +7,9 @@ Writes ``report.md`` (tables, parameters, software version) and PNG figures into
 * ``sec5``: the task of Sec. V with M = 600,000, ε = 0.03 (verified, strategy, horizons, bound,
   runtime; Fig. 4 analogue);
 * ``tradeoff``: M = 50,000 with ε = 0.1 (the paper: the first transition verifies, the second
-  fails on obstacles; Fig. 5 analogue);
+  fails on obstacles): the paper's order (the composer on the task with ``!l1 U l3`` added, and
+  the two legs through ``skillweave.reach.run_chain``, Fig. 5 analogue), then the task as stated
+  (either order), an ε escalation and ``step`` mode;
 * ``sweep``: M ∈ {10k, 50k, 150k, 600k} × ε ∈ {0.01, 0.03, 0.1} (table and plot);
 * ``appendix_b``: the three-region sequence task;
 * ``hardware``: the task of Sec. V-C in simulation, 11 initial states from its X0, the rollouts
@@ -271,7 +273,7 @@ def chain_lines(results: Sequence[ReachResult], regions: Sequence[str]) -> list[
 
 def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title: str) -> Path:
     """The projected sets of a chain's legs; a failing leg's last set (the one that fails its
-    check) filled in red."""
+    check) outlined in red over a light fill."""
     fig, ax = plt.subplots(figsize=(6, 6))
     draw_scene(ax, sc)
     colours = ["tab:orange", "tab:green"]
@@ -284,7 +286,9 @@ def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title
         if not r.verified and r.steps:
             poly = np.asarray(r.steps[-1].polygon, dtype=np.float64)
             if len(poly) >= 3:
-                ax.fill(poly[:, 0], poly[:, 1], color="tab:red", alpha=0.6, lw=0)
+                ax.fill(poly[:, 0], poly[:, 1], color="tab:red", alpha=0.15, lw=0)
+                closed = np.vstack([poly, poly[:1]])
+                ax.plot(closed[:, 0], closed[:, 1], color="tab:red", lw=1.6)
     ax.set_title(title)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)

@@ -46,7 +46,7 @@ def test_metadata(goal: str, paper: Scenario) -> None:
     assert t["algorithm"] in ("PPO", "SAC") and t["steps"] > 0 and t["wall_time_s"] > 0
     assert t["evaluation"]["test_states"] >= 1200
     # Issue 4's aim as a regression floor: >= 95% for every skill (the shipped skills reach
-    # 95.9-97.4%, agents/skills/paper/README.md). The recorded rate is the Table 1 figure.
+    # 95.7-97.6%, agents/skills/paper/README.md). The recorded rate is the Table 1 figure.
     assert t["success_rate"] >= SUCCESS_FLOOR
     assert t["evaluation"]["horizon"] == 200
     with pytest.raises(skillweave.SkillError):
