@@ -104,7 +104,7 @@ PAPER_SKILLS = sorted((SKILLS_ROOT / "paper").glob("*.safetensors"))
     [
         ("sec5", ["l3", "l1"]),
         ("hardware", ["l2", "l1"]),
-        # `best` on appendix_b explores ~1,090 legs (~60 s): the slowest test, kept because the
+        # `best` on appendix_b explores ~1,200 legs (~55 s): the slowest test, kept because the
         # issue's acceptance names its sequence.
         ("appendix_b", ["l3", "l2", "l1"]),
     ],
