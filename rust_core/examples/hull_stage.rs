@@ -27,8 +27,8 @@ use skillweave_core::reach::{
 };
 use skillweave_core::scenario::Scenario;
 
-/// Steps of the two transitions with the shipped skills (H = 7 and 23).
-const STEPS: [usize; 2] = [7, 23];
+/// Steps of the two transitions with the shipped skills (H = 7 and 27).
+const STEPS: [usize; 2] = [7, 27];
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
