@@ -6,12 +6,14 @@
 //!
 //! * `engine` (default): both transitions through [`run`] (M = 600,000, ε = 0.03, H̄ = 40,
 //!   seeds 0 and 1 as `skillweave.reach.run_chain`), `reps` times; prints the verdicts, the
-//!   stage timings and the hull stage per step.
+//!   stage timings, the hull stage per step and a digest of every step's hull (vertices, faces,
+//!   triangles, slack and Steiner terms, bit for bit), to compare two builds' results.
 //! * `clouds`: the clouds of the same transitions (the samples after each closed-loop step, in
 //!   scaled coordinates), each hulled by [`Hull::of_points`] (no seed) and by
-//!   [`Hull::of_points_seeded`] (seeded with the previous step's vertices, as `run` does),
+//!   [`Hull::of_points_tracked`] (seeded with the previous step's candidates, as `run` does),
 //!   `reps` times each; prints the time per step of both, and checks that both give the same
 //!   hull. With `plain` or `seeded` only that variant is timed (for `perf stat`).
+use std::hash::{DefaultHasher, Hash, Hasher};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -23,7 +25,7 @@ use skillweave_core::policy::{load_skill, PositionBox};
 use skillweave_core::reach::sample::stream_id;
 use skillweave_core::reach::{
     run, sample_set, BoxSet, Dnf, FeedbackLaw, Hull, Mode, PaddedHull, ReachParams, ReachSet,
-    Scaling, Start, System, Transition,
+    Scaling, Start, StepRecord, System, Transition,
 };
 use skillweave_core::scenario::Scenario;
 
@@ -86,9 +88,11 @@ fn main() {
                     let n = res.steps.iter().filter(|s| s.step > 0).count();
                     let t = res.timings;
                     println!(
-                        "rep {rep} leg {k}: {:?}, {n} steps, total {:.3} s (sampling {:.3}, \
-                         network {:.3}, dynamics {:.3}, hull {:.3} = {:.1} ms/step, checks {:.3})",
+                        "rep {rep} leg {k}: {:?}, {n} steps, hulls {:016x}, total {:.3} s \
+                         (sampling {:.3}, network {:.3}, dynamics {:.3}, hull {:.3} = {:.1} \
+                         ms/step, checks {:.3})",
                         res.verdict,
+                        digest(&res.steps),
                         t.total,
                         t.sampling,
                         t.network,
@@ -115,6 +119,32 @@ fn main() {
         }
         other => panic!("unknown command {other:?} (engine or clouds)"),
     }
+}
+
+/// A digest of the hulls of `steps`, bit for bit (see the module docs).
+fn digest(steps: &[StepRecord]) -> u64 {
+    let mut h = DefaultHasher::new();
+    for r in steps {
+        let ReachSet::Padded(p) = &r.set else {
+            continue;
+        };
+        let hull = p.hull();
+        let bits = |v: &[f64; 3]| v.map(f64::to_bits);
+        r.step.hash(&mut h);
+        hull.vertices().iter().for_each(|v| bits(v).hash(&mut h));
+        for f in hull.faces() {
+            (bits(&f.normal), f.offset.to_bits(), f.first, f.count).hash(&mut h);
+        }
+        hull.triangles()
+            .iter()
+            .flatten()
+            .for_each(|v| bits(v).hash(&mut h));
+        let st = hull.steiner();
+        [hull.slack(), st.volume, st.area, st.curvature]
+            .map(f64::to_bits)
+            .hash(&mut h);
+    }
+    h.finish()
 }
 
 /// The `clouds` command (see the module docs).
@@ -166,7 +196,8 @@ fn clouds(
             let t1 = Instant::now();
             let mut seeded = None;
             for _ in 0..reps * usize::from(run_seeded) {
-                seeded = Some(Hull::of_points_seeded(&z, &seed).unwrap());
+                let t = Hull::of_points_tracked(&z, &seed).unwrap();
+                seeded = Some((t.hull, t.candidates));
             }
             let ts = t1.elapsed().as_secs_f64() / reps as f64;
             let (plain, (hull, next)) = match (plain, seeded) {
@@ -175,13 +206,12 @@ fn clouds(
                 (None, Some(s)) => (s.0.clone(), s),
                 (None, None) => unreachable!(),
             };
-            let next = if run_seeded { next } else { Vec::new() };
             let same = plain.vertices() == hull.vertices()
                 && plain.faces() == hull.faces()
                 && plain.triangles() == hull.triangles()
                 && plain.slack() == hull.slack();
             println!(
-                "leg {k} step {t:2}: {} vertices, seed {:4}; of_points {:6.2} ms, seeded {:6.2} ms{}",
+                "leg {k} step {t:2}: {} vertices, seed {:5}; of_points {:6.2} ms, seeded {:6.2} ms{}",
                 hull.vertices().len(),
                 seed.len(),
                 tp * 1e3,

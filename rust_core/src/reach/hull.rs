@@ -84,6 +84,20 @@ impl Steiner {
     }
 }
 
+/// A hull with the input indices of its vertices and of its candidates
+/// ([`Hull::of_points_tracked`]).
+#[derive(Debug, Clone)]
+pub struct TrackedHull {
+    /// The hull (the one [`Hull::of_points`] gives).
+    pub hull: Hull,
+    /// For a [`HullKind::Solid`] hull, an index into the points of each vertex, in the order of
+    /// [`Hull::vertices`] (empty for the other kinds).
+    pub vertices: Vec<usize>,
+    /// The indices (ascending) of the points that reached quickhull: a superset of the vertices
+    /// (all points when the pre-filter dropped none).
+    pub candidates: Vec<usize>,
+}
+
 /// A convex polytope in the (scaled) state space. See the module docs.
 #[derive(Debug, Clone)]
 pub struct Hull {
@@ -113,11 +127,24 @@ impl Hull {
     /// pre-filter still keeps every vertex, and the hull is stored in a canonical order (below)
     /// that does not depend on which non-vertex points reached quickhull. In `segment` and
     /// `trajectory` modes the particles move a little per step, so the images of the previous
-    /// step's vertices span a polytope close to the new hull and few points survive its test.
+    /// step's vertices span a polytope close to the new hull and few points survive its test
+    /// ([`Hull::of_points_tracked`] gives a better seed still).
     pub fn of_points_seeded(
         points: &[V3],
         seed: &[usize],
     ) -> Result<(Self, Vec<usize>), ReachError> {
+        Self::of_points_tracked(points, seed).map(|t| (t.hull, t.vertices))
+    }
+
+    /// [`Hull::of_points_seeded`], also returning the candidates: the indices (ascending) of the
+    /// points that passed the pre-filter and reached quickhull, i.e. the vertices and the points
+    /// near the boundary. In `segment` and `trajectory` modes they are the better seed for the
+    /// next step: the new hull's vertices are images of points near the old boundary (the noise
+    /// and the closed loop move the extremes among them), and many of those images span a
+    /// polytope closer to the new hull than the images of the old vertices alone (a seed of more
+    /// than 8192 indices is thinned to at most that many). The hull is the same whatever the
+    /// seed.
+    pub fn of_points_tracked(points: &[V3], seed: &[usize]) -> Result<TrackedHull, ReachError> {
         if points.is_empty() {
             return Err(ReachError::Empty { what: "points" });
         }
@@ -149,7 +176,11 @@ impl Hull {
             _ => (prism(&frame, &candidates, HullKind::Linear), Vec::new()),
         };
         hull.slack = measured_slack(&hull, &candidates);
-        Ok((hull, vertex_of))
+        Ok(TrackedHull {
+            hull,
+            vertices: vertex_of,
+            candidates: kept,
+        })
     }
 
     /// The hull's vertices (deduplicated; for a prism, both layers).
@@ -945,6 +976,62 @@ pub(crate) mod tests {
         let (h, at) = Hull::of_points_seeded(&flat, &[0, 1, 2, 3]).unwrap();
         assert_eq!(h.kind(), HullKind::Flat);
         assert!(at.is_empty());
+    }
+
+    /// `of_points_tracked` along a sequence of bending, turning, noisy sheets (the shape of the
+    /// Section V clouds, whose old vertices' images leave a thick shell), seeded step to step
+    /// with its candidates as `segment` mode does: the hull of `of_points` at every step, the
+    /// candidates ascending and holding every vertex, every other point strictly inside; a seed
+    /// larger than the thinning bound and a flat cloud (every point a candidate) too.
+    #[test]
+    fn tracked_hull_is_the_hull_seeded_with_its_candidates() {
+        let base = cloud(120_000, 56, |p| p);
+        let mut rng = seeded_rng(57, 0);
+        let mut seed: Vec<usize> = Vec::new();
+        for step in 0..6 {
+            let (bend, turn) = (0.3 + 0.25 * step as f64, 0.15 * step as f64);
+            let pts: Vec<V3> = base
+                .iter()
+                .map(|p| {
+                    let (x, y) = (p[0], 0.7 * p[1]);
+                    let z = bend * x * x - 0.4 * y * y + 0.02 * p[2];
+                    let (s, c) = turn.sin_cos();
+                    [
+                        c * x - s * y + uniform(&mut rng, -0.01, 0.01),
+                        s * x + c * y + uniform(&mut rng, -0.01, 0.01),
+                        z + uniform(&mut rng, -0.01, 0.01),
+                    ]
+                })
+                .collect();
+            let plain = Hull::of_points(&pts).unwrap();
+            let tracked = Hull::of_points_tracked(&pts, &seed).unwrap();
+            assert_same(&plain, &tracked.hull);
+            let (h, at, cand) = (&tracked.hull, &tracked.vertices, &tracked.candidates);
+            assert_eq!(at.len(), h.vertices().len());
+            assert!(cand.windows(2).all(|w| w[0] < w[1]), "step {step}");
+            assert!(cand.len() < pts.len() / 4, "{} candidates", cand.len());
+            for (k, &i) in at.iter().enumerate() {
+                assert_eq!(pts[i], h.vertices()[k], "step {step}");
+                assert!(cand.binary_search(&i).is_ok(), "vertex {i} not a candidate");
+            }
+            let mut is_candidate = vec![false; pts.len()];
+            cand.iter().for_each(|&i| is_candidate[i] = true);
+            for (i, p) in pts.iter().enumerate() {
+                if !is_candidate[i] {
+                    assert!(h.max_violation(*p) < 0.0, "dropped {i} not inside");
+                }
+            }
+            let all: Vec<usize> = (0..pts.len()).collect();
+            assert_same(&plain, &Hull::of_points_tracked(&pts, &all).unwrap().hull);
+            seed = tracked.candidates;
+        }
+        let flat = cloud(5000, 58, |p| [p[0], p[1], 0.0]);
+        let t = Hull::of_points_tracked(&flat, &[0, 1, 2, 3]).unwrap();
+        assert_eq!(t.hull.kind(), HullKind::Flat);
+        assert!(t.vertices.is_empty());
+        assert_eq!(t.candidates, (0..flat.len()).collect::<Vec<_>>());
+        let again = Hull::of_points_tracked(&flat, &t.candidates).unwrap();
+        assert_same(&t.hull, &again.hull);
     }
 
     #[test]

@@ -31,7 +31,7 @@ pub mod verdict;
 pub use check::{check_set, guard_on_set, GuardCheck, SetChecks};
 pub use error::ReachError;
 pub use guard::{evaluate, Dnf, Guard, GuardOutcome, RegionAnswer};
-pub use hull::{Hull, HullKind, Steiner};
+pub use hull::{Hull, HullKind, Steiner, TrackedHull};
 pub use law::{ConstantInput, FeedbackLaw, GoToPoint};
 pub use probability::{sample_size, Combined, PaperConvention, StepBound};
 pub use project::{project, Projection};

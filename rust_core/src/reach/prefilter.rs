@@ -4,7 +4,9 @@
 //!
 //! * **Inner polytope** (Akl–Toussaint): the samples extreme along fixed directions span a
 //!   polytope `P ⊆ conv(samples)` (parry's hull of those few points). Rounds of growing direction
-//!   sets: 13 antipodal pairs over all points, then more pairs over the survivors only.
+//!   sets: 13 antipodal pairs over all points, then more pairs over the survivors only; each
+//!   later round's polytope is spanned by the previous one's vertices and the new extremes, so
+//!   the polytopes only grow.
 //! * **Exact O(1) test** of `p ∈ int P`, with a margin `m` that absorbs every rounding of the
 //!   planes and of the test (`m = 10⁻⁹·(diameter + largest |coordinate|)`). For each axis `a`, a
 //!   grid of `G × G` columns over `P`'s extent in the other two coordinates:
@@ -38,29 +40,46 @@ const GRID: usize = 32;
 /// the 13 pairs of [`directions`] and `extra` more pairs among every `stride`-th survivor of the
 /// previous round (any sample points span an inner polytope; the first round looks at a
 /// subsample to save time, the later ones at all survivors, so the last polytope is spanned by
-/// exact extremes).
+/// exact extremes, unless a survivor set is too large: a later round looks at every
+/// `max(stride, ⌈survivors / EXTREMES_MAX⌉)`-th survivor).
 const ROUNDS: [(usize, usize); 3] = [(8, 48), (1, 160), (1, 320)];
+
+/// The most survivors a round after the first scans for extremes (a larger survivor set is
+/// strided): after a seed that fits the new cloud poorly (a cloud changing shape between steps)
+/// a thick shell survives, and its extremes along hundreds of directions would cost more than the
+/// rest of the filter; a strided shell spans nearly the same polytope, and the next round scans
+/// the few points left in full.
+const EXTREMES_MAX: usize = 16_384;
+
+/// A seed larger than this is thinned to every `⌈len / SEED_MAX⌉`-th index (any sample points
+/// span an inner polytope; the thinning bounds the cost of its hull).
+const SEED_MAX: usize = 8192;
 
 /// Indices (ascending) of the points of `points` that are not strictly inside an inner polytope
 /// (see the module docs). With a `seed` (indices into `points`; out-of-range ones are ignored)
 /// spanning a full-dimensional polytope, that polytope replaces the first round's: in `segment`
-/// and `trajectory` modes the images of the previous step's hull vertices span a polytope close
-/// to the new hull at no scan cost. Any set of sample points spans an inner polytope, so the
-/// result is exact whatever the seed.
+/// and `trajectory` modes the images of the previous step's candidates (its hull's vertices and
+/// the points near them) span a polytope close to the new hull at no scan cost. Any set of
+/// sample points spans an inner polytope, so the result is exact whatever the seed.
 pub(crate) fn prefilter(points: &[V3], seed: &[usize]) -> Vec<usize> {
     let n = points.len();
     if n < PREFILTER_MIN {
         return (0..n).collect();
     }
     let mut kept: Option<Vec<usize>> = None;
+    // The vertices of the last inner polytope: every later one is spanned by them and its own
+    // extremes, so it contains the last one.
+    let mut inner: Vec<V3> = Vec::new();
     let mut rounds = &ROUNDS[..];
     let seed_points: Vec<V3> = seed
         .iter()
+        .step_by(seed.len().div_ceil(SEED_MAX).max(1))
         .filter(|&&i| i < n && finite(points[i]))
         .map(|&i| points[i])
         .collect();
-    if let Some(k) = filter_round(points, None, &seed_points) {
+    if let Some((k, v)) = filter_round(points, None, &seed_points) {
         kept = Some(k);
+        inner = v;
         rounds = &ROUNDS[1..];
     }
     for &(stride, extra) in rounds {
@@ -68,15 +87,22 @@ pub(crate) fn prefilter(points: &[V3], seed: &[usize]) -> Vec<usize> {
         if len < PREFILTER_MIN {
             break;
         }
+        let stride = if kept.is_some() {
+            stride.max(len.div_ceil(EXTREMES_MAX))
+        } else {
+            stride
+        };
         let mut dirs = half_directions();
         dirs.extend(
             fibonacci_directions(2 * extra)
                 .into_iter()
                 .filter(|d| d[2] > 0.0),
         );
-        let ext = extremes(points, kept.as_deref(), stride, &dirs);
-        if let Some(k) = filter_round(points, kept.as_deref(), &ext) {
+        let mut spanning = extremes(points, kept.as_deref(), stride, &dirs);
+        spanning.extend_from_slice(&inner);
+        if let Some((k, v)) = filter_round(points, kept.as_deref(), &spanning) {
             kept = Some(k);
+            inner = v;
         }
     }
     kept.unwrap_or_else(|| (0..n).collect())
@@ -182,18 +208,24 @@ fn extremes(points: &[V3], subset: Option<&[usize]>, stride: usize, dirs: &[V3])
 }
 
 /// One round: the indices among `subset` (all points when `None`) of the points not strictly
-/// inside the hull of `spanning` (sample points); `None` when that hull is not
-/// full-dimensional (nothing can be dropped).
-fn filter_round(points: &[V3], subset: Option<&[usize]>, spanning: &[V3]) -> Option<Vec<usize>> {
+/// inside the hull of `spanning` (sample points), and that hull's vertices; `None` when that
+/// hull is not full-dimensional (nothing can be dropped).
+fn filter_round(
+    points: &[V3],
+    subset: Option<&[usize]>,
+    spanning: &[V3],
+) -> Option<(Vec<usize>, Vec<V3>)> {
     if spanning.len() < 4 {
         return None;
     }
-    let test = InnerTest::new(&solid(spanning)?)?;
+    let inner = solid(spanning)?;
+    let test = InnerTest::new(&inner)?;
     let keep = |&i: &usize| !test.strictly_inside(points[i]);
-    Some(match subset {
+    let kept = match subset {
         None => (0..points.len()).into_par_iter().filter(keep).collect(),
         Some(s) => s.par_iter().copied().filter(keep).collect(),
-    })
+    };
+    Some((kept, inner.vertices().to_vec()))
 }
 
 /// The exact interior test of the module docs, in `P`'s principal frame (the grids map sample
@@ -704,6 +736,53 @@ mod tests {
         assert_exact_seeded(&flat_cloud, &flat);
         let odd = [usize::MAX, after.len(), 3, 3, 3, 17, 17, 17, 17];
         assert_exact_seeded(&after, &odd);
+        // More than SEED_MAX indices (thinned): every point, and every point reversed.
+        let mut all: Vec<usize> = (0..after.len()).collect();
+        assert!(all.len() > 4 * SEED_MAX);
+        assert_exact_seeded(&after, &all);
+        all.reverse();
+        assert_exact_seeded(&after, &all);
+    }
+
+    /// A seed that fits the new cloud poorly leaves a thick shell (more than `EXTREMES_MAX`
+    /// survivors, so the next round scans a strided shell); the later rounds, each spanned by
+    /// the previous polytope's vertices and its extremes, still filter it down, exactly. The
+    /// clouds: a sheet bent one way, seeded with the vertices of the sheet bent the other way.
+    #[test]
+    fn exact_after_a_seed_that_leaves_a_thick_shell() {
+        let sheet = |bend: f64| {
+            move |p: V3| {
+                [
+                    p[0],
+                    0.8 * p[1] + 0.1 * p[0],
+                    bend * p[0] * p[0] + 0.3 * p[1] * p[1] + 0.02 * p[2],
+                ]
+            }
+        };
+        let before = cloud(100_000, 61, sheet(-0.5));
+        let after = cloud(100_000, 61, sheet(0.6));
+        let (_, vertices) = Hull::of_points_seeded(&before, &[]).unwrap();
+        let seed_points: Vec<V3> = vertices.iter().map(|&i| after[i]).collect();
+        let (shell, inner) = filter_round(&after, None, &seed_points).unwrap();
+        assert!(
+            shell.len() > EXTREMES_MAX,
+            "{} survive the seed",
+            shell.len()
+        );
+        // The inner polytope's vertices are sample points (they span the next polytope).
+        let mut sorted = after.clone();
+        sorted.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        for v in &inner {
+            assert!(sorted
+                .binary_search_by(|q| q.partial_cmp(v).unwrap())
+                .is_ok());
+        }
+        let kept = assert_exact_seeded(&after, &vertices);
+        assert!(
+            kept * 4 < shell.len(),
+            "{kept} kept of a shell of {}",
+            shell.len()
+        );
     }
 
     #[test]

@@ -284,8 +284,9 @@ pub fn run(
     let law_l = system.law.lipschitz_bound();
     let big_l = law_l.map(|l| closed_loop_lipschitz(system.robot, &s, l));
     let mut bounds: Vec<StepBound> = Vec::new();
-    // Segment/trajectory: indices of the particles that were the last hull's vertices; their
-    // images seed the next hull's pre-filter (the particle array keeps its order).
+    // Segment/trajectory: indices of the particles that were the last hull's candidates (its
+    // vertices and the points near them); their images seed the next hull's pre-filter (the
+    // particle array keeps its order).
     let mut seed: Vec<usize> = Vec::new();
     let mut t = 0;
     while verdict.is_none() && t < params.horizon {
@@ -302,10 +303,10 @@ pub fn run(
             Mode::Segment | Mode::Trajectory => {
                 advance(&mut particles, system, Some((params.seed, t)), t, &mut tm)?;
                 let t0 = Instant::now();
-                let (h, vertices) = Hull::of_points_seeded(&s.scaled_points(&particles), &seed)?;
-                seed = vertices;
+                let tracked = Hull::of_points_tracked(&s.scaled_points(&particles), &seed)?;
+                seed = tracked.candidates;
                 tm.hull += t0.elapsed().as_secs_f64();
-                pad(h)?
+                pad(tracked.hull)?
             }
             Mode::Step => {
                 let t0 = Instant::now();
