@@ -49,7 +49,7 @@ const ROUNDS: [(usize, usize); 3] = [(8, 48), (1, 160), (1, 320)];
 /// a thick shell survives, and its extremes along hundreds of directions would cost more than the
 /// rest of the filter; a strided shell spans nearly the same polytope, and the next round scans
 /// the few points left in full.
-const EXTREMES_MAX: usize = 16_384;
+const EXTREMES_MAX: usize = 8192;
 
 /// A seed larger than this is thinned to every `⌈len / SEED_MAX⌉`-th index (any sample points
 /// span an inner polytope; the thinning bounds the cost of its hull).
@@ -404,6 +404,21 @@ impl ColumnGrid {
         let inv_step = [1.0 / step[0], 1.0 / step[1]];
         // Corner lines: the chord of P shrunk by m along each (empty: `None`), kept when longer
         // than 2m.
+        // The planes as `(n_u, n_v, b − m, ·)` by the sign of `n_a`: the upper and lower ones
+        // with `1/n_a` (the bound `c · (1/n_a)` differs from `c / n_a` by an ulp of itself, far
+        // below the margin), the (nearly) parallel ones with `|n_a|`.
+        let (mut upper, mut lower, mut parallel) = (Vec::new(), Vec::new(), Vec::new());
+        for q in planes {
+            let na = q[axis];
+            let row = |last: f64| [q[uv[0]], q[uv[1]], q[3], last];
+            if na.abs() < 1e-12 {
+                parallel.push(row(na.abs()));
+            } else if na > 0.0 {
+                upper.push(row(1.0 / na));
+            } else {
+                lower.push(row(1.0 / na));
+            }
+        }
         let n1 = GRID + 1;
         let chords: Vec<Option<(f64, f64)>> = (0..n1 * n1)
             .into_par_iter()
@@ -413,21 +428,15 @@ impl ColumnGrid {
                     origin[0] + i as f64 * step[0],
                     origin[1] + j as f64 * step[1],
                 );
-                let (mut zlo, mut zhi) = (f64::NEG_INFINITY, f64::INFINITY);
-                for q in planes {
-                    let c = q[3] - q[uv[0]] * u - q[uv[1]] * v;
-                    let na = q[axis];
-                    if na.abs() < 1e-12 {
-                        // (Nearly) parallel to the line: must hold over the whole range of z.
-                        if c <= na.abs() * (reach + 1.0) + m {
-                            return None;
-                        }
-                    } else if na > 0.0 {
-                        zhi = zhi.min(c / na);
-                    } else {
-                        zlo = zlo.max(c / na);
-                    }
+                let c = |q: &[f64; 4]| q[2] - q[0] * u - q[1] * v;
+                // (Nearly) parallel to the line: must hold over the whole range of z.
+                if parallel.iter().any(|q| c(q) <= q[3] * (reach + 1.0) + m) {
+                    return None;
                 }
+                let zhi = upper.iter().fold(f64::INFINITY, |z, q| z.min(c(q) * q[3]));
+                let zlo = lower
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |z, q| z.max(c(q) * q[3]));
                 (zhi - zlo > 2.0 * m).then_some((zlo, zhi))
             })
             .collect();
