@@ -1,4 +1,4 @@
-"""Smoke test of ``scripts/reproduce_paper.py --quick`` (about 20 s): every section and figure is
+"""Smoke test of ``scripts/reproduce_paper.py --quick`` (about 5 s): every section and figure is
 written, the nominal rollouts never fire the monitor, and every slipping rollout that collides
 without the monitor was warned before the collision."""
 
