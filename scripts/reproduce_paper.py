@@ -248,26 +248,22 @@ def paper_order_chain(sc: Scenario, samples: int, eps: float, seed: int) -> list
     return run_chain(sc, initial_box(sc, "sec5"), legs, num_samples=samples, epsilon=eps, seed=seed)
 
 
-def chain_lines(results: Sequence[ReachResult], regions: Sequence[str]) -> list[str]:
-    """Markdown lines: per leg of a chain, its outcome and its sets' closest approach to
-    ``regions`` (steps after the start; a set that meets a region has clearance ≤ 0)."""
+def chain_lines(
+    results: Sequence[ReachResult], names: Sequence[str], regions: Sequence[str]
+) -> list[str]:
+    """Markdown lines: per leg of a chain (its skill in ``names``), its outcome and its sets'
+    closest approach to ``regions`` (steps after the start; a set that meets a region has
+    clearance ≤ 0)."""
     lines = []
-    for k, r in enumerate(results):
-        v = r.verdict
-        what = (
-            f"verified with H = {r.horizon}"
-            if r.verified
-            else f"failed at step {v.get('step')}: {v.get('reason')}"
-            if v["kind"] == "failed"
-            else f"not reached by H̄ = {v.get('horizon_bound')}"
-        )
+    for name_k, r in zip(names, results, strict=False):
+        what = Diagnosis.outcome({"verdict": r.verdict})
         gaps = {
             name: min(st.clearances[name] for st in r.steps[1:] if name in st.clearances)
             for name in regions
             if any(name in st.clearances for st in r.steps[1:])
         }
         text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
-        lines.append(f"  - leg {k + 1} ({('ξ3', 'ξ1')[k]}): {what}; closest approach: {text}")
+        lines.append(f"  - leg {len(lines) + 1} ({name_k}): {what}; closest approach: {text}")
     return lines
 
 
@@ -341,7 +337,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         "- the same two legs run one after the other (`skillweave.reach.run_chain`, drawn below; "
         "closest approach: how far the padded sets miss each obstacle inflated by the robot "
         f"radius): {verdict}",
-        *chain_lines(chain, ("l4", "l5")),
+        *chain_lines(chain, ("ξ3", "ξ1"), ("l4", "l5")),
         "",
         "![trade-off](fig5_tradeoff.png)",
         "",
