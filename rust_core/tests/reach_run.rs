@@ -526,3 +526,57 @@ fn bad_parameters_are_typed_errors() {
     );
     assert!(matches!(e, Err(ReachError::NonFiniteInput { .. })));
 }
+
+/// A law that is non-finite where `x > 2` and a constant elsewhere.
+struct NanBeyond;
+
+impl FeedbackLaw for NanBeyond {
+    fn inputs(&self, states: &[State], out: &mut [skillweave_core::dynamics::Input]) {
+        for (x, u) in states.iter().zip(out) {
+            *u = if x[0] > 2.0 {
+                [f64::NAN, 0.0]
+            } else {
+                [0.1, 0.0]
+            };
+        }
+    }
+    fn lipschitz_bound(&self) -> Option<f64> {
+        None
+    }
+    fn name(&self) -> &str {
+        "nan_beyond"
+    }
+}
+
+/// A non-finite input names the FIRST bad particle, whichever chunk of the parallel loop finds
+/// one first: bad particles late in one chunk and early in the next two.
+#[test]
+fn non_finite_inputs_name_the_first_bad_particle() {
+    let sc = paper();
+    let always = Dnf::always();
+    let tr = Transition {
+        stay: Some(&always),
+        reach: &Dnf::default(),
+    };
+    let chunk = 8192;
+    let bad = [chunk - 1, chunk + 5, 2 * chunk + 1];
+    let mut parts = vec![[1.0, 1.0, 0.0]; 3 * chunk + 11];
+    for (k, &i) in bad.iter().enumerate() {
+        parts[i] = [2.5 + k as f64, 1.0, 0.0];
+    }
+    let law = NanBeyond;
+    let sys = System {
+        robot: sc.robot(),
+        law: &law,
+        layout: sc.layout(),
+    };
+    let p = params(Mode::Trajectory, parts.len(), 3);
+    match run(sys, &Start::Particles(parts.clone()), tr, &p, &mut |_| true) {
+        Err(ReachError::NonFiniteInput { law, state, input }) => {
+            assert_eq!(law, "nan_beyond");
+            assert_eq!(state, parts[bad[0]]);
+            assert!(input[0].is_nan());
+        }
+        other => panic!("{other:?}"),
+    }
+}

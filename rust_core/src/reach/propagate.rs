@@ -288,6 +288,8 @@ pub fn run(
     // vertices and the points near them); their images seed the next hull's pre-filter (the
     // particle array keeps its order).
     let mut seed: Vec<usize> = Vec::new();
+    // The inputs of every particle, reused from step to step (every entry is written by the law).
+    let mut inputs: Vec<Input> = Vec::new();
     let mut t = 0;
     while verdict.is_none() && t < params.horizon {
         t += 1;
@@ -301,7 +303,14 @@ pub fn run(
         let mut acceptance = None;
         let next = match params.mode {
             Mode::Segment | Mode::Trajectory => {
-                advance(&mut particles, system, Some((params.seed, t)), t, &mut tm)?;
+                advance(
+                    &mut particles,
+                    &mut inputs,
+                    system,
+                    Some((params.seed, t)),
+                    t,
+                    &mut tm,
+                )?;
                 let t0 = Instant::now();
                 let tracked = Hull::of_points_tracked(&s.scaled_points(&particles), &seed)?;
                 seed = tracked.candidates;
@@ -321,7 +330,7 @@ pub fn run(
                 if let Some(l) = big_l {
                     bounds.push(step_bound(&current, &s, params, l, t));
                 }
-                advance(&mut x, system, None, t, &mut tm)?;
+                advance(&mut x, &mut inputs, system, None, t, &mut tm)?;
                 let t1 = Instant::now();
                 let h = Hull::of_points(&s.scaled_points(&x))?.minkowski_box(noise_half)?;
                 tm.hull += t1.elapsed().as_secs_f64();
@@ -398,25 +407,35 @@ fn step_bound(set: &ReachSet, s: &Scaling, params: &ReachParams, l: f64, t: usiz
     StepBound::new(t, params.epsilon, l, lambda, radius, params.num_samples)
 }
 
-/// One closed-loop step of every particle: the law in parallel chunks, then `Proj_U` and the
-/// dynamics with noise from stream `(seed, NOISE, t, chunk)` when `noise` is given.
+/// One closed-loop step of every particle: the law in parallel chunks (inputs written into `u`,
+/// resized to the particles), then `Proj_U` and the dynamics with noise from stream
+/// `(seed, NOISE, t, chunk)` when `noise` is given. Each chunk checks its own inputs and new
+/// states for non-finite values while they are in cache; the error names the first such
+/// particle.
 fn advance(
     x: &mut [State],
+    u: &mut Vec<Input>,
     system: System<'_>,
     noise: Option<(u64, usize)>,
     t: usize,
     tm: &mut Timings,
 ) -> Result<(), ReachError> {
     let t0 = Instant::now();
-    let mut u: Vec<Input> = vec![[0.0; 2]; x.len()];
-    x.par_chunks(CHUNK)
+    u.resize(x.len(), [0.0; 2]);
+    let bad_input = x
+        .par_chunks(CHUNK)
         .zip(u.par_chunks_mut(CHUNK))
-        .for_each(|(xs, us)| system.law.inputs(xs, us));
+        .enumerate()
+        .filter_map(|(c, (xs, us))| {
+            system.law.inputs(xs, us);
+            let bad = us
+                .iter()
+                .position(|v| !(v[0].is_finite() && v[1].is_finite()));
+            bad.map(|i| c * CHUNK + i)
+        })
+        .min();
     tm.network += t0.elapsed().as_secs_f64();
-    if let Some(i) = u
-        .par_iter()
-        .position_any(|v| !(v[0].is_finite() && v[1].is_finite()))
-    {
+    if let Some(i) = bad_input {
         return Err(ReachError::NonFiniteInput {
             law: system.law.name().to_string(),
             state: x[i],
@@ -425,31 +444,36 @@ fn advance(
     }
     let t1 = Instant::now();
     let robot = *system.robot;
-    x.par_chunks_mut(CHUNK)
+    let diverged = x
+        .par_chunks_mut(CHUNK)
         .zip(u.par_chunks(CHUNK))
         .enumerate()
-        .for_each(|(c, (xs, us))| match noise {
-            Some((seed, t)) => {
-                let mut n = NoiseSource::new(
-                    seed,
-                    stream_id(NOISE, t as u64, c as u64),
-                    robot.noise_bound,
-                );
-                for (xi, ui) in xs.iter_mut().zip(us) {
-                    *xi = step_projected(*xi, *ui, n.sample(), &robot);
+        .filter_map(|(c, (xs, us))| {
+            match noise {
+                Some((seed, t)) => {
+                    let mut n = NoiseSource::new(
+                        seed,
+                        stream_id(NOISE, t as u64, c as u64),
+                        robot.noise_bound,
+                    );
+                    for (xi, ui) in xs.iter_mut().zip(us) {
+                        *xi = step_projected(*xi, *ui, n.sample(), &robot);
+                    }
+                }
+                None => {
+                    for (xi, ui) in xs.iter_mut().zip(us) {
+                        *xi = step_projected(*xi, *ui, [0.0; 3], &robot);
+                    }
                 }
             }
-            None => {
-                for (xi, ui) in xs.iter_mut().zip(us) {
-                    *xi = step_projected(*xi, *ui, [0.0; 3], &robot);
-                }
-            }
-        });
+            let bad = xs
+                .iter()
+                .position(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()));
+            bad.map(|i| c * CHUNK + i)
+        })
+        .min();
     tm.dynamics += t1.elapsed().as_secs_f64();
-    if let Some(index) = x
-        .par_iter()
-        .position_any(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()))
-    {
+    if let Some(index) = diverged {
         return Err(ReachError::Diverged {
             step: t,
             index,
