@@ -30,12 +30,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from safetensors.numpy import load as load_tensors  # noqa: E402
 
+from scripts.reproduce_paper import paper_order_legs  # noqa: E402
 from skillweave._core import Scenario, Skill, load_skill  # noqa: E402
 from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
 
 F64 = np.ndarray
 
-OBST = ["l4", "l5"]
 SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 
 
@@ -104,10 +104,9 @@ class NpSkill:
 def legs(sc: Scenario) -> list[tuple[Leg, NpSkill]]:
     """The two transitions with the shipped skills (and their NumPy twins)."""
     s3, s1 = load_skill(SKILLS / "l3.safetensors"), load_skill(SKILLS / "l1.safetensors")
-    return [
-        (Leg(s3, [(["l3"], ["l1", *OBST])], [([], ["l1", *OBST])]), NpSkill.of(s3, sc)),
-        (Leg(s1, [(["l1"], OBST)], [([], OBST)]), NpSkill.of(s1, sc)),
-    ]
+    return list(
+        zip(paper_order_legs(s3, s1), (NpSkill.of(s3, sc), NpSkill.of(s1, sc)), strict=True)
+    )
 
 
 # ----------------------------------------------------------------------------------------------

@@ -58,7 +58,7 @@ from skillweave._core import (  # noqa: E402
     SlipSimulator,
     load_skill,
 )
-from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
+from skillweave.reach import Law, Leg, initial_box, run_chain  # noqa: E402
 from skillweave.verify import (  # noqa: E402
     Certificate,
     Diagnosis,
@@ -233,18 +233,24 @@ PAPER_ORDER = "F l1 & F l3 & (!l1 U l3) & (!(l4 | l5) U l1) & (!(l4 | l5) U l3)"
 """The Sec. V task with the order of the paper's strategy (ℓ3 first, then ℓ1) made part of it."""
 
 
-def paper_order_chain(sc: Scenario, samples: int, eps: float, seed: int) -> list[ReachResult]:
-    """The paper's Sec. V strategy leg by leg: ξ3 from X0 into ℓ3, then ξ1 into ℓ1, avoiding ℓ4 and
-    ℓ5 (and ℓ1 on the way to ℓ3), stopping after the first leg that does not verify. Each leg's stay
-    guard is what the composer's settling rule (``docs/semantics.md``) admits before the leg's
-    horizon: the source state's self-loop, the edge and the target's self-loop together (so a set
-    may already be partly inside its goal)."""
-    by_goal = {s.goal: s for s in load_skills(sc)}
+def paper_order_legs(xi3: Law, xi1: Law) -> list[Leg]:
+    """The paper's Sec. V strategy as two legs: ``xi3`` from X0 into ℓ3, then ``xi1`` into ℓ1,
+    avoiding ℓ4 and ℓ5 (and ℓ1 on the way to ℓ3). Each leg's stay guard is what the composer's
+    settling rule (``docs/semantics.md``) admits before the leg's horizon: the source state's
+    self-loop, the edge and the target's self-loop together (so a set may already be partly
+    inside its goal). ``scripts/bench_reach.py`` times the same legs."""
     avoid = ["l4", "l5"]
-    legs = [
-        Leg(by_goal["l3"], [(["l3"], ["l1", *avoid])], [([], ["l1", *avoid])]),
-        Leg(by_goal["l1"], [(["l1"], avoid)], [([], avoid)]),
+    return [
+        Leg(xi3, [(["l3"], ["l1", *avoid])], [([], ["l1", *avoid])]),
+        Leg(xi1, [(["l1"], avoid)], [([], avoid)]),
     ]
+
+
+def paper_order_chain(sc: Scenario, samples: int, eps: float, seed: int) -> list[ReachResult]:
+    """:func:`paper_order_legs` with the scenario's skills, run from the ``sec5`` initial set,
+    stopping after the first leg that does not verify."""
+    by_goal = {s.goal: s for s in load_skills(sc)}
+    legs = paper_order_legs(by_goal["l3"], by_goal["l1"])
     return run_chain(sc, initial_box(sc, "sec5"), legs, num_samples=samples, epsilon=eps, seed=seed)
 
 
