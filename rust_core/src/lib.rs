@@ -19,6 +19,8 @@
 //! - [`compose`]: the searches over the DFA (paper, complete, best), caching, rollouts of a
 //!   certified strategy.
 //! - [`certificate`]: the versioned JSON certificate (or diagnosis) and its checking.
+//! - [`proof`]: proven tubes: sound closed-loop enclosures on pieces of X0 (DeepZ, outward
+//!   rounding), chains of legs proven under every bounded noise sequence.
 //!
 //! The `python` feature adds the pyo3 binding layer (`src/python/`), one file per module above.
 #![warn(missing_docs)]
@@ -33,6 +35,7 @@ pub mod ltl;
 pub mod monitor;
 pub mod observation;
 pub mod policy;
+pub mod proof;
 pub mod reach;
 pub mod scenario;
 
