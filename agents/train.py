@@ -158,6 +158,13 @@ class TrainConfig:
     """Rollouts between two refreshes of that pool."""
     hard_probes: int = 2048
     """Probe starts per refresh (half near the obstacles when ``near_fraction`` > 0)."""
+    provable: bool = False
+    """Train provable skills instead (:mod:`agents.provable`: distillation of the go-to-point law
+    with a penalty on DeepZ's relaxation error); the PPO options are then unused."""
+    provable_weight: float = 0.3
+    """Weight of the DeepZ relaxation-error term (``provable`` only)."""
+    provable_batches: int = 3000
+    """Adam batches of the distillation (``provable`` only)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -713,7 +720,53 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads")
     p.add_argument("--eval-states", type=int, default=TrainConfig.eval_states)
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument(
+        "--provable",
+        action="store_true",
+        help="train provable skills (agents.provable: go-to-point distillation + DeepZ term)",
+    )
+    p.add_argument("--provable-weight", type=float, default=TrainConfig.provable_weight)
+    p.add_argument("--provable-batches", type=int, default=TrainConfig.provable_batches)
     return p
+
+
+def train_provable_all(
+    scenario: ScenarioLike,
+    out_dir: str | Path,
+    config: TrainConfig,
+    goals: Sequence[str] | None = None,
+    *,
+    command: str = "",
+    progress: bool = False,
+) -> dict[str, dict[str, Any]]:
+    """Trains a provable skill per goal (:func:`agents.provable.train_provable_skill`) with the
+    seed, threads and ``provable_*`` options of ``config``, and writes the manifest."""
+    from agents.provable import ProvableConfig, train_provable_skill
+
+    scen = resolve_scenario(scenario)
+    targets = list(goals) if goals else skill_targets(scen)
+    pc = ProvableConfig(
+        seed=config.seed,
+        net=tuple(config.net),
+        batches=config.provable_batches,
+        deepz_weight=config.provable_weight,
+        threads=config.threads,
+    )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for goal in targets:
+        path = out / f"{goal}.safetensors"
+        results[goal] = train_provable_skill(scen, goal, path, pc, progress=progress)
+        print(f"{goal}: {results[goal]} -> {path}", flush=True)
+    write_manifest(
+        out,
+        scenario=scen.name,
+        scenario_hash=scen.hash,
+        command=command,
+        skills={skill_name(g): (g, f"{g}.safetensors") for g in targets},
+    )
+    return results
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -776,6 +829,28 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"(trained: {targets})"
         )
     start = time.perf_counter()
+    if args.provable:
+        if not (np.isfinite(args.provable_weight) and args.provable_weight >= 0):
+            raise SystemExit("--provable-weight must be non-negative")
+        if args.provable_batches < 1:
+            raise SystemExit("--provable-batches must be positive")
+        config = replace(
+            config,
+            provable=True,
+            provable_weight=args.provable_weight,
+            provable_batches=args.provable_batches,
+        )
+        fits = train_provable_all(
+            args.scenario,
+            args.out,
+            config,
+            goals or None,
+            command=command,
+            progress=not args.no_progress,
+        )
+        total = time.perf_counter() - start
+        print(json.dumps({"total_wall_time_s": round(total, 1), "skills": fits}))
+        return 0
     results = train_all(
         args.scenario,
         args.out,

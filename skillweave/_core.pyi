@@ -6,7 +6,7 @@ a non-finite value raises :class:`ShapeError` naming the argument and the shape 
 
 from collections.abc import Callable, Iterable, Sequence
 from os import PathLike
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -819,3 +819,39 @@ def certificate_admitted_states(text: str) -> list[tuple[int, int | None]]:
     (``docs/semantics.md``); CertificateError for a malformed document."""
 
 # END compose / certificate
+
+# ---------------------------------------------------------------------------------------------
+# proof (rust_core/src/proof/, docs/proven.md)
+
+ProofGuard = Sequence[tuple[Sequence[str], Sequence[str]]]
+
+def prove_strategy(
+    scenario: Scenario,
+    skills: Sequence[Skill],
+    initial: tuple[Sequence[float], Sequence[float]],
+    legs: Sequence[tuple[int, ProofGuard, ProofGuard, int]],
+    *,
+    noise: float | None = None,
+    grid: tuple[int, int, int] = (5, 5, 1),
+    max_pieces: int = 20000,
+    max_errors: int = 24,
+    record: bool = False,
+) -> dict[str, Any]:
+    """Proves a chain of legs ``(skill index, reach guard, stay guard, max_steps)`` from the box
+    ``initial`` for every start and every noise sequence with ``|ν| ≤ noise`` (default: the
+    scenario's bound), on pieces of X0 with bisection within ``max_pieces``. A dict: ``verdict``
+    ("proven" / "failed"), ``failure`` (leg, step, reason) or None, ``legs`` (per step pieces,
+    union hull, straddling neurons, reached pieces; stage times), ``seconds``; ``tubes`` with
+    ``record``. Bad input raises VerificationError. GIL released."""
+
+def proof_step(
+    scenario: Scenario,
+    skill: Skill,
+    lower: Sequence[float],
+    upper: Sequence[float],
+    noise: float = 0.0,
+) -> dict[str, Any]:
+    """One closed-loop step of the box piece ``[lower, upper]``: the next piece (``centre``,
+    ``gens``, ``tags``, ``rb``) and its interval hull ``lower``, ``upper``."""
+
+# END proof

@@ -16,6 +16,7 @@ pub mod ltl;
 pub mod monitor;
 pub mod observation;
 pub mod policy;
+pub mod proof;
 pub mod reach;
 pub mod scenario;
 pub mod slip;
@@ -33,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ltl::register(m)?;
     dfa::register(m)?;
     policy::register(m)?;
+    proof::register(m)?;
     reach::register(m)?;
     slip::register(m)?;
     monitor::register(m)?;

@@ -1,0 +1,287 @@
+"""Skills trained to be provable (issue 15): a network of the shipped layout (``goal_relative_v1``
+observation, VecNormalize-style clipped normalisation, 6-40-40-2 ReLU, clip-then-scale actions)
+distilled from the analytic go-to-point law with a penalty on DeepZ's relaxation error.
+
+The penalty is the verifier's own weakness, measured where the skill goes: for each training
+state ``x`` a box of random half-widths up to ``box_half_width`` (x, y, θ) around it is mapped to
+the normalised observation by the transform's Jacobian at ``x`` (a zonotope with three
+generators), pushed through the network by DeepZ (Singh et al., NeurIPS 2018: a straddling ReLU
+``l < 0 < u`` becomes ``λx + μ ± μ`` with ``λ = u/(u − l)``, ``μ = −λl/2``, the ``±μ`` a fresh
+generator), and the part of the output radius that comes from those fresh generators is added
+to the imitation loss with weight ``deepz_weight``. It is a training signal, not a bound (the
+proof engine, ``rust_core/src/proof/``, computes the bounds). The measured starting point of
+issue 15's probe 4: weight 0.3, boxes up to 0.15 wide.
+
+The training states are those of noisy closed loops of the law (noise 1, 5 and 20 × V) from
+uniform free starts and from the other targets, the same perturbed by up to ``perturb``, and a
+share of uniform workspace states. Deterministic for a seed (torch on CPU, one thread by
+default). ``train_provable_skill`` writes one skill file; ``python -m agents.train --provable``
+trains a set.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import torch
+from torch import nn
+
+from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
+from skillweave._core import Scenario
+
+F64 = npt.NDArray[np.float64]
+
+NORMALIZE_CLIP = 10.0
+NORMALIZE_EPS = 1e-8
+
+
+@dataclass(frozen=True)
+class ProvableConfig:
+    """Everything that determines a provable skill (recorded in its metadata)."""
+
+    seed: int = 0
+    net: tuple[int, ...] = (40, 40)
+    batches: int = 3000
+    batch_size: int = 4096
+    deepz_batch: int = 512
+    """States per batch whose boxes enter the DeepZ term (the first of the batch)."""
+    learning_rate: float = 3e-3
+    learning_rate_final: float = 1e-4
+    deepz_weight: float = 0.3
+    box_half_width: float = 0.15
+    noise_scales: tuple[float, ...] = (1.0, 5.0, 20.0)
+    rollouts: int = 2048
+    rollout_steps: int = 40
+    perturb: float = 0.3
+    uniform_fraction: float = 0.3
+    threads: int = 1
+
+    def summary(self) -> dict[str, Any]:
+        doc = asdict(self)
+        doc["net"] = list(self.net)
+        doc["noise_scales"] = list(self.noise_scales)
+        return doc
+
+
+def observe(states: F64, goal: tuple[float, float]) -> F64:
+    """``goal_relative_v1`` of (N, 3) states: ``[x, y, cos θ, sin θ, R(−θ)(g − p)]``."""
+    x, y, th = states[:, 0], states[:, 1], states[:, 2]
+    c, s = np.cos(th), np.sin(th)
+    dx, dy = goal[0] - x, goal[1] - y
+    return np.stack([x, y, c, s, c * dx + s * dy, -s * dx + c * dy], axis=1)
+
+
+def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
+    """(N, 6, 3) Jacobians of :func:`observe`."""
+    x, y, th = states[:, 0], states[:, 1], states[:, 2]
+    c, s = np.cos(th), np.sin(th)
+    dx, dy = goal[0] - x, goal[1] - y
+    j = np.zeros((len(states), 6, 3))
+    j[:, 0, 0] = 1.0
+    j[:, 1, 1] = 1.0
+    j[:, 2, 2] = -s
+    j[:, 3, 2] = c
+    j[:, 4, 0], j[:, 4, 1], j[:, 4, 2] = -c, -s, -s * dx + c * dy
+    j[:, 5, 0], j[:, 5, 1], j[:, 5, 2] = s, -c, -c * dx - s * dy
+    return j
+
+
+def law_actions(states: F64, goal: tuple[float, float], u_max: tuple[float, float]) -> F64:
+    """The go-to-point law (``skillweave.GoToPoint`` with its defaults: forward only, gains 1,
+    saturations at the input bounds) as actions in ``[−1, 1]²``."""
+    o = observe(states, goal)
+    u1 = np.clip(o[:, 4], 0.0, u_max[0])
+    u2 = np.clip(o[:, 5], -u_max[1], u_max[1])
+    return np.stack([u1 / u_max[0], u2 / u_max[1]], axis=1)
+
+
+def unicycle_step(states: F64, u: F64, noise: F64, tau: float) -> F64:
+    """The exact-discretised unicycle step (``rust_core/src/dynamics/unicycle.rs``)."""
+    z = 0.5 * u[:, 1] * tau
+    sinc = np.where(np.abs(z) < 1e-9, 1.0, np.sin(z) / np.where(z == 0, 1.0, z))
+    length = u[:, 0] * tau * sinc
+    phi = states[:, 2] + z
+    return (
+        states
+        + np.stack([length * np.cos(phi), length * np.sin(phi), tau * u[:, 1]], axis=1)
+        + noise
+    )
+
+
+def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
+    """The states the skill is fitted on (see the module docs)."""
+    rng = np.random.default_rng(config.seed)
+    r = scenario.robot
+    g = tuple(scenario.region(goal).centroid)
+    u_max = (r.u1_max, r.u2_max)
+    n = config.rollouts
+    starts = scenario.sample_free(n, config.seed, exclude=[goal])
+    others = [t.name for t in scenario.regions if t.kind == "target" and t.name != goal]
+    if others:
+        # Half of the starts in the other targets (where legs into this goal begin).
+        pts = []
+        for name in others:
+            lo, hi = (
+                np.min(scenario.region(name).vertices, 0),
+                np.max(scenario.region(name).vertices, 0),
+            )
+            k = n // (2 * len(others))
+            xy = rng.uniform(lo, hi, size=(k, 2))
+            pts.append(np.column_stack([xy, rng.uniform(-np.pi, np.pi, size=k)]))
+        starts = np.vstack([starts[: n - sum(len(p) for p in pts)], *pts])
+    visited = []
+    for scale in config.noise_scales:
+        x = starts.copy()
+        v = scale * r.noise_bound
+        for _ in range(config.rollout_steps):
+            visited.append(x)
+            x = unicycle_step(
+                x, law_actions(x, g, u_max) * np.array(u_max), rng.uniform(-v, v, x.shape), r.tau
+            )
+    visited_arr = np.vstack(visited)
+    p = config.perturb
+    perturbed = visited_arr + rng.uniform(-p, p, visited_arr.shape)
+    x0, x1, y0, y1 = scenario.bounds
+    m = int(config.uniform_fraction / (1 - config.uniform_fraction) * 2 * len(visited_arr))
+    uniform = np.column_stack(
+        [rng.uniform(x0, x1, m), rng.uniform(y0, y1, m), rng.uniform(-np.pi, np.pi, m)]
+    )
+    return np.vstack([visited_arr, perturbed, uniform])
+
+
+def deepz_relaxation_error(
+    layers: list[nn.Linear], centre: torch.Tensor, gens: torch.Tensor
+) -> torch.Tensor:
+    """Per sample, the output radius (summed over outputs) contributed by DeepZ's fresh
+    generators of straddling ReLUs, for the input zonotope ``centre`` (B, n) + ``gens``
+    (B, n, k)."""
+    c, g = centre, gens
+    err: torch.Tensor | None = None
+    for i, layer in enumerate(layers):
+        c = c @ layer.weight.T + layer.bias
+        g = torch.einsum("oi,bik->bok", layer.weight, g)
+        if err is not None:
+            err = torch.einsum("oi,bik->bok", layer.weight, err)
+        if i + 1 == len(layers):
+            break
+        rad = g.abs().sum(-1) + (err.abs().sum(-1) if err is not None else 0.0)
+        lo, hi = c - rad, c + rad
+        strad = (lo < 0) & (hi > 0)
+        lam = torch.where(strad, hi / (hi - lo).clamp_min(1e-12), (lo >= 0).to(c.dtype))
+        mu = torch.where(strad, -lam * lo / 2, torch.zeros_like(c))
+        c = lam * c + mu
+        g = lam.unsqueeze(-1) * g
+        fresh = torch.diag_embed(mu)
+        err = fresh if err is None else torch.cat([lam.unsqueeze(-1) * err, fresh], dim=-1)
+    assert err is not None
+    return err.abs().sum(dim=(-1, -2))
+
+
+def train_provable_skill(
+    scenario: Scenario,
+    goal: str,
+    out: str | Path,
+    config: ProvableConfig,
+    *,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """Fits the provable skill for ``goal`` and writes ``out`` (a skill file); returns a summary
+    (imitation rms per action, the DeepZ term at the start and end, seconds)."""
+    start = time.perf_counter()
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    g = tuple(scenario.region(goal).centroid)
+    r = scenario.robot
+    u_max = (r.u1_max, r.u2_max)
+    states = training_states(scenario, goal, config)
+    obs = observe(states, g)
+    mean, var = obs.mean(0), obs.var(0)
+    std = np.sqrt(var + NORMALIZE_EPS)
+    obs_n = np.clip((obs - mean) / std, -NORMALIZE_CLIP, NORMALIZE_CLIP)
+    jac_n = observe_jacobian(states, g) / std[None, :, None]
+    target = law_actions(states, g, u_max)
+    sizes = [6, *config.net, 2]
+    layers = [
+        nn.Linear(a, b, dtype=torch.float64) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
+    ]
+    params = [p for layer in layers for p in layer.parameters()]
+    opt = torch.optim.Adam(params, lr=config.learning_rate)
+    decay = (config.learning_rate_final / config.learning_rate) ** (1.0 / max(config.batches, 1))
+    sched = torch.optim.lr_scheduler.ExponentialLR(opt, decay)
+    o_t, j_t, y_t = (torch.from_numpy(a) for a in (obs_n, jac_n, target))
+    gen = torch.Generator().manual_seed(config.seed)
+    history = []
+    for b in range(config.batches):
+        idx = torch.randint(0, len(o_t), (config.batch_size,), generator=gen)
+        x = o_t[idx]
+        h = x
+        for i, layer in enumerate(layers):
+            h = layer(h)
+            if i + 1 < len(layers):
+                h = torch.relu(h)
+        mse = ((h - y_t[idx]) ** 2).mean()
+        # The term is measured in every run (reported), and enters the loss with its weight.
+        nb = min(config.deepz_batch, config.batch_size)
+        half = config.box_half_width * torch.rand((nb, 3), generator=gen, dtype=torch.float64)
+        gens = j_t[idx[:nb]] * half.unsqueeze(1)
+        term = deepz_relaxation_error(layers, x[:nb], gens).mean()
+        loss = mse + config.deepz_weight * term
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        sched.step()
+        if b % 100 == 0 or b == config.batches - 1:
+            history.append((b, mse.item(), term.item()))
+            if progress:
+                print(f"{goal} batch {b}: mse {float(mse):.5f} deepz {float(term):.4f}", flush=True)
+    with torch.no_grad():
+        h = torch.from_numpy(obs_n)
+        for i, layer in enumerate(layers):
+            h = layer(h)
+            if i + 1 < len(layers):
+                h = torch.relu(h)
+        rms = torch.sqrt(((h.clamp(-1, 1) - torch.from_numpy(target)) ** 2).mean(0)).numpy()
+    seconds = time.perf_counter() - start
+    summary = {
+        "imitation_rms": [float(v) for v in rms],
+        "deepz_first": history[0][2],
+        "deepz_last": history[-1][2],
+        "mse_first": history[0][1],
+        "mse_last": history[-1][1],
+        "seconds": round(seconds, 1),
+        "states": len(states),
+    }
+    actor = ActorLayers(
+        weights=[layer.weight.detach().numpy().astype(np.float32) for layer in layers],
+        biases=[layer.bias.detach().numpy().astype(np.float32) for layer in layers],
+        activation="relu",
+        action_kind="clip",
+        algorithm="provable_distillation",
+    )
+    meta = skill_metadata(
+        actor,
+        goal=goal,
+        goal_xy=g,
+        scenario_hash=scenario.hash,
+        action_low=[-1.0, -1.0],
+        action_high=[1.0, 1.0],
+        training=TrainingInfo(
+            algorithm="provable_distillation",
+            steps=config.batches * config.batch_size,
+            seed=config.seed,
+            extra={"provable": config.summary(), "fit": summary},
+        ),
+        normalize={
+            "mean": [float(v) for v in mean],
+            "var": [float(v) for v in var],
+            "clip": NORMALIZE_CLIP,
+            "epsilon": NORMALIZE_EPS,
+        },
+    )
+    write_skill(out, actor.weights, actor.biases, meta)
+    return summary

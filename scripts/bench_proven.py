@@ -1,0 +1,136 @@
+"""Proven tubes of the paper's Sec. V strategy (arXiv 2311.10863): ξ3 into ℓ3, then the ℓ1 skill
+into ℓ1, proven on pieces (``rust_core/src/proof/``) with the shipped skills and with the
+provable set, side by side with the sampled extents (i.i.d. uniform noise) per step.
+
+    python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--skills-l1 PATH]
+
+Prints the CPU, per leg and step the proven and sampled widths (x, y, θ), pieces and straddling
+neurons, the time per stage, the excess growth per step, and the verdict. ``docs/proven.md``
+quotes its output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+import skillweave
+from skillweave import _core
+from skillweave._core import Scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+AVOID = ["l4", "l5"]
+
+
+def cpu() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                flags = Path("/proc/cpuinfo").read_text()
+                simd = "avx512" if "avx512f" in flags else "avx2" if "avx2" in flags else "sse"
+                return f"{line.split(':', 1)[1].strip()} ({simd}; the proof engine is scalar f64)"
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def legs(h0: int, h1: int) -> list:
+    return [
+        (0, [(["l3"], ["l1", *AVOID])], [([], ["l1", *AVOID])], h0),
+        (1, [(["l1"], AVOID)], [([], AVOID)], h1),
+    ]
+
+
+def sampled(sc, skills, horizons, n: int, seed: int) -> list[np.ndarray]:
+    """Per leg, (H + 1, 3) widths of the sampled states (i.i.d. uniform noise)."""
+    rng = np.random.default_rng(seed)
+    init = sc.initial_sets["sec5"]
+    x = rng.uniform(init.lower, init.upper, size=(n, 3))
+    r = sc.robot
+    out = []
+    for skill, h in zip(skills, horizons, strict=True):
+        widths = [x.max(0) - x.min(0)]
+        for _ in range(h):
+            u = skill.skill_action(x, (r.u1_max, r.u2_max))
+            z = 0.5 * u[:, 1] * r.tau
+            length = u[:, 0] * r.tau * np.sinc(z / np.pi)
+            x = x + np.column_stack(
+                [length * np.cos(x[:, 2] + z), length * np.sin(x[:, 2] + z), r.tau * u[:, 1]]
+            )
+            x = x + rng.uniform(-r.noise_bound, r.noise_bound, size=x.shape)
+            widths.append(x.max(0) - x.min(0))
+        out.append(np.array(widths))
+    return out
+
+
+def report(name: str, sc, skills, args) -> None:
+    init = sc.initial_sets["sec5"]
+    t0 = time.perf_counter()
+    rep = _core.prove_strategy(
+        sc,
+        skills,
+        (tuple(init.lower), tuple(init.upper)),
+        legs(20, args.h1),
+        max_pieces=args.max_pieces,
+    )
+    wall = time.perf_counter() - t0
+    horizons = [len(leg["steps"]) for leg in rep["legs"]]
+    samp = sampled(sc, skills[: len(horizons)], horizons, args.samples, 0)
+    print(f"\n## {name}: {rep['verdict']} in {wall:.2f} s wall")
+    if rep["failure"]:
+        print(f"failure: {rep['failure']}")
+    for k, leg in enumerate(rep["legs"]):
+        t = leg["times"]
+        print(
+            f"\nleg {k} ({leg['skill']}): H = {leg['horizon']}, splits {leg['splits']}, "
+            f"{leg['seconds']:.2f} s wall; CPU s per stage: "
+            + ", ".join(f"{s} {v:.2f}" for s, v in t.items())
+        )
+        print("| step | pieces | straddling | proven x / y / θ | sampled x / y / θ | ratio x, y |")
+        print("|---|---|---|---|---|---|")
+        ratios = []
+        for s in leg["steps"]:
+            w = np.asarray(s["upper"]) - np.asarray(s["lower"])
+            ws = samp[k][s["step"]]
+            ratio = w[:2] / ws[:2]
+            ratios.append(ratio.mean())
+            print(
+                f"| {s['step']} | {s['pieces']} | {s['straddling']:.1f} | "
+                f"{w[0]:.4f} / {w[1]:.4f} / {w[2]:.4f} | {ws[0]:.4f} / {ws[1]:.4f} / {ws[2]:.4f} | "
+                f"{ratio[0]:.2f}, {ratio[1]:.2f} |"
+            )
+        if len(ratios) >= 2:
+            growth = (ratios[-1] / ratios[0]) ** (1 / (len(ratios) - 1)) - 1
+            print(
+                "excess growth per step (geometric mean of the ratio's growth): "
+                f"{100 * growth:+.1f} %"
+            )
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--samples", type=int, default=20_000)
+    p.add_argument("--max-pieces", type=int, default=20_000)
+    p.add_argument("--h1", type=int, default=40, help="step bound of the second leg")
+    p.add_argument("--skills-l1", default=str(ROOT / "agents/skills/provable/l1.safetensors"))
+    p.add_argument("--only", choices=["paper", "provable"], default=None)
+    args = p.parse_args()
+    print(f"CPU: {cpu()}")
+    sc = Scenario.builtin("paper")
+    xi3 = skillweave.load_skill(ROOT / "agents/skills/paper/l3.safetensors")
+    if args.only in (None, "paper"):
+        xi1 = skillweave.load_skill(ROOT / "agents/skills/paper/l1.safetensors")
+        report("paper skills (ξ3, ξ1)", sc, [xi3, xi1], args)
+    if args.only in (None, "provable") and Path(args.skills_l1).exists():
+        prov = skillweave.load_skill(args.skills_l1)
+        report(
+            f"ξ3 then the provable l1 skill ({Path(args.skills_l1).name})", sc, [xi3, prov], args
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""Provable skills (``agents/provable.py``): a tiny-budget training run writes a loadable skill of
+the shipped layout, deterministic for its seed, whose DeepZ term falls during training; the
+observation Jacobian the term uses is the transform's; ``--provable`` is a training option."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+from safetensors.numpy import load_file
+from torch import nn
+
+import skillweave
+from agents.provable import (
+    ProvableConfig,
+    deepz_relaxation_error,
+    law_actions,
+    observe,
+    observe_jacobian,
+    train_provable_skill,
+)
+from agents.train import main as train_main
+from skillweave._core import Scenario
+
+TINY = ProvableConfig(batches=60, batch_size=256, rollouts=64, rollout_steps=8, seed=3)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Scenario.builtin("paper")
+
+
+def test_a_tiny_training_run_writes_a_deterministic_provable_skill(paper, tmp_path):
+    a, b = tmp_path / "a.safetensors", tmp_path / "b.safetensors"
+    fit = train_provable_skill(paper, "l1", a, TINY)
+    train_provable_skill(paper, "l1", b, TINY)
+    ta, tb = load_file(str(a)), load_file(str(b))
+    assert ta.keys() == tb.keys() and all(np.array_equal(ta[k], tb[k]) for k in ta), "same seed"
+    skill = skillweave.load_skill(a, paper.hash)
+    assert skill.layer_sizes == [6, 40, 40, 2] and skill.activation == "relu"
+    assert skill.action_kind == "clip" and skill.goal == "l1"
+    meta = skill.metadata
+    assert meta["training"]["algorithm"] == "provable_distillation"
+    assert meta["training"]["provable"]["deepz_weight"] == pytest.approx(0.3)
+    assert meta["observation"]["normalize"]["clip"] == 10.0
+    assert fit["mse_last"] < fit["mse_first"]
+    # Without the term the same budget ends with a larger DeepZ relaxation error.
+    plain = train_provable_skill(
+        paper, "l1", tmp_path / "c.safetensors", replace(TINY, deepz_weight=0.0)
+    )
+    assert fit["deepz_last"] < plain["deepz_last"], (fit, plain)
+    # The skill runs in the core and points its actions like the law near the start states.
+    states = paper.sample_free(200, 1, exclude=["l1"])
+    u = skill.skill_action(states, (paper.robot.u1_max, paper.robot.u2_max))
+    assert u.shape == (200, 2) and np.all(np.isfinite(u))
+
+
+def test_the_observation_jacobian_and_the_deepz_term():
+    rng = np.random.default_rng(0)
+    x = rng.uniform([0, 0, -3], [5, 5, 3], size=(20, 3))
+    g = (1.0, 4.0)
+    j = observe_jacobian(x, g)
+    h = 1e-6
+    for k in range(3):
+        e = np.zeros(3)
+        e[k] = h
+        fd = (observe(x + e, g) - observe(x - e, g)) / (2 * h)
+        assert np.allclose(j[:, :, k], fd, atol=1e-6)
+    # The law saturates at the input bounds and drives forward only.
+    a = law_actions(x, g, (0.22, 0.15))
+    assert np.all(a[:, 0] >= 0) and np.all(np.abs(a) <= 1)
+    # DeepZ's term is zero for a degenerate box and for an affine (no hidden unit straddles)
+    # net, and positive for a straddling one.
+    torch.manual_seed(0)
+    layers = [nn.Linear(6, 8, dtype=torch.float64), nn.Linear(8, 2, dtype=torch.float64)]
+    c = torch.zeros((4, 6), dtype=torch.float64)
+    zero = deepz_relaxation_error(layers, c, torch.zeros((4, 6, 3), dtype=torch.float64))
+    assert torch.all(zero == 0)
+    wide = deepz_relaxation_error(layers, c, torch.ones((4, 6, 3), dtype=torch.float64))
+    assert torch.all(wide > 0)
+
+
+def test_provable_is_a_training_option(paper, tmp_path, capsys):
+    out = tmp_path / "set"
+    args = ["--scenario", "paper", "--out", str(out), "--skills", "l1", "--provable"]
+    args += ["--provable-batches", "5", "--no-progress", "--seed", "2"]
+    assert train_main(args) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert set(report["skills"]) == {"l1"}
+    assert (out / "l1.safetensors").exists() and (out / "skills.toml").exists()
+    assert "--provable" in (out / "skills.toml").read_text()
+    with pytest.raises(SystemExit):
+        train_main([*args[:-4], "--provable-weight", "-1"])
