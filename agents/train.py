@@ -165,6 +165,8 @@ class TrainConfig:
     """Weight of the DeepZ relaxation-error term (``provable`` only)."""
     provable_batches: int = 3000
     """Adam batches of the distillation (``provable`` only)."""
+    provable_box: float = 0.15
+    """Largest half-width (x, y, θ) of the boxes of the DeepZ term (``provable`` only)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -727,6 +729,7 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--provable-weight", type=float, default=TrainConfig.provable_weight)
     p.add_argument("--provable-batches", type=int, default=TrainConfig.provable_batches)
+    p.add_argument("--provable-box", type=float, default=TrainConfig.provable_box)
     return p
 
 
@@ -750,6 +753,7 @@ def train_provable_all(
         net=tuple(config.net),
         batches=config.provable_batches,
         deepz_weight=config.provable_weight,
+        box_half_width=config.provable_box,
         threads=config.threads,
     )
     out = Path(out_dir)
@@ -834,11 +838,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise SystemExit("--provable-weight must be non-negative")
         if args.provable_batches < 1:
             raise SystemExit("--provable-batches must be positive")
+        if not (np.isfinite(args.provable_box) and args.provable_box > 0):
+            raise SystemExit("--provable-box must be positive")
         config = replace(
             config,
             provable=True,
             provable_weight=args.provable_weight,
             provable_batches=args.provable_batches,
+            provable_box=args.provable_box,
         )
         fits = train_provable_all(
             args.scenario,

@@ -3,7 +3,7 @@
 //! is bisected along the start coordinate that is widest at the failing step and both halves
 //! are propagated again (an exact split of the start symbol, so the halves' sets are sound
 //! enclosures of subsets of the parent's). Every set is checked with the existing exact region
-//! tests ([`crate::reach::check_set`], [`crate::reach::guard_on_set`]) against the guards of
+//! tests ([`crate::reach::check_answers`], [`crate::reach::guard_on_set`]) against the guards of
 //! `docs/semantics.md` (the caller passes the checked stay and reach guards). A leg ends at the
 //! first step where the reach guard holds on every piece. A budget exhausted, or a leg that has
 //! not reached by its step bound, is a [`ProofVerdict::Failed`] naming the leg and the step.
@@ -18,7 +18,7 @@ use super::error::ProofError;
 use super::piece::Piece;
 use crate::dynamics::State;
 use crate::geometry::Layout;
-use crate::reach::{check_set, guard_on_set, BoxSet, Dnf};
+use crate::reach::{check_answers, guard_on_set, BoxSet, Dnf};
 
 /// One leg of a chain.
 #[derive(Debug, Clone, PartialEq)]
@@ -160,7 +160,7 @@ struct Check {
 
 fn check(layout: &Layout, leg: &ProofLeg, piece: &Piece, times: &mut StageTimes) -> Check {
     let t0 = Instant::now();
-    let checks = check_set(layout, 0.0, &piece.project());
+    let checks = check_answers(layout, 0.0, &piece.project());
     let out = Check {
         stay: guard_on_set(&leg.stay, &checks).holds(),
         reach: guard_on_set(&leg.reach, &checks).holds(),

@@ -59,6 +59,57 @@ pub fn check_set(layout: &Layout, radius: f64, set: &Projection) -> SetChecks {
     }
 }
 
+/// As [`check_set`] without the clearances (left empty), for callers that check many small
+/// sets (the proof engine's pieces): a region whose bounding box, inflated by `radius`, is
+/// disjoint from the set's padded bounding box is [`RegionAnswer::Disjoint`] without the exact
+/// test (the inflated region lies in its inflated box); every other region gets the exact
+/// answers of [`check_set`].
+pub fn check_answers(layout: &Layout, radius: f64, set: &Projection) -> SetChecks {
+    let (pts, pad) = (&set.polygon, set.padding);
+    let mut sb = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for p in pts {
+        sb = [
+            sb[0].min(p[0]),
+            sb[1].max(p[0]),
+            sb[2].min(p[1]),
+            sb[3].max(p[1]),
+        ];
+    }
+    let answers = layout
+        .regions()
+        .iter()
+        .map(|region| {
+            let poly = region.polygon();
+            let rb = poly.bounding_box();
+            let m = radius.max(0.0) + pad;
+            let apart =
+                sb[0] - m > rb[1] || rb[0] > sb[1] + m || sb[2] - m > rb[3] || rb[2] > sb[3] + m;
+            if apart {
+                RegionAnswer::Disjoint
+            } else if relation(pts, pad, poly, -radius) == SetRelation::Inside {
+                RegionAnswer::Inside
+            } else if relation(pts, pad, poly, radius) == SetRelation::Outside {
+                RegionAnswer::Disjoint
+            } else {
+                RegionAnswer::Undetermined
+            }
+        })
+        .collect();
+    let in_workspace = layout
+        .outside_is_collision()
+        .then(|| relation(pts, pad, layout.workspace().polygon(), -radius) == SetRelation::Inside);
+    SetChecks {
+        answers,
+        clearances: vec![],
+        in_workspace,
+    }
+}
+
 /// The outcome of a guard on a checked set.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum GuardCheck {
@@ -85,5 +136,36 @@ pub fn guard_on_set(guard: &dyn Guard, checks: &SetChecks) -> GuardCheck {
     match evaluate(guard, &checks.answers) {
         GuardOutcome::Holds => GuardCheck::Holds,
         other => GuardCheck::Fails(other),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// The bounding-box shortcut never changes an answer.
+    #[test]
+    fn answers_agree_with_the_full_check() {
+        let sc = Scenario::builtin("paper").unwrap();
+        let layout = sc.layout();
+        let mut differing = 0;
+        for i in 0..40 {
+            for j in 0..40 {
+                let (x, y) = (0.05 + 0.125 * i as f64, 0.05 + 0.125 * j as f64);
+                let w = 0.02 + 0.01 * ((i * j) % 7) as f64;
+                let set = Projection {
+                    polygon: vec![[x, y], [x + w, y], [x + w, y + w], [x, y + w]],
+                    padding: 0.01,
+                };
+                for r in [0.0, 0.1] {
+                    let (a, b) = (check_answers(layout, r, &set), check_set(layout, r, &set));
+                    assert_eq!(a.answers, b.answers, "({x}, {y}) w {w} r {r}");
+                    assert_eq!(a.in_workspace, b.in_workspace);
+                    differing += (a.clearances != b.clearances) as usize;
+                }
+            }
+        }
+        assert!(differing > 0, "clearances are left out");
     }
 }

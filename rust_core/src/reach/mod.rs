@@ -28,7 +28,7 @@ pub mod set;
 pub mod vec3;
 pub mod verdict;
 
-pub use check::{check_set, guard_on_set, GuardCheck, SetChecks};
+pub use check::{check_answers, check_set, guard_on_set, GuardCheck, SetChecks};
 pub use error::ReachError;
 pub use guard::{evaluate, Dnf, Guard, GuardOutcome, RegionAnswer};
 pub use hull::{Hull, HullKind, Steiner, TrackedHull};
