@@ -192,8 +192,9 @@ pub fn grid_pieces(x0: &BoxSet, grid: [usize; 3]) -> Vec<Piece> {
     out
 }
 
-/// Pieces `(snapshot, current, reached)` grown from one snapshot, or the step the budget ran out.
-type Grown = Result<(Vec<(Piece, Piece, bool)>, StageTimes), usize>;
+/// Pieces `(snapshot, current, reached)` grown from one snapshot, or the step the budget ran out;
+/// with the stage times either way.
+type Grown = (Result<Vec<(Piece, Piece, bool)>, usize>, StageTimes);
 
 struct LegRun<'a> {
     layout: &'a Layout,
@@ -233,7 +234,10 @@ impl LegRun<'_> {
             for k in 1..=t {
                 p = self.advance(&p, k, times);
                 let c = check(self.layout, self.leg, &p, times);
-                if !(c.stay || k == t && c.reach) {
+                // The stay guard at every step, the last included: whether a set that is in
+                // the reach guard but not the stay guard is admissible depends on every other
+                // piece reaching at the same step, which is decided by the caller.
+                if !c.stay {
                     if self.alive.fetch_add(1, Ordering::Relaxed) + 1 > self.opts.max_pieces {
                         return Err(k);
                     }
@@ -345,15 +349,13 @@ pub fn prove_chain(
                 .into_par_iter()
                 .map(|s| {
                     let mut times = StageTimes::default();
-                    run.grow(s, t, &mut times).map(|v| (v, times))
+                    (run.grow(s, t, &mut times), times)
                 })
                 .collect();
-            for g in grown {
+            for (g, times) in grown {
+                lr.times.add(&times);
                 match g {
-                    Ok((v, times)) => {
-                        lr.times.add(&times);
-                        next.extend(v);
-                    }
+                    Ok(v) => next.extend(v),
                     Err(step) => {
                         failure.get_or_insert(ProofVerdict::Failed {
                             leg: li,
