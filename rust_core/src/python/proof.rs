@@ -33,7 +33,10 @@ fn times<'py>(py: Python<'py>, t: &StageTimes) -> PyResult<Bound<'py, PyDict>> {
 fn piece<'py>(py: Python<'py>, p: &Piece) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("centre", p.centre.to_vec())?;
-    d.set_item("gens", p.gens.iter().map(|g| g.to_vec()).collect::<Vec<_>>())?;
+    d.set_item(
+        "gens",
+        p.gens.iter().map(|g| g.to_vec()).collect::<Vec<_>>(),
+    )?;
     let tags: Vec<(String, i64, i64)> = p
         .tags
         .iter()
