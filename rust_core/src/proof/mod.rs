@@ -54,8 +54,8 @@
 //! in the actions. Neither is covered by the enclosures; both are far below their margins
 //! (the tests check the `f64` implementation point by point).
 //!
-//! No interval crate is used: `inari` needs x86-64 target features enabled at build time and a
-//! nightly-only path for some operations; documented margins keep the build portable.
+//! No interval crate is used (`inari` was not evaluated in this session); the documented margins
+//! keep the build free of target-feature requirements.
 
 // Loops over the three state coordinates index several arrays at once; indices read best.
 #![allow(clippy::needless_range_loop)]
