@@ -10,6 +10,7 @@ from __future__ import annotations
 from skillweave import _core
 from skillweave._core import (
     CertificateError,
+    CertificateFormatError,
     ComposeSkill,
     Dfa,
     Formula,
@@ -27,13 +28,15 @@ from skillweave._core import (
     Verifier,
     load_skill,
 )
-from skillweave.verify import Certificate, Diagnosis, check, validate, verify
+from skillweave.verify import Certificate, CheckResult, Diagnosis, check, validate, verify
 
 __version__: str = _core.__version__
 
 __all__ = [
     "Certificate",
     "CertificateError",
+    "CertificateFormatError",
+    "CheckResult",
     "ComposeSkill",
     "Dfa",
     "Diagnosis",

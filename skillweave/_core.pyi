@@ -740,6 +740,7 @@ class Monitor:
 # BEGIN compose / certificate (src/python/compose.rs, src/python/certificate.rs)
 class VerificationError(SkillweaveError): ...
 class CertificateError(SkillweaveError): ...
+class CertificateFormatError(CertificateError): ...
 
 class ComposeSkill:
     """A skill as the composer uses it: name, goal region, content hash, closed-loop law."""
@@ -799,10 +800,13 @@ def rollout_certificate(
     skills: Sequence[ComposeSkill],
     robots: int = 10000,
     seed: int = 0,
-    noise: bool = True,
+    noise: bool | str | None = None,
     keep: int = 0,
 ) -> str:
-    """Rollout statistics as JSON text."""
+    """Rollout statistics as JSON text; ``noise`` is one of ``none``, ``iid`` (the default),
+    ``corners``, ``switching``, ``adversarial`` (or a bool: ``iid``/``none``); VerificationError
+    naming the allowed values otherwise, CertificateError when the certificate's scenario hash,
+    noise bound, radius or skill hashes differ from those given."""
 
 def check_certificate(
     certificate: str,
@@ -811,9 +815,13 @@ def check_certificate(
     seed: int | None = None,
     progress: Callable[[str, int, int], object] | None = None,
 ) -> str:
-    """The check report as JSON text; raises CertificateError naming the field."""
+    """The check report as JSON text (``checks``, the first ``mismatch`` with ``field``,
+    ``found``, ``expected``): the document regenerated from its recorded inputs and compared
+    field by field; ``seed`` also re-runs the strategy with that session seed's certifying
+    seeds. Raises CertificateFormatError naming the field for a malformed document."""
 
-def parse_certificate(text: str) -> str: ...
+def parse_certificate(text: str) -> str:
+    """The document re-serialised; CertificateFormatError naming the field when malformed."""
 def certificate_admitted_states(text: str) -> list[tuple[int, int | None]]:
     """Per step t = 0..F the admitted DFA state and the settling leg's target it may enter early
     (``docs/semantics.md``); CertificateError for a malformed document."""

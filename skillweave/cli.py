@@ -5,10 +5,13 @@
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
   certificate (or diagnosis), per-transition plots, the DFA drawing and a Markdown report into
   ``--out``.
-* ``skillweave check CERT [--seed S]``: re-runs a certificate (in its recorded precision); exit 0
-  iff it checks.
-* ``skillweave validate CERT --rollouts N [--seed S]``: Monte-Carlo rollouts; exit 0 iff zero
-  violations.
+* ``skillweave check CERT [--seed S]``: regenerates a certificate from its recorded inputs (the
+  search and the certifying re-run, in its recorded precision) and compares it field by field;
+  exit 0 iff it checks, 1 when it does not (the first differing field is named with both
+  values), 2 when the file is unreadable, malformed or of another version.
+* ``skillweave validate CERT --rollouts N [--seed S] [--noise iid|corners|switching|adversarial]``:
+  Monte-Carlo rollouts under i.i.d. or worst-case bounded noise; exit 0 iff no task violation and
+  no robot outside a certified set (both counted per leg and step).
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA.
 """
 
@@ -57,13 +60,26 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--quiet", action="store_true", help="no progress lines")
     c = sub.add_parser("check", help="re-run a certificate")
     c.add_argument("cert")
-    c.add_argument("--seed", type=int, default=None, help="another seed (default: certified)")
+    c.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="also re-run the strategy with this session seed's certifying seeds (reported)",
+    )
     c.add_argument("--skills", default=None)
     c.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
     val.add_argument("--rollouts", type=int, default=10_000)
     val.add_argument("--seed", type=int, default=0)
+    val.add_argument(
+        "--noise",
+        default="iid",
+        choices=["iid", "corners", "switching", "adversarial", "none"],
+        help="noise process within the bound V: iid uniform (what the sets were estimated "
+        "from), corners held per rollout, switching corners, or adversarial (per step the "
+        "corner pushing each robot farthest outside its next certified set)",
+    )
     val.add_argument("--skills", default=None)
     val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
     d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz)")
@@ -110,22 +126,57 @@ def _verify(a: argparse.Namespace) -> int:
 
 
 def _check(a: argparse.Namespace) -> int:
-    from skillweave.verify import check
+    from skillweave.verify import BOUND_MEANING, check
 
-    report = check(a.cert, scenario=a.scenario, skills=a.skills, seed=a.seed)
-    print(json.dumps({k: v for k, v in report.items() if k != "bound"}, indent=2))
-    print(f"bound: {report['bound']['value']} ({report['bound']['kind']})")
-    print("certificate checks" + (" (identical re-run)" if report["identical"] else ""))
-    return 0
+    r = check(a.cert, scenario=a.scenario, skills=a.skills, seed=a.seed)
+    if r.field is not None:
+        print(f"field: {r.field}\nfound: {r.found}\nexpected: {r.expected}")
+    if r.bound is not None and r.checks:
+        b = r.bound
+        value = "none" if b["value"] is None else f"{b['value']:.6f}"
+        print(f"bound: {value} ({b['kind']}): {BOUND_MEANING.get(b['kind'], b['kind'])}")
+        print(f"horizons: {r.horizons}")
+    if r.reseeded is not None:
+        print(f"re-run with the certifying seeds of session seed {a.seed}: {r.reseeded}")
+    print(r.message)
+    return 0 if r.checks else 1
 
 
 def _validate(a: argparse.Namespace) -> int:
     from skillweave.verify import validate
 
-    s = validate(a.cert, rollouts=a.rollouts, seed=a.seed, scenario=a.scenario, skills=a.skills)
+    s = validate(
+        a.cert,
+        rollouts=a.rollouts,
+        seed=a.seed,
+        scenario=a.scenario,
+        skills=a.skills,
+        noise=a.noise,
+    )
     s.pop("trajectories", None)
     print(json.dumps(s, indent=2))
-    return 0 if s["violations"] == 0 else 1
+    print(validation_summary(s))
+    return 0 if s["ok"] else 1
+
+
+def validation_summary(s: dict) -> str:
+    """Two lines: the task violations and the departures from the certified sets."""
+    parts = []
+    for key, what, unit in (
+        ("set_departures", "3-D set", "scaled"),
+        ("position_departures", "position", "m"),
+        ("heading_departures", "heading", "rad"),
+    ):
+        d = s[key]
+        parts.append(
+            f"{what}: {d['robots']} robots (first at step {d['first_step']}, largest "
+            f"{d['max_distance']:.4g} {unit} outside)"
+        )
+    return (
+        f"{s['robots']} rollouts, noise {s['noise']}: {s['violations']} task violations, "
+        f"{s['outside_sets']} left a certified set -> {'OK' if s['ok'] else 'FAILED'}\n"
+        "  " + "; ".join(parts)
+    )
 
 
 def _dfa(a: argparse.Namespace) -> int:
@@ -145,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = {"verify": _verify, "check": _check, "validate": _validate, "dfa": _dfa}
     try:
         return commands[a.command](a)
-    except (SkillweaveError, FileNotFoundError) as e:
+    except (SkillweaveError, OSError, UnicodeDecodeError) as e:
         print(f"skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
 

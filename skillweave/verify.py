@@ -1,7 +1,14 @@
 """The Python face of the certified composer: :func:`verify` (mirrors ``skillweave verify``),
 :class:`Certificate` / :class:`Diagnosis` (views of the versioned JSON document written by the
-Rust core), :func:`check` (re-run a certificate) and :func:`validate` (Monte-Carlo rollouts in the
-Rust batch simulator).
+Rust core), :func:`check` (regenerate a certificate from its recorded inputs and compare it field
+by field: a :class:`CheckResult`) and :func:`validate` (Monte-Carlo rollouts in the Rust batch
+simulator, under i.i.d. or worst-case bounded noise).
+
+What a bound means (:data:`BOUND_MEANING`): segment/trajectory modes report the paper's
+convention p^F, not a theorem, estimated from i.i.d. noise samples, and worst-case noise can leave
+the sets (``validate(noise="adversarial")`` shows by how much); step mode reports ε-RandUP's
+Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is not checked; a vacuous bound is
+no guarantee.
 
 Skills: by default the shipped skills of the scenario (``agents/skills/<scenario>/*.safetensors``);
 when a scenario ships none, hand-written go-to-point laws toward each target region stand in
@@ -14,10 +21,13 @@ import json
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from dataclasses import field as _field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from skillweave._core import (
+    CertificateFormatError,
     ComposeSkill,
     Scenario,
     VerificationError,
@@ -37,6 +47,20 @@ DEFAULT_SAMPLES: int = 100_000
 """M used when none is given (the paper uses 600,000; see docs/semantics.md for timings)."""
 
 SkillsLike = str | Path | Sequence[ComposeSkill] | None
+
+NOISE_KINDS: tuple[str, ...] = ("iid", "corners", "switching", "adversarial", "none")
+"""The noise processes of :func:`validate` (``skillweave._core`` parses them into a typed enum)."""
+
+BOUND_MEANING: dict[str, str] = {
+    "paper_convention": "the paper's convention p^F, not a theorem, estimated from i.i.d. noise "
+    "samples; worst-case noise within the bound can leave the sets (`skillweave validate --noise "
+    "adversarial` shows by how much)",
+    "finite_sample": "ε-RandUP Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is "
+    "not checked",
+    "vacuous": "no guarantee",
+    "none": "no guarantee",
+}
+"""What each ``bound.kind`` means, in the words every report uses."""
 
 
 def as_scenario(scenario: Scenario | str | Path) -> Scenario:
@@ -163,8 +187,9 @@ class Certificate(Document):
                 f"{leg['sets']:<5} {secs:.2f}"
             )
         b = self.bound
-        value = "vacuous" if b["value"] is None else f"{b['value']:.6f}"
+        value = "none" if b["value"] is None else f"{b['value']:.6f}"
         rows.append(f"bound: {value} ({b['kind']}), F = {b['total_horizon']}")
+        rows.append(f"  what it is: {BOUND_MEANING.get(b['kind'], b['kind'])}")
         tm = self.data["timings"]
         rows.append(
             f"search: {tm['total_seconds']:.2f} s, {tm['runs']} leg runs "
@@ -202,6 +227,8 @@ class Diagnosis(Document):
         out = []
         if self.data.get("initial_failure"):
             out.append(f"initial set: {self.data['initial_failure']}")
+        if self.data.get("certify_failure"):
+            out.append(f"certifying re-run: {self.data['certify_failure']}")
         out.extend(self.data.get("no_candidates", []))
         out.extend(f"{self.attempt_name(a)}: {self.outcome(a)}" for a in self.attempts)
         if self.data.get("budget_exhausted"):
@@ -271,21 +298,85 @@ def verify(
     return Document.from_json(text)
 
 
+@dataclass(frozen=True)
+class CheckResult:
+    """What :func:`check` found. ``checks`` is true only when every field of the document was
+    regenerated from its recorded inputs (floats in the recorded sets within ``set_tolerance``,
+    everything else exactly, no unknown keys) and the document is a verified certificate.
+    Otherwise ``field`` names the first differing path (``strategy[1].steps[4].hull_vertices``,
+    ``bound.value``) with the document's value (``found``) and the regenerated one
+    (``expected``); a genuine diagnosis regenerates but has ``checks = False`` and no ``field``."""
+
+    checks: bool
+    message: str
+    field: str | None = None
+    found: str | None = None
+    expected: str | None = None
+    verified: bool = False
+    horizons: list[int] = _field(default_factory=list)
+    bound: dict[str, Any] | None = None
+    set_tolerance: float = 0.0
+    ignored: list[str] = _field(default_factory=list)
+    reseeded: dict[str, Any] | None = None
+
+    def __bool__(self) -> bool:
+        return self.checks
+
+    @classmethod
+    def from_report(cls, r: dict[str, Any]) -> CheckResult:
+        """From the core's JSON report."""
+        m = r.get("mismatch") or {}
+        return cls(
+            checks=bool(r["checks"]),
+            message=str(r["message"]),
+            field=m.get("field"),
+            found=m.get("found"),
+            expected=m.get("expected"),
+            verified=bool(r["verified"]),
+            horizons=list(r["horizons"]),
+            bound=r.get("bound"),
+            set_tolerance=float(r["set_tolerance"]),
+            ignored=list(r["ignored"]),
+            reseeded=r.get("reseeded"),
+        )
+
+
+def _document_text(cert: Document | str | Path) -> tuple[str, dict[str, Any]]:
+    """The document's text exactly as given (so that unknown keys reach the check) and its
+    parsed data; ``CertificateFormatError`` when it is not JSON."""
+    if isinstance(cert, Document):
+        return json.dumps(cert.data), cert.data
+    text = Path(cert).read_text()
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise CertificateFormatError(f"not a skillweave certificate: not JSON: {e}") from None
+    if not isinstance(data, dict):
+        raise CertificateFormatError("malformed certificate: field (document): not a JSON object")
+    return text, data
+
+
 def check(
-    cert: Certificate | str | Path,
+    cert: Certificate | Diagnosis | str | Path,
     scenario: Scenario | str | Path | None = None,
     skills: SkillsLike = None,
     seed: int | None = None,
-) -> dict[str, Any]:
-    """Re-runs a certificate (the same seed reproduces it exactly); raises ``CertificateError``
-    naming the field when it does not check."""
-    c = cert if isinstance(cert, Certificate) else Document.load(cert)
-    sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
-    text = c.to_json()
+) -> CheckResult:
+    """Checks a certificate by regenerating it from its recorded inputs (scenario by hash, skills
+    by hash, task, X0, parameters, seeds: the search and the certifying re-run) and comparing the
+    whole document field by field; returns a :class:`CheckResult` (``checks``, the first differing
+    ``field``). Raises ``CertificateFormatError`` (a ``CertificateError``) naming the field when
+    the document is unreadable: not JSON, another format or version, a field missing or of the
+    wrong type. ``seed``: also re-run the strategy with that session seed's certifying seeds
+    (``reseeded``; it does not change the verdict)."""
+    text, data = _document_text(cert)
+    name = (data.get("scenario") or {}).get("name") if isinstance(data, dict) else None
+    parse_certificate(text)  # malformed input raises CertificateFormatError naming the field
+    sc = as_scenario(scenario if scenario is not None else str(name))
     report: dict[str, Any] = json.loads(
-        check_certificate(text, sc, _skills_for(c, sc, skills), seed=seed)
+        check_certificate(text, sc, _skills_for(Document(data), sc, skills), seed=seed)
     )
-    return report
+    return CheckResult.from_report(report)
 
 
 def _skills_for(c: Document, sc: Scenario, skills: SkillsLike) -> list[ComposeSkill]:
@@ -302,14 +393,25 @@ def validate(
     seed: int = 0,
     scenario: Scenario | str | Path | None = None,
     skills: SkillsLike = None,
-    noise: bool = True,
+    noise: bool | str = "iid",
     keep: int = 0,
 ) -> dict[str, Any]:
     """``rollouts`` Monte-Carlo runs of the certified strategy from x0 uniform in X0 with noise
-    in the bound: counts acceptance, violations (collision, DFA departure from the certified run,
-    no acceptance) and states outside the certified sets."""
+    in the bound, of the process ``noise`` (:data:`NOISE_KINDS`: ``"iid"`` uniform, ``"corners"``
+    held per rollout, ``"switching"`` corners with a random switch, ``"adversarial"`` the corner
+    pushing each robot farthest outside its next certified set; ``True``/``False`` mean
+    ``"iid"``/``"none"``). Counts acceptance, task violations (collision, DFA departure from the
+    certified run, no acceptance) and robots outside the certified sets, per step and leg
+    (``per_step``, ``per_leg_outside``), with the departures measured in the 3-D set, the
+    position projection and the heading range (``set_departures``, ``position_departures``,
+    ``heading_departures``: robots, first step, largest distance). ``ok`` is true iff there is
+    neither a violation nor a robot outside a set."""
     if rollouts < 1:
         raise VerificationError(f"rollouts = {rollouts} is invalid: must be >= 1")
+    if isinstance(noise, str) and noise not in NOISE_KINDS:
+        raise VerificationError(
+            f"noise = {noise!r} is invalid: must be one of {', '.join(NOISE_KINDS)}"
+        )
     c = cert if isinstance(cert, Certificate) else Document.load(cert)
     sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
     stats: dict[str, Any] = json.loads(
@@ -323,4 +425,5 @@ def validate(
             keep=keep,
         )
     )
+    stats["ok"] = stats["violations"] == 0 and stats["outside_sets"] == 0
     return stats

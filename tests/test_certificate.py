@@ -1,5 +1,6 @@
-"""Certificates from Python: JSON round trip, check with the same seed (identical) and another
-seed, and tampered documents rejected with the field named."""
+"""Certificates from Python: JSON round trip, check (regeneration, a typed result), both seeds of
+every leg recorded, and tampered documents rejected with the field named (the full mutation
+suite over the paper's tasks is tests/test_certificate_mutations.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,14 @@ from pathlib import Path
 
 import pytest
 
-from skillweave import Certificate, CertificateError, ComposeSkill, check, verify
+from skillweave import (
+    Certificate,
+    CertificateError,
+    CertificateFormatError,
+    ComposeSkill,
+    check,
+    verify,
+)
 from skillweave._core import Scenario
 from skillweave.verify import Document
 
@@ -41,7 +49,7 @@ def test_round_trip_and_check(
     path = doc.save(tmp_path / "c.json")
     back = Document.load(path)
     assert isinstance(back, Certificate) and back.data == doc.data
-    assert back.data["format"] == "skillweave-certificate" and back.data["version"] == 1
+    assert back.data["format"] == "skillweave-certificate" and back.data["version"] == 2
     for key in (
         "scenario",
         "task",
@@ -56,9 +64,15 @@ def test_round_trip_and_check(
     ):
         assert key in back.data
     assert all(leg["steps"][0]["hull_vertices"] for leg in back.strategy)
-    report = check(back, scenario=sc, skills=skills)
-    assert report["identical"] and report["same_seed"]
-    assert report["horizons"] == doc.horizons
+    report = check(back, scenario=sc, skills=skills, seed=9)
+    assert report.checks and report.field is None, report.message
+    assert report.horizons == doc.horizons
+    assert report.reseeded is not None and report.reseeded["seed"] == 9
+    assert report.bound is not None and report.bound["kind"] == "paper_convention"
+    moving = [leg for leg in back.strategy if leg["skill"] is not None]
+    assert all(leg["search_seed"] != leg["certify_seed"] for leg in moving)
+    # The check is a file's: the same verdict from the saved path.
+    assert check(path, scenario=sc, skills=skills).checks
 
 
 def tampered(doc: Certificate, edit: object) -> Certificate:
@@ -87,9 +101,10 @@ def test_tampering_is_rejected_naming_the_field(
         (skill, f"strategy[{last}].skill"),
         (hash_, "strategy[0].skill_hash"),
     ]:
-        with pytest.raises(CertificateError, match=field.replace("[", r"\[").replace("]", r"\]")):
-            check(tampered(doc, edit), scenario=sc, skills=skills)
-    with pytest.raises(CertificateError, match="version"):
+        r = check(tampered(doc, edit), scenario=sc, skills=skills)
+        assert not r.checks and r.field == field, r.message
+        assert field in r.message
+    with pytest.raises(CertificateFormatError, match="version"):
         Document.from_json(json.dumps({**doc.data, "version": 7}))
     with pytest.raises(CertificateError):
         Document.from_json("[1, 2]")

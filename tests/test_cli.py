@@ -18,7 +18,7 @@ CORRIDOR = str(ROOT / "rust_core" / "tests" / "data" / "corridor.toml")
 FAST = ["--samples", "3000", "--eps", "0.01", "--horizon", "30", "--skills", "goto", "--quiet"]
 
 
-def test_verify_check_validate(tmp_path: Path) -> None:
+def test_verify_check_validate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
     rc = main(
         [
@@ -54,7 +54,43 @@ def test_verify_check_validate(tmp_path: Path) -> None:
     data["strategy"][-1]["horizon"] += 2
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
-    assert main(["check", str(bad), "--scenario", CORRIDOR, "--skills", "goto"]) == 2
+    # Does not check: exit 1, the field named with both values.
+    args = ["--scenario", CORRIDOR, "--skills", "goto"]
+    assert main(["check", str(bad), *args]) == 1
+    out_text = capsys.readouterr().out
+    assert f"field: strategy[{len(data['strategy']) - 1}].horizon" in out_text, out_text
+    assert "does not check" in out_text
+    # Unreadable: truncated, not JSON, another version, a field of the wrong type: exit 2, the
+    # field named.
+    text = cert.read_text()
+    good = json.loads(text)
+    cases = {
+        "truncated": (text[: len(text) // 2], "not JSON"),
+        "binary": ("\x00\x01garbage", "not JSON"),
+        "version": (json.dumps({**good, "version": 1}), "field version"),
+        "schema": (
+            json.dumps({**good, "parameters": {**good["parameters"], "samples": "many"}}),
+            "field parameters.samples",
+        ),
+        "missing": (
+            json.dumps({k: v for k, v in good.items() if k != "bound"}),
+            "bound",
+        ),
+    }
+    for name, (body, needle) in cases.items():
+        f = tmp_path / f"{name}.json"
+        f.write_text(body)
+        assert main(["check", str(f), *args]) == 2, name
+        err = capsys.readouterr().err
+        assert "CertificateFormatError" in err and needle in err, (name, err)
+    assert main(["check", str(tmp_path / "absent.json"), *args]) == 2
+    capsys.readouterr()
+    # Unknown noise values are refused naming the allowed ones.
+    with pytest.raises(SystemExit) as e:
+        main(["validate", str(cert), *args, "--noise", "bogus"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "bogus" in err and "adversarial" in err and "switching" in err
 
 
 def test_impossible_task_exits_nonzero_with_a_diagnosis(tmp_path: Path) -> None:
@@ -114,3 +150,6 @@ def test_bad_parameters_exit_2_naming_the_parameter(
         == 2
     )
     assert "rollouts = 0" in capsys.readouterr().err
+    negative = ["--scenario", CORRIDOR, "--skills", "goto", "--rollouts", "-3"]
+    assert main(["validate", str(cert / "certificate.json"), *negative]) == 2
+    assert "rollouts = -3" in capsys.readouterr().err

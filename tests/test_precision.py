@@ -27,6 +27,7 @@ from skillweave._core import (
     reach,
 )
 from skillweave.cli import main
+from skillweave.verify import Document
 
 SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 
@@ -139,16 +140,18 @@ def test_certificate_records_and_check_reuses_the_precision(
     assert isinstance(doc, Certificate)
     assert doc.parameters["precision"] == "f32"
     rep = check(doc, scenario=paper)
-    assert rep["same_seed"] and rep["identical"]
+    assert rep.checks, rep.message
     d64 = verify(paper, "sec5", samples=2000, progress=False)
     assert isinstance(d64, Certificate)
     assert d64.parameters["precision"] == "f64"
-    # A document written before the field existed reads as f64.
+    # A document without the field reads as f64, but does not check: every field is compared.
     data = json.loads(d64.to_json())
     del data["parameters"]["precision"]
     old = tmp_path / "old.json"
     old.write_text(json.dumps(data))
-    assert check(old, scenario=paper)["identical"]
+    assert Document.load(old).parameters["precision"] == "f64"
+    r = check(old, scenario=paper)
+    assert not r.checks and r.field == "parameters.precision"
     # The CLI writes the precision and checks the certificate again in it.
     out = tmp_path / "cli"
     fast = ["--samples", "2000", "--quiet", "--rollouts", "0"]

@@ -4,6 +4,7 @@
 //! and the time semantics checked against Monte-Carlo rollouts of the certified strategy.
 
 use skillweave_core::certificate::{check, Certificate, CertificateError};
+use skillweave_core::compose::rollout_noise::NoiseKind;
 use skillweave_core::compose::leg::LegVerdict;
 use skillweave_core::compose::rollout::{rollout, RolloutConfig};
 use skillweave_core::compose::semantics::expected_states;
@@ -104,15 +105,24 @@ fn certificates_round_trip_check_and_reject_tampering() {
     let text = cert.to_json();
     let back = Certificate::from_json(&text).unwrap();
     assert_eq!(back, cert);
-    let rep = check(&back, &sc, &skills, None, &mut |_, _| true).unwrap();
-    assert!(rep.same_seed && rep.identical);
-    assert_eq!(rep.bound, cert.bound_recomputed());
-    // Tampering: the message names the field.
-    let expect_field =
-        |c: &Certificate, field: &str| match check(c, &sc, &skills, None, &mut |_, _| true) {
-            Err(CertificateError::Field { field: f, .. }) => assert_eq!(f, field),
-            other => panic!("{field}: {other:?}"),
-        };
+    let doc = |c: &Certificate| serde_json::to_value(c).unwrap();
+    let rep = check(&doc(&back), &sc, &skills, Some(5), &mut |_, _| true).unwrap();
+    assert!(rep.checks && rep.verified, "{rep:?}");
+    assert_eq!(rep.bound.as_ref(), Some(&cert.bound_recomputed()));
+    assert_eq!(rep.horizons, cert.strategy.iter().map(|l| l.horizon).collect::<Vec<_>>());
+    let again = rep.reseeded.expect("asked for");
+    assert_eq!(again.seed, 5);
+    // Both seeds of every moving leg are recorded, and differ.
+    for leg in cert.strategy.iter().filter(|l| l.skill.is_some()) {
+        assert!(leg.search_seed.is_some() && leg.certify_seed.is_some());
+        assert_ne!(leg.search_seed, leg.certify_seed);
+    }
+    // Tampering: the report names the first differing field.
+    let expect_field = |c: &Certificate, field: &str| {
+        let r = check(&doc(c), &sc, &skills, None, &mut |_, _| true).unwrap();
+        assert!(!r.checks, "{field}: {r:?}");
+        assert_eq!(r.mismatch.expect("a mismatch").field, field);
+    };
     let last = cert.strategy.len() - 1;
     let mut t = cert.clone();
     t.strategy[last].horizon += 1;
@@ -129,15 +139,32 @@ fn certificates_round_trip_check_and_reject_tampering() {
     let mut t = cert.clone();
     t.skills[1].hash = "y".into();
     expect_field(&t, "skills[1].hash");
-    // Not JSON / wrong version.
+    let mut t = cert.clone();
+    t.bound.value = Some(0.999999);
+    expect_field(&t, "bound.value");
+    let mut t = cert.clone();
+    t.strategy[0].certify_seed = t.strategy[0].certify_seed.map(|s| s ^ 1);
+    expect_field(&t, "strategy[0].certify_seed");
+    let mut t = cert.clone();
+    for v in &mut t.strategy[last].steps[0].hull_vertices {
+        v[0] *= 0.8;
+    }
+    expect_field(&t, &format!("strategy[{last}].steps[0].hull_vertices"));
+    // Not JSON / wrong version / a field of the wrong type: malformed, the field named.
     assert!(matches!(
         Certificate::from_json("{"),
         Err(CertificateError::Json { .. })
     ));
-    let bumped = text.replacen("\"version\": 1", "\"version\": 99", 1);
+    let bumped = text.replacen("\"version\": 2", "\"version\": 99", 1);
     assert!(
-        matches!(Certificate::from_json(&bumped), Err(CertificateError::Field { field, .. }) if field == "version")
+        matches!(Certificate::from_json(&bumped), Err(CertificateError::Malformed { field, .. }) if field == "version")
     );
+    let mut v = doc(&cert);
+    v["strategy"][0]["horizon"] = serde_json::json!("seven");
+    assert!(matches!(
+        check(&v, &sc, &skills, None, &mut |_, _| true),
+        Err(CertificateError::Malformed { field, .. }) if field == "strategy[0].horizon"
+    ));
 }
 
 #[test]
@@ -150,7 +177,7 @@ fn rollouts_follow_the_certified_dfa_run() {
     let cfg = RolloutConfig {
         robots: 3000,
         seed: 11,
-        noise: true,
+        noise: NoiseKind::Iid,
         keep: 3,
     };
     let stats = rollout(&sc, &skills, &graph.dfa, &plan, &init, &cfg).unwrap();
@@ -171,4 +198,51 @@ fn rollouts_follow_the_certified_dfa_run() {
     assert_eq!(s.accepted, 0);
     assert_eq!(s.departures, 3000);
     assert_eq!(s.first_departure.unwrap().step, stats.steps - 1);
+    // Per step: the departures and the counts add up, and the tube's steps are all there.
+    assert_eq!(s.per_step.len(), s.steps);
+    assert_eq!(
+        s.per_step.iter().map(|c| c.task_departures).sum::<usize>(),
+        s.departures
+    );
+    // A shrunk set is left by robots, counted at its step and leg, measured three ways.
+    let mut shrunk = plan.clone();
+    let k = shrunk.iter().position(|p| !p.sets.is_empty()).unwrap();
+    let j = shrunk[k].sets.len() / 2;
+    let hull = match &shrunk[k].sets[j] {
+        skillweave_core::reach::ReachSet::Padded(p) => p.clone(),
+        _ => unreachable!("legs carry padded hulls"),
+    };
+    let (lo, hi) = hull.hull().bounds();
+    let mid: Vec<[f64; 3]> = (0..3)
+        .map(|i| {
+            let mut c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+            c[i] += 1e-4;
+            c
+        })
+        .chain([[(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0 + 2e-4]])
+        .collect();
+    let tiny = skillweave_core::reach::Hull::of_points(&mid).unwrap();
+    shrunk[k].sets[j] = skillweave_core::reach::ReachSet::Padded(
+        skillweave_core::reach::PaddedHull::new(tiny, 1e-4, hull.scaling()).unwrap(),
+    );
+    let s = rollout(&sc, &skills, &graph.dfa, &shrunk, &init, &cfg).unwrap();
+    let t: usize = shrunk[..k].iter().map(|p| p.leg.horizon).sum::<usize>() + j + 1;
+    let at = s.per_step[t - 1];
+    assert_eq!((at.step, at.leg, at.leg_step), (t, k, j + 1));
+    assert!(at.outside > 2900 && s.outside_sets == at.outside, "{at:?}");
+    assert_eq!(s.per_leg_outside[k], at.outside);
+    assert_eq!(s.set_departures.first_step, Some(t));
+    assert!(s.set_departures.max_distance > 0.0 && s.position_departures.robots > 0);
+    // Worst-case noise: every process stays within V; the adversary leaves at least as many
+    // robots outside the sets as i.i.d. noise, and with no noise nobody collides.
+    let run = |noise| {
+        rollout(&sc, &skills, &graph.dfa, &plan, &init, &RolloutConfig { noise, ..cfg }).unwrap()
+    };
+    let iid = run(NoiseKind::Iid);
+    let adv = run(NoiseKind::Adversarial);
+    assert!(adv.outside_sets >= iid.outside_sets);
+    assert!(adv.set_departures.max_distance >= iid.set_departures.max_distance);
+    for k in [NoiseKind::None, NoiseKind::Corners, NoiseKind::Switching] {
+        assert_eq!(run(k).noise, k);
+    }
 }

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use skillweave_core::certificate::{check, Certificate, CertificateError};
+use skillweave_core::certificate::{check, Certificate};
 use skillweave_core::compose::{ComposeError, ComposeSkill, SearchMode, Verifier, VerifyOptions};
 use skillweave_core::policy::feedback::SkillLaw;
 use skillweave_core::policy::{load_skill, NetworkPrecision, PositionBox, Skill};
@@ -209,36 +209,35 @@ fn the_precision_travels_through_verify_certificate_and_check() {
     assert!(text.contains("\"precision\": \"f32\""));
     let back = Certificate::from_json(&text).unwrap();
     assert_eq!(back, c32);
-    let rep = check(&back, &sc, &skills, None, &mut |_, _| true).unwrap();
-    assert!(rep.same_seed && rep.identical, "check re-runs in f32");
+    let doc = |c: &Certificate| serde_json::to_value(c).unwrap();
+    let rep = check(&doc(&back), &sc, &skills, None, &mut |_, _| true).unwrap();
+    assert!(rep.checks, "check re-runs in f32: {rep:?}");
 
     // The f64 certificate: a different cache key and seed per leg, and different sets.
     let c64 = certify(&mut v, &options(F64)).unwrap();
     assert!(c64.verified);
     assert_eq!(c64.parameters.precision, F64);
-    assert_ne!(c64.strategy[0].seed, c32.strategy[0].seed);
+    assert_ne!(c64.strategy[0].search_seed, c32.strategy[0].search_seed);
     // Relabelling the f32 document as f64 is caught by the re-run (seed or sets differ).
     let mut t = c32.clone();
     t.parameters.precision = F64;
-    match check(&t, &sc, &skills, None, &mut |_, _| true) {
-        Err(CertificateError::Field { field, .. }) => {
-            assert!(field.starts_with("strategy[0]."), "{field}")
-        }
-        Ok(r) => assert!(!r.identical, "an f64 re-run cannot reproduce the f32 sets"),
-        Err(e) => panic!("{e}"),
-    }
+    let r = check(&doc(&t), &sc, &skills, None, &mut |_, _| true).unwrap();
+    assert!(!r.checks);
+    let field = r.mismatch.unwrap().field;
+    assert!(field.starts_with("strategy[") || field.starts_with("attempts["), "{field}");
 
-    // A document written before the field existed reads as f64 and checks identically.
-    let mut old: serde_json::Value = serde_json::from_str(&c64.to_json()).unwrap();
+    // A document without the field (written before it existed) reads as f64, but a check
+    // compares every field: the regenerated document has it.
+    let mut old = doc(&c64);
     old["parameters"]
         .as_object_mut()
         .unwrap()
         .remove("precision")
         .expect("the field is written");
-    let old = Certificate::from_json(&old.to_string()).unwrap();
-    assert_eq!(old.parameters.precision, F64);
-    let rep = check(&old, &sc, &skills, None, &mut |_, _| true).unwrap();
-    assert!(rep.identical);
+    let parsed = Certificate::from_value(&old).unwrap();
+    assert_eq!(parsed.parameters.precision, F64);
+    let r = check(&old, &sc, &skills, None, &mut |_, _| true).unwrap();
+    assert_eq!(r.mismatch.unwrap().field, "parameters.precision");
 }
 
 #[test]

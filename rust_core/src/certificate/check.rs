@@ -1,354 +1,304 @@
-//! Checking a certificate: the document is compared with the scenario and skills at hand (hashes,
-//! automaton, strategy shape), then every leg is re-run with the certified parameters and the
-//! certified seed (or another one) and must verify with the certified horizon. With the same seed
-//! the re-run is identical (the engine is deterministic); with another seed the same strategy
-//! verifies again with high probability. The re-run evaluates the networks in the certified
-//! precision (`parameters.precision`, `f64` for documents without it). Any mismatch is reported
-//! naming the field.
+//! Checking a certificate: regenerate it from its recorded inputs and compare, field by field.
+//!
+//! The inputs are the scenario (matched by its hash), the skills (matched by name, goal and
+//! hash), the task (formula, the scenario task's name when given by name, X0) and the
+//! parameters (M, ε, H̄, mode, search, seed, scaling, confidence, prefix lengths, run budget,
+//! hull recording, precision). From them [`check`] re-derives everything else: the DFA and its
+//! edges (rule, guards, candidates), then, before any re-run, the strategy's structure by the
+//! time semantics ([`super::structure`]: the rule a forged strategy breaks is named), then the
+//! whole verification — the search, with its attempt log, and the certifying re-run of the
+//! chosen strategy with its fresh seeds ([`crate::compose::certify`]) — and rebuilds the whole
+//! document. The given document must equal the rebuilt one at every path ([`super::diff`]:
+//! floats in the recorded sets within [`SET_TOLERANCE`], everything else exact, unknown keys
+//! rejected; only wall-clock seconds and cache statistics, [`IGNORED`], are not compared).
+//! Nothing the document says is trusted unless the re-run reproduces it.
+//!
+//! Outcomes: a [`CheckReport`] with `checks = true`; a [`CheckReport`] naming the first
+//! [`Mismatch`] (the document does not check); or a [`CertificateError`] when the input is not
+//! a readable document of this schema (malformed, wrong version). A genuine diagnosis
+//! (`verified = false`) is reproduced but certifies nothing: `checks = false`, no mismatch.
+//!
+//! `reseed` additionally re-runs the chosen strategy with the certifying seeds of another session
+//! seed (a robustness check reported beside the verdict, which it does not change).
 
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
-use super::schema::{bound_of, BoundDoc, Certificate, LegDoc};
+use super::diff::{first_difference, Mismatch, IGNORED, SET_TOLERANCE};
+use super::schema::{BoundDoc, Certificate};
+use super::structure::first_violation;
 use super::CertificateError;
-use crate::compose::leg::{GuardRef, LegKind, LegRunner, LegSpec};
-use crate::compose::semantics::checked_guards;
-use crate::compose::{ComposeSkill, SearchParams, Verifier, VerifyOptions};
+use crate::compose::certify::certify;
+use crate::compose::{
+    ComposeError, ComposeSkill, SearchParams, TaskSpec, Verifier, VerifyOptions,
+};
 use crate::reach::{Progress, ReachParams};
 use crate::scenario::{InitialSet, Scenario};
 
-/// What a successful check found.
+/// The re-run of the strategy with another session seed's certifying seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CheckReport {
-    /// The seed of the re-run.
+pub struct Reseeded {
+    /// The session seed whose certifying seeds were used.
     pub seed: u64,
-    /// Whether it was the certified seed.
-    pub same_seed: bool,
-    /// Whether every re-run leg reproduced the certified record exactly (same seed only).
-    pub identical: bool,
-    /// The horizons re-verified.
+    /// Whether every leg verified again.
+    pub verified: bool,
+    /// The horizons it found (empty when it failed).
     pub horizons: Vec<usize>,
-    /// The bound of the re-run.
-    pub bound: BoundDoc,
+    /// Why not, if it failed.
+    pub failure: Option<String>,
 }
 
-/// Checks `cert` against `scenario` and `skills`, re-running with `seed` (default: the
-/// certified one).
+/// What [`check`] found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckReport {
+    /// Whether the document checks: it regenerates exactly and is a verified certificate.
+    pub checks: bool,
+    /// The first difference from the regeneration (or the structural rule broken), if any.
+    pub mismatch: Option<Mismatch>,
+    /// Whether the regenerated document is a verified certificate.
+    pub verified: bool,
+    /// One sentence for people.
+    pub message: String,
+    /// The horizons of the regenerated strategy.
+    pub horizons: Vec<usize>,
+    /// The regenerated bound (`None` when regeneration did not get that far).
+    pub bound: Option<BoundDoc>,
+    /// The tolerance of floats in the recorded sets.
+    pub set_tolerance: f64,
+    /// The paths not compared.
+    pub ignored: Vec<String>,
+    /// The re-run with another seed, when asked.
+    pub reseeded: Option<Reseeded>,
+}
+
+impl CheckReport {
+    fn differs(m: Mismatch, bound: Option<BoundDoc>) -> Self {
+        Self {
+            checks: false,
+            message: format!("certificate does not check: {m}"),
+            mismatch: Some(m),
+            verified: false,
+            horizons: vec![],
+            bound,
+            set_tolerance: SET_TOLERANCE,
+            ignored: IGNORED.iter().map(|s| s.to_string()).collect(),
+            reseeded: None,
+        }
+    }
+}
+
+/// The field a composer error during regeneration points at.
+fn compose_field(e: &ComposeError) -> &'static str {
+    match e {
+        ComposeError::Task { .. } | ComposeError::UnknownProposition { .. } => "task.formula",
+        ComposeError::Param { .. } | ComposeError::Reach { .. } => "parameters",
+        ComposeError::Skill { .. } | ComposeError::Unknown { .. } => "skills",
+        ComposeError::OutOfRange { .. } => "strategy",
+    }
+}
+
+/// Checks the document `doc` (JSON text) against `scenario` and `skills`; see the module docs.
+pub fn check_json(
+    doc: &str,
+    scenario: &Scenario,
+    skills: &[ComposeSkill],
+    reseed: Option<u64>,
+    progress: &mut dyn FnMut(&str, Progress) -> bool,
+) -> Result<CheckReport, CertificateError> {
+    check(&Certificate::json_value(doc)?, scenario, skills, reseed, progress)
+}
+
+/// Checks the document `doc` (a JSON value) against `scenario` and `skills`; see the module
+/// docs. `Err` only for malformed input.
 pub fn check(
+    doc: &Value,
+    scenario: &Scenario,
+    skills: &[ComposeSkill],
+    reseed: Option<u64>,
+    progress: &mut dyn FnMut(&str, Progress) -> bool,
+) -> Result<CheckReport, CertificateError> {
+    let cert = Certificate::from_value(doc)?;
+    match regenerate(doc, &cert, scenario, skills, reseed, progress) {
+        Ok(r) => Ok(r),
+        Err(Stop::Differs(m, bound)) => Ok(CheckReport::differs(m, bound)),
+        Err(Stop::Compose(e)) => Ok(CheckReport::differs(
+            Mismatch::new(compose_field(&e), "a document the re-run fails on", e),
+            None,
+        )),
+    }
+}
+
+enum Stop {
+    Differs(Mismatch, Option<BoundDoc>),
+    Compose(ComposeError),
+}
+
+impl From<ComposeError> for Stop {
+    fn from(e: ComposeError) -> Self {
+        Self::Compose(e)
+    }
+}
+
+fn differs<T>(m: Mismatch) -> Result<T, Stop> {
+    Err(Stop::Differs(m, None))
+}
+
+fn regenerate(
+    doc: &Value,
     cert: &Certificate,
     scenario: &Scenario,
     skills: &[ComposeSkill],
-    seed: Option<u64>,
+    reseed: Option<u64>,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
-) -> Result<CheckReport, CertificateError> {
-    if !cert.verified {
-        return Err(CertificateError::NotVerified);
-    }
+) -> Result<CheckReport, Stop> {
+    // Inputs: the scenario by hash, the skills by name, goal and hash.
     if cert.scenario.hash != scenario.hash() {
-        return Err(CertificateError::field(
+        return differs(Mismatch::new(
             "scenario.hash",
             &cert.scenario.hash,
-            scenario.hash(),
+            format!("{} (scenario {:?} given)", scenario.hash(), scenario.name()),
         ));
     }
-    let p = &cert.parameters;
-    let r = scenario.robot();
-    if p.noise_bound != r.noise_bound {
-        return Err(CertificateError::field(
-            "parameters.noise_bound",
-            p.noise_bound,
-            r.noise_bound,
-        ));
-    }
-    if p.robot_radius != r.radius {
-        return Err(CertificateError::field(
-            "parameters.robot_radius",
-            p.robot_radius,
-            r.radius,
-        ));
-    }
-    // Skills: by name, with matching hashes.
-    let mut index = vec![];
+    let mut used = vec![];
     for (i, s) in cert.skills.iter().enumerate() {
-        let Some(k) = skills.iter().position(|k| k.name == s.name) else {
-            return Err(CertificateError::field(
+        let Some(k) = skills.iter().find(|k| k.name == s.name) else {
+            let names: Vec<&str> = skills.iter().map(|k| k.name.as_str()).collect();
+            return differs(Mismatch::new(
                 format!("skills[{i}].name"),
                 &s.name,
-                format!("one of the skills given ({})", names(skills)),
+                format!("one of the skills given ({})", names.join(", ")),
             ));
         };
-        if skills[k].hash != s.hash {
-            return Err(CertificateError::field(
-                format!("skills[{i}].hash"),
-                &s.hash,
-                &skills[k].hash,
-            ));
+        if k.hash != s.hash {
+            return differs(Mismatch::new(format!("skills[{i}].hash"), &s.hash, &k.hash));
         }
-        if skills[k].goal != s.goal {
-            return Err(CertificateError::field(
-                format!("skills[{i}].goal"),
-                &s.goal,
-                &skills[k].goal,
-            ));
+        if k.goal != s.goal {
+            return differs(Mismatch::new(format!("skills[{i}].goal"), &s.goal, &k.goal));
         }
-        index.push(k);
+        used.push(k.clone());
     }
-    let used: Vec<ComposeSkill> = index.iter().map(|&k| skills[k].clone()).collect();
     let mut verifier = Verifier::new(scenario.clone(), used.clone())?;
-    let graph = verifier.graph(&cert.task.formula)?;
-    // The automaton must be the one certified.
-    if graph.dfa.num_states() != cert.dfa.states {
-        return Err(CertificateError::field(
-            "dfa.states",
-            cert.dfa.states,
-            graph.dfa.num_states(),
-        ));
-    }
-    if graph.edges.len() != cert.dfa.edges.len() {
-        return Err(CertificateError::field(
-            "dfa.edges",
-            cert.dfa.edges.len(),
-            graph.edges.len(),
-        ));
-    }
-    for (i, (e, d)) in graph.edges.iter().zip(&cert.dfa.edges).enumerate() {
-        let checked = checked_guards(&graph, i);
-        if checked != (d.rule, d.checked_stay.clone(), d.checked_reach.clone()) {
-            return Err(CertificateError::field(
-                format!("dfa.edges[{i}].rule"),
-                format!("{:?} [{:?}] [{}]", d.rule, d.checked_stay, d.checked_reach),
-                format!("{:?} [{:?}] [{}]", checked.0, checked.1, checked.2),
-            ));
-        }
-        let stay = e.stay.as_ref().map(|g| g.to_string());
-        if (e.source, e.target, e.reach.to_string(), stay.clone())
-            != (d.source, d.target, d.reach.clone(), d.stay.clone())
-        {
-            return Err(CertificateError::field(
-                format!("dfa.edges[{i}]"),
-                format!(
-                    "{} -> {} [{}] stay [{:?}]",
-                    d.source, d.target, d.reach, d.stay
-                ),
-                format!(
-                    "{} -> {} [{}] stay [{:?}]",
-                    e.source, e.target, e.reach, stay
-                ),
-            ));
-        }
-    }
-    // The strategy's shape: chained states, candidate skills, hashes, acceptance.
-    let mut state = graph.dfa.initial();
-    let mut specs = vec![];
-    for (k, leg) in cert.strategy.iter().enumerate() {
-        let f = |name: &str| format!("strategy[{k}].{name}");
-        if leg.from_state != state {
-            return Err(CertificateError::field(
-                f("from_state"),
-                leg.from_state,
-                state,
-            ));
-        }
-        let (src, dst) = match leg.kind {
-            LegKind::Edge { edge } | LegKind::Jump { edge } => {
-                let e = graph.edges.get(edge).ok_or_else(|| {
-                    CertificateError::field(
-                        f("kind.edge"),
-                        edge,
-                        format!("< {}", graph.edges.len()),
-                    )
-                })?;
-                (e.source, e.target)
+    // The task: a scenario task's name must be that task's formula; a scenario initial set's
+    // name must carry its bounds.
+    if let Some(name) = &cert.task.name {
+        match scenario.tasks().get(name) {
+            Some(t) if t.formula == cert.task.formula => {}
+            Some(t) => {
+                return differs(Mismatch::new(
+                    "task.formula",
+                    &cert.task.formula,
+                    format!("{:?} (the formula of scenario task {name:?})", t.formula),
+                ))
             }
-            LegKind::Prefix { state: q, steps } => {
-                if steps != leg.horizon {
-                    return Err(CertificateError::field(f("horizon"), leg.horizon, steps));
-                }
-                (q, q)
+            None => {
+                return differs(Mismatch::new(
+                    "task.name",
+                    name,
+                    "null or the name of a task of the scenario",
+                ))
             }
-        };
-        if src != state {
-            return Err(CertificateError::field(
-                f("kind"),
-                format!("{:?}", leg.kind),
-                format!("a leg from q{state}"),
-            ));
         }
-        if leg.to_state != dst {
-            return Err(CertificateError::field(f("to_state"), leg.to_state, dst));
-        }
-        let skill = match (&leg.kind, &leg.skill) {
-            (LegKind::Jump { .. }, None) => None,
-            (LegKind::Jump { .. }, Some(s)) => {
-                return Err(CertificateError::field(f("skill"), s, "none for a jump"))
-            }
-            (_, None) => return Err(CertificateError::field(f("skill"), "none", "a skill")),
-            (kind, Some(name)) => {
-                let Some(i) = used.iter().position(|s| &s.name == name) else {
-                    return Err(CertificateError::field(
-                        f("skill"),
-                        name,
-                        format!("one of {}", names(&used)),
-                    ));
-                };
-                if let LegKind::Edge { edge } = kind {
-                    if !graph.candidates[*edge].contains(&i) {
-                        let cands: Vec<&str> = graph.candidates[*edge]
-                            .iter()
-                            .map(|&c| used[c].name.as_str())
-                            .collect();
-                        return Err(CertificateError::field(
-                            f("skill"),
-                            name,
-                            format!("a candidate of the edge ({})", cands.join(", ")),
-                        ));
-                    }
-                }
-                if leg.skill_hash.as_deref() != Some(used[i].hash.as_str()) {
-                    return Err(CertificateError::field(
-                        f("skill_hash"),
-                        leg.skill_hash.clone().unwrap_or_default(),
-                        &used[i].hash,
-                    ));
-                }
-                Some(i)
-            }
-        };
-        specs.push((leg.kind, skill));
-        state = dst;
     }
-    if !graph.is_accepting(state) {
-        return Err(CertificateError::field(
-            "strategy",
-            format!("ends in q{state}"),
-            "an accepting state",
-        ));
-    }
-    // Re-run.
-    let seed = seed.unwrap_or(p.seed);
-    let same_seed = seed == p.seed;
-    let options = VerifyOptions {
-        reach: ReachParams {
-            num_samples: p.samples,
-            epsilon: p.epsilon,
-            horizon: p.horizon_bound,
-            mode: p.mode,
-            seed,
-            scaling: p.scaling,
-            check_initial: false,
-            confidence: p.confidence,
-        },
-        search: SearchParams {
-            mode: p.search,
-            seed,
-            prefix_lengths: p.prefix_lengths.clone(),
-            max_runs: p.max_runs,
-        },
-        record_hulls: p.record_hulls,
-        precision: p.precision,
-    };
     let init = InitialSet {
         name: cert.task.init.clone(),
         lower: cert.task.init_lower,
         upper: cert.task.init_upper,
     };
     if let Some(known) = scenario.initial_sets().get(&init.name) {
-        if known.lower != init.lower || known.upper != init.upper {
-            return Err(CertificateError::field(
-                "task.init_lower/init_upper",
-                format!("{:?} {:?}", init.lower, init.upper),
-                format!(
-                    "{:?} {:?} (scenario initial set {:?})",
-                    known.lower, known.upper, init.name
-                ),
-            ));
+        for (field, got, want) in [
+            ("task.init_lower", init.lower, known.lower),
+            ("task.init_upper", init.upper, known.upper),
+        ] {
+            if got != want {
+                return differs(Mismatch::new(
+                    field,
+                    format!("{got:?}"),
+                    format!("{want:?} (scenario initial set {:?})", init.name),
+                ));
+            }
         }
     }
-    let legs: Vec<LegDoc> =
-        verifier.with_runner(&graph, &init, &options, progress, |runner| {
-            let mut start = runner.initial();
-            let mut out = vec![];
-            // Leg 0's initial condition (X0 ⊆ X_{q0→q0}) unless the strategy starts with a jump.
-            let q0 = graph.dfa.initial();
-            if !matches!(specs.first(), Some((LegKind::Jump { .. }, _))) && graph.has_self_loop(q0)
-            {
-                let t = runner.start_in(&start, GuardRef::Stay { state: q0 })?;
-                if !t.holds {
-                    return Ok(Err(CertificateError::field(
-                        "task.init",
-                        &init.name,
-                        format!("inside X_(q0->q0): {}", t.reason),
-                    )));
-                }
-            }
-            for (k, ((kind, skill), leg)) in specs.iter().zip(&cert.strategy).enumerate() {
-                let f = |name: &str| format!("strategy[{k}].{name}");
-                match (kind, skill) {
-                    (LegKind::Jump { edge }, _) => {
-                        let t = runner.start_in(&start, GuardRef::Edge { edge: *edge })?;
-                        if !t.holds {
-                            return Ok(Err(CertificateError::field(
-                                f("kind"),
-                                "a jump",
-                                format!("X0 inside the edge guard: {}", t.reason),
-                            )));
-                        }
-                        out.push(leg.clone());
-                    }
-                    (kind, Some(s)) => {
-                        let spec = LegSpec {
-                            kind: *kind,
-                            skill: *s,
-                        };
-                        let (res, _) = runner.run(&start, &spec)?;
-                        let got = res.record.verdict.horizon();
-                        if got != Some(leg.horizon) {
-                            return Ok(Err(CertificateError::field(
-                                f("horizon"),
-                                leg.horizon,
-                                format!("the re-run's verdict: {}", res.record.verdict.describe()),
-                            )));
-                        }
-                        if same_seed && leg.seed != Some(res.record.seed) {
-                            return Ok(Err(CertificateError::field(
-                                f("seed"),
-                                format!("{:?}", leg.seed),
-                                res.record.seed,
-                            )));
-                        }
-                        out.push(LegDoc {
-                            seed: Some(res.record.seed),
-                            sets: res.record.sets,
-                            risk: Some(res.record.risk).filter(|r| r.is_finite()),
-                            verdict: Some(res.record.verdict.clone()),
-                            probability: res.record.probability.clone(),
-                            steps: res.record.steps.clone(),
-                            ..leg.clone()
-                        });
-                        start = res.end.clone().expect("verified");
-                    }
-                    (_, None) => unreachable!("checked above"),
-                }
-            }
-            Ok(Ok(out))
-        })??;
-    let identical = same_seed
-        && legs
-            .iter()
-            .zip(&cert.strategy)
-            .all(|(a, b)| a.steps == b.steps && a.sets == b.sets && a.probability == b.probability);
+    let p = &cert.parameters;
+    let options = VerifyOptions {
+        reach: ReachParams {
+            num_samples: p.samples,
+            epsilon: p.epsilon,
+            horizon: p.horizon_bound,
+            mode: p.mode,
+            seed: p.seed,
+            scaling: p.scaling,
+            check_initial: false,
+            confidence: p.confidence,
+        },
+        search: SearchParams {
+            mode: p.search,
+            seed: p.seed,
+            prefix_lengths: p.prefix_lengths.clone(),
+            max_runs: p.max_runs,
+        },
+        record_hulls: p.record_hulls,
+        precision: p.precision,
+    };
+    let graph = verifier.graph(&cert.task.formula)?;
+    // The strategy's structure, before any re-run.
+    let violation = verifier.with_runner(&graph, &init, &options, progress, |runner| {
+        first_violation(cert, &graph, &used, runner)
+    })?;
+    if let Some(m) = violation {
+        return differs(m);
+    }
+    // The whole verification again, and the document it writes.
+    let spec = TaskSpec {
+        name: cert.task.name.clone(),
+        formula: cert.task.formula.clone(),
+        init: init.clone(),
+    };
+    let run = verifier.verify(&spec, &options, progress)?;
+    let regenerated = Certificate::build(scenario, &used, &run);
+    let value = serde_json::to_value(&regenerated).expect("the document serialises");
+    let bound = Some(regenerated.bound.clone());
+    if let Some(m) = first_difference(doc, &value) {
+        return Err(Stop::Differs(m, bound));
+    }
+    let reseeded = match (reseed, &run.result.strategy) {
+        (Some(seed), Some(legs)) if regenerated.verified => {
+            let c = verifier.with_runner(&graph, &init, &options, progress, |runner| {
+                certify(runner, legs, seed)
+            })?;
+            Some(Reseeded {
+                seed,
+                verified: c.failure.is_none(),
+                horizons: c.legs.iter().map(|l| l.horizon).collect(),
+                failure: c.failure,
+            })
+        }
+        _ => None,
+    };
+    let verified = regenerated.verified;
     Ok(CheckReport {
-        seed,
-        same_seed,
-        identical,
-        horizons: legs.iter().map(|l| l.horizon).collect(),
-        bound: bound_of(&legs, p.mode, p.confidence),
+        checks: verified,
+        mismatch: None,
+        verified,
+        message: if verified {
+            format!(
+                "certificate checks: every field regenerated from its recorded inputs (sets within \
+                 {SET_TOLERANCE:e}); bound {} ({}): {}",
+                regenerated
+                    .bound
+                    .value
+                    .map_or_else(|| "none".into(), |v| format!("{v:.6}")),
+                regenerated.bound.kind.as_str(),
+                regenerated.bound.kind.meaning()
+            )
+        } else {
+            "the document is a diagnosis (verified = false): it regenerates exactly, but certifies \
+             nothing"
+                .into()
+        },
+        horizons: regenerated.strategy.iter().map(|l| l.horizon).collect(),
+        bound,
+        set_tolerance: SET_TOLERANCE,
+        ignored: IGNORED.iter().map(|s| s.to_string()).collect(),
+        reseeded,
     })
-}
-
-fn names(skills: &[ComposeSkill]) -> String {
-    skills
-        .iter()
-        .map(|s| s.name.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
 }

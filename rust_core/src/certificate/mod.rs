@@ -1,24 +1,38 @@
 //! The certificate: a versioned JSON document recording a verification (scenario and task, the
 //! DFA, the strategy, every parameter, the probability bound with its ingredients, per-step set
 //! summaries, timings, software version), or, when nothing verified, the diagnosis (every leg
-//! tried and why it failed). [`schema`] defines and builds the document; [`check`] re-runs a
-//! certificate and rejects tampered ones naming the field.
+//! tried and why it failed). [`schema`] defines, reads and builds the document; [`check`]
+//! regenerates a certificate from its recorded inputs and compares it with the given one
+//! ([`structure`]: the strategy's structure by the time semantics; [`diff`]: the field-by-field
+//! comparison naming the first differing path).
 
 pub mod check;
+pub mod diff;
 pub mod schema;
+pub mod structure;
 
 use thiserror::Error;
 
-pub use check::{check, CheckReport};
-pub use schema::{Certificate, FORMAT, VERSION};
+pub use check::{check, check_json, CheckReport, Reseeded};
+pub use diff::{Mismatch, SET_TOLERANCE};
+pub use schema::{BoundKind, Certificate, FORMAT, VERSION};
 
 /// Errors of reading and checking certificates.
 #[derive(Debug, Error)]
 pub enum CertificateError {
-    /// Not JSON, or not this schema.
-    #[error("not a skillweave certificate: {reason}")]
+    /// Not JSON.
+    #[error("not a skillweave certificate: not JSON: {reason}")]
     Json {
         /// The parser's message.
+        reason: String,
+    },
+    /// JSON, but not a document of this schema and version: the field named is missing, of the
+    /// wrong type or value.
+    #[error("malformed certificate: field {field}: {reason}")]
+    Malformed {
+        /// The field path (`version`, `strategy[1].horizon`, `(document)`).
+        field: String,
+        /// What is wrong with it.
         reason: String,
     },
     /// A field does not match what the re-run or the scenario says.

@@ -1,5 +1,12 @@
 //! The certificate document (format `skillweave-certificate`, version [`VERSION`]), its JSON
 //! round trip and its construction from a [`VerifyRun`].
+//!
+//! Reading a document ([`Certificate::from_json`]) distinguishes *malformed* input (not JSON,
+//! another format or version, a field of the wrong type or missing, named by its path:
+//! [`CertificateError::Json`], [`CertificateError::Malformed`]) from a well-formed document that
+//! [`super::check`] then compares with its regeneration. Version 2 (issue 14) records both seeds
+//! of every leg (`search_seed`, `certify_seed`: the certifying re-run of [`crate::compose::certify`])
+//! and the bound's kind as a typed enum ([`BoundKind`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -15,7 +22,7 @@ use crate::scenario::Scenario;
 /// The `format` field.
 pub const FORMAT: &str = "skillweave-certificate";
 /// The schema version.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// The time semantics, as stored in every certificate (see [`crate::compose::semantics`]).
 pub const SEMANTICS: &str = "w = L(x_0) L(x_1) ... L(x_F); the DFA starts in q0 and reads L(x_0) first. \
@@ -165,8 +172,13 @@ pub struct LegDoc {
     pub skill_hash: Option<String>,
     /// H_k.
     pub horizon: usize,
-    /// The leg's seed.
-    pub seed: Option<u64>,
+    /// The seed of the search's run of this leg (`None` for a jump).
+    pub search_seed: Option<u64>,
+    /// The horizon the search's run found (the certified `horizon` is the re-run's).
+    pub search_horizon: Option<usize>,
+    /// The seed of the certifying re-run whose sets and bound the certificate records (`None`
+    /// for a jump).
+    pub certify_seed: Option<u64>,
     /// Sets computed.
     pub sets: usize,
     /// The leg's additive risk.
@@ -181,13 +193,54 @@ pub struct LegDoc {
     pub steps: Vec<StepSummary>,
 }
 
+/// What kind of statement a bound is. New kinds are new variants (the document's `bound.kind`
+/// is this enum's snake_case name; an unknown name is a malformed document).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundKind {
+    /// Segment/trajectory modes: the paper's convention `p^F`, not a theorem, estimated from
+    /// i.i.d. noise samples.
+    PaperConvention,
+    /// Step mode: ε-RandUP Theorem 2 per set with a union bound, conditional on `∂Y ⊆ f(∂X)`.
+    FiniteSample,
+    /// Step mode with some `δ_t ≥ 1`: no guarantee.
+    Vacuous,
+    /// No statement (step mode without a Lipschitz bound): no guarantee.
+    None,
+}
+
+impl BoundKind {
+    /// The name in the document.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::PaperConvention => "paper_convention",
+            Self::FiniteSample => "finite_sample",
+            Self::Vacuous => "vacuous",
+            Self::None => "none",
+        }
+    }
+
+    /// What a bound of this kind is, in the words every report uses.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Self::PaperConvention => PAPER_CONVENTION_MEANING,
+            Self::FiniteSample => FINITE_SAMPLE_MEANING,
+            Self::Vacuous | Self::None => "no guarantee",
+        }
+    }
+}
+
+/// What a `paper_convention` bound is (segment and trajectory modes).
+pub const PAPER_CONVENTION_MEANING: &str = "the paper's convention p^F, not a theorem, estimated from i.i.d. noise samples; worst-case noise within the bound can leave the sets (`skillweave validate --noise adversarial` shows by how much)";
+
+/// What a `finite_sample` bound is (step mode).
+pub const FINITE_SAMPLE_MEANING: &str = "ε-RandUP Theorem 2 (Lew et al., L4DC 2022) per set with a union bound, conditional on ∂Y ⊆ f(∂X) for every step map, which is not checked; the sets are those of the certifying re-run with fresh seeds, so the search's selection does not bias them";
+
 /// The probability statement for the whole strategy.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoundDoc {
-    /// `paper_convention` (segment/trajectory: a per-set confidence p and p^F, not a theorem),
-    /// `finite_sample` (step mode: ε-RandUP Theorem 2 per set, union bound), `vacuous` (step mode,
-    /// some δ_t ≥ 1), or `none` (no Lipschitz bound, or no legs).
-    pub kind: String,
+    /// The kind of statement ([`BoundKind`]).
+    pub kind: BoundKind,
     /// The bound (probability that every set over-approximates the true reachable set), when
     /// not vacuous.
     pub value: Option<f64>,
@@ -251,6 +304,9 @@ pub struct Certificate {
     pub no_candidates: Vec<String>,
     /// Why X0 fits no guard out of q0, if so.
     pub initial_failure: Option<String>,
+    /// Why the certifying re-run of the chosen strategy did not verify, if so (then nothing is
+    /// certified).
+    pub certify_failure: Option<String>,
     /// Whether the run budget stopped the search.
     pub budget_exhausted: bool,
     /// Timings.
@@ -258,18 +314,57 @@ pub struct Certificate {
 }
 
 impl Certificate {
-    /// Parses a document.
+    /// Parses a document: JSON, then `format` and `version`, then every field by the schema;
+    /// a failure names the field by its path ([`CertificateError::Malformed`]).
     pub fn from_json(text: &str) -> Result<Self, CertificateError> {
-        let c: Self = serde_json::from_str(text).map_err(|e| CertificateError::Json {
+        Self::from_value(&Self::json_value(text)?)
+    }
+
+    /// The JSON value of `text` (a [`CertificateError::Json`] when it is not JSON).
+    pub fn json_value(text: &str) -> Result<serde_json::Value, CertificateError> {
+        serde_json::from_str(text).map_err(|e| CertificateError::Json {
             reason: e.to_string(),
-        })?;
-        if c.format != FORMAT {
-            return Err(CertificateError::field("format", &c.format, FORMAT));
+        })
+    }
+
+    /// [`Certificate::from_json`] from a parsed JSON value.
+    pub fn from_value(value: &serde_json::Value) -> Result<Self, CertificateError> {
+        let malformed = |field: &str, reason: String| CertificateError::Malformed {
+            field: field.into(),
+            reason,
+        };
+        let Some(obj) = value.as_object() else {
+            return Err(malformed("(document)", "not a JSON object".into()));
+        };
+        match obj.get("format").and_then(|f| f.as_str()) {
+            Some(FORMAT) => {}
+            other => {
+                return Err(malformed(
+                    "format",
+                    format!("found {other:?}, expected {FORMAT:?}"),
+                ))
+            }
         }
-        if c.version != VERSION {
-            return Err(CertificateError::field("version", c.version, VERSION));
+        match obj.get("version").and_then(|v| v.as_u64()) {
+            Some(v) if v == VERSION as u64 => {}
+            other => {
+                return Err(malformed(
+                    "version",
+                    format!(
+                        "found {}, this software reads version {VERSION} (re-verify to get a \
+                         current certificate)",
+                        other.map_or_else(|| format!("{:?}", obj.get("version")), |v| v.to_string())
+                    ),
+                ))
+            }
         }
-        Ok(c)
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            malformed(
+                if path == "." { "(document)" } else { &path },
+                e.into_inner().to_string(),
+            )
+        })
     }
 
     /// Pretty JSON.
@@ -318,13 +413,19 @@ impl Certificate {
             edges,
             dot: g.dfa.to_dot(),
         };
-        let strategy: Vec<LegDoc> = run
-            .result
-            .strategy
+        let certify_failure = run.certified.as_ref().and_then(|c| c.failure.clone());
+        let verified = run.result.verified() && certify_failure.is_none();
+        let searched: &[crate::compose::ChosenLeg] = run.result.strategy.as_deref().unwrap_or(&[]);
+        let chosen: &[crate::compose::ChosenLeg] = match &run.certified {
+            Some(c) if verified => &c.legs,
+            _ => &[],
+        };
+        let strategy: Vec<LegDoc> = chosen
             .iter()
-            .flatten()
-            .map(|l| {
+            .zip(searched)
+            .map(|(l, s)| {
                 let rec = l.record.as_deref();
+                let search = s.record.as_deref();
                 LegDoc {
                     kind: l.kind,
                     from_state: l.from_state,
@@ -332,7 +433,9 @@ impl Certificate {
                     skill: l.skill.and_then(name),
                     skill_hash: l.skill.and_then(|s| skills.get(s).map(|k| k.hash.clone())),
                     horizon: l.horizon,
-                    seed: rec.map(|r| r.seed),
+                    search_seed: search.map(|r| r.seed),
+                    search_horizon: search.map(|_| s.horizon),
+                    certify_seed: rec.map(|r| r.seed),
                     sets: rec.map_or(0, |r| r.sets),
                     risk: rec.map(|r| r.risk).filter(|r| r.is_finite()),
                     verdict: rec.map(|r| r.verdict.clone()),
@@ -347,7 +450,7 @@ impl Certificate {
         Self {
             format: FORMAT.into(),
             version: VERSION,
-            verified: run.result.verified(),
+            verified,
             software: Software {
                 name: "skillweave".into(),
                 version: env!("CARGO_PKG_VERSION").into(),
@@ -390,7 +493,7 @@ impl Certificate {
                 precision: o.precision,
             },
             bound: BoundDoc {
-                total_horizon: run.result.strategy.as_ref().map_or(0, |s| total_horizon(s)),
+                total_horizon: total_horizon(chosen),
                 ..bound
             },
             strategy,
@@ -408,6 +511,7 @@ impl Certificate {
                 })
                 .collect(),
             initial_failure: run.result.initial_failure.clone(),
+            certify_failure,
             budget_exhausted: run.result.budget_exhausted,
             timings: TimingDoc {
                 total_seconds: run.seconds,
@@ -432,7 +536,7 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
     let sets: usize = legs.iter().map(|l| l.sets).sum();
     let total_horizon = legs.iter().map(|l| l.horizon).sum();
     let empty = BoundDoc {
-        kind: "none".into(),
+        kind: BoundKind::None,
         value: None,
         total_horizon,
         sets,
@@ -443,12 +547,12 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
     };
     match mode {
         Mode::Segment | Mode::Trajectory => BoundDoc {
-            kind: "paper_convention".into(),
+            kind: BoundKind::PaperConvention,
             value: Some(confidence.powi(sets as i32)),
             per_set: Some(confidence),
             note: format!(
-                "the paper's convention (Sec. V): each of the {sets} sets is taken to over-approximate \
-                 its true reachable set with probability {confidence}, and p^F is reported; in \
+                "{PAPER_CONVENTION_MEANING}. Each of the {sets} sets is taken to over-approximate \
+                 its true reachable set with probability p = {confidence} and p^F is reported; in \
                  {} mode the samples include the noise, so this is not a finite-sample theorem",
                 mode.as_str()
             ),
@@ -466,7 +570,9 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                     .unwrap_or_default();
                 if l.probability.get("kind").and_then(|k| k.as_str()) != Some("theorem") {
                     return BoundDoc {
-                        note: "step mode without a Lipschitz bound: no finite-sample statement".into(),
+                        note: "no guarantee: step mode without a Lipschitz bound, no finite-sample \
+                               statement"
+                            .into(),
                         ..empty
                     };
                 }
@@ -478,8 +584,9 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                         }
                         None => {
                             return BoundDoc {
-                                kind: "vacuous".into(),
-                                note: "some δ_t ≥ 1: the finite-sample bound is vacuous for these M, ε, L"
+                                kind: BoundKind::Vacuous,
+                                note: "no guarantee: some δ_t ≥ 1, the finite-sample bound is \
+                                       vacuous for these M, ε, L"
                                     .into(),
                                 ..empty
                             }
@@ -487,14 +594,36 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                     }
                 }
             }
+            let finite = sum < 1.0;
+            let boundary = legs.iter().all(|l| {
+                l.probability
+                    .get("boundary_condition")
+                    .and_then(|b| b.as_bool())
+                    == Some(true)
+            });
+            let test = if boundary {
+                "the engine's sufficient test Lip(g − id) < 1 holds for every leg"
+            } else {
+                "the engine's sufficient test Lip(g − id) < 1 does not hold for these legs"
+            };
             BoundDoc {
-                kind: if sum < 1.0 { "finite_sample" } else { "vacuous" }.into(),
-                value: (sum < 1.0).then_some(1.0 - sum),
+                kind: if finite {
+                    BoundKind::FiniteSample
+                } else {
+                    BoundKind::Vacuous
+                },
+                value: finite.then_some(1.0 - sum),
                 sum_delta: Some(sum),
                 product: Some(log_prod.exp()),
-                note: "ε-RandUP Theorem 2 (Lew et al., L4DC 2022) per set, combined by the union bound \
-                       1 − Σδ_t; the product Π(1 − δ_t) assumes independence and is given for comparison"
-                    .into(),
+                note: if finite {
+                    format!(
+                        "{FINITE_SAMPLE_MEANING} ({test}). The union bound 1 − Σδ_t covers the \
+                         {sets} sets; the product Π(1 − δ_t) assumes independence and is given for \
+                         comparison"
+                    )
+                } else {
+                    "no guarantee: Σδ_t ≥ 1, the union bound is vacuous".into()
+                },
                 ..empty
             }
         }
@@ -502,6 +631,70 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
 }
 
 impl Certificate {
+    /// Checks the inputs a rollout trusts against what is at hand: the scenario's hash, noise
+    /// bound and robot radius, and the hash of every recorded skill given (by name). A full
+    /// check of the document is [`super::check`].
+    pub fn inputs_match(
+        &self,
+        scenario: &Scenario,
+        skills: &[ComposeSkill],
+    ) -> Result<(), CertificateError> {
+        if self.scenario.hash != scenario.hash() {
+            return Err(CertificateError::field(
+                "scenario.hash",
+                &self.scenario.hash,
+                scenario.hash(),
+            ));
+        }
+        let r = scenario.robot();
+        let p = &self.parameters;
+        if p.noise_bound != r.noise_bound {
+            return Err(CertificateError::field(
+                "parameters.noise_bound",
+                p.noise_bound,
+                r.noise_bound,
+            ));
+        }
+        if p.robot_radius != r.radius {
+            return Err(CertificateError::field(
+                "parameters.robot_radius",
+                p.robot_radius,
+                r.radius,
+            ));
+        }
+        for (i, s) in self.skills.iter().enumerate() {
+            if let Some(k) = skills.iter().find(|k| k.name == s.name) {
+                if k.hash != s.hash {
+                    return Err(CertificateError::field(
+                        format!("skills[{i}].hash"),
+                        &s.hash,
+                        &k.hash,
+                    ));
+                }
+            }
+        }
+        for (k, leg) in self.strategy.iter().enumerate() {
+            let recorded = self.skills.iter().find(|s| Some(&s.name) == leg.skill.as_ref());
+            if let (Some(s), Some(h)) = (recorded, &leg.skill_hash) {
+                if &s.hash != h {
+                    return Err(CertificateError::field(
+                        format!("strategy[{k}].skill_hash"),
+                        h,
+                        &s.hash,
+                    ));
+                }
+            }
+            if leg.steps.len() != leg.horizon {
+                return Err(CertificateError::field(
+                    format!("strategy[{k}].steps"),
+                    format!("{} sets", leg.steps.len()),
+                    format!("{} sets (horizon)", leg.horizon),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The strategy as a rollout plan over `skills` (matched by name), with the certified sets
     /// rebuilt from their hull vertices (none when hulls were not recorded).
     pub fn rollout_plan(

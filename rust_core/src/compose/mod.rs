@@ -13,17 +13,21 @@
 //! semantics and the expected DFA run of a strategy), [`search_paper`] (Alg. 2 as written),
 //! [`search_complete`] (every skill, plus self-loop prefixes), [`search_best`] (best-first by
 //! risk), [`outcome`] (strategy and diagnosis), [`cache`] (memo of leg results),
-//! [`reach_runner`] (the concrete runner), [`verifier`] (the session object tying scenario,
-//! skills, cache and searches together), [`rollout`] (batch rollouts of a certified strategy).
+//! [`reach_runner`] (the concrete runner), [`certify`] (the certifying re-run of a chosen
+//! strategy with fresh seeds), [`verifier`] (the session object tying scenario,
+//! skills, cache and searches together), [`rollout`] (batch rollouts of a certified strategy), [`rollout_noise`] (their noise processes,
+//! worst-case ones included).
 
 pub mod bound;
 pub mod cache;
+pub mod certify;
 pub mod graph;
 pub mod labels;
 pub mod leg;
 pub mod outcome;
 pub mod reach_runner;
 pub mod rollout;
+pub mod rollout_noise;
 pub mod search;
 pub mod search_best;
 pub mod search_complete;

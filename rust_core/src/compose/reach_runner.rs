@@ -282,6 +282,29 @@ impl<'a> ReachRunner<'a> {
         })
     }
 
+    /// Decides `spec` from `start` with the given `seed`, bypassing the cache (the certifying
+    /// re-run of [`super::certify`]). A jump is refused.
+    pub fn run_fresh(
+        &mut self,
+        start: &Start,
+        spec: &LegSpec,
+        seed: u64,
+    ) -> Result<LegOutcome<SharedStart>, ComposeError> {
+        if matches!(spec.kind, LegKind::Jump { .. }) {
+            return Err(ComposeError::param("leg", "an edge or a prefix", "a jump"));
+        }
+        if let LegKind::Edge { edge } = spec.kind {
+            if edge >= self.graph.edges.len() {
+                return Err(ComposeError::OutOfRange {
+                    what: "edge",
+                    index: edge,
+                    count: self.graph.edges.len(),
+                });
+            }
+        }
+        self.compute(start, spec, seed)
+    }
+
     fn compute(
         &mut self,
         start: &Start,

@@ -1,7 +1,8 @@
 //! The session object: a scenario, its skills and the leg cache shared by every search and task of
 //! the session. [`Verifier::verify`] resolves a task (a scenario task name or LTL text), builds its
 //! task graph (DFA pruned to the scenario's realisable labels), and runs the chosen search with a
-//! [`ReachRunner`]. [`VerifyOptions::precision`] picks the arithmetic of the skills' networks
+//! [`ReachRunner`], then re-runs the chosen strategy with fresh seeds ([`super::certify`]: the
+//! certificate's sets and bound are the re-run's). [`VerifyOptions::precision`] picks the arithmetic of the skills' networks
 //! (each [`ComposeSkill`] built from a file carries its law in both precisions).
 
 use std::collections::BTreeSet;
@@ -11,6 +12,7 @@ use std::time::Instant;
 use sha2::{Digest, Sha256};
 
 use super::cache::LegCache;
+use super::certify::{certify, Certified};
 use super::graph::TaskGraph;
 use super::outcome::SearchResult;
 use super::reach_runner::{ReachRunner, SharedStart};
@@ -221,6 +223,8 @@ pub struct VerifyRun {
     pub seconds: f64,
     /// Cache hits and misses during this search.
     pub cache: (usize, usize),
+    /// The certifying re-run of the strategy the search chose (`None` when it chose none).
+    pub certified: Option<Certified>,
 }
 
 /// A verification session (see the module docs).
@@ -393,12 +397,19 @@ impl Verifier {
         let t0 = Instant::now();
         let graph = self.graph(&task.formula)?;
         let (h0, m0) = (self.cache.hits, self.cache.misses);
-        let result = self.with_runner(&graph, &task.init, options, progress, |runner| {
-            search(&graph, runner, &options.search)
-        })?;
+        let (result, certified) =
+            self.with_runner(&graph, &task.init, options, progress, |runner| {
+                let result = search(&graph, runner, &options.search)?;
+                let certified = match &result.strategy {
+                    Some(legs) => Some(certify(runner, legs, options.reach.seed)?),
+                    None => None,
+                };
+                Ok((result, certified))
+            })?;
         Ok(VerifyRun {
             task: task.clone(),
             cache: (self.cache.hits - h0, self.cache.misses - m0),
+            certified,
             graph,
             result,
             options: options.clone(),

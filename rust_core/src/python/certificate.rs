@@ -1,5 +1,6 @@
-//! Python bindings for [`crate::certificate`]: `check_certificate` (re-run a certificate with its
-//! seed or another; tampered documents raise `CertificateError` naming the field) and
+//! Python bindings for [`crate::certificate`]: `check_certificate` (regenerate a certificate from
+//! its recorded inputs and compare; the report names the first differing field, malformed
+//! documents raise `CertificateFormatError` naming the field) and
 //! `parse_certificate` (validate the format and version, return normalised JSON) and
 //! `certificate_admitted_states` (the DFA states the document admits at every step).
 
@@ -7,10 +8,11 @@ use pyo3::prelude::*;
 
 use super::compose::{cert_to_py, PyComposeSkill};
 use super::scenario::PyScenario;
-use crate::certificate::{check, Certificate};
+use crate::certificate::{check_json, Certificate};
 
-/// Checks a certificate (JSON text) against the scenario and skills; returns the check report
-/// as JSON text.
+/// Checks a certificate (JSON text) against the scenario and skills by regenerating it; returns
+/// the check report as JSON text (`checks`, the first `mismatch`). `seed`: also re-run the
+/// strategy with that session seed's certifying seeds (reported as `reseeded`).
 #[pyfunction]
 #[pyo3(signature = (certificate, scenario, skills, seed=None, progress=None))]
 fn check_certificate(
@@ -21,15 +23,15 @@ fn check_certificate(
     seed: Option<u64>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
-    let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
     let skills: Vec<_> = skills.iter().map(|s| s.inner.clone()).collect();
     let sc = scenario.inner.clone();
+    let text = certificate.to_string();
     py.detach(move || {
         let mut cb = |what: &str, p: crate::reach::Progress| match &progress {
             None => true,
             Some(f) => Python::attach(|py| f.call1(py, (what, p.step, p.horizon)).is_ok()),
         };
-        check(&cert, &sc, &skills, seed, &mut cb)
+        check_json(&text, &sc, &skills, seed, &mut cb)
             .map(|r| serde_json::to_string(&r).expect("report serialises"))
     })
     .map_err(cert_to_py)

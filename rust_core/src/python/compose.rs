@@ -9,11 +9,14 @@ use std::sync::Arc;
 
 use pyo3::prelude::*;
 
-use super::errors::{CertificateError as PyCertificateError, ShapeError, VerificationError};
+use super::errors::{
+    CertificateError as PyCertificateError, CertificateFormatError, ShapeError, VerificationError,
+};
 use super::policy::precision_of;
 use super::scenario::PyScenario;
 use crate::certificate::{Certificate, CertificateError};
 use crate::compose::rollout::{rollout, RolloutConfig};
+use crate::compose::rollout_noise::NoiseKind;
 use crate::compose::{
     ComposeError, ComposeSkill, SearchMode, SearchParams, Verifier, VerifyOptions,
 };
@@ -31,6 +34,9 @@ pub(crate) fn to_py(e: ComposeError) -> PyErr {
 pub(crate) fn cert_to_py(e: CertificateError) -> PyErr {
     match e {
         CertificateError::Compose(c) => to_py(c),
+        e @ (CertificateError::Json { .. } | CertificateError::Malformed { .. }) => {
+            CertificateFormatError::new_err(e.to_string())
+        }
         other => PyCertificateError::new_err(other.to_string()),
     }
 }
@@ -262,11 +268,24 @@ impl PyVerifier {
     }
 }
 
+/// The noise process named by `noise`: a kind's name, or a bool (`True`: `iid`, `False`: `none`).
+fn noise_kind(noise: &Bound<'_, PyAny>) -> PyResult<NoiseKind> {
+    if let Ok(b) = noise.extract::<bool>() {
+        return Ok(if b { NoiseKind::Iid } else { NoiseKind::None });
+    }
+    let name: String = noise.extract().map_err(|_| {
+        VerificationError::new_err(format!(
+            "noise must be one of none, iid, corners, switching, adversarial, got {noise}"
+        ))
+    })?;
+    NoiseKind::parse(&name).map_err(to_py)
+}
+
 /// Monte-Carlo rollouts of a certificate's strategy in the batch simulator, the skills' networks
-/// in the certified precision; returns the statistics as JSON text (see
-/// `compose::rollout::RolloutStats`).
+/// in the certified precision, under the noise process `noise`; returns the statistics as JSON
+/// text (see `compose::rollout::RolloutStats`).
 #[pyfunction]
-#[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=true, keep=0))]
+#[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=None, keep=0))]
 #[allow(clippy::too_many_arguments)]
 fn rollout_certificate(
     py: Python<'_>,
@@ -275,9 +294,10 @@ fn rollout_certificate(
     skills: Vec<PyRef<'_, PyComposeSkill>>,
     robots: usize,
     seed: u64,
-    noise: bool,
+    noise: Option<&Bound<'_, PyAny>>,
     keep: usize,
 ) -> PyResult<String> {
+    let noise = noise.map_or(Ok(NoiseKind::Iid), noise_kind)?;
     let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
     let precision = cert.parameters.precision;
     let skills: Vec<ComposeSkill> = skills_of(&skills)
@@ -286,6 +306,8 @@ fn rollout_certificate(
         .collect();
     let sc = scenario.inner.clone();
     py.detach(move || {
+        cert.inputs_match(&sc, &skills)
+            .map_err(cert_to_py_detached)?;
         let plan = cert.rollout_plan(&skills).map_err(cert_to_py_detached)?;
         let v = Verifier::new(sc.clone(), skills.clone()).map_err(Detached::Compose)?;
         let graph = v.graph(&cert.task.formula).map_err(Detached::Compose)?;

@@ -60,7 +60,15 @@ create_exception!(
     _core,
     CertificateError,
     SkillweaveError,
-    "A certificate is malformed or does not check (the message names the field)."
+    "A certificate is malformed or cannot be used (the message names the field)."
+);
+
+create_exception!(
+    _core,
+    CertificateFormatError,
+    CertificateError,
+    "A certificate is unreadable: not JSON, another format or version, or a field missing or of \
+     the wrong type (the message names the field)."
 );
 
 /// Adds the exception classes to the extension module.
@@ -75,5 +83,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ReachError", py.get_type::<ReachError>())?;
     m.add("VerificationError", py.get_type::<VerificationError>())?;
     m.add("CertificateError", py.get_type::<CertificateError>())?;
+    m.add(
+        "CertificateFormatError",
+        py.get_type::<CertificateFormatError>(),
+    )?;
     Ok(())
 }

@@ -125,6 +125,20 @@ impl PaddedHull {
         self.hull.steiner().padded_volume(self.radius())
     }
 
+    /// The signed distance of `x` (physical) to the padded set in scaled coordinates: the
+    /// distance outside (> 0) or minus the distance to the boundary inside (exact outside the
+    /// hull; inside the hull `max_f (n_f·z − b_f) − radius`, its exact depth). Convex in `x`, so
+    /// over a box of `x` its maximum is at a corner.
+    pub fn signed_distance(&self, x: State) -> f64 {
+        let z = self.scaling.to_scaled(x);
+        let v = self.hull.max_violation(z);
+        if v <= 0.0 {
+            v - self.radius()
+        } else {
+            self.hull.distance(z) - self.radius()
+        }
+    }
+
     /// The hull vertices in physical coordinates.
     pub fn physical_vertices(&self) -> Vec<State> {
         self.hull

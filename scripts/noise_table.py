@@ -1,0 +1,88 @@
+"""Departures from the certified sets under i.i.d. and worst-case bounded noise: the three paper
+tasks (Sec. V ``sec5``, Appendix B ``appendix_b``, the hardware task ``hardware``) verified in
+segment, trajectory and step modes (default M = 600,000, ε = 0.03), each certificate validated
+with N rollouts (default 20,000) under ``iid``, ``switching`` and ``adversarial`` noise
+(``skillweave.validate``). Prints one Markdown row per task × mode, as soon as it is measured.
+
+Each noise cell reads ``outside / task violations`` (robots that left a certified set / robots
+that violated the task), then the first step a robot was outside and the largest departures
+beyond the padded sets: ``d`` in the 3-D set (scaled coordinates; with the default scaling,
+metres and radians), ``θ`` outside the set's heading range (rad), ``p`` outside its position
+projection (m); ``-`` when none.
+
+Usage: ``python scripts/noise_table.py [--samples 600000] [--rollouts 20000] [--seed 0]
+[--tasks sec5 appendix_b hardware] [--modes segment trajectory step]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from skillweave.verify import Certificate, validate, verify
+
+NOISES = ("iid", "switching", "adversarial")
+
+
+def cell(s: dict) -> str:
+    """``outside / violations`` with the first step and the largest departures."""
+
+    def largest(d: dict) -> str:
+        return f"{d['max_distance']:.4f}" if d["robots"] else "-"
+
+    d = s["set_departures"]
+    first = "" if d["first_step"] is None else f"t ≥ {d['first_step']}, "
+    return (
+        f"{s['outside_sets']} / {s['violations']} ({first}d {largest(d)}, "
+        f"θ {largest(s['heading_departures'])}, p {largest(s['position_departures'])})"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=600_000)
+    ap.add_argument("--eps", type=float, default=0.03)
+    ap.add_argument("--rollouts", type=int, default=20_000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tasks", nargs="+", default=["sec5", "appendix_b", "hardware"])
+    ap.add_argument("--modes", nargs="+", default=["segment", "trajectory", "step"])
+    a = ap.parse_args(argv)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(
+        f"# M = {a.samples:,}, ε = {a.eps}, {a.rollouts:,} rollouts per cell, seed {a.seed}; "
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load {load:.2f}"
+    )
+    print("| task | mode | bound (kind) | " + " | ".join(NOISES) + " |")
+    print("|---|---|---|" + "---|" * len(NOISES))
+    for task in a.tasks:
+        for mode in a.modes:
+            t0 = time.monotonic()
+            doc = verify(
+                "paper", task, samples=a.samples, eps=a.eps, mode=mode, seed=a.seed, progress=False
+            )
+            if not isinstance(doc, Certificate):
+                print(f"| {task} | {mode} | not verified | " + " | ".join("-" for _ in NOISES) + " |")
+                continue
+            b = doc.bound
+            bound = "none" if b["value"] is None else f"{b['value']:.4f}"
+            cells = [
+                cell(validate(doc, rollouts=a.rollouts, seed=a.seed, noise=nz)) for nz in NOISES
+            ]
+            secs = time.monotonic() - t0
+            print(
+                f"| {task} | {mode} | {bound} ({b['kind']}) | " + " | ".join(cells) + " |",
+                flush=True,
+            )
+            print(f"<!-- {task} {mode}: {secs:.0f} s -->", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
