@@ -103,7 +103,7 @@ def run(
     print(f"wrote {path}")
     for f in files:
         print(f"wrote {f}")
-    return 0 if stats is None or stats["violations"] == 0 else 1
+    return 0 if stats is None or stats["ok"] else 1
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ metres and radians), ``θ`` outside the set's heading range (rad), ``p`` outside
 projection (m); ``-`` when none.
 
 Usage: ``python scripts/noise_table.py [--samples 600000] [--rollouts 20000] [--seed 0]
-[--tasks sec5 appendix_b hardware] [--modes segment trajectory step]``
+[--tasks sec5 appendix_b hardware] [--modes segment trajectory step] [--init NAME]`` (tasks may
+also be LTL text, with ``--init``)
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", nargs="+", default=["sec5", "appendix_b", "hardware"])
     ap.add_argument("--modes", nargs="+", default=["segment", "trajectory", "step"])
+    ap.add_argument("--init", default=None, help="initial set for tasks given as LTL text")
     a = ap.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
@@ -65,10 +67,21 @@ def main(argv: list[str] | None = None) -> int:
         for mode in a.modes:
             t0 = time.monotonic()
             doc = verify(
-                "paper", task, samples=a.samples, eps=a.eps, mode=mode, seed=a.seed, progress=False
+                "paper",
+                task,
+                init=a.init,
+                samples=a.samples,
+                eps=a.eps,
+                mode=mode,
+                seed=a.seed,
+                progress=False,
             )
             if not isinstance(doc, Certificate):
-                print(f"| {task} | {mode} | not verified | " + " | ".join("-" for _ in NOISES) + " |")
+                why = doc.reasons()[-1] if doc.reasons() else ""
+                print(
+                    f"| {task} | {mode} | not verified | " + " | ".join("-" for _ in NOISES) + " |"
+                )
+                print(f"<!-- {task} {mode}: {why[:300]} -->", flush=True)
                 continue
             b = doc.bound
             bound = "none" if b["value"] is None else f"{b['value']:.4f}"

@@ -1,9 +1,11 @@
 """Monte-Carlo validation of a certificate: N rollouts (default 10,000) of the certified strategy
-in the Rust batch simulator, x0 uniform in X0 and noise uniform in the bound. Counts DFA
-acceptance, violations (a collision, a DFA run departing from the certified one, or no
-acceptance) and states outside the certified padded sets. Exit status 0 iff zero violations.
+in the Rust batch simulator, x0 uniform in X0 and noise in the bound (``--noise``: i.i.d. uniform,
+held or switching corners, or adversarial). Counts DFA acceptance, task violations (a collision,
+a DFA run departing from the certified one, or no acceptance) and robots outside the certified
+padded sets (per leg and step). Exit status 0 iff neither a violation nor a robot outside a set.
 
-Usage: ``python scripts/validate.py CERT [--rollouts 10000] [--seed 0] [--skills DIR|goto]``,
+Usage: ``python scripts/validate.py CERT [--rollouts 10000] [--seed 0] [--noise iid]
+[--skills DIR|goto]``,
 or ``--verify TASK [--scenario paper ...]`` to verify first and validate the certificate.
 """
 
@@ -26,6 +28,9 @@ def main() -> int:
     p.add_argument("cert", nargs="?", help="certificate JSON")
     p.add_argument("--rollouts", type=int, default=10_000)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--noise", default="iid", choices=["iid", "corners", "switching", "adversarial", "none"]
+    )
     p.add_argument("--skills", default=None, help="folder of skills or 'goto'")
     p.add_argument("--verify", default=None, help="verify this task first (name or LTL)")
     p.add_argument("--scenario", default=None, help="default: paper, or the certificate's")
@@ -54,14 +59,16 @@ def main() -> int:
         print(doc.summary())
         return 1
     t0 = time.monotonic()
-    stats = validate(doc, rollouts=a.rollouts, seed=a.seed, scenario=a.scenario, skills=a.skills)
+    stats = validate(
+        doc, rollouts=a.rollouts, seed=a.seed, scenario=a.scenario, skills=a.skills, noise=a.noise
+    )
     stats.pop("trajectories", None)
     stats["seconds"] = round(time.monotonic() - t0, 3)
     print(json.dumps(stats, indent=2))
-    ok = stats["violations"] == 0
+    ok = stats["ok"]
     print(
-        f"{stats['robots']} rollouts: {stats['violations']} violations -> "
-        f"{'OK' if ok else 'FAILED'}"
+        f"{stats['robots']} rollouts: {stats['violations']} violations, {stats['outside_sets']} "
+        f"outside a certified set -> {'OK' if ok else 'FAILED'}"
     )
     return 0 if ok else 1
 

@@ -121,12 +121,25 @@ def transition_plot(
     if leg["skill"]:
         title += f" with {leg['skill']}" + (f" (→ {goal})" if goal else "")
     ax.set_title(f"{title}, H = {leg['horizon']}")
+    fig.text(0.01, 0.0, bound_caption(cert), fontsize=7, wrap=True, va="top")
     ax.set_xlabel("x1 [m]")
     ax.set_ylabel("x2 [m]")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+def bound_caption(cert: Certificate) -> str:
+    """The caption every figure of a certificate carries: what the sets and the bound are."""
+    from skillweave.verify import BOUND_MEANING
+
+    b = cert.bound
+    value = "none" if b["value"] is None else f"{b['value']:.4f}"
+    return (
+        f"Sets: ε-RandUP estimates (certifying re-run). Bound {value} ({b['kind']}): "
+        f"{BOUND_MEANING.get(b['kind'], b['kind'])}."
+    )
 
 
 def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
@@ -148,6 +161,8 @@ def report(
     doc: Certificate | Diagnosis, files: list[Path], out: Path, stats: dict[str, Any] | None = None
 ) -> Path:
     """A short Markdown report."""
+    from skillweave.verify import Certificate
+
     t = doc.task
     scen = doc.data["scenario"]
     lines = [
@@ -163,6 +178,18 @@ def report(
         doc.summary(),
         "```",
         "",
+    ]
+    if isinstance(doc, Certificate):
+        b = doc.bound
+        lines += [
+            "## What the bound is",
+            "",
+            bound_caption(doc),
+            "",
+            b["note"],
+            "",
+        ]
+    lines += [
         "Time semantics: " + doc.data["semantics"],
         "",
     ]
@@ -170,9 +197,10 @@ def report(
         lines += [
             "## Rollouts",
             "",
-            f"{stats['robots']} rollouts: {stats['accepted']} accepted, {stats['violations']} "
-            f"violations, {stats['collisions']} collisions, {stats['outside_sets']} left a "
-            "certified set.",
+            f"{stats['robots']} rollouts ({stats['noise']} noise): {stats['accepted']} accepted, "
+            f"{stats['violations']} task violations, {stats['collisions']} collisions, "
+            f"{stats['outside_sets']} left a certified set. i.i.d. noise is what the sets were "
+            "estimated from; `skillweave validate --noise adversarial` measures worst-case noise.",
             "",
         ]
     lines += ["## Figures", ""] + [f"![{f.name}]({f.name})" for f in files]
