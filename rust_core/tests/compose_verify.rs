@@ -4,9 +4,9 @@
 //! and the time semantics checked against Monte-Carlo rollouts of the certified strategy.
 
 use skillweave_core::certificate::{check, Certificate, CertificateError};
-use skillweave_core::compose::rollout_noise::NoiseKind;
 use skillweave_core::compose::leg::LegVerdict;
 use skillweave_core::compose::rollout::{rollout, RolloutConfig};
+use skillweave_core::compose::rollout_noise::NoiseKind;
 use skillweave_core::compose::semantics::expected_states;
 use skillweave_core::compose::{ComposeSkill, SearchMode, Verifier, VerifyOptions};
 use skillweave_core::scenario::Scenario;
@@ -109,7 +109,10 @@ fn certificates_round_trip_check_and_reject_tampering() {
     let rep = check(&doc(&back), &sc, &skills, Some(5), &mut |_, _| true).unwrap();
     assert!(rep.checks && rep.verified, "{rep:?}");
     assert_eq!(rep.bound.as_ref(), Some(&cert.bound_recomputed()));
-    assert_eq!(rep.horizons, cert.strategy.iter().map(|l| l.horizon).collect::<Vec<_>>());
+    assert_eq!(
+        rep.horizons,
+        cert.strategy.iter().map(|l| l.horizon).collect::<Vec<_>>()
+    );
     let again = rep.reseeded.expect("asked for");
     assert_eq!(again.seed, 5);
     // Both seeds of every moving leg are recorded, and differ.
@@ -215,11 +218,19 @@ fn rollouts_follow_the_certified_dfa_run() {
     let (lo, hi) = hull.hull().bounds();
     let mid: Vec<[f64; 3]> = (0..3)
         .map(|i| {
-            let mut c = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
+            let mut c = [
+                (lo[0] + hi[0]) / 2.0,
+                (lo[1] + hi[1]) / 2.0,
+                (lo[2] + hi[2]) / 2.0,
+            ];
             c[i] += 1e-4;
             c
         })
-        .chain([[(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0 + 2e-4]])
+        .chain([[
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0 + 2e-4,
+        ]])
         .collect();
     let tiny = skillweave_core::reach::Hull::of_points(&mid).unwrap();
     shrunk[k].sets[j] = skillweave_core::reach::ReachSet::Padded(
@@ -236,7 +247,15 @@ fn rollouts_follow_the_certified_dfa_run() {
     // Worst-case noise: every process stays within V; the adversary leaves at least as many
     // robots outside the sets as i.i.d. noise, and with no noise nobody collides.
     let run = |noise| {
-        rollout(&sc, &skills, &graph.dfa, &plan, &init, &RolloutConfig { noise, ..cfg }).unwrap()
+        rollout(
+            &sc,
+            &skills,
+            &graph.dfa,
+            &plan,
+            &init,
+            &RolloutConfig { noise, ..cfg },
+        )
+        .unwrap()
     };
     let iid = run(NoiseKind::Iid);
     let adv = run(NoiseKind::Adversarial);

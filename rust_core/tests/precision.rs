@@ -224,7 +224,10 @@ fn the_precision_travels_through_verify_certificate_and_check() {
     let r = check(&doc(&t), &sc, &skills, None, &mut |_, _| true).unwrap();
     assert!(!r.checks);
     let field = r.mismatch.unwrap().field;
-    assert!(field.starts_with("strategy[") || field.starts_with("attempts["), "{field}");
+    assert!(
+        field.starts_with("strategy[") || field.starts_with("attempts["),
+        "{field}"
+    );
 
     // A document without the field (written before it existed) reads as f64, but a check
     // compares every field: the regenerated document has it.

@@ -29,9 +29,7 @@ use super::schema::{BoundDoc, Certificate};
 use super::structure::first_violation;
 use super::CertificateError;
 use crate::compose::certify::certify;
-use crate::compose::{
-    ComposeError, ComposeSkill, SearchParams, TaskSpec, Verifier, VerifyOptions,
-};
+use crate::compose::{ComposeError, ComposeSkill, SearchParams, TaskSpec, Verifier, VerifyOptions};
 use crate::reach::{Progress, ReachParams};
 use crate::scenario::{InitialSet, Scenario};
 
@@ -105,7 +103,13 @@ pub fn check_json(
     reseed: Option<u64>,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
 ) -> Result<CheckReport, CertificateError> {
-    check(&Certificate::json_value(doc)?, scenario, skills, reseed, progress)
+    check(
+        &Certificate::json_value(doc)?,
+        scenario,
+        skills,
+        reseed,
+        progress,
+    )
 }
 
 /// Checks the document `doc` (a JSON value) against `scenario` and `skills`; see the module
@@ -120,7 +124,7 @@ pub fn check(
     let cert = Certificate::from_value(doc)?;
     match regenerate(doc, &cert, scenario, skills, reseed, progress) {
         Ok(r) => Ok(r),
-        Err(Stop::Differs(m, bound)) => Ok(CheckReport::differs(m, bound)),
+        Err(Stop::Differs(b)) => Ok(CheckReport::differs(b.0, b.1)),
         Err(Stop::Compose(e)) => Ok(CheckReport::differs(
             Mismatch::new(compose_field(&e), "a document the re-run fails on", e),
             None,
@@ -129,7 +133,7 @@ pub fn check(
 }
 
 enum Stop {
-    Differs(Mismatch, Option<BoundDoc>),
+    Differs(Box<(Mismatch, Option<BoundDoc>)>),
     Compose(ComposeError),
 }
 
@@ -140,7 +144,7 @@ impl From<ComposeError> for Stop {
 }
 
 fn differs<T>(m: Mismatch) -> Result<T, Stop> {
-    Err(Stop::Differs(m, None))
+    Err(Stop::Differs(Box::new((m, None))))
 }
 
 fn regenerate(
@@ -258,7 +262,7 @@ fn regenerate(
     let value = serde_json::to_value(&regenerated).expect("the document serialises");
     let bound = Some(regenerated.bound.clone());
     if let Some(m) = first_difference(doc, &value) {
-        return Err(Stop::Differs(m, bound));
+        return Err(Stop::Differs(Box::new((m, bound))));
     }
     let reseeded = match (reseed, &run.result.strategy) {
         (Some(seed), Some(legs)) if regenerated.verified => {

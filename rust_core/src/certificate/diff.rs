@@ -171,7 +171,10 @@ fn walk(path: &str, found: &Value, expected: &Value) -> Option<Mismatch> {
                 if let Some(m) = walk(&format!("{path}[{i}]"), fv, ev) {
                     // Inside a set, name the whole list of vertices or points.
                     return Some(if tolerant && m.field.ends_with(']') && !path.is_empty() {
-                        let list = m.field.rfind('[').map_or(m.field.as_str(), |i| &m.field[..i]);
+                        let list = m
+                            .field
+                            .rfind('[')
+                            .map_or(m.field.as_str(), |i| &m.field[..i]);
                         if list == path {
                             Mismatch::new(path, found, expected)
                         } else {
@@ -212,7 +215,10 @@ mod tests {
         f["bound"]["value"] = json!(0.999999);
         let m = first_difference(&f, &e).unwrap();
         assert_eq!(m.field, "bound.value");
-        assert_eq!((m.found.as_str(), m.expected.as_str()), ("0.999999", "0.98"));
+        assert_eq!(
+            (m.found.as_str(), m.expected.as_str()),
+            ("0.999999", "0.98")
+        );
         let mut f = e.clone();
         f["strategy"][0]["seed"] = json!(18446744073709551614u64);
         assert_eq!(first_difference(&f, &e).unwrap().field, "strategy[0].seed");
@@ -234,7 +240,10 @@ mod tests {
         let mut f = e.clone();
         f["bound"].as_object_mut().unwrap().remove("kind");
         let m = first_difference(&f, &e).unwrap();
-        assert_eq!((m.field.as_str(), m.found.as_str()), ("bound.kind", "(absent)"));
+        assert_eq!(
+            (m.field.as_str(), m.found.as_str()),
+            ("bound.kind", "(absent)")
+        );
         let mut f = e.clone();
         f["strategy"][0]["steps"][0]["hull_vertices"]
             .as_array_mut()

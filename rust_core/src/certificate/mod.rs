@@ -1,7 +1,7 @@
 //! The certificate: a versioned JSON document recording a verification (scenario and task, the
 //! DFA, the strategy, every parameter, the probability bound with its ingredients, per-step set
 //! summaries, timings, software version), or, when nothing verified, the diagnosis (every leg
-//! tried and why it failed). [`schema`] defines, reads and builds the document; [`check`]
+//! tried and why it failed). [`schema`] defines, reads and builds the document; [`mod@check`]
 //! regenerates a certificate from its recorded inputs and compares it with the given one
 //! ([`structure`]: the strategy's structure by the time semantics; [`diff`]: the field-by-field
 //! comparison naming the first differing path).

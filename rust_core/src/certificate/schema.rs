@@ -4,7 +4,7 @@
 //! Reading a document ([`Certificate::from_json`]) distinguishes *malformed* input (not JSON,
 //! another format or version, a field of the wrong type or missing, named by its path:
 //! [`CertificateError::Json`], [`CertificateError::Malformed`]) from a well-formed document that
-//! [`super::check`] then compares with its regeneration. Version 2 (issue 14) records both seeds
+//! [`fn@super::check`] then compares with its regeneration. Version 2 (issue 14) records both seeds
 //! of every leg (`search_seed`, `certify_seed`: the certifying re-run of [`crate::compose::certify`])
 //! and the bound's kind as a typed enum ([`BoundKind`]).
 
@@ -353,7 +353,8 @@ impl Certificate {
                     format!(
                         "found {}, this software reads version {VERSION} (re-verify to get a \
                          current certificate)",
-                        other.map_or_else(|| format!("{:?}", obj.get("version")), |v| v.to_string())
+                        other
+                            .map_or_else(|| format!("{:?}", obj.get("version")), |v| v.to_string())
                     ),
                 ))
             }
@@ -570,9 +571,10 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                     .unwrap_or_default();
                 if l.probability.get("kind").and_then(|k| k.as_str()) != Some("theorem") {
                     return BoundDoc {
-                        note: "no guarantee: step mode without a Lipschitz bound, no finite-sample \
+                        note:
+                            "no guarantee: step mode without a Lipschitz bound, no finite-sample \
                                statement"
-                            .into(),
+                                .into(),
                         ..empty
                     };
                 }
@@ -633,7 +635,7 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
 impl Certificate {
     /// Checks the inputs a rollout trusts against what is at hand: the scenario's hash, noise
     /// bound and robot radius, and the hash of every recorded skill given (by name). A full
-    /// check of the document is [`super::check`].
+    /// check of the document is [`fn@super::check`].
     pub fn inputs_match(
         &self,
         scenario: &Scenario,
@@ -674,7 +676,10 @@ impl Certificate {
             }
         }
         for (k, leg) in self.strategy.iter().enumerate() {
-            let recorded = self.skills.iter().find(|s| Some(&s.name) == leg.skill.as_ref());
+            let recorded = self
+                .skills
+                .iter()
+                .find(|s| Some(&s.name) == leg.skill.as_ref());
             if let (Some(s), Some(h)) = (recorded, &leg.skill_hash) {
                 if &s.hash != h {
                     return Err(CertificateError::field(

@@ -122,7 +122,11 @@ pub fn first_violation<R: LegRunner>(
         match (leg.kind, &leg.skill) {
             (LegKind::Jump { edge }, skill) => {
                 if let Some(s) = skill {
-                    return Ok(Some(Mismatch::new(f("skill"), s, "null (a jump runs no skill)")));
+                    return Ok(Some(Mismatch::new(
+                        f("skill"),
+                        s,
+                        "null (a jump runs no skill)",
+                    )));
                 }
                 if leg.horizon != 0 {
                     return Ok(Some(Mismatch::new(f("horizon"), leg.horizon, 0)));
