@@ -822,6 +822,7 @@ def check_certificate(
 
 def parse_certificate(text: str) -> str:
     """The document re-serialised; CertificateFormatError naming the field when malformed."""
+
 def certificate_admitted_states(text: str) -> list[tuple[int, int | None]]:
     """Per step t = 0..F the admitted DFA state and the settling leg's target it may enter early
     (``docs/semantics.md``); CertificateError for a malformed document."""
