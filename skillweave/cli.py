@@ -10,6 +10,8 @@
 * ``skillweave validate CERT --rollouts N [--seed S]``: Monte-Carlo rollouts; exit 0 iff zero
   violations.
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA.
+* ``skillweave batch JOBS.toml --out DIR [--backend local|ray ...]`` and ``skillweave
+  batch-train``: sweeps and parallel training (:mod:`skillweave.batch.command`).
 """
 
 from __future__ import annotations
@@ -70,6 +72,9 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("formula")
     d.add_argument("--out", required=True, help=".svg/.png/.pdf/.dot")
     d.add_argument("--scenario", default=None, help="prune to this scenario's labels")
+    from skillweave.batch.command import add_parsers as add_batch_parsers
+
+    add_batch_parsers(sub)
     return p
 
 
@@ -141,8 +146,14 @@ def _dfa(a: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    a = _parser().parse_args(argv)
+    from skillweave.batch.command import batch, batch_train
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    if args[:1] == ["batch-train"]:  # takes agents.train's options: parses its own arguments
+        return batch_train(args[1:])
+    a = _parser().parse_args(args)
     commands = {"verify": _verify, "check": _check, "validate": _validate, "dfa": _dfa}
+    commands["batch"] = batch
     try:
         return commands[a.command](a)
     except (SkillweaveError, FileNotFoundError) as e:
