@@ -394,3 +394,35 @@ def test_a_killed_worker_is_retried_with_an_identical_result(tmp_path: Path) -> 
     assert ref.ran == [job.id]
     name = f"jobs/{job.id}/certificate.json"
     assert (tmp_path / "o" / name).read_bytes() == (tmp_path / "ref" / name).read_bytes()
+
+
+# -- training ------------------------------------------------------------------------------------
+
+
+def test_batch_train_local_gives_the_sequential_weights(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from safetensors.numpy import load_file
+
+    from agents.manifest import read_manifest
+    from agents.train import TrainConfig, train_skill
+
+    out = tmp_path / "par"
+    args = ["--scenario", "paper", "--out", str(out), "--skills", "l2", "--steps", "2048"]
+    args += ["--n-envs", "16", "--eval-states", "20", "--seed", "3", "--no-progress"]
+    assert main(["batch-train", "--backend", "local", *args]) == 0
+    assert '"l2"' in capsys.readouterr().out  # agents.train's closing JSON line
+    config = TrainConfig(steps=2048, n_envs=16, eval_states=20, seed=3)
+    seq = train_skill("paper", "l2", tmp_path / "seq", config, progress_bar=False)
+    a, b = load_file(seq.skill_path), load_file(out / "l2.safetensors")
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    assert (out / "l2.zip").is_file() and (out / "l2.vecnormalize.pkl").is_file()
+    manifest = read_manifest(out)
+    assert manifest.command.startswith("skillweave batch-train --backend local")
+    assert main(["batch-train", "--help"]) == 0
+    assert "--backend" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as e:
+        main(["batch-train", "--backend", "nope", *args])
+    assert e.value.code == 2

@@ -10,21 +10,29 @@ resumable, with a results table, a Markdown summary and verdict plots (``skillwe
   :mod:`~skillweave.batch.plots`: the progress bar and the results;
 * :mod:`~skillweave.batch.train`: the skills of a scenario trained in parallel, one task per goal.
 
-See ``docs/batch.md``. Ray is imported only by the ``ray`` backend.
+See ``docs/batch.md``. Ray is imported only by the ``ray`` backend; the names below are imported
+on first use, so a worker process loads only the modules it runs (no matplotlib, no pandas).
 """
 
 from __future__ import annotations
 
-from skillweave.batch.errors import BackendError, BatchError, JobsFileError
-from skillweave.batch.run import BatchResult, run_batch
-from skillweave.batch.spec import Job, JobsSpec
+import importlib
+from typing import Any
 
-__all__ = [
-    "BackendError",
-    "BatchError",
-    "BatchResult",
-    "Job",
-    "JobsFileError",
-    "JobsSpec",
-    "run_batch",
-]
+_WHERE = {
+    "BackendError": "errors",
+    "BatchError": "errors",
+    "JobsFileError": "errors",
+    "BatchResult": "run",
+    "run_batch": "run",
+    "Job": "spec",
+    "JobsSpec": "spec",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'skillweave.batch' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"skillweave.batch.{_WHERE[name]}"), name)

@@ -1,0 +1,122 @@
+"""Throughput of ``skillweave batch``: jobs per minute with 1 and 2 workers, per backend, and the
+per-job overhead of each backend against the same jobs run one after the other in this process.
+
+Usage: ``python scripts/bench_batch.py [--samples 100000] [--seeds 4] [--backends local ray]``
+
+The jobs: the paper scenario's three tasks × ε ∈ {0.03, 0.1} × ``--seeds`` seeds at M =
+``--samples`` (segment mode, f64), every job on one core thread (``RAYON_NUM_THREADS=1``, as the
+batch workers run them). The baseline runs them in this process, in a loop; each backend then
+runs them into a fresh folder with 1 and with 2 workers. ``run s`` is the backend's time for
+the jobs (the local pool's start included); ``start s`` is Ray's ``ray.init`` (0 for local) plus
+the time until the first job started in a worker (process spawn, imports, payload); overhead
+per job = (run time with 1 worker − that first-job latency − baseline) / jobs. Prints the CPU
+model, the SIMD path the core dispatches to, and the load average before and after (the machine
+may be shared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ["RAYON_NUM_THREADS"] = "1"  # before the core's first parallel call
+
+if __package__ in (None, ""):  # run as a script from a checkout
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from skillweave.batch import JobsSpec, run_batch  # noqa: E402
+from skillweave.batch.execute import execute  # noqa: E402
+
+
+def cpu() -> tuple[str, str]:
+    """The CPU model and the network kernels' SIMD path (the best the CPU offers: the core
+    dispatches at run time to AVX-512F, AVX2 + FMA or scalar code)."""
+    model, flags = platform.processor() or "unknown", set()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+            elif line.startswith("flags"):
+                flags = set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    simd = "avx512f" if "avx512f" in flags else "avx2+fma" if {"avx2", "fma"} <= flags else "scalar"
+    return model, simd
+
+
+def load() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "n/a"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=100_000)
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--backends", nargs="+", default=["local", "ray"], choices=["local", "ray"])
+    a = ap.parse_args()
+    spec = JobsSpec.from_toml(
+        f"""
+scenarios = ["paper"]
+tasks = ["sec5", "hardware", "appendix_b"]
+samples = [{a.samples}]
+eps = [0.03, 0.1]
+seeds = {list(range(a.seeds))}
+""",
+        source="bench",
+    )
+    jobs, payloads = spec.jobs()
+    n = len(jobs)
+    model, simd = cpu()
+    print(f"cpu: {model}, {os.cpu_count()} logical CPUs, SIMD path {simd}")
+    print(f"jobs: {n} (3 tasks x 2 eps x {a.seeds} seeds, M = {a.samples:,}); load {load()}")
+    t0 = time.perf_counter()
+    for job in jobs:
+        r = execute(job, payloads[job.payload])
+        assert r["status"] == "verified", r["error"]
+    base = time.perf_counter() - t0
+    print(f"baseline, in this process: {base:.2f} s, {60 * n / base:.1f} jobs/min")
+    print("| backend | workers | start s | run s | jobs/min | vs 1 worker | overhead/job |")
+    print("|---|---|---|---|---|---|---|")
+    for backend in a.backends:
+        one = None
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory() as out:
+                start = 0.0
+                if backend == "ray":
+                    import ray
+
+                    t = time.perf_counter()
+                    ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR")
+                    start = time.perf_counter() - t
+                t_start = time.time()
+                r = run_batch(spec, out, backend=backend, workers=workers, progress=False)
+                if backend == "ray":
+                    ray.shutdown()
+                runs = [json.loads(p.read_text()) for p in Path(out).glob("jobs/*/run.json")]
+            assert len(r.ran) == n and not r.failed
+            # until the first job started in a worker: pool spawn / task scheduling, imports
+            first = min(x["started"] for x in runs) - t_start
+            jpm = 60 * n / r.seconds
+            one = jpm if workers == 1 else one
+            ratio = f"{jpm / one:.2f}x" if one else "-"
+            over = f"{1000 * (r.seconds - first - base) / n:.0f} ms" if workers == 1 else "-"
+            print(
+                f"| {backend} | {workers} | {start:.1f} + {first:.1f} | {r.seconds:.2f} | "
+                f"{jpm:.1f} | {ratio} | {over} |",
+                flush=True,
+            )
+    print(f"load after: {load()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
