@@ -1,17 +1,20 @@
 """Throughput of ``skillweave batch``: jobs per minute with 1 and 2 workers, per backend, and the
 per-job overhead of each backend against the same jobs run one after the other in this process.
 
-Usage: ``python scripts/bench_batch.py [--samples 100000] [--seeds 4] [--backends local ray]``
+Usage: ``python scripts/bench_batch.py [--samples 50000] [--seeds 2] [--rounds 3]
+[--backends local ray]``
 
 The jobs: the paper scenario's three tasks × ε ∈ {0.03, 0.1} × ``--seeds`` seeds at M =
 ``--samples`` (segment mode, f64), every job on one core thread (``RAYON_NUM_THREADS=1``, as the
 batch workers run them). The baseline runs them in this process, in a loop; each backend then
-runs them into a fresh folder with 1 and with 2 workers. ``run s`` is the backend's time for
-the jobs (the local pool's start included); ``start s`` is Ray's ``ray.init`` (0 for local) plus
-the time until the first job started in a worker (process spawn, imports, payload); overhead
-per job = (run time with 1 worker − that first-job latency − baseline) / jobs. Prints the CPU
-model, the SIMD path the core dispatches to, and the load average before and after (the machine
-may be shared).
+runs them into a fresh folder with 1 and with 2 workers; the configurations alternate over
+``--rounds`` rounds (the machine may be shared) and the table shows the best round (and the
+median jobs/min). ``run s`` is the backend's time for the jobs (the local pool's start
+included); ``start s`` is Ray's ``ray.init`` (0 for local) plus the time until the first job
+started in a worker (process spawn, imports, payload); ``jobs/min after start`` counts from
+then; overhead per job = (run time with 1 worker − that first-job latency − baseline) / jobs.
+Prints the CPU model, the SIMD path the core dispatches to, and the load average before and
+after (the machine may be shared).
 """
 
 from __future__ import annotations
@@ -20,10 +23,12 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ["RAYON_NUM_THREADS"] = "1"  # before the core's first parallel call
 
@@ -57,11 +62,40 @@ def load() -> str:
         return "n/a"
 
 
+def measure(
+    spec: JobsSpec, jobs: list[Any], payloads: dict[str, Any], backend: str, workers: int
+) -> tuple[float, float, float]:
+    """(seconds for the jobs, Ray's start seconds, seconds until the first job started)."""
+    if backend == "baseline":
+        t0 = time.perf_counter()
+        for job in jobs:
+            r = execute(job, payloads[job.payload])
+            assert r["status"] == "verified", r["error"]
+        return time.perf_counter() - t0, 0.0, 0.0
+    with tempfile.TemporaryDirectory() as out:
+        start = 0.0
+        if backend == "ray":
+            import ray
+
+            t = time.perf_counter()
+            ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR")
+            start = time.perf_counter() - t
+        t_start = time.time()
+        r = run_batch(spec, out, backend=backend, workers=workers, progress=False)
+        if backend == "ray":
+            ray.shutdown()
+        runs = [json.loads(p.read_text()) for p in Path(out).glob("jobs/*/run.json")]
+    assert len(r.ran) == len(jobs) and not r.failed
+    # until the first job started in a worker: pool spawn or task scheduling, imports
+    return r.seconds, start, min(x["started"] for x in runs) - t_start
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=100_000)
-    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--samples", type=int, default=50_000)
+    ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--backends", nargs="+", default=["local", "ray"], choices=["local", "ray"])
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds (best and median)")
     a = ap.parse_args()
     spec = JobsSpec.from_toml(
         f"""
@@ -78,40 +112,35 @@ seeds = {list(range(a.seeds))}
     model, simd = cpu()
     print(f"cpu: {model}, {os.cpu_count()} logical CPUs, SIMD path {simd}")
     print(f"jobs: {n} (3 tasks x 2 eps x {a.seeds} seeds, M = {a.samples:,}); load {load()}")
-    t0 = time.perf_counter()
-    for job in jobs:
-        r = execute(job, payloads[job.payload])
-        assert r["status"] == "verified", r["error"]
-    base = time.perf_counter() - t0
+    print(f"rounds: {a.rounds}, alternating; best (median) of the rounds", flush=True)
+    configs = [("baseline", 1)] + [(b, w) for b in a.backends for w in (1, 2)]
+    seen: dict[tuple[str, int], list[tuple[float, float, float]]] = {c: [] for c in configs}
+    for _ in range(a.rounds):
+        for backend, workers in configs:
+            seen[backend, workers].append(measure(spec, jobs, payloads, backend, workers))
+    base = min(r[0] for r in seen["baseline", 1])
     print(f"baseline, in this process: {base:.2f} s, {60 * n / base:.1f} jobs/min")
-    print("| backend | workers | start s | run s | jobs/min | vs 1 worker | overhead/job |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| backend | workers | start s | run s | jobs/min | vs 1 worker | jobs/min after start "
+        "| vs 1 worker | overhead/job |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for backend in a.backends:
-        one = None
+        one = one_steady = 0.0
         for workers in (1, 2):
-            with tempfile.TemporaryDirectory() as out:
-                start = 0.0
-                if backend == "ray":
-                    import ray
-
-                    t = time.perf_counter()
-                    ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR")
-                    start = time.perf_counter() - t
-                t_start = time.time()
-                r = run_batch(spec, out, backend=backend, workers=workers, progress=False)
-                if backend == "ray":
-                    ray.shutdown()
-                runs = [json.loads(p.read_text()) for p in Path(out).glob("jobs/*/run.json")]
-            assert len(r.ran) == n and not r.failed
-            # until the first job started in a worker: pool spawn / task scheduling, imports
-            first = min(x["started"] for x in runs) - t_start
-            jpm = 60 * n / r.seconds
-            one = jpm if workers == 1 else one
-            ratio = f"{jpm / one:.2f}x" if one else "-"
-            over = f"{1000 * (r.seconds - first - base) / n:.0f} ms" if workers == 1 else "-"
+            runs = seen[backend, workers]
+            best = min(runs)
+            run_s, start, first = best
+            jpm = 60 * n / run_s
+            med = 60 * n / statistics.median(r[0] for r in runs)
+            steady = 60 * n / (run_s - first)
+            if workers == 1:
+                one, one_steady = jpm, steady
+            over = f"{1000 * (run_s - first - base) / n:.0f} ms" if workers == 1 else "-"
             print(
-                f"| {backend} | {workers} | {start:.1f} + {first:.1f} | {r.seconds:.2f} | "
-                f"{jpm:.1f} | {ratio} | {over} |",
+                f"| {backend} | {workers} | {start:.1f} + {first:.1f} | {run_s:.2f} | "
+                f"{jpm:.1f} ({med:.1f}) | {jpm / one:.2f}x | {steady:.1f} | "
+                f"{steady / one_steady:.2f}x | {over} |",
                 flush=True,
             )
     print(f"load after: {load()}")

@@ -426,3 +426,12 @@ def test_batch_train_local_gives_the_sequential_weights(
     with pytest.raises(SystemExit) as e:
         main(["batch-train", "--backend", "nope", *args])
     assert e.value.code == 2
+
+
+def test_the_example_jobs_file_expands() -> None:
+    s = JobsSpec.load(ROOT / "docs" / "batch" / "paper_tradeoff.toml")
+    jobs, payloads = s.jobs()
+    assert len(jobs) == 36 == s.size() and len(payloads) == 1
+    assert {j.samples for j in jobs} == {10_000, 50_000, 150_000, 600_000}
+    assert {j.task for j in jobs} == {"sec5", "hardware", "appendix_b"}
+    assert all(dict(j.options)["record_hulls"] is False for j in jobs)
