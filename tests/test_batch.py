@@ -435,3 +435,15 @@ def test_the_example_jobs_file_expands() -> None:
     assert {j.samples for j in jobs} == {10_000, 50_000, 150_000, 600_000}
     assert {j.task for j in jobs} == {"sec5", "hardware", "appendix_b"}
     assert all(dict(j.options)["record_hulls"] is False for j in jobs)
+
+
+def test_skill_sets_are_a_dimension_with_their_own_payloads() -> None:
+    jobs, payloads = spec(SIX + 'skills = ["default", "goto"]\n').jobs()
+    assert len(jobs) == 12 and len(payloads) == 2
+    default = [j for j in jobs if j.skills == "default"]
+    goto = [j for j in jobs if j.skills == "goto"]
+    assert {j.payload for j in default} != {j.payload for j in goto}
+    assert [n for n, _ in goto[0].skill_hashes] == ["go_to_l1", "go_to_l2", "go_to_l3"]
+    assert not {j.id for j in default} & {j.id for j in goto}
+    shipped = payloads[default[0].payload].skills
+    assert all(s.data is not None and len(s.data) > 1000 for s in shipped)
