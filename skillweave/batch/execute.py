@@ -3,8 +3,9 @@
 The result is a plain dict (:func:`execute`): the job id, its status (``verified``,
 ``not_verified`` or ``failed``), the certificate or diagnosis as JSON text, the error of a
 failed job (type, message, traceback) and the run metadata (host, process id, start and end
-times, wall seconds, the search's own timings). The driver writes it to disk
-(:mod:`skillweave.batch.store`), so workers on other machines need no shared file system.
+times, wall and CPU seconds of the worker process, the search's own timings). The driver
+writes it to disk (:mod:`skillweave.batch.store`), so workers on other machines need no shared
+file system.
 
 **Canonical documents.** The Rust core records wall-clock seconds in a document
 (``timings.total_seconds`` and each strategy leg's ``timings``). Batch documents carry 0.0 and
@@ -75,7 +76,7 @@ def execute(job: Job, payload: Payload) -> dict[str, Any]:
     """Runs ``job`` with ``payload``'s scenario and skills; never raises for a failing job (its
     error is in the result)."""
     started = time.time()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result: dict[str, Any] = {"id": job.id, "document": None, "error": None}
     timings: dict[str, Any] = {}
     try:
@@ -98,6 +99,7 @@ def execute(job: Job, payload: Payload) -> dict[str, Any]:
         "started": started,
         "finished": time.time(),
         "wall_seconds": time.perf_counter() - t0,
+        "cpu_seconds": time.process_time() - c0,
         **timings,
     }
     return result
