@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from skillweave import _core
 from skillweave._core import (
+    AutomatonError,
     CertificateError,
     ComposeSkill,
     Dfa,
@@ -32,6 +33,7 @@ from skillweave.verify import Certificate, Diagnosis, check, validate, verify
 __version__: str = _core.__version__
 
 __all__ = [
+    "AutomatonError",
     "Certificate",
     "CertificateError",
     "ComposeSkill",

@@ -30,6 +30,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from itertools import product
+from typing import Any
 
 import pytest
 
@@ -226,10 +227,13 @@ def closed_mona(m: MonaDfa, letters: list[set[str]]) -> tuple[dict[int, dict[int
     return delta, acc
 
 
-def compare(formula: Ast, program_out: str) -> str | None:
-    """None when both automata agree on every nonempty word, else a description."""
+def compare(formula: Ast, program_out: str, ours: Any = None) -> str | None:
+    """None when both automata agree on every nonempty word, else a description. ``ours``: the
+    automaton to compare (anything with ``propositions``, ``initial``, ``accepting`` and
+    ``step(q, label)``; default our DFA of the formula)."""
     text = spot(formula)
-    ours = ltl.to_dfa(text)
+    if ours is None:
+        ours = ltl.to_dfa(text)
     props = ours.propositions
     letters = [
         set(c for c, bit in zip(props, bits, strict=True) if bit)

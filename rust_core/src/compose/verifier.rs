@@ -320,15 +320,17 @@ impl Verifier {
         v.join(", ")
     }
 
-    /// The task graph of `formula`: parsed, checked to name only regions, pruned to the
+    /// The task graph of `formula` (co-safe LTL text, or a deterministic HOA v1 automaton
+    /// recognised by its `HOA:` header): parsed, checked to name only regions, pruned to the
     /// scenario's realisable labels.
     pub fn graph(&self, formula: &str) -> Result<TaskGraph, ComposeError> {
-        let dfa = Dfa::parse(formula).map_err(|source| ComposeError::Task {
-            task: formula.into(),
-            source,
-        })?;
         let layout = self.scenario.layout();
         let names = layout.region_names();
+        let dfa =
+            Dfa::from_task_text(formula, Some(&names)).map_err(|source| ComposeError::Task {
+                task: formula.into(),
+                source,
+            })?;
         if let Some(p) = dfa.props().iter().find(|p| !names.contains(p)) {
             return Err(ComposeError::UnknownProposition {
                 task: formula.into(),

@@ -2,7 +2,8 @@
 //! ([`translate`]), good-prefix closure and Moore minimisation ([`minimise`]), propositional edge
 //! guards ([`guard`], built with the BDD manager in [`bdd`]), workspace-aware pruning
 //! ([`prune`]), the reach-avoid decomposition of paper Sec. III-B ([`decompose`]), the unrolled
-//! graph D' of Sec. III-D ([`unroll`]) and DOT/Graphviz export ([`dot`]).
+//! graph D' of Sec. III-D ([`unroll`]), DOT/Graphviz export ([`dot`]) and HOA v1 text, written and
+//! read ([`hoa`]).
 //!
 //! A [`Dfa`] built from a formula reads letters σ ⊆ AP (bitsets over [`Dfa::props`], the formula's
 //! propositions sorted by name) and accepts exactly the *good prefixes* of the formula's
@@ -14,6 +15,7 @@ pub mod bdd;
 pub mod decompose;
 pub mod dot;
 pub mod guard;
+pub mod hoa;
 pub mod minimise;
 pub mod prune;
 pub mod translate;
@@ -82,6 +84,14 @@ pub enum DfaError {
     UnsupportedFormat {
         /// The requested output file.
         path: String,
+    },
+    /// HOA text that does not parse or is not a deterministic reachability automaton.
+    #[error("HOA line {line}: {message}")]
+    Hoa {
+        /// The 1-based line of the offending item (0: not tied to a line).
+        line: usize,
+        /// What is wrong.
+        message: String,
     },
     /// `dot` failed or the file could not be written.
     #[error("rendering '{path}' failed: {message}")]

@@ -1,6 +1,7 @@
 //! Python bindings for [`crate::dfa`]: the `Dfa`, `Guard`, `ReachAvoidEdge` and `Unrolled`
-//! classes and `to_dfa(formula, realisable=None, propositions=None)`. Errors map to
-//! `FormulaError` (formula problems, size limits), `IndexError` (bad state index) and
+//! classes, `to_dfa(formula, realisable=None, propositions=None)` and
+//! `dfa_from_hoa(text, propositions=None)`. Errors map to `FormulaError` (formula problems, size
+//! limits), `AutomatonError` (HOA text, naming the line), `IndexError` (bad state index) and
 //! `SkillweaveError` (rendering, unrolling limit); shapes of numpy inputs raise `ShapeError`.
 
 use std::collections::BTreeSet;
@@ -11,7 +12,7 @@ use pyo3::exceptions::PyIndexError;
 use pyo3::prelude::*;
 use pyo3::types::PyFrozenSet;
 
-use super::errors::{FormulaError, ShapeError, SkillweaveError};
+use super::errors::{AutomatonError, FormulaError, ShapeError, SkillweaveError};
 use super::ltl::{label_from, labels_from, ltl_err, PyFormula};
 use crate::dfa::{Dfa, DfaError, Guard, ReachAvoid, Unrolled};
 use crate::ltl::{parse_with_propositions, Formula};
@@ -24,6 +25,7 @@ pub fn dfa_err(py: Python<'_>, e: DfaError) -> PyErr {
             FormulaError::new_err(e.to_string())
         }
         DfaError::StateOutOfRange { .. } => PyIndexError::new_err(e.to_string()),
+        DfaError::Hoa { .. } => AutomatonError::new_err(e.to_string()),
         DfaError::UnrollTooLarge { .. }
         | DfaError::GraphvizMissing { .. }
         | DfaError::UnsupportedFormat { .. }
@@ -387,6 +389,20 @@ impl PyDfa {
         self.inner.to_dot()
     }
 
+    /// HOA v1 text (state-based Büchi acceptance, explicit labels); `propositions` is the AP
+    /// list (a superset of the DFA's, e.g. a scenario's regions), `name` the `name:` header.
+    #[pyo3(signature = (propositions=None, name=None))]
+    fn to_hoa(
+        &self,
+        py: Python<'_>,
+        propositions: Option<Vec<String>>,
+        name: Option<String>,
+    ) -> PyResult<String> {
+        self.inner
+            .to_hoa(propositions.as_deref(), name.as_deref())
+            .map_err(|e| dfa_err(py, e))
+    }
+
     /// Draws the DFA to `path` (.png, .svg, .pdf via Graphviz `dot`, or .dot text).
     fn render(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         py.detach(|| self.inner.render(&path))
@@ -420,8 +436,20 @@ fn to_dfa(
     PyFormula::new(parsed).dfa(py, realisable)
 }
 
+/// Reads a deterministic HOA v1 automaton (terminal state-based acceptance, explicit labels;
+/// completed with a sink) as its minimal DFA; with `propositions`, every AP must be one of them.
+#[pyfunction]
+#[pyo3(signature = (text, propositions=None))]
+fn dfa_from_hoa(py: Python<'_>, text: &str, propositions: Option<Vec<String>>) -> PyResult<PyDfa> {
+    let inner = py
+        .detach(|| Dfa::from_hoa(text, propositions.as_deref()))
+        .map_err(|e| dfa_err(py, e))?;
+    Ok(PyDfa { inner })
+}
+
 /// Adds this module's classes and functions to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(dfa_from_hoa, m)?)?;
     m.add_class::<PyDfa>()?;
     m.add_class::<PyGuard>()?;
     m.add_class::<PyReachAvoid>()?;

@@ -25,6 +25,13 @@ create_exception!(
 );
 create_exception!(
     _core,
+    AutomatonError,
+    SkillweaveError,
+    "An automaton file (HOA v1) does not parse or is not a deterministic reachability automaton; \
+     the message names the line."
+);
+create_exception!(
+    _core,
     ShapeError,
     SkillweaveError,
     "An array argument has the wrong shape or contains non-finite values."
@@ -69,6 +76,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SkillweaveError", py.get_type::<SkillweaveError>())?;
     m.add("ScenarioError", py.get_type::<ScenarioError>())?;
     m.add("FormulaError", py.get_type::<FormulaError>())?;
+    m.add("AutomatonError", py.get_type::<AutomatonError>())?;
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("GeometryError", py.get_type::<GeometryError>())?;
     m.add("SkillError", py.get_type::<SkillError>())?;
