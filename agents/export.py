@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
-from safetensors.numpy import save_file
+from safetensors.numpy import save, save_file
 from torch import nn
 
 FORMAT_VERSION = 1
@@ -199,6 +199,25 @@ def skill_metadata(
     }
 
 
+def _tensors(
+    weights: Sequence[npt.ArrayLike], biases: Sequence[npt.ArrayLike]
+) -> dict[str, np.ndarray]:
+    tensors: dict[str, np.ndarray] = {}
+    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
+        tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
+        tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
+    return tensors
+
+
+def skill_bytes(
+    weights: Sequence[npt.ArrayLike],
+    biases: Sequence[npt.ArrayLike],
+    metadata: Mapping[str, Any],
+) -> bytes:
+    """The bytes of a skill file holding layers and a metadata document (float32 tensors)."""
+    return save(_tensors(weights, biases), metadata={METADATA_KEY: json.dumps(dict(metadata))})
+
+
 def write_skill(
     path: str | os.PathLike[str],
     weights: Sequence[npt.ArrayLike],
@@ -206,13 +225,11 @@ def write_skill(
     metadata: Mapping[str, Any],
 ) -> Path:
     """Writes layers and a metadata document as a skill file (float32 tensors)."""
-    tensors: dict[str, np.ndarray] = {}
-    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-        tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
-        tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    save_file(tensors, str(out), metadata={METADATA_KEY: json.dumps(dict(metadata))})
+    save_file(
+        _tensors(weights, biases), str(out), metadata={METADATA_KEY: json.dumps(dict(metadata))}
+    )
     return out
 
 

@@ -9,7 +9,13 @@
   iff it checks.
 * ``skillweave validate CERT --rollouts N [--seed S]``: Monte-Carlo rollouts; exit 0 iff zero
   violations.
-* ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA.
+* ``skillweave verify --automaton FILE.hoa --init NAME ...``: the same with a deterministic HOA v1
+  automaton (a user's own monitor) instead of a formula (docs/interop.md).
+* ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA;
+  ``--format hoa`` writes it as HOA v1 (to ``--out`` or stdout).
+* ``skillweave import-skill MODEL --scenario S --goal G --out DIR`` and ``skillweave export-skill
+  SKILL --onnx OUT``: ONNX / torch skills in and out through a parity gate
+  (:mod:`skillweave.interop_cli`).
 * ``skillweave batch JOBS.toml --out DIR [--backend local|ray ...]`` and ``skillweave
   batch-train``: sweeps and parallel training (:mod:`skillweave.batch.command`).
 """
@@ -32,7 +38,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("verify", help="verify a task with the scenario's skills")
     v.add_argument("--scenario", default="paper", help="built-in name or TOML path")
-    v.add_argument("--task", required=True, help="a task name of the scenario or LTL text")
+    task = v.add_mutually_exclusive_group(required=True)
+    task.add_argument("--task", help="a task name of the scenario or LTL text")
+    task.add_argument("--automaton", help="a deterministic HOA v1 automaton file instead")
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
     v.add_argument(
         "--samples",
@@ -68,10 +76,19 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("--seed", type=int, default=0)
     val.add_argument("--skills", default=None)
     val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
-    d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz)")
+    d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz) or write it as HOA")
     d.add_argument("formula")
-    d.add_argument("--out", required=True, help=".svg/.png/.pdf/.dot")
-    d.add_argument("--scenario", default=None, help="prune to this scenario's labels")
+    d.add_argument("--out", default=None, help=".svg/.png/.pdf/.dot (hoa: file, else stdout)")
+    d.add_argument("--format", default="draw", choices=["draw", "hoa"], help="output kind")
+    d.add_argument(
+        "--scenario",
+        default=None,
+        help="draw: prune to this scenario's labels; hoa: check the propositions and list all "
+        "its regions as APs (unpruned, complete)",
+    )
+    from skillweave.interop_cli import add_parsers as add_interop_parsers
+
+    add_interop_parsers(sub)
     from skillweave.batch.command import add_parsers as add_batch_parsers
 
     add_batch_parsers(sub)
@@ -83,9 +100,10 @@ def _verify(a: argparse.Namespace) -> int:
     from skillweave.verify import DEFAULT_SAMPLES, Certificate, as_scenario, validate, verify
 
     sc = as_scenario(a.scenario)
+    task = a.task if a.task is not None else Path(a.automaton).read_text()
     doc = verify(
         sc,
-        a.task,
+        task,
         init=a.init,
         samples=DEFAULT_SAMPLES if a.samples is None else a.samples,
         eps=a.eps,
@@ -135,9 +153,21 @@ def _validate(a: argparse.Namespace) -> int:
 
 def _dfa(a: argparse.Namespace) -> int:
     from skillweave import ltl
+    from skillweave._core import to_dfa
     from skillweave.verify import as_scenario
 
     sc = as_scenario(a.scenario) if a.scenario else None
+    if a.format == "hoa":
+        names = list(sc.region_names) if sc is not None else None
+        text = to_dfa(a.formula, None, names).to_hoa(names, a.formula)
+        if a.out is None:
+            print(text, end="")
+        else:
+            Path(a.out).write_text(text)
+            print(f"wrote {a.out}")
+        return 0
+    if a.out is None:
+        raise SkillweaveError("dfa: --out is required to draw (or use --format hoa)")
     dfa = ltl.to_dfa(a.formula, scenario=sc)
     dfa.render(a.out)
     print(f"wrote {a.out} ({dfa.num_states} states)")
@@ -154,9 +184,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     a = _parser().parse_args(args)
     commands = {"verify": _verify, "check": _check, "validate": _validate, "dfa": _dfa}
     commands["batch"] = batch
+    from agents.skill_gate import InteropError
+    from skillweave.interop_cli import export_skill, import_skill
+
+    commands.update({"import-skill": import_skill, "export-skill": export_skill})
     try:
         return commands[a.command](a)
-    except (SkillweaveError, FileNotFoundError) as e:
+    except (SkillweaveError, FileNotFoundError, InteropError) as e:
         print(f"skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
 
