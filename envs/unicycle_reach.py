@@ -99,7 +99,11 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     * ``init_set``: default initial set for resets (default: the free workspace).
     * ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    ``info`` holds ``state`` (the unwrapped state after the step), ``reached`` and ``collided``.
+    ``info`` holds ``state`` (the unwrapped state after the step), ``reached``, ``collided`` and
+    ``cost``, the Safety-Gymnasium cost signal: 1.0 on a step in collision (an avoided region, or
+    leaving the workspace when that counts), else 0.0 (0.0 at reset).
+    :class:`envs.wrappers.SafetyGymnasiumStep` returns it as the six-value step
+    ``(obs, reward, cost, terminated, truncated, info)`` of safe-RL libraries.
 
     ## Version History
 
@@ -155,7 +159,8 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._trajectory = [self._state]
         if self.render_mode == "human":
             self.render()
-        return obs[0], {"state": self._state.copy(), "reached": False, "collided": False}
+        info = {"state": self._state.copy(), "reached": False, "collided": False, "cost": 0.0}
+        return obs[0], info
 
     def step(self, action: npt.ArrayLike) -> tuple[F64, SupportsFloat, bool, bool, dict[str, Any]]:
         """Applies one normalised action; returns the Gymnasium 5-tuple."""
@@ -174,7 +179,12 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._state = state
         if self.render_mode is not None:
             self._trajectory.append(state)
-        info = {"state": state.copy(), "reached": bool(reached[0]), "collided": bool(collided[0])}
+        info = {
+            "state": state.copy(),
+            "reached": bool(reached[0]),
+            "collided": bool(collided[0]),
+            "cost": 1.0 if collided[0] else 0.0,
+        }
         if self.render_mode == "human":
             self.render()
         return observation, float(reward[0]), term, trunc, info

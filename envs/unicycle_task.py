@@ -104,7 +104,11 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     ``info`` holds ``state`` (unwrapped θ), ``label`` (frozenset of region names), ``collided``,
     ``dfa_state`` (the task DFA's state after reading the labels so far, starting from q0 with
-    ``L(x_0)``; ``None`` after a letter the pruned DFA has no edge for) and ``accepted``.
+    ``L(x_0)``; ``None`` after a letter the pruned DFA has no edge for), ``accepted`` and ``cost``,
+    the Safety-Gymnasium cost signal: 1.0 on a step in collision or in a region the task avoids
+    (the step's label takes the DFA from a state that can still accept to one that cannot, or off
+    the pruned DFA), else 0.0. :class:`envs.wrappers.SafetyGymnasiumStep` returns it as the
+    six-value step ``(obs, reward, cost, terminated, truncated, info)``.
 
     ## Version History
 
@@ -192,12 +196,14 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         # LTL-HOOK: the DFA starts in q0 and reads L(x_0) first (docs/semantics.md).
         if self.dfa is not None:
             self.dfa_state = self.dfa.step(self.dfa.initial, label)
+        violated = self.dfa is not None and not self._live(self.dfa_state)
         info = {
             "state": self._state.copy(),
             "label": frozenset(label),
             "collided": False,
             "dfa_state": self.dfa_state,
             "accepted": self._accepted(),
+            "cost": 1.0 if violated else 0.0,
         }
         if self.render_mode == "human":
             self.render()
@@ -209,8 +215,10 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._state = np.array(state, dtype=np.float64)
         self._trajectory.append(self._state.copy())
         # LTL-HOOK: advance the DFA on the label; reward 1 and terminate on acceptance.
+        was_live = self._live(self.dfa_state)
         if self.dfa is not None and self.dfa_state is not None:
             self.dfa_state = self.dfa.step(self.dfa_state, label)
+        violated = was_live and not self._live(self.dfa_state)
         accepted = self._accepted()
         reward = 1.0 if accepted else 0.0
         terminated = bool(collided) or accepted
@@ -220,10 +228,15 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             "collided": bool(collided),
             "dfa_state": self.dfa_state,
             "accepted": accepted,
+            "cost": 1.0 if collided or violated else 0.0,
         }
         if self.render_mode == "human":
             self.render()
         return task_observation(self._state), reward, terminated, False, info
+
+    def _live(self, q: int | None) -> bool:
+        """Whether the task can still be accepted from DFA state ``q`` (``None``: off the DFA)."""
+        return self.dfa is not None and q is not None and self.dfa.is_live(q)
 
     def _accepted(self) -> bool:
         """Whether the DFA is in an accepting state."""

@@ -32,7 +32,8 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
     :class:`envs.unicycle_reach.UnicycleReachEnv`; truncation after ``max_episode_steps`` steps is
     done by the core (a vector env has no ``TimeLimit`` wrapper).
 
-    ``step`` returns ``infos`` with, per robot, ``reached`` and ``collided`` (this step) and, for
+    ``step`` returns ``infos`` with, per robot, ``reached``, ``collided`` and ``cost`` (this step;
+    the Safety-Gymnasium cost, 1.0 on a collision else 0.0, float64) and, for
     the robots whose episode ended, ``final_obs`` (N, obs_dim) with mask ``_final_obs`` and
     ``final_info`` (their ``reached``/``collided``) with mask ``_final_info``, as Gymnasium's
     ``SyncVectorEnv`` reports them in ``SAME_STEP`` mode.
@@ -99,6 +100,8 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
             "_reached": self._all,
             "collided": collided,
             "_collided": self._all,
+            "cost": collided.astype(np.float64),
+            "_cost": self._all,
         }
         if done.any():
             infos["final_obs"] = final_obs

@@ -5,6 +5,9 @@ or ``skillweave/UnicycleReach-v0``): at every step it checks that the robot's st
 certified set of that step (the Rust :class:`skillweave._core.Monitor`, exact membership in the
 padded hulls of the certificate), and from the first departure on it replaces the agent's action by
 the fallback, stop (zero linear and angular velocity), reporting everything in ``info["monitor"]``.
+
+:class:`SafetyGymnasiumStep` gives any of them the six-value step of Safety-Gymnasium
+(``obs, reward, cost, terminated, truncated, info``).
 """
 
 from __future__ import annotations
@@ -118,3 +121,19 @@ class RuntimeMonitor(gym.Wrapper[Any, Any, Any, Any]):
         if fired_now and self.terminate_on_fire:
             terminated = True
         return obs, reward, terminated, truncated, info
+
+
+class SafetyGymnasiumStep(gym.Wrapper[Any, Any, Any, Any]):
+    """The Safety-Gymnasium step convention: ``step`` returns the six values
+    ``(obs, reward, cost, terminated, truncated, info)`` that safe-RL libraries expect, the cost
+    being ``info["cost"]`` of the skillweave envs (1.0 on a step in collision or in a region the
+    task avoids, else 0.0; see the envs' docstrings). ``reset`` is unchanged. An env whose
+    ``info`` has no ``cost`` raises ``KeyError`` naming it rather than reporting a silent 0."""
+
+    def step(  # type: ignore[override]
+        self, action: Any
+    ) -> tuple[Any, SupportsFloat, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if "cost" not in info:
+            raise KeyError(f"{self.env} reports no info['cost']")
+        return obs, reward, float(info["cost"]), terminated, truncated, info
