@@ -447,3 +447,13 @@ def test_skill_sets_are_a_dimension_with_their_own_payloads() -> None:
     assert not {j.id for j in default} & {j.id for j in goto}
     shipped = payloads[default[0].payload].skills
     assert all(s.data is not None and len(s.data) > 1000 for s in shipped)
+
+
+def test_a_second_run_into_the_same_folder_is_refused(tmp_path: Path) -> None:
+    from skillweave.batch import BatchError
+    from skillweave.batch.store import Store
+
+    with Store(tmp_path).lock():
+        with pytest.raises(BatchError, match="another batch run"):
+            run_batch(spec(SIX), tmp_path, progress=False)
+    assert not (tmp_path / "jobs").exists()

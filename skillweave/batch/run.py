@@ -80,32 +80,45 @@ def run_batch(
     jobs, payloads = spec.jobs()
     runner = make_backend(backend, workers, address, threads, max_retries)
     runner.connect()
+    store = Store(out)
     try:
-        store = Store(out)
-        store.prepare(jobs)
-        todo = [j for j in jobs if not store.finished(j.id)]
-        skipped = [j.id for j in jobs if store.finished(j.id)]
-        bar = JobProgress(len(jobs), len(skipped), enabled=progress)
-        ran: list[str] = []
-        failed: list[str] = []
-
-        def on_result(result: dict[str, Any]) -> None:
-            store.record(result)
-            ran.append(result["id"])
-            if result["status"] == "failed":
-                failed.append(result["id"])
-            bar.finished(result["status"])
-
-        t0 = time.perf_counter()
-        try:
-            runner.run(todo, payloads, on_result, bar)
-        finally:
-            bar.close()
-        seconds = time.perf_counter() - t0
-        name = spec.scalars["name"] or Path(spec.source).stem
-        report = write_report(jobs, store, name, runner.describe(), len(ran), len(skipped), seconds)
+        with store.lock():
+            return _run(spec, jobs, payloads, runner, store, progress)
     finally:
         runner.close()
+
+
+def _run(
+    spec: JobsSpec,
+    jobs: list[Job],
+    payloads: dict[str, Any],
+    runner: Any,
+    store: Store,
+    progress: bool,
+) -> BatchResult:
+    """The run proper, holding the folder's lock."""
+    store.prepare(jobs)
+    todo = [j for j in jobs if not store.finished(j.id)]
+    skipped = [j.id for j in jobs if store.finished(j.id)]
+    bar = JobProgress(len(jobs), len(skipped), enabled=progress)
+    ran: list[str] = []
+    failed: list[str] = []
+
+    def on_result(result: dict[str, Any]) -> None:
+        store.record(result)
+        ran.append(result["id"])
+        if result["status"] == "failed":
+            failed.append(result["id"])
+        bar.finished(result["status"])
+
+    t0 = time.perf_counter()
+    try:
+        runner.run(todo, payloads, on_result, bar)
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    name = spec.scalars["name"] or Path(spec.source).stem
+    report = write_report(jobs, store, name, runner.describe(), len(ran), len(skipped), seconds)
     if progress:
         print(f"batch: wrote {report['summary']}", file=sys.stderr)
     return BatchResult(jobs, ran, skipped, failed, seconds, report)

@@ -10,16 +10,22 @@ Layout of ``DIR``::
 
 Every file is written to a temporary name in its folder and renamed into place, so a crash
 leaves either the whole file or none. A job is *finished* when its certificate or diagnosis
-exists; a re-run skips finished jobs and runs the others again (failed ones included).
+exists; a re-run skips finished jobs and runs the others again (failed ones included). One run
+at a time holds ``DIR/.lock`` (an advisory ``flock``, released by the kernel when the process
+dies): a second run into the same folder is refused with :class:`BatchError`.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from skillweave.batch.errors import BatchError
 from skillweave.batch.spec import Job
 
 DOCUMENTS = ("certificate.json", "diagnosis.json")
@@ -42,6 +48,20 @@ class Store:
 
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
+
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Holds the folder's lock for a run; :class:`BatchError` when another run holds it."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".lock", "w") as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise BatchError(f"another batch run is writing into {self.root}") from None
+            try:
+                yield
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
 
     def job_dir(self, job_id: str) -> Path:
         """Where a job's files live."""
