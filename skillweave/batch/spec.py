@@ -352,7 +352,9 @@ class JobsSpec:
         for i, b in boxes:
             if b["name"] in sc.initial_sets:
                 raise JobsFileError(
-                    f"inits[{i}].name", f"{b['name']!r} is already an initial set of {label!r}"
+                    f"inits[{i}].name",
+                    f"{b['name']!r} is already an initial set of {label!r}",
+                    self.source,
                 )
             lower = ", ".join(repr(float(v)) for v in b["lower"])
             upper = ", ".join(repr(float(v)) for v in b["upper"])
@@ -360,9 +362,13 @@ class JobsSpec:
         try:
             out = Scenario.from_toml(text, source=f"{label} with the boxes of `inits`")
         except SkillweaveError as e:
-            raise JobsFileError("inits", f"a box does not fit scenario {label!r}: {e}") from e
+            raise JobsFileError(
+                "inits", f"a box does not fit scenario {label!r}: {e}", self.source
+            ) from e
         if out.hash != sc.hash:  # initial sets are not part of the hash: a safety net
-            raise JobsFileError("inits", f"adding the boxes changed scenario {label!r}")
+            raise JobsFileError(
+                "inits", f"adding the boxes changed scenario {label!r}", self.source
+            )
         return out
 
     def _init_name(self, init: str | dict[str, Any], own: str | None, task: str) -> str:
