@@ -457,3 +457,25 @@ def test_a_second_run_into_the_same_folder_is_refused(tmp_path: Path) -> None:
         with pytest.raises(BatchError, match="another batch run"):
             run_batch(spec(SIX), tmp_path, progress=False)
     assert not (tmp_path / "jobs").exists()
+
+
+def test_dry_run_lists_the_jobs_and_runs_none(
+    mixed: tuple[Path, object], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, _ = mixed
+    (tmp_path / "m.toml").write_text(MIXED)
+    before = sorted(p.name for p in (out / "jobs").iterdir())
+    assert main(["batch", str(tmp_path / "m.toml"), "--out", str(out), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[1] for line in lines[:4]] == [
+        "verified",
+        "not_verified",
+        "failed",
+        "failed",
+    ]
+    assert lines[-1].startswith("4 jobs, 2 finished") and lines[-1].endswith("2 to run")
+    assert sorted(p.name for p in (out / "jobs").iterdir()) == before
+    assert (
+        main(["batch", str(tmp_path / "m.toml"), "--out", str(tmp_path / "new"), "--dry-run"]) == 0
+    )
+    assert "4 jobs, 0 finished" in capsys.readouterr().out and not (tmp_path / "new").exists()

@@ -1,7 +1,8 @@
 """The console commands of the batch runner (hooked into ``skillweave``'s parser).
 
 * ``skillweave batch JOBS.toml --out DIR [--backend local|ray] [--address ADDR] [--workers N]
-  [--threads-per-job T] [--max-retries R] [--quiet]``: runs the jobs file (``docs/batch.md``);
+  [--threads-per-job T] [--max-retries R] [--quiet] [--dry-run]``: runs the jobs file
+  (``docs/batch.md``; ``--dry-run`` lists its jobs and which are finished);
   exit 0 when no job failed, 1 when some did (their errors are in the summary), 2 for a bad jobs
   file or backend (before any job runs).
 * ``skillweave batch-train [--backend serial|local|ray] [--workers N] [--address ADDR]
@@ -32,6 +33,9 @@ def add_parsers(sub: Any) -> None:
         "--max-retries", type=int, default=None, help="reruns of a job whose worker dies"
     )
     b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.add_argument(
+        "--dry-run", action="store_true", help="list the jobs (and which are finished); run none"
+    )
     sub.add_parser(
         "batch-train",
         help="python -m agents.train with --backend serial|local|ray (one task per goal)",
@@ -43,6 +47,8 @@ def batch(a: argparse.Namespace) -> int:
     """``skillweave batch``: runs the jobs file; the exit status of the module docs."""
     from skillweave.batch.run import run_batch
 
+    if a.dry_run:
+        return _list(a.jobs, a.out)
     r = run_batch(
         a.jobs,
         a.out,
@@ -60,6 +66,25 @@ def batch(a: argparse.Namespace) -> int:
     if r.report["parquet"] is None:
         print("Parquet skipped: pyarrow is not installed (pip install 'skillweave[batch]')")
     return 1 if r.failed else 0
+
+
+def _list(jobs_file: str, out: str) -> int:
+    from skillweave.batch.spec import JobsSpec
+    from skillweave.batch.store import Store
+
+    jobs, _ = JobsSpec.load(jobs_file).jobs()
+    store = Store(out)
+    done = 0
+    for j in jobs:
+        state = store.load(j.id)["status"] if store.job_dir(j.id).is_dir() else "missing"
+        done += state in ("verified", "not_verified")
+        task = j.task_name or j.formula
+        print(
+            f"{j.id}  {state:<12} {j.scenario}  {task}  init={j.init} skills={j.skills} "
+            f"mode={j.mode} search={j.search} M={j.samples} eps={j.eps:g} seed={j.seed}"
+        )
+    print(f"{len(jobs)} jobs, {done} finished in {out}, {len(jobs) - done} to run")
+    return 0
 
 
 def _own_parser() -> argparse.ArgumentParser:
