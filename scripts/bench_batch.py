@@ -13,8 +13,10 @@ median jobs/min). ``run s`` is the backend's time for the jobs (the local pool's
 included); ``start s`` is Ray's ``ray.init`` (0 for local) plus the time until the first job
 started in a worker (process spawn, imports, payload); ``jobs/min after start`` counts from
 then; overhead per job = (run time with 1 worker − that first-job latency − baseline) / jobs.
-Prints the CPU model, the SIMD path the core dispatches to, and the load average before and
-after (the machine may be shared).
+``CPU busy`` = the jobs' CPU seconds / (workers × the run time after the start): the share of
+the workers' time they got a core (100 % on an idle machine; less when other work shares the
+cores). Prints the CPU model, the SIMD path the core dispatches to, and the load average before
+and after.
 """
 
 from __future__ import annotations
@@ -64,14 +66,15 @@ def load() -> str:
 
 def measure(
     spec: JobsSpec, jobs: list[Any], payloads: dict[str, Any], backend: str, workers: int
-) -> tuple[float, float, float]:
-    """(seconds for the jobs, Ray's start seconds, seconds until the first job started)."""
+) -> tuple[float, ...]:
+    """(seconds for the jobs, Ray's start seconds, seconds until the first job started, CPU
+    seconds of the jobs)."""
     if backend == "baseline":
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for job in jobs:
             r = execute(job, payloads[job.payload])
             assert r["status"] == "verified", r["error"]
-        return time.perf_counter() - t0, 0.0, 0.0
+        return time.perf_counter() - t0, 0.0, 0.0, time.process_time() - c0
     with tempfile.TemporaryDirectory() as out:
         start = 0.0
         if backend == "ray":
@@ -87,7 +90,8 @@ def measure(
         runs = [json.loads(p.read_text()) for p in Path(out).glob("jobs/*/run.json")]
     assert len(r.ran) == len(jobs) and not r.failed
     # until the first job started in a worker: pool spawn or task scheduling, imports
-    return r.seconds, start, min(x["started"] for x in runs) - t_start
+    first = min(x["started"] for x in runs) - t_start
+    return r.seconds, start, first, sum(x["cpu_seconds"] for x in runs)
 
 
 def main() -> int:
@@ -114,23 +118,27 @@ seeds = {list(range(a.seeds))}
     print(f"jobs: {n} (3 tasks x 2 eps x {a.seeds} seeds, M = {a.samples:,}); load {load()}")
     print(f"rounds: {a.rounds}, alternating; best (median) of the rounds", flush=True)
     configs = [("baseline", 1)] + [(b, w) for b in a.backends for w in (1, 2)]
-    seen: dict[tuple[str, int], list[tuple[float, float, float]]] = {c: [] for c in configs}
+    seen: dict[tuple[str, int], list[tuple[float, ...]]] = {c: [] for c in configs}
     for _ in range(a.rounds):
         for backend, workers in configs:
             seen[backend, workers].append(measure(spec, jobs, payloads, backend, workers))
-    base = min(r[0] for r in seen["baseline", 1])
-    print(f"baseline, in this process: {base:.2f} s, {60 * n / base:.1f} jobs/min")
+    base, _, _, base_cpu = min(seen["baseline", 1])
+    print(
+        f"baseline, in this process: {base:.2f} s, {60 * n / base:.1f} jobs/min, "
+        f"CPU busy {100 * base_cpu / base:.0f} %"
+    )
     print(
         "| backend | workers | start s | run s | jobs/min | vs 1 worker | jobs/min after start "
-        "| vs 1 worker | overhead/job |"
+        "| vs 1 worker | overhead/job | CPU busy |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for backend in a.backends:
         one = one_steady = 0.0
         for workers in (1, 2):
             runs = seen[backend, workers]
             best = min(runs)
-            run_s, start, first = best
+            run_s, start, first, cpu_s = best
+            busy = cpu_s / (workers * (run_s - first))
             jpm = 60 * n / run_s
             med = 60 * n / statistics.median(r[0] for r in runs)
             steady = 60 * n / (run_s - first)
@@ -140,7 +148,7 @@ seeds = {list(range(a.seeds))}
             print(
                 f"| {backend} | {workers} | {start:.1f} + {first:.1f} | {run_s:.2f} | "
                 f"{jpm:.1f} ({med:.1f}) | {jpm / one:.2f}x | {steady:.1f} | "
-                f"{steady / one_steady:.2f}x | {over} |",
+                f"{steady / one_steady:.2f}x | {over} | {100 * busy:.0f} % |",
                 flush=True,
             )
     print(f"load after: {load()}")
