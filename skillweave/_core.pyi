@@ -438,9 +438,7 @@ class Dfa:
     def decompose(self) -> list[ReachAvoidEdge]: ...
     def unroll(self, limit: int = 100000) -> Unrolled: ...
     def to_dot(self) -> str: ...
-    def to_hoa(
-        self, propositions: Sequence[str] | None = None, name: str | None = None
-    ) -> str:
+    def to_hoa(self, propositions: Sequence[str] | None = None, name: str | None = None) -> str:
         """HOA v1 text: state-based Büchi acceptance, explicit labels over ``propositions``
         (default: the DFA's; a superset such as a scenario's regions is allowed)."""
     def render(self, path: str | PathLike[str]) -> None:

@@ -242,7 +242,8 @@ def verify(
     precision: Precision = "f64",
     **options: Any,
 ) -> Certificate | Diagnosis:
-    """Verifies ``task`` (a scenario task name or co-safe LTL text) with the scenario's skills.
+    """Verifies ``task`` (a scenario task name, co-safe LTL text, or the text of a deterministic
+    HOA v1 automaton: docs/interop.md) with the scenario's skills.
 
     Returns a :class:`Certificate` when a composition verified, else a :class:`Diagnosis`.
     ``verifier`` reuses a session (and its cache of leg results) across calls; further keyword

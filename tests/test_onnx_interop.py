@@ -192,6 +192,12 @@ def test_torch_sequential_module_and_state_dict(tmp_path: Path, paper: Scenario)
     p2, r2 = import_sequential(seq.state_dict(), paper, "l2", tmp_path / "b", activation="tanh")
     assert r1.max_abs_error <= 1e-6 and r1.max_abs_error == r2.max_abs_error
     assert p1.read_bytes() == p2.read_bytes()
+    pt = tmp_path / "seq.pt"
+    torch.save(seq.state_dict(), pt)
+    cli = ["import-skill", str(pt), "--goal", "l2", "--out", str(tmp_path / "d")]
+    assert main([*cli, "--activation", "tanh"]) == 0
+    assert (tmp_path / "d" / "l2.safetensors").read_bytes() == p1.read_bytes()
+    assert main(cli) == 2  # a state_dict needs --activation
     skill = skillweave.load_skill(p1)
     obs = ObservationTransform(paper, "l2")(np.random.default_rng(1).uniform(0, 5, (300, 3)))
     with torch.no_grad():
