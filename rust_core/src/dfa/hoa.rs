@@ -607,11 +607,11 @@ impl Parser {
                 format!("initial state {initial} is out of range (`States: {n}`)"),
             ));
         }
-        // Determinism, targets, terminal acceptance; completion with a sink.
+        // Determinism and targets; completion with a sink.
         let sink = n;
         let mut needs_sink = false;
         let mut edges: Vec<Vec<(usize, BddId)>> = vec![Vec::new(); n + 1];
-        for q in 0..n {
+        for (q, out) in edges.iter_mut().enumerate().take(n) {
             let empty = (Vec::new(), 0);
             let (es, _) = bodies.get(&q).unwrap_or(&empty);
             let mut covered = FALSE;
@@ -642,14 +642,14 @@ impl Parser {
                     }
                 }
                 if e.label != FALSE {
-                    edges[q].push((e.target, e.label));
+                    out.push((e.target, e.label));
                 }
                 covered = bdd.or(covered, e.label);
             }
             let rest = bdd.and_not(TRUE, covered);
             if rest != FALSE {
                 needs_sink = true;
-                edges[q].push((sink, rest));
+                out.push((sink, rest));
             }
         }
         let mut buchi: Vec<bool> = (0..n)
@@ -827,7 +827,7 @@ mod tests {
             (ok.replacen("[1] 2", "[5] 2", 1), 13, "index 5"),
             (ok.replacen("[1] 2", "[1 2", 1), 13, "expected `]`"),
             (ok.replacen("[1] 2", "1 2", 1), 13, "implicit"),
-            (ok.replacen("--END--\n", ""), 17, "--END--"),
+            (ok.replacen("--END--\n", "", 1), 17, "--END--"),
             (ok.replacen("[1] 2", "[1] 2 {0}", 1), 13, "transition-based"),
         ];
         for (text, line, msg) in cases {
