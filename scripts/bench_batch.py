@@ -81,7 +81,9 @@ def measure(
             import ray
 
             t = time.perf_counter()
-            ray.init(num_cpus=workers, include_dashboard=False, logging_level="ERROR")
+            ray.init(
+                address="local", num_cpus=workers, include_dashboard=False, logging_level="ERROR"
+            )
             start = time.perf_counter() - t
         t_start = time.time()
         r = run_batch(spec, out, backend=backend, workers=workers, progress=False)

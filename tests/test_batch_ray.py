@@ -38,6 +38,7 @@ HOOK = Path(tempfile.mkdtemp(prefix="skillweave-ray-hook-"))
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[None]:
     ray.init(
+        address="local",  # a cluster of its own, whatever runs on the machine
         num_cpus=2,
         include_dashboard=False,
         object_store_memory=128 * 2**20,

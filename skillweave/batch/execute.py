@@ -114,5 +114,12 @@ def failure(job_id: str, kind: str, message: str) -> dict[str, Any]:
         "status": "failed",
         "document": None,
         "error": {"type": kind, "message": message, "traceback": ""},
-        "run": {"host": socket.gethostname(), "pid": None, "started": now, "finished": now},
+        "run": {
+            "host": socket.gethostname(),
+            "pid": None,
+            "started": now,
+            "finished": now,
+            "wall_seconds": None,
+            "cpu_seconds": None,
+        },
     }

@@ -90,13 +90,13 @@ class RayBackend:
             "logging_level": "WARNING",
             "runtime_env": {"env_vars": {"RAYON_NUM_THREADS": str(self.threads)}},
         }
-        if self.address is None:
+        if self.address is None:  # a new local cluster, even when another one runs here
             kwargs["num_cpus"] = int(self.workers or os.cpu_count() or 1) * self.threads
             kwargs["object_store_memory"] = 256 * 2**20
         else:
             probe(self.address)
         try:
-            ray.init(address=self.address, **kwargs)
+            ray.init(address=self.address or "local", **kwargs)
         except Exception as e:  # Ray raises ConnectionError, RuntimeError, ValueError, ...
             where = self.address or "a local cluster"
             raise BackendError(f"cannot start Ray on {where}: {e}", self.address) from e
