@@ -179,7 +179,7 @@ def test_unknown_proposition_and_incomplete_automaton(tmp_path: Path) -> None:
     assert dfa_from_hoa(hoa).to_dot() == ltl.to_dfa("a U b").to_dot()
 
 
-def test_verify_takes_a_hoa_automaton(tmp_path: Path) -> None:
+def test_verify_takes_a_hoa_automaton(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from skillweave._core import Scenario
 
     sc = Scenario.load(CORRIDOR)
@@ -205,4 +205,7 @@ def test_verify_takes_a_hoa_automaton(tmp_path: Path) -> None:
     # A proposition the scenario lacks: exit 2, the line named.
     bad = tmp_path / "bad.hoa"
     bad.write_text(ltl.to_dfa("F zz").to_hoa())
+    capsys.readouterr()
     assert main([*common, "--automaton", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert 'task "HOA automaton": HOA line 4: proposition "zz"' in err and "--BODY--" not in err

@@ -326,14 +326,20 @@ impl Verifier {
     pub fn graph(&self, formula: &str) -> Result<TaskGraph, ComposeError> {
         let layout = self.scenario.layout();
         let names = layout.region_names();
+        // HOA text is named by its kind in errors (its parser names the line).
+        let shown = if formula.trim_start().starts_with("HOA:") {
+            "HOA automaton".to_string()
+        } else {
+            formula.to_string()
+        };
         let dfa =
             Dfa::from_task_text(formula, Some(&names)).map_err(|source| ComposeError::Task {
-                task: formula.into(),
+                task: shown.clone(),
                 source,
             })?;
         if let Some(p) = dfa.props().iter().find(|p| !names.contains(p)) {
             return Err(ComposeError::UnknownProposition {
-                task: formula.into(),
+                task: shown,
                 name: p.clone(),
                 regions: names.join(", "),
             });
@@ -345,7 +351,7 @@ impl Verifier {
         let pruned = dfa.prune(&labels);
         TaskGraph::new(pruned, self.skills.iter().map(|s| s.goal.clone()).collect()).map_err(
             |source| ComposeError::Task {
-                task: formula.into(),
+                task: shown,
                 source,
             },
         )
