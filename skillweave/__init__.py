@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from skillweave import _core
 from skillweave._core import (
+    AutomatonError,
     CertificateError,
     CertificateFormatError,
     ComposeSkill,
@@ -33,6 +34,7 @@ from skillweave.verify import Certificate, CheckResult, Diagnosis, check, valida
 __version__: str = _core.__version__
 
 __all__ = [
+    "AutomatonError",
     "Certificate",
     "CertificateError",
     "CertificateFormatError",

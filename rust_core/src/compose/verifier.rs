@@ -324,18 +324,26 @@ impl Verifier {
         v.join(", ")
     }
 
-    /// The task graph of `formula`: parsed, checked to name only regions, pruned to the
+    /// The task graph of `formula` (co-safe LTL text, or a deterministic HOA v1 automaton
+    /// recognised by its `HOA:` header): parsed, checked to name only regions, pruned to the
     /// scenario's realisable labels.
     pub fn graph(&self, formula: &str) -> Result<TaskGraph, ComposeError> {
-        let dfa = Dfa::parse(formula).map_err(|source| ComposeError::Task {
-            task: formula.into(),
-            source,
-        })?;
         let layout = self.scenario.layout();
         let names = layout.region_names();
+        // HOA text is named by its kind in errors (its parser names the line).
+        let shown = if formula.trim_start().starts_with("HOA:") {
+            "HOA automaton".to_string()
+        } else {
+            formula.to_string()
+        };
+        let dfa =
+            Dfa::from_task_text(formula, Some(&names)).map_err(|source| ComposeError::Task {
+                task: shown.clone(),
+                source,
+            })?;
         if let Some(p) = dfa.props().iter().find(|p| !names.contains(p)) {
             return Err(ComposeError::UnknownProposition {
-                task: formula.into(),
+                task: shown,
                 name: p.clone(),
                 regions: names.join(", "),
             });
@@ -347,7 +355,7 @@ impl Verifier {
         let pruned = dfa.prune(&labels);
         TaskGraph::new(pruned, self.skills.iter().map(|s| s.goal.clone()).collect()).map_err(
             |source| ComposeError::Task {
-                task: formula.into(),
+                task: shown,
                 source,
             },
         )
