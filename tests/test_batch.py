@@ -182,7 +182,7 @@ def test_certificates_are_canonical_and_check(mixed: tuple[Path, object]) -> Non
     here = verify("paper", "sec5", samples=2000, eps=0.03, precision="f32", progress=False)
     assert canonical(json.dumps(here.data))[0] == text
     report = check(Certificate(doc))
-    assert report["identical"]
+    assert report.checks, report.message
 
 
 def test_results_table_parquet_and_summary(mixed: tuple[Path, object]) -> None:
