@@ -77,8 +77,9 @@ def _parser() -> argparse.ArgumentParser:
         default="iid",
         choices=["iid", "corners", "switching", "adversarial", "none"],
         help="noise process within the bound V: iid uniform (what the sets were estimated "
-        "from), corners held per rollout, switching corners, or adversarial (per step the "
-        "corner pushing each robot farthest outside its next certified set)",
+        "from), corners held per rollout, switching corners, or adversarial (per robot and "
+        "leg, box corners searched to take the robot farthest outside one of the leg's "
+        "certified sets)",
     )
     val.add_argument("--skills", default=None)
     val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")

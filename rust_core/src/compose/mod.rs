@@ -27,6 +27,7 @@ pub mod leg;
 pub mod outcome;
 pub mod reach_runner;
 pub mod rollout;
+pub mod rollout_adversary;
 pub mod rollout_noise;
 pub mod search;
 pub mod search_best;

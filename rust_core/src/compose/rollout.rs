@@ -1,8 +1,8 @@
 //! Monte-Carlo rollouts of a certified strategy in the batch simulator: `N` robots start uniform
 //! in X0, follow the strategy's skills (switching after each `H_k`) under bounded noise of a
 //! chosen process ([`super::rollout_noise::NoiseKind`]: i.i.d. uniform, held or switching box
-//! corners, or the adversary that pushes every robot towards the outside of its next certified
-//! set), and for each robot the labels are fed to the task's DFA (read by kind, see
+//! corners, or the adversary of [`super::rollout_adversary`], which plans every robot's noise
+//! through each leg to take it farthest outside one of the leg's certified sets), and for each robot the labels are fed to the task's DFA (read by kind, see
 //! [`super::labels`]). Each robot is checked against the time semantics ([`super::semantics`]):
 //! the DFA must be in the certified state at every step and accept at the end; collisions
 //! (obstacles touched, workspace left) and states outside the certified set of their step are
@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::outcome::ChosenLeg;
+use super::rollout_adversary::{distance, heading_excess, leg_score, search_plan, Law};
 use super::rollout_noise::{corners, NoiseKind, RobotNoise};
 use super::semantics::expected_states;
 use super::verifier::ComposeSkill;
@@ -174,7 +175,7 @@ pub fn rollout(
         .map(|i| RobotNoise::new(cfg.noise, robot.noise_bound, f, cfg.seed, 2 * i as u64 + 1))
         .collect();
     let box_corners = corners(robot.noise_bound);
-    let mut planned: Vec<State> = vec![[0.0; 3]; n];
+    let mut planned: Vec<Vec<State>> = vec![Vec::new(); n];
     // Region index → DFA proposition bit.
     let names = layout.region_names();
     let bit: Vec<u64> = names.iter().map(|nm| dfa.letter([nm.as_str()])).collect();
@@ -231,29 +232,34 @@ pub fn rollout(
         let Some(s) = p.leg.skill else { continue };
         let law = skills[s].law.as_ref();
         outside_leg.iter_mut().for_each(|o| *o = false);
+        let headings: Vec<(f64, f64)> = if cfg.noise == NoiseKind::Adversarial {
+            p.sets.iter().map(ReachSet::heading_range).collect()
+        } else {
+            Vec::new()
+        };
         for h in 1..=p.leg.horizon {
             t += 1;
             let set = p.sets.get(h - 1);
             x.par_chunks(1024)
                 .zip(u.par_chunks_mut(1024))
                 .for_each(|(xs, us)| law.inputs(xs, us));
-            // The adversary re-plans every REPLAN steps: per robot, the corner whose holding
-            // to the leg's end (at most LOOKAHEAD steps) puts it farthest outside a set.
-            if cfg.noise == NoiseKind::Adversarial && !p.sets.is_empty() && (h - 1) % REPLAN == 0 {
-                let ahead = &p.sets[(h - 1).min(p.sets.len())..];
-                let ahead = &ahead[..ahead.len().min(LOOKAHEAD)];
-                planned
-                    .par_iter_mut()
-                    .zip(x.par_iter())
-                    .for_each(|(c, xi)| *c = plan_worst(law, &robot, *xi, ahead, &box_corners));
+            // The adversary plans each robot's noise through the leg at its start (the closed
+            // loop is deterministic under it, so the plan is followed exactly).
+            if cfg.noise == NoiseKind::Adversarial && !p.sets.is_empty() && h == 1 {
+                planned = x
+                    .par_iter()
+                    .map(|xi| adversary_plan(law, &robot, *xi, &p.sets, &headings, &box_corners))
+                    .collect();
             }
             x.par_iter_mut()
                 .zip(u.par_iter())
                 .zip(noise.par_iter_mut())
                 .zip(planned.par_iter())
-                .for_each(|(((xi, ui), ni), c)| {
+                .for_each(|(((xi, ui), ni), seq)| {
                     let v = match cfg.noise {
-                        NoiseKind::Adversarial if !p.sets.is_empty() => *c,
+                        NoiseKind::Adversarial if !p.sets.is_empty() => {
+                            seq.get(h - 1).or(seq.last()).copied().unwrap_or([0.0; 3])
+                        }
                         _ => ni.at(t),
                     };
                     *xi = step_projected(*xi, *ui, v, &robot);
@@ -349,41 +355,28 @@ pub fn rollout(
     })
 }
 
-/// How often the adversary re-plans (steps).
-pub const REPLAN: usize = 4;
-/// How far the adversary looks ahead (steps, within the current leg).
-pub const LOOKAHEAD: usize = 30;
-
-/// The adversary's corner for a robot at `x` running `law`: the corner of the noise box whose
-/// holding over the sets `ahead` (the next steps of the leg) reaches the largest signed distance
-/// outside one of them (see [`super::rollout_noise`]; with one set ahead this is the exact
-/// one-step maximiser). The eight corners are simulated together, one batch per step.
-fn plan_worst(
-    law: &(dyn crate::reach::FeedbackLaw + Send + Sync),
+/// The adversary's noise for a robot at `x` through a leg with certified `sets` (heading ranges
+/// `headings`): [`search_plan`] maximising the 3-D distance outside the sets, and maximising the
+/// heading's distance outside their heading ranges; the heading plan when it takes the robot
+/// outside a heading range (hence outside the set) farther than the 3-D plan does, else the 3-D
+/// plan. Either way the robot leaves a set whenever the 3-D plan takes it out.
+fn adversary_plan(
+    law: &Law,
     robot: &crate::dynamics::RobotParams,
     x: State,
-    ahead: &[ReachSet],
+    sets: &[ReachSet],
+    headings: &[(f64, f64)],
     cs: &[State; 8],
-) -> State {
-    let mut ys = [x; 8];
-    let mut us = [[0.0; 2]; 8];
-    let mut best = [f64::NEG_INFINITY; 8];
-    for set in ahead {
-        law.inputs(&ys, &mut us);
-        for c in 0..8 {
-            ys[c] = step_projected(ys[c], us[c], cs[c], robot);
-            let d = match set {
-                ReachSet::Padded(p) if ys[c].iter().all(|v| v.is_finite()) => {
-                    p.signed_distance(ys[c])
-                }
-                ReachSet::Padded(_) => f64::INFINITY,
-                ReachSet::Box(_) => f64::NEG_INFINITY,
-            };
-            best[c] = best[c].max(d);
-        }
+) -> Vec<State> {
+    let d3 = |h: usize, y: State| distance(&sets[h], y);
+    let dh = |h: usize, y: State| heading_excess(headings[h], y);
+    let (set_plan, _) = search_plan(law, robot, x, sets.len(), &d3, cs);
+    let (heading_plan, heading) = search_plan(law, robot, x, sets.len(), &dh, cs);
+    if heading > leg_score(law, robot, x, &set_plan, &dh).max(0.0) {
+        heading_plan
+    } else {
+        set_plan
     }
-    let k = (0..8).fold(0, |k, c| if best[c] > best[k] { c } else { k });
-    cs[k]
 }
 
 /// Per robot at one step: outside the 3-D set, and the distances outside the position

@@ -10,11 +10,9 @@
 //!   `g(x, u) + ν` and the signed distance to a convex set is convex in `ν`, so its maximum over
 //!   the box is attained at one of the eight corners: the greedy search over the corners is the
 //!   exact one-step maximiser, and face or interior points can never do better. A one-step
-//!   adversary is myopic, though (measured on the Sec. V certificate at M = 2,000: 11 of 2,000
-//!   robots outside, none in heading, against 3-D and heading departures of held corners), so
-//!   the adversary of [`super::rollout`] plans ahead: every `REPLAN` steps it picks, per robot,
-//!   the corner whose holding through the rest of the leg (at most `LOOKAHEAD` steps, closed
-//!   loop) reaches the largest signed distance outside one of the leg's sets, and applies it.
+//!   adversary is myopic, though, so the adversary plans each robot's noise through the whole
+//!   leg ([`super::rollout_adversary`]: a receding-horizon corner plan, improved by coordinate
+//!   sweeps over blocks of steps).
 //!   It is a heuristic lower bound on the worst case, not the worst case.
 
 use rand::RngExt;
