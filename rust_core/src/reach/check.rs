@@ -10,7 +10,7 @@
 use super::guard::{evaluate, Guard, GuardOutcome, RegionAnswer};
 use super::project::Projection;
 use crate::geometry::relation::{clearance, relation};
-use crate::geometry::{Layout, SetRelation};
+use crate::geometry::{ConvexPolygon, Layout, Point, SetRelation};
 
 /// The answers for one set.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,22 +27,25 @@ pub struct SetChecks {
     pub in_workspace: Option<bool>,
 }
 
+/// The exact answer for one region: inside the region shrunk by `radius`, disjoint from it
+/// inflated by `radius`, or undetermined.
+fn region_answer(pts: &[Point], pad: f64, poly: &ConvexPolygon, radius: f64) -> RegionAnswer {
+    if relation(pts, pad, poly, -radius) == SetRelation::Inside {
+        RegionAnswer::Inside
+    } else if relation(pts, pad, poly, radius) == SetRelation::Outside {
+        RegionAnswer::Disjoint
+    } else {
+        RegionAnswer::Undetermined
+    }
+}
+
 /// Classifies the projected set against every region and the workspace.
 pub fn check_set(layout: &Layout, radius: f64, set: &Projection) -> SetChecks {
     let (pts, pad) = (&set.polygon, set.padding);
     let answers = layout
         .regions()
         .iter()
-        .map(|region| {
-            let poly = region.polygon();
-            if relation(pts, pad, poly, -radius) == SetRelation::Inside {
-                RegionAnswer::Inside
-            } else if relation(pts, pad, poly, radius) == SetRelation::Outside {
-                RegionAnswer::Disjoint
-            } else {
-                RegionAnswer::Undetermined
-            }
-        })
+        .map(|region| region_answer(pts, pad, region.polygon(), radius))
         .collect();
     let clearances = layout
         .regions()
@@ -91,12 +94,8 @@ pub fn check_answers(layout: &Layout, radius: f64, set: &Projection) -> SetCheck
                 sb[0] - m > rb[1] || rb[0] > sb[1] + m || sb[2] - m > rb[3] || rb[2] > sb[3] + m;
             if apart {
                 RegionAnswer::Disjoint
-            } else if relation(pts, pad, poly, -radius) == SetRelation::Inside {
-                RegionAnswer::Inside
-            } else if relation(pts, pad, poly, radius) == SetRelation::Outside {
-                RegionAnswer::Disjoint
             } else {
-                RegionAnswer::Undetermined
+                region_answer(pts, pad, poly, radius)
             }
         })
         .collect();
