@@ -2,7 +2,9 @@
 tasks (Sec. V ``sec5``, Appendix B ``appendix_b``, the hardware task ``hardware``) verified in
 segment, trajectory and step modes (default M = 600,000, ε = 0.03), each certificate validated
 with N rollouts (default 20,000) under ``iid``, ``switching`` and ``adversarial`` noise
-(``skillweave.validate``). Prints one Markdown row per task × mode, as soon as it is measured.
+(``skillweave.validate``), against the certified tube or (``--tubes search``) the search's own,
+its legs re-run from their recorded seeds. Prints one Markdown row per task × mode × tube, as soon
+as it is measured.
 
 Each noise cell reads ``outside / task violations`` (robots that left a certified set / robots
 that violated the task), then the first step a robot was outside and the largest departures
@@ -11,8 +13,9 @@ metres and radians), ``θ`` outside the set's heading range (rad), ``p`` outside
 projection (m); ``-`` when none.
 
 Usage: ``python scripts/noise_table.py [--samples 600000] [--rollouts 20000] [--seed 0]
-[--tasks sec5 appendix_b hardware] [--modes segment trajectory step] [--init NAME]`` (tasks may
-also be LTL text, with ``--init``)
+[--tasks sec5 appendix_b hardware] [--modes segment trajectory step] [--tubes certified search]
+[--noises iid switching adversarial] [--init NAME] [--save DIR]`` (tasks may also be LTL text,
+with ``--init``)
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ if __package__ in (None, ""):  # run as a file from a checkout: import the packa
 from skillweave.verify import Certificate, validate, verify
 
 NOISES = ("iid", "switching", "adversarial")
+TUBES = ("certified", "search")
 
 
 def cell(s: dict) -> str:
@@ -54,15 +58,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", nargs="+", default=["sec5", "appendix_b", "hardware"])
     ap.add_argument("--modes", nargs="+", default=["segment", "trajectory", "step"])
+    ap.add_argument("--tubes", nargs="+", default=["certified"], choices=TUBES)
+    ap.add_argument("--noises", nargs="+", default=list(NOISES), choices=NOISES)
     ap.add_argument("--init", default=None, help="initial set for tasks given as LTL text")
+    ap.add_argument("--save", type=Path, default=None, help="write each certificate into DIR")
     a = ap.parse_args(argv)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
         f"# M = {a.samples:,}, ε = {a.eps}, {a.rollouts:,} rollouts per cell, seed {a.seed}; "
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, load {load:.2f}"
     )
-    print("| task | mode | bound (kind) | " + " | ".join(NOISES) + " |")
-    print("|---|---|---|" + "---|" * len(NOISES))
+    noises = a.noises
+    print("| task | mode | tube | bound (kind) | " + " | ".join(noises) + " |")
+    print("|---|---|---|---|" + "---|" * len(noises))
     for task in a.tasks:
         for mode in a.modes:
             t0 = time.monotonic()
@@ -78,22 +86,28 @@ def main(argv: list[str] | None = None) -> int:
             )
             if not isinstance(doc, Certificate):
                 why = doc.reasons()[-1] if doc.reasons() else ""
-                print(
-                    f"| {task} | {mode} | not verified | " + " | ".join("-" for _ in NOISES) + " |"
-                )
+                dashes = " | ".join("-" for _ in noises)
+                print(f"| {task} | {mode} | - | not verified | {dashes} |")
                 print(f"<!-- {task} {mode}: {why[:300]} -->", flush=True)
                 continue
+            if a.save is not None:
+                doc.save(a.save / f"{task.replace(' ', '_')[:40]}_{mode}.json")
             b = doc.bound
             bound = "none" if b["value"] is None else f"{b['value']:.4f}"
-            cells = [
-                cell(validate(doc, rollouts=a.rollouts, seed=a.seed, noise=nz)) for nz in NOISES
-            ]
-            secs = time.monotonic() - t0
-            print(
-                f"| {task} | {mode} | {bound} ({b['kind']}) | " + " | ".join(cells) + " |",
-                flush=True,
-            )
-            print(f"<!-- {task} {mode}: {secs:.0f} s -->", flush=True)
+            for tube in a.tubes:
+                cells = [
+                    cell(validate(doc, rollouts=a.rollouts, seed=a.seed, noise=nz, tube=tube))
+                    for nz in noises
+                ]
+                secs = time.monotonic() - t0
+                print(
+                    f"| {task} | {mode} | {tube} | {bound} ({b['kind']}) | "
+                    + " | ".join(cells)
+                    + " |",
+                    flush=True,
+                )
+                print(f"<!-- {task} {mode} {tube}: {secs:.0f} s -->", flush=True)
+                t0 = time.monotonic()
     return 0
 
 

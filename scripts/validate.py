@@ -5,7 +5,7 @@ a DFA run departing from the certified one, or no acceptance) and robots outside
 padded sets (per leg and step). Exit status 0 iff neither a violation nor a robot outside a set.
 
 Usage: ``python scripts/validate.py CERT [--rollouts 10000] [--seed 0] [--noise iid]
-[--skills DIR|goto]``,
+[--tube certified|search] [--skills DIR|goto]``,
 or ``--verify TASK [--scenario paper ...]`` to verify first and validate the certificate.
 """
 
@@ -30,6 +30,12 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--noise", default="iid", choices=["iid", "corners", "switching", "adversarial", "none"]
+    )
+    p.add_argument(
+        "--tube",
+        default="certified",
+        choices=["certified", "search"],
+        help="the sets measured: the certified ones or the search's own (re-run from its seeds)",
     )
     p.add_argument("--skills", default=None, help="folder of skills or 'goto'")
     p.add_argument("--verify", default=None, help="verify this task first (name or LTL)")
@@ -60,7 +66,13 @@ def main() -> int:
         return 1
     t0 = time.monotonic()
     stats = validate(
-        doc, rollouts=a.rollouts, seed=a.seed, scenario=a.scenario, skills=a.skills, noise=a.noise
+        doc,
+        rollouts=a.rollouts,
+        seed=a.seed,
+        scenario=a.scenario,
+        skills=a.skills,
+        noise=a.noise,
+        tube=a.tube,
     )
     stats.pop("trajectories", None)
     stats["seconds"] = round(time.monotonic() - t0, 3)

@@ -809,11 +809,16 @@ def rollout_certificate(
     seed: int = 0,
     noise: bool | str | None = None,
     keep: int = 0,
+    tube: str | None = None,
+    progress: Callable[[str, int, int], object] | None = None,
 ) -> str:
-    """Rollout statistics as JSON text; ``noise`` is one of ``none``, ``iid`` (the default),
-    ``corners``, ``switching``, ``adversarial`` (or a bool: ``iid``/``none``); VerificationError
-    naming the allowed values otherwise, CertificateError when the certificate's scenario hash,
-    noise bound, radius or skill hashes differ from those given."""
+    """Rollout statistics as JSON text (with ``tube``); ``noise`` is one of ``none``, ``iid`` (the
+    default), ``corners``, ``switching``, ``adversarial`` (or a bool: ``iid``/``none``); ``tube``
+    one of ``certified`` (the default: the recorded sets) or ``search`` (the search's own legs
+    re-run from their recorded seeds; ``progress(what, step, horizon)`` is called meanwhile);
+    VerificationError naming the allowed values otherwise, CertificateError when the
+    certificate's scenario hash, noise bound, radius or skill hashes differ from those given or
+    the search's legs do not re-run (naming ``strategy[k].search_seed`` / ``search_horizon``)."""
 
 def check_certificate(
     certificate: str,

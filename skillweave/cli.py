@@ -9,9 +9,10 @@
   search and the certifying re-run, in its recorded precision) and compares it field by field;
   exit 0 iff it checks, 1 when it does not (the first differing field is named with both
   values), 2 when the file is unreadable, malformed or of another version.
-* ``skillweave validate CERT --rollouts N [--seed S] [--noise iid|corners|switching|adversarial]``:
-  Monte-Carlo rollouts under i.i.d. or worst-case bounded noise; exit 0 iff no task violation and
-  no robot outside a certified set (both counted per leg and step).
+* ``skillweave validate CERT --rollouts N [--seed S] [--noise iid|corners|switching|adversarial]
+  [--tube certified|search]``: Monte-Carlo rollouts under i.i.d. or worst-case bounded noise; exit
+  0 iff no task violation and no robot outside a set of the tube (both counted per leg and step);
+  ``--tube search`` measures the search's own legs, re-run from their recorded seeds.
 * ``skillweave verify --automaton FILE.hoa --init NAME ...``: the same with a deterministic HOA v1
   automaton (a user's own monitor) instead of a formula (docs/interop.md).
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA;
@@ -90,6 +91,13 @@ def _parser() -> argparse.ArgumentParser:
         "from), corners held per rollout, switching corners, or adversarial (per robot and "
         "leg, box corners searched to take the robot farthest outside one of the leg's "
         "certified sets)",
+    )
+    val.add_argument(
+        "--tube",
+        default="certified",
+        choices=["certified", "search"],
+        help="the sets measured: certified (the recorded ones, default) or search (the search's "
+        "own legs, re-run from their recorded search seeds; never certified, for audits)",
     )
     val.add_argument("--skills", default=None)
     val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
@@ -176,6 +184,8 @@ def _validate(a: argparse.Namespace) -> int:
         scenario=a.scenario,
         skills=a.skills,
         noise=a.noise,
+        tube=a.tube,
+        progress=True,
     )
     s.pop("trajectories", None)
     print(json.dumps(s, indent=2))
@@ -197,8 +207,9 @@ def validation_summary(s: dict) -> str:
             f"{d['max_distance']:.4g} {unit} outside)"
         )
     return (
-        f"{s['robots']} rollouts, noise {s['noise']}: {s['violations']} task violations, "
-        f"{s['outside_sets']} left a certified set -> {'OK' if s['ok'] else 'FAILED'}\n"
+        f"{s['robots']} rollouts, noise {s['noise']}, {s['tube']} tube: "
+        f"{s['violations']} task violations, {s['outside_sets']} left a {s['tube']} set "
+        f"-> {'OK' if s['ok'] else 'FAILED'}\n"
         "  " + "; ".join(parts)
     )
 

@@ -51,6 +51,10 @@ SkillsLike = str | Path | Sequence[ComposeSkill] | None
 NOISE_KINDS: tuple[str, ...] = ("iid", "corners", "switching", "adversarial", "none")
 """The noise processes of :func:`validate` (``skillweave._core`` parses them into a typed enum)."""
 
+TUBES: tuple[str, ...] = ("certified", "search")
+"""The tubes :func:`validate` measures departures from: the certified sets (the certifying
+re-run's, as recorded) or the search's own (its legs re-run from the recorded ``search_seed``)."""
+
 BOUND_MEANING: dict[str, str] = {
     "paper_convention": "the paper's convention p^F, not a theorem, estimated from i.i.d. noise "
     "samples; worst-case noise within the bound can leave the sets (`skillweave validate --noise "
@@ -396,6 +400,8 @@ def validate(
     skills: SkillsLike = None,
     noise: bool | str = "iid",
     keep: int = 0,
+    tube: str = "certified",
+    progress: bool | Callable[[str, int, int], bool] = False,
 ) -> dict[str, Any]:
     """``rollouts`` Monte-Carlo runs of the certified strategy from x0 uniform in X0 with noise
     in the bound, of the process ``noise`` (:data:`NOISE_KINDS`: ``"iid"`` uniform, ``"corners"``
@@ -407,13 +413,19 @@ def validate(
     (``per_step``, ``per_leg_outside``), with the departures measured in the 3-D set, the
     position projection and the heading range (``set_departures``, ``position_departures``,
     ``heading_departures``: robots, first step, largest distance). ``ok`` is true iff there is
-    neither a violation nor a robot outside a set."""
+    neither a violation nor a robot outside a set. ``tube`` (:data:`TUBES`): the sets measured,
+    ``"certified"`` (the recorded ones) or ``"search"`` (the search's own legs, re-run from their
+    recorded ``search_seed`` with their ``search_horizon``; never certified, for audits of the
+    tube the search chose on). ``progress``: ``True`` prints that re-run's progress on stderr, a
+    callable ``(what, step, horizon) -> bool`` receives it."""
     if rollouts < 1:
         raise VerificationError(f"rollouts = {rollouts} is invalid: must be >= 1")
     if isinstance(noise, str) and noise not in NOISE_KINDS:
         raise VerificationError(
             f"noise = {noise!r} is invalid: must be one of {', '.join(NOISE_KINDS)}"
         )
+    if tube not in TUBES:
+        raise VerificationError(f"tube = {tube!r} is invalid: must be one of {', '.join(TUBES)}")
     c = cert if isinstance(cert, Certificate) else Document.load(cert)
     sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
     stats: dict[str, Any] = json.loads(
@@ -425,6 +437,8 @@ def validate(
             seed=seed,
             noise=noise,
             keep=keep,
+            tube=tube,
+            progress=_printer() if progress is True else (progress or None),
         )
     )
     stats["ok"] = stats["violations"] == 0 and stats["outside_sets"] == 0

@@ -91,6 +91,26 @@ def test_verify_check_validate(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert e.value.code == 2
     err = capsys.readouterr().err
     assert "bogus" in err and "adversarial" in err and "switching" in err
+    # The search's own tube: its legs re-run from the recorded search seeds; an unknown tube is
+    # refused naming the allowed ones.
+    assert main(["validate", str(cert), *args, "--rollouts", "200", "--tube", "search"]) == 0
+    out_text = capsys.readouterr().out
+    assert "search tube" in out_text and '"tube": "search"' in out_text, out_text
+    with pytest.raises(SystemExit) as e:
+        main(["validate", str(cert), *args, "--tube", "audit"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "audit" in err and "certified" in err and "search" in err
+    # A recorded search seed that is not the search's: the field is named, exit 2.
+    forged = json.loads(text)
+    k = next(i for i, leg in enumerate(forged["strategy"]) if leg["search_seed"] is not None)
+    forged["strategy"][k]["search_seed"] ^= 1
+    forged["strategy"][k]["search_horizon"] = 1
+    f = tmp_path / "forged_seed.json"
+    f.write_text(json.dumps(forged))
+    assert main(["validate", str(f), *args, "--rollouts", "10", "--tube", "search"]) == 2
+    err = capsys.readouterr().err
+    assert f"strategy[{k}].search_" in err, err
 
 
 def test_impossible_task_exits_nonzero_with_a_diagnosis(tmp_path: Path) -> None:

@@ -80,6 +80,14 @@ def test_rollouts_have_no_violations(corridor: Scenario, best: Certificate) -> N
     assert stats["accepted"] == 2000 and stats["outside_sets"] == 0
     assert len(stats["trajectories"]) == 4
     assert len(stats["trajectories"][0]) == sum(best.horizons) + 1
+    # Against the search's own tube (its legs re-run from the recorded seeds): the same strategy
+    # and its steps, measured against other sets; unknown tubes name the allowed ones.
+    search = validate(best, rollouts=500, seed=3, scenario=corridor, skills="goto", tube="search")
+    assert search["tube"] == "search" and stats["tube"] == "certified"
+    horizons = [leg["search_horizon"] or leg["horizon"] for leg in best.data["strategy"]]
+    assert search["steps"] == sum(horizons) and search["violations"] == 0
+    with pytest.raises(VerificationError, match="certified, search"):
+        validate(best, rollouts=10, scenario=corridor, skills="goto", tube="audit")
 
 
 def test_env_dfa_state_follows_the_certificate(corridor: Scenario, best: Certificate) -> None:

@@ -265,3 +265,68 @@ fn rollouts_follow_the_certified_dfa_run() {
         assert_eq!(run(k).noise, k);
     }
 }
+
+#[test]
+fn the_search_tube_is_the_search_own_legs_rerun_from_their_recorded_seeds() {
+    use skillweave_core::certificate::{search_tube, Tube};
+    use skillweave_core::reach::ReachSet;
+    let (sc, skills, mut v) = setup();
+    let spec = v.resolve("a_then_b", None).unwrap();
+    let run = v
+        .verify(&spec, &options(SearchMode::Best), &mut |_, _| true)
+        .unwrap();
+    let cert = Certificate::build(v.scenario(), v.skills(), &run);
+    assert!(cert.verified);
+    let searched = run.result.strategy.clone().unwrap();
+    let bounds = |sets: &[ReachSet]| -> Vec<([f64; 3], [f64; 3])> {
+        sets.iter()
+            .map(|s| match s {
+                ReachSet::Padded(p) => p.hull().bounds(),
+                _ => unreachable!("legs carry padded hulls"),
+            })
+            .collect()
+    };
+    let tube = cert
+        .validation_plan(Tube::Search, &sc, &skills, &mut |_, _| true)
+        .unwrap();
+    let certified = cert
+        .validation_plan(Tube::Certified, &sc, &skills, &mut |_, _| true)
+        .unwrap();
+    assert_eq!(tube.len(), searched.len());
+    let mut differs = false;
+    for (k, (got, want)) in tube.iter().zip(&searched).enumerate() {
+        assert_eq!(got.leg.horizon, want.horizon, "leg {k}");
+        assert_eq!(got.leg.skill, want.skill, "leg {k}");
+        let Some(rec) = want.record.as_deref() else {
+            assert!(got.sets.is_empty());
+            continue;
+        };
+        // The sets are the search's own (rebuilt from its hull vertices)...
+        let own = cert.parameters.recorded_sets(k, &rec.steps).unwrap();
+        assert_eq!(got.sets.len(), own.len(), "leg {k}");
+        assert_eq!(bounds(&got.sets), bounds(&own), "leg {k}");
+        // ...not the certified ones (other seeds, other samples).
+        differs |= bounds(&got.sets) != bounds(&certified[k].sets);
+    }
+    assert!(differs, "the search's tube is the certifying re-run's");
+    // A recorded search seed that is not the search's is named by its field.
+    let k = cert
+        .strategy
+        .iter()
+        .position(|l| l.search_seed.is_some())
+        .unwrap();
+    let mut forged = cert.clone();
+    forged.strategy[k].search_seed = forged.strategy[k].search_seed.map(|s| s ^ 1);
+    forged.strategy[k].search_horizon = Some(1);
+    let err = search_tube(&forged, &sc, &skills, &mut |_, _| true).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains(&format!("strategy[{k}].search_seed"))
+            || text.contains(&format!("strategy[{k}].search_horizon")),
+        "{text}"
+    );
+    // An unknown tube names the allowed ones.
+    let bad = Tube::parse("audit").unwrap_err().to_string();
+    assert!(bad.contains("certified") && bad.contains("search") && bad.contains("audit"));
+    assert_eq!(Tube::parse("search").unwrap(), Tube::Search);
+}

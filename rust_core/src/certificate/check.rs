@@ -29,9 +29,9 @@ use super::schema::{BoundDoc, Certificate};
 use super::structure::first_violation;
 use super::CertificateError;
 use crate::compose::certify::certify;
-use crate::compose::{ComposeError, ComposeSkill, SearchParams, TaskSpec, Verifier, VerifyOptions};
-use crate::reach::{Progress, ReachParams};
-use crate::scenario::{InitialSet, Scenario};
+use crate::compose::{ComposeError, ComposeSkill, TaskSpec, Verifier};
+use crate::reach::Progress;
+use crate::scenario::Scenario;
 
 /// The re-run of the strategy with another session seed's certifying seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -203,11 +203,7 @@ fn regenerate(
             }
         }
     }
-    let init = InitialSet {
-        name: cert.task.init.clone(),
-        lower: cert.task.init_lower,
-        upper: cert.task.init_upper,
-    };
+    let init = cert.task.initial_set();
     if let Some(known) = scenario.initial_sets().get(&init.name) {
         for (field, got, want) in [
             ("task.init_lower", init.lower, known.lower),
@@ -222,27 +218,7 @@ fn regenerate(
             }
         }
     }
-    let p = &cert.parameters;
-    let options = VerifyOptions {
-        reach: ReachParams {
-            num_samples: p.samples,
-            epsilon: p.epsilon,
-            horizon: p.horizon_bound,
-            mode: p.mode,
-            seed: p.seed,
-            scaling: p.scaling,
-            check_initial: false,
-            confidence: p.confidence,
-        },
-        search: SearchParams {
-            mode: p.search,
-            seed: p.seed,
-            prefix_lengths: p.prefix_lengths.clone(),
-            max_runs: p.max_runs,
-        },
-        record_hulls: p.record_hulls,
-        precision: p.precision,
-    };
+    let options = cert.parameters.verify_options();
     let graph = verifier.graph(&cert.task.formula)?;
     // The strategy's structure, before any re-run.
     let violation = verifier.with_runner(&graph, &init, &options, progress, |runner| {

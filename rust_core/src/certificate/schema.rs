@@ -700,64 +700,122 @@ impl Certificate {
         Ok(())
     }
 
+    /// The index in `skills` of leg `k`'s skill (by name; `None` for a jump).
+    pub fn leg_skill(
+        &self,
+        k: usize,
+        skills: &[ComposeSkill],
+    ) -> Result<Option<usize>, CertificateError> {
+        match &self.strategy[k].skill {
+            None => Ok(None),
+            Some(name) => skills
+                .iter()
+                .position(|s| &s.name == name)
+                .map(Some)
+                .ok_or_else(|| {
+                    CertificateError::field(
+                        format!("strategy[{k}].skill"),
+                        name,
+                        "a skill given to the rollout",
+                    )
+                }),
+        }
+    }
+
     /// The strategy as a rollout plan over `skills` (matched by name), with the certified sets
     /// rebuilt from their hull vertices (none when hulls were not recorded).
     pub fn rollout_plan(
         &self,
         skills: &[ComposeSkill],
     ) -> Result<Vec<crate::compose::rollout::PlanLeg>, CertificateError> {
-        use crate::reach::{Hull, PaddedHull, ReachSet};
-        let p = &self.parameters;
         let mut plan = vec![];
         for (k, leg) in self.strategy.iter().enumerate() {
-            let skill = match &leg.skill {
-                None => None,
-                Some(name) => {
-                    Some(skills.iter().position(|s| &s.name == name).ok_or_else(|| {
-                        CertificateError::field(
-                            format!("strategy[{k}].skill"),
-                            name,
-                            "a skill given to the rollout",
-                        )
-                    })?)
-                }
-            };
-            let mut sets = vec![];
-            for s in &leg.steps {
-                if s.hull_vertices.is_empty() {
-                    sets.clear();
-                    break;
-                }
-                let z: Vec<[f64; 3]> = s
-                    .hull_vertices
-                    .iter()
-                    .map(|v| p.scaling.to_scaled(*v))
-                    .collect();
-                let bad = |e: crate::reach::ReachError| {
-                    CertificateError::field(
-                        format!("strategy[{k}].steps[{}].hull_vertices", s.step),
-                        e,
-                        "a hull",
-                    )
-                };
-                let hull = Hull::of_points(&z).map_err(bad)?;
-                sets.push(ReachSet::Padded(
-                    PaddedHull::new(hull, p.epsilon, p.scaling).map_err(bad)?,
-                ));
-            }
             plan.push(crate::compose::rollout::PlanLeg {
                 leg: crate::compose::ChosenLeg {
                     kind: leg.kind,
-                    skill,
+                    skill: self.leg_skill(k, skills)?,
                     horizon: leg.horizon,
                     from_state: leg.from_state,
                     to_state: leg.to_state,
                     record: None,
                 },
-                sets,
+                sets: self.parameters.recorded_sets(k, &leg.steps)?,
             });
         }
         Ok(plan)
+    }
+}
+
+impl ParamsDoc {
+    /// The sets of leg `k`'s step summaries `steps`, rebuilt from their hull vertices (physical)
+    /// padded by ε in these parameters' scaling; none when hulls were not recorded. A vertex
+    /// list that is not a hull is named by its path (`strategy[k].steps[t].hull_vertices`).
+    pub fn recorded_sets(
+        &self,
+        k: usize,
+        steps: &[StepSummary],
+    ) -> Result<Vec<crate::reach::ReachSet>, CertificateError> {
+        use crate::reach::{Hull, PaddedHull, ReachSet};
+        let mut sets = vec![];
+        for s in steps {
+            if s.hull_vertices.is_empty() {
+                return Ok(vec![]);
+            }
+            let z: Vec<[f64; 3]> = s
+                .hull_vertices
+                .iter()
+                .map(|v| self.scaling.to_scaled(*v))
+                .collect();
+            let bad = |e: crate::reach::ReachError| {
+                CertificateError::field(
+                    format!("strategy[{k}].steps[{}].hull_vertices", s.step),
+                    e,
+                    "a hull",
+                )
+            };
+            let hull = Hull::of_points(&z).map_err(bad)?;
+            sets.push(ReachSet::Padded(
+                PaddedHull::new(hull, self.epsilon, self.scaling).map_err(bad)?,
+            ));
+        }
+        Ok(sets)
+    }
+
+    /// The options of the verification these parameters record (what a re-run uses).
+    pub fn verify_options(&self) -> crate::compose::VerifyOptions {
+        use crate::compose::{SearchParams, VerifyOptions};
+        use crate::reach::ReachParams;
+        VerifyOptions {
+            reach: ReachParams {
+                num_samples: self.samples,
+                epsilon: self.epsilon,
+                horizon: self.horizon_bound,
+                mode: self.mode,
+                seed: self.seed,
+                scaling: self.scaling,
+                check_initial: false,
+                confidence: self.confidence,
+            },
+            search: SearchParams {
+                mode: self.search,
+                seed: self.seed,
+                prefix_lengths: self.prefix_lengths.clone(),
+                max_runs: self.max_runs,
+            },
+            record_hulls: self.record_hulls,
+            precision: self.precision,
+        }
+    }
+}
+
+impl TaskDoc {
+    /// The initial set X0 the document records.
+    pub fn initial_set(&self) -> crate::scenario::InitialSet {
+        crate::scenario::InitialSet {
+            name: self.init.clone(),
+            lower: self.init_lower,
+            upper: self.init_upper,
+        }
     }
 }
 

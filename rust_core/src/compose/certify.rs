@@ -44,6 +44,8 @@ pub struct Certified {
     pub legs: Vec<ChosenLeg>,
     /// Why the re-run does not certify the strategy (the first leg that failed), if so.
     pub failure: Option<String>,
+    /// The index of that leg.
+    pub failed_leg: Option<usize>,
 }
 
 /// Re-runs `strategy` with [`certify_seed`]s of `session_seed` (see the module docs).
@@ -51,6 +53,28 @@ pub fn certify(
     runner: &mut ReachRunner<'_>,
     strategy: &[ChosenLeg],
     session_seed: u64,
+) -> Result<Certified, ComposeError> {
+    rerun(
+        runner,
+        strategy,
+        &|k, spec, hash| Ok(certify_seed(session_seed, k, spec, hash)),
+        &|seed| format!("the certifying re-run (fresh seed {seed})"),
+        "the search's sets are not certified",
+    )
+}
+
+/// Re-runs `strategy` leg after leg from X0, moving leg `k` (spec `spec`, skill hash `hash`)
+/// with the seed `seed_of(k, spec, hash)`, each leg from the previous re-run leg's end set and
+/// finding its own horizon; the jumps as given. The one re-run of a chosen strategy: the
+/// certifying re-run ([`certify`]) and the re-run of the search's own legs from their recorded
+/// seeds (`crate::certificate::tube`). A leg that does not verify again ends the re-run with a
+/// failure naming it (`what(seed)` names the re-run, `consequence` says what follows).
+pub fn rerun(
+    runner: &mut ReachRunner<'_>,
+    strategy: &[ChosenLeg],
+    seed_of: &dyn Fn(usize, &LegSpec, &str) -> Result<u64, ComposeError>,
+    what: &dyn Fn(u64) -> String,
+    consequence: &str,
 ) -> Result<Certified, ComposeError> {
     let mut start = runner.initial();
     let mut legs = Vec::with_capacity(strategy.len());
@@ -67,14 +91,15 @@ pub fn certify(
             skill,
         };
         let hash = runner.skills.get(skill).map_or("", |s| s.hash.as_str());
-        let seed = certify_seed(session_seed, k, &spec, hash);
+        let seed = seed_of(k, &spec, hash)?;
         let out = runner.run_fresh(&start, &spec, seed)?;
         let Some(horizon) = out.record.verdict.horizon() else {
             return Ok(Certified {
                 legs: vec![],
+                failed_leg: Some(k),
                 failure: Some(format!(
-                    "the certifying re-run (fresh seed {seed}) of leg {k} (q{} -> q{} with {}) {}; \
-                     the search's sets are not certified",
+                    "{} of leg {k} (q{} -> q{} with {}) {}; {consequence}",
+                    what(seed),
                     leg.from_state,
                     leg.to_state,
                     runner.skills.get(skill).map_or("?", |s| s.name.as_str()),
@@ -92,6 +117,7 @@ pub fn certify(
     Ok(Certified {
         legs,
         failure: None,
+        failed_leg: None,
     })
 }
 

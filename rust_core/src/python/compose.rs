@@ -14,7 +14,7 @@ use super::errors::{
 };
 use super::policy::precision_of;
 use super::scenario::PyScenario;
-use crate::certificate::{Certificate, CertificateError};
+use crate::certificate::{Certificate, CertificateError, Tube};
 use crate::compose::rollout::{rollout, RolloutConfig};
 use crate::compose::rollout_noise::NoiseKind;
 use crate::compose::{
@@ -282,10 +282,13 @@ fn noise_kind(noise: &Bound<'_, PyAny>) -> PyResult<NoiseKind> {
 }
 
 /// Monte-Carlo rollouts of a certificate's strategy in the batch simulator, the skills' networks
-/// in the certified precision, under the noise process `noise`; returns the statistics as JSON
-/// text (see `compose::rollout::RolloutStats`).
+/// in the certified precision, under the noise process `noise`, measured against the sets of
+/// `tube` (`certified`, the default, or `search`: the search's own legs re-run from their
+/// recorded seeds, `certificate::tube`); returns the statistics as JSON text (see
+/// `compose::rollout::RolloutStats`, with the key `tube` added). `progress(what, step, horizon)`
+/// is called during the re-run of the search's legs.
 #[pyfunction]
-#[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=None, keep=0))]
+#[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=None, keep=0, tube=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn rollout_certificate(
     py: Python<'_>,
@@ -296,8 +299,13 @@ fn rollout_certificate(
     seed: u64,
     noise: Option<&Bound<'_, PyAny>>,
     keep: usize,
+    tube: Option<&str>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
     let noise = noise.map_or(Ok(NoiseKind::Iid), noise_kind)?;
+    let tube = tube
+        .map_or(Ok(Tube::Certified), Tube::parse)
+        .map_err(to_py)?;
     let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
     let precision = cert.parameters.precision;
     let skills: Vec<ComposeSkill> = skills_of(&skills)
@@ -308,14 +316,16 @@ fn rollout_certificate(
     py.detach(move || {
         cert.inputs_match(&sc, &skills)
             .map_err(cert_to_py_detached)?;
-        let plan = cert.rollout_plan(&skills).map_err(cert_to_py_detached)?;
+        let mut cb = |what: &str, p: Progress| match &progress {
+            None => true,
+            Some(f) => Python::attach(|py| f.call1(py, (what, p.step, p.horizon)).is_ok()),
+        };
+        let plan = cert
+            .validation_plan(tube, &sc, &skills, &mut cb)
+            .map_err(cert_to_py_detached)?;
         let v = Verifier::new(sc.clone(), skills.clone()).map_err(Detached::Compose)?;
         let graph = v.graph(&cert.task.formula).map_err(Detached::Compose)?;
-        let init = InitialSet {
-            name: cert.task.init.clone(),
-            lower: cert.task.init_lower,
-            upper: cert.task.init_upper,
-        };
+        let init = cert.task.initial_set();
         let cfg = RolloutConfig {
             robots,
             seed,
@@ -324,7 +334,9 @@ fn rollout_certificate(
         };
         let stats =
             rollout(&sc, &skills, &graph.dfa, &plan, &init, &cfg).map_err(Detached::Compose)?;
-        Ok(serde_json::to_string(&stats).expect("stats serialise"))
+        let mut json = serde_json::to_value(&stats).expect("stats serialise");
+        json["tube"] = serde_json::Value::from(tube.as_str());
+        Ok(json.to_string())
     })
     .map_err(|e: Detached| match e {
         Detached::Compose(c) => to_py(c),
