@@ -2,8 +2,8 @@
 //! in X0, follow the strategy's skills (switching after each `H_k`) under bounded noise of a
 //! chosen process ([`super::rollout_noise::NoiseKind`]: i.i.d. uniform, held or switching box
 //! corners, or the adversary of [`super::rollout_adversary`], which plans every robot's noise
-//! through each leg to take it farthest outside one of the leg's certified sets), and for each robot the labels are fed to the task's DFA (read by kind, see
-//! [`super::labels`]). Each robot is checked against the time semantics ([`super::semantics`]):
+//! through the strategy to take it farthest outside one of the certified sets), and for each
+//! robot the labels are fed to the task's DFA (read by kind, see [`super::labels`]). Each robot is checked against the time semantics ([`super::semantics`]):
 //! the DFA must be in the certified state at every step and accept at the end; collisions
 //! (obstacles touched, workspace left) and states outside the certified set of their step are
 //! counted, per step and per leg, with the departures from the sets measured three ways (the
@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::outcome::ChosenLeg;
-use super::rollout_adversary::{distance, heading_excess, leg_score, search_plan, Law};
+use super::rollout_adversary::adversary_plans;
 use super::rollout_noise::{corners, NoiseKind, RobotNoise};
 use super::semantics::expected_states;
 use super::verifier::ComposeSkill;
@@ -228,39 +228,32 @@ pub fn rollout(
         SetDepartures::default(),
         SetDepartures::default(),
     );
+    // The adversary plans each robot's noise through the whole strategy before the first step
+    // (the closed loop is deterministic under it, so the plan is followed exactly).
+    let adversarial =
+        cfg.noise == NoiseKind::Adversarial && plan.iter().any(|p| !p.sets.is_empty());
+    if adversarial {
+        planned = adversary_plans(skills, plan, &robot, &x, &box_corners);
+    }
     for (k, p) in plan.iter().enumerate() {
         let Some(s) = p.leg.skill else { continue };
         let law = skills[s].law.as_ref();
         outside_leg.iter_mut().for_each(|o| *o = false);
-        let headings: Vec<(f64, f64)> = if cfg.noise == NoiseKind::Adversarial {
-            p.sets.iter().map(ReachSet::heading_range).collect()
-        } else {
-            Vec::new()
-        };
         for h in 1..=p.leg.horizon {
             t += 1;
             let set = p.sets.get(h - 1);
             x.par_chunks(1024)
                 .zip(u.par_chunks_mut(1024))
                 .for_each(|(xs, us)| law.inputs(xs, us));
-            // The adversary plans each robot's noise through the leg at its start (the closed
-            // loop is deterministic under it, so the plan is followed exactly).
-            if cfg.noise == NoiseKind::Adversarial && !p.sets.is_empty() && h == 1 {
-                planned = x
-                    .par_iter()
-                    .map(|xi| adversary_plan(law, &robot, *xi, &p.sets, &headings, &box_corners))
-                    .collect();
-            }
             x.par_iter_mut()
                 .zip(u.par_iter())
                 .zip(noise.par_iter_mut())
                 .zip(planned.par_iter())
                 .for_each(|(((xi, ui), ni), seq)| {
-                    let v = match cfg.noise {
-                        NoiseKind::Adversarial if !p.sets.is_empty() => {
-                            seq.get(h - 1).or(seq.last()).copied().unwrap_or([0.0; 3])
-                        }
-                        _ => ni.at(t),
+                    let v = if adversarial {
+                        seq.get(t - 1).copied().unwrap_or([0.0; 3])
+                    } else {
+                        ni.at(t)
                     };
                     *xi = step_projected(*xi, *ui, v, &robot);
                 });
@@ -353,30 +346,6 @@ pub fn rollout(
         first_departure: first,
         trajectories: kept,
     })
-}
-
-/// The adversary's noise for a robot at `x` through a leg with certified `sets` (heading ranges
-/// `headings`): [`search_plan`] maximising the 3-D distance outside the sets, and maximising the
-/// heading's distance outside their heading ranges; the heading plan when it takes the robot
-/// outside a heading range (hence outside the set) farther than the 3-D plan does, else the 3-D
-/// plan. Either way the robot leaves a set whenever the 3-D plan takes it out.
-fn adversary_plan(
-    law: &Law,
-    robot: &crate::dynamics::RobotParams,
-    x: State,
-    sets: &[ReachSet],
-    headings: &[(f64, f64)],
-    cs: &[State; 8],
-) -> Vec<State> {
-    let d3 = |h: usize, y: State| distance(&sets[h], y);
-    let dh = |h: usize, y: State| heading_excess(headings[h], y);
-    let (set_plan, _) = search_plan(law, robot, x, sets.len(), &d3, cs);
-    let (heading_plan, heading) = search_plan(law, robot, x, sets.len(), &dh, cs);
-    if heading > leg_score(law, robot, x, &set_plan, &dh).max(0.0) {
-        heading_plan
-    } else {
-        set_plan
-    }
 }
 
 /// Per robot at one step: outside the 3-D set, and the distances outside the position
