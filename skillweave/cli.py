@@ -88,9 +88,9 @@ def _parser() -> argparse.ArgumentParser:
         default="iid",
         choices=["iid", "corners", "switching", "adversarial", "none"],
         help="noise process within the bound V: iid uniform (what the sets were estimated "
-        "from), corners held per rollout, switching corners, or adversarial (per robot and "
-        "leg, box corners searched to take the robot farthest outside one of the leg's "
-        "certified sets)",
+        "from), corners held per rollout, switching corners, or adversarial (per robot, box "
+        "corners searched through the whole strategy to take the robot farthest outside one "
+        "of the sets: a lower bound on the worst case)",
     )
     val.add_argument(
         "--tube",

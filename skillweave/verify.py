@@ -406,8 +406,8 @@ def validate(
     """``rollouts`` Monte-Carlo runs of the certified strategy from x0 uniform in X0 with noise
     in the bound, of the process ``noise`` (:data:`NOISE_KINDS`: ``"iid"`` uniform, ``"corners"``
     held per rollout, ``"switching"`` corners with a random switch, ``"adversarial"`` a sequence of
-    box corners searched per robot and leg to take it farthest outside one of the leg's
-    certified sets; ``True``/``False`` mean
+    box corners searched per robot through the whole strategy to take it farthest outside one
+    of the sets (a lower bound on the worst case); ``True``/``False`` mean
     ``"iid"``/``"none"``). Counts acceptance, task violations (collision, DFA departure from the
     certified run, no acceptance) and robots outside the certified sets, per step and leg
     (``per_step``, ``per_leg_outside``), with the departures measured in the 3-D set, the
