@@ -167,6 +167,8 @@ class SuccessReport:
     collision_rate: float
     median_steps: float
     inside_at_end: float
+    mean_steps: float = float("nan")
+    """Mean steps to the goal over the successful rollouts (NaN: none succeeded)."""
 
 
 def success_report(
@@ -177,10 +179,12 @@ def success_report(
     *,
     seed: int = TEST_SEED,
     avoid: Sequence[str] | None = None,
+    noise_seed: int = NOISE_SEED,
 ) -> SuccessReport:
-    """Success rate of ``skill`` (noise on) from ``n_test`` uniform free start states."""
+    """Success rate of ``skill`` (noise on, from ``noise_seed``) from ``n_test`` uniform free
+    start states (drawn with ``seed``)."""
     starts = test_states(scenario, skill.goal, n_test, seed, avoid)
-    r = rollout(skill, scenario, starts, horizon, avoid=avoid)
+    r = rollout(skill, scenario, starts, horizon, avoid=avoid, seed=noise_seed)
     ok = r.success
     steps = r.first_reach[ok]
     return SuccessReport(
@@ -191,6 +195,7 @@ def success_report(
         collision_rate=float(r.collided.mean()),
         median_steps=float(np.median(steps)) if len(steps) else float("nan"),
         inside_at_end=float((r.inside[-1] & ~r.collided).mean()),
+        mean_steps=float(steps.mean()) if len(steps) else float("nan"),
     )
 
 

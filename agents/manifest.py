@@ -5,12 +5,18 @@ Owns reading and writing the small TOML file that registers the skills of one sc
 same two fields as a scenario's ``[skills]`` table (``path`` relative to the manifest, ``goal``),
 so that the tables can be pasted into a scenario file unchanged (the built-in scenarios have no
 directory to resolve relative paths against, hence the separate manifest).
+
+A training run *merges* its skills into an existing manifest (:func:`merge_manifest`: the union of
+both, a retrained skill replacing its old entry; a manifest of another scenario is an error), and
+every write goes to a temporary file renamed over the old one, so that a reader never sees half a
+manifest.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +28,10 @@ except ModuleNotFoundError:  # Python 3.10
 
 MANIFEST_NAME = "skills.toml"
 """File name of the manifest inside a skills directory."""
+
+
+class ManifestError(ValueError):
+    """A skills folder without a readable manifest, or one that does not fit (names the file)."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +51,12 @@ class Manifest:
     scenario_hash: str
     command: str
     skills: dict[str, SkillEntry]
+    scenario_source: str = ""
+    """The scenario's TOML file (absolute) when it was loaded from one, else ``""``."""
+
+    def scenario_ref(self) -> str:
+        """What to load the scenario from: its file when recorded, else its (built-in) name."""
+        return self.scenario_source or self.scenario
 
     def by_goal(self, goal: str) -> SkillEntry:
         """The skill that reaches ``goal`` (``KeyError`` naming the known goals otherwise)."""
@@ -63,14 +79,16 @@ def write_manifest(
     scenario_hash: str,
     command: str,
     skills: Mapping[str, tuple[str, str]],
+    scenario_source: str = "",
 ) -> Path:
     """Writes ``directory/skills.toml``; ``skills`` maps a name to ``(goal, file name)``, the file
-    given relative to ``directory``."""
+    given relative to ``directory``; ``scenario_source``: the scenario's TOML file, if any."""
     lines = [
         "# Skills trained by skillweave's own training command (agents/train.py), one per target.",
         "# The [skills.*] tables use the scenario schema (path relative to this file, goal).",
         f"scenario = {_toml_str(scenario)}",
         f"scenario_hash = {_toml_str(scenario_hash)}",
+        *([f"scenario_source = {_toml_str(scenario_source)}"] if scenario_source else []),
         f"command = {_toml_str(command)}",
         "",
     ]
@@ -79,24 +97,83 @@ def write_manifest(
         lines += [f"[skills.{name}]", f"path = {_toml_str(file)}", f"goal = {_toml_str(goal)}", ""]
     out = Path(directory) / MANIFEST_NAME
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines))
+    write_atomic(out, "\n".join(lines))
     return out
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Writes ``text`` to a temporary file beside ``path`` and renames it over ``path``."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def merge_manifest(
+    directory: str | os.PathLike[str],
+    *,
+    scenario: str,
+    scenario_hash: str,
+    command: str,
+    skills: Mapping[str, tuple[str, str]],
+    scenario_source: str = "",
+) -> Path:
+    """:func:`write_manifest` of the union of ``skills`` and the skills already registered in
+    ``directory`` (a name in both takes the new entry; ``command`` becomes the header's).
+    :class:`ManifestError` when the existing manifest is unreadable or of another scenario."""
+    old: dict[str, tuple[str, str]] = {}
+    old_source = ""
+    path = Path(directory) / MANIFEST_NAME
+    if path.exists():
+        m = read_manifest(path)
+        if m.scenario_hash != scenario_hash:
+            raise ManifestError(
+                f"{path}: its skills were trained for scenario {m.scenario!r} (hash "
+                f"{m.scenario_hash[:12]}…), not for {scenario!r} (hash {scenario_hash[:12]}…); "
+                "train into another folder"
+            )
+        old = {n: (e.goal, os.path.relpath(e.path, path.parent)) for n, e in m.skills.items()}
+        old_source = m.scenario_source
+    merged = {**old, **dict(skills)}
+    return write_manifest(
+        directory,
+        scenario=scenario,
+        scenario_hash=scenario_hash,
+        command=command,
+        skills=merged,
+        scenario_source=scenario_source or old_source,
+    )
 
 
 def read_manifest(path: str | os.PathLike[str]) -> Manifest:
     """Reads a manifest (a ``skills.toml`` file or the directory holding it); skill paths are
-    resolved against the manifest's directory. Missing fields raise ``ValueError``."""
+    resolved against the manifest's directory. A missing file or field raises
+    :class:`ManifestError`."""
     p = Path(path)
     if p.is_dir():
         p = p / MANIFEST_NAME
-    doc = tomllib.loads(p.read_text())
+    if not p.is_file():
+        raise ManifestError(f"{p}: no such file: not a skills folder (train one: skillweave train)")
+    try:
+        doc = tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ManifestError(f"{p}: not valid TOML: {e}") from None
     try:
         skills = {
             name: SkillEntry(name, str(t["goal"]), (p.parent / str(t["path"])).resolve())
             for name, t in doc.get("skills", {}).items()
         }
         return Manifest(
-            str(doc["scenario"]), str(doc["scenario_hash"]), str(doc.get("command", "")), skills
+            str(doc["scenario"]),
+            str(doc["scenario_hash"]),
+            str(doc.get("command", "")),
+            skills,
+            str(doc.get("scenario_source", "")),
         )
-    except KeyError as e:
-        raise ValueError(f"{p}: missing field {e.args[0]!r}") from None
+    except (KeyError, TypeError, AttributeError) as e:
+        raise ManifestError(f"{p}: missing or malformed field {e.args[0]!r}") from None

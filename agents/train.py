@@ -6,7 +6,8 @@ env (:class:`envs.sb3.ReachVecEnv`) with PPO (default) or SAC, a 2×40 ReLU acto
 saved twice: the SB3 model (``<goal>.zip`` plus ``<goal>.vecnormalize.pkl``, for further training)
 and the exported skill (``<goal>.safetensors``, the Rust core's format) whose metadata holds the
 training summary (algorithm, steps, seed, success rate on the Table 1 test set, wall time, the
-reward and hyper-parameters). The skills are registered in ``skills.toml`` (:mod:`agents.manifest`).
+reward and hyper-parameters). The skills are merged into the folder's ``skills.toml``
+(:mod:`agents.manifest`).
 
 Reward (the choice behind *good verification material*), in two phases when ``warmup_steps``
 is set (the shipped skills: 2M of 3M steps):
@@ -58,7 +59,8 @@ from agents.clearance import ClearanceField
 from agents.evaluate import TEST_SEED, success_report
 from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
-from agents.manifest import write_manifest
+from agents.manifest import merge_manifest
+from agents.progress import PhaseBar
 from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
@@ -482,23 +484,28 @@ def train_skill(
     if config.algo == "ppo" and (config.lr_final is not None or config.ent_final is not None):
         decay = LinearDecay(config.warmup_steps, config.steps, config.lr_final, config.ent_final)
         last.append(decay)
+
+    def bar(phase: str, total: int) -> list[BaseCallback]:
+        return [PhaseBar(skill_name(goal), phase, total)] if progress_bar else []
+
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
         warm = normalized(config.warmup_reward, hard)
         model = _build_model(config, warm, tensorboard)
         model.learn(
             int(config.warmup_steps),
-            callback=CallbackList(callbacks),
-            progress_bar=progress_bar,
+            callback=CallbackList(callbacks + bar("warm-up 1/2", config.warmup_steps)),
             tb_log_name=goal,
         )
         env = normalized(config.reward, last_hard)
         env.obs_rms = warm.obs_rms.copy()
         model.set_env(env)
+        # at least one rollout in the last phase (tiny budgets: the warm-up's rollout may
+        # already exceed the whole budget)
+        rest = max(int(config.steps) - int(model.num_timesteps), 1)
         model.learn(
-            int(config.steps) - int(model.num_timesteps),
-            callback=CallbackList(last),
-            progress_bar=progress_bar,
+            rest,
+            callback=CallbackList(last + bar("main 2/2", rest)),
             tb_log_name=goal,
             reset_num_timesteps=False,
         )
@@ -507,8 +514,7 @@ def train_skill(
         model = _build_model(config, env, tensorboard)
         model.learn(
             int(config.steps),
-            callback=CallbackList(last),
-            progress_bar=progress_bar,
+            callback=CallbackList(last + bar("training 1/1", config.steps)),
             tb_log_name=goal,
         )
     wall = time.perf_counter() - start
@@ -523,7 +529,7 @@ def train_skill(
             "wall_time_s": round(wall, 1),
             "config": config.summary(),
             **(
-                {"hard_starts": {"refreshes": hard.refreshes, "failure_rate": hard.failure_rate}}
+                {"hard_starts": {"refreshes": hard.refreshes, "failure_rate": _finite(hard)}}
                 if hard is not None
                 else {}
             ),
@@ -556,6 +562,12 @@ def train_skill(
     return SkillResult(goal, skill_path, model_path, steps, config.seed, wall, report.success_rate)
 
 
+def _finite(hard: FailureStarts) -> float | None:
+    """The pool's last failure rate, None before its first refresh (NaN is not JSON)."""
+    rate = float(hard.failure_rate)
+    return rate if np.isfinite(rate) else None
+
+
 def train_all(
     scenario: ScenarioLike,
     out_dir: str | Path,
@@ -566,8 +578,10 @@ def train_all(
     tensorboard: str | None = None,
     command: str = "",
     clearance_margins: Mapping[str, float] | None = None,
+    scenario_source: str = "",
 ) -> list[SkillResult]:
-    """Trains every skill ``goals`` (default :func:`skill_targets`) and writes the manifest.
+    """Trains every skill ``goals`` (default :func:`skill_targets`) and merges them into the
+    folder's manifest (``scenario_source``: the scenario's TOML file, recorded there).
     ``clearance_margins`` (goal -> margin) overrides the clearance-shaping margin of both reward
     phases for those goals (:func:`with_clearance_margin`)."""
     scen = resolve_scenario(scenario)
@@ -587,12 +601,13 @@ def train_all(
             flush=True,
         )
         results.append(res)
-    write_manifest(
+    merge_manifest(
         out_dir,
         scenario=scen.name,
         scenario_hash=scen.hash,
         command=command,
         skills={skill_name(r.goal): (r.goal, r.skill_path.name) for r in results},
+        scenario_source=scenario_source,
     )
     return results
 
@@ -743,7 +758,7 @@ def train_provable_all(
     progress: bool = False,
 ) -> dict[str, dict[str, Any]]:
     """Trains a provable skill per goal (:func:`agents.provable.train_provable_skill`) with the
-    seed, threads and ``provable_*`` options of ``config``, and writes the manifest."""
+    seed, threads and ``provable_*`` options of ``config``, and merges them into the manifest."""
     from agents.provable import ProvableConfig, train_provable_skill
 
     scen = resolve_scenario(scenario)
@@ -763,7 +778,7 @@ def train_provable_all(
         path = out / f"{goal}.safetensors"
         results[goal] = train_provable_skill(scen, goal, path, pc, progress=progress)
         print(f"{goal}: {results[goal]} -> {path}", flush=True)
-    write_manifest(
+    merge_manifest(
         out,
         scenario=scen.name,
         scenario_hash=scen.hash,

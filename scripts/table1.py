@@ -5,10 +5,12 @@ Usage: ``python scripts/table1.py [--skills agents/skills/paper] [--n-test 1200]
 
 Table 1: per skill, the training-set size (env steps, from the skill's metadata), the test-set
 size (initial states uniform over the free workspace outside the goal, seed
-``agents.evaluate.TEST_SEED``) and the success rate (reach the goal within the horizon without
-collision, noise on), evaluated with batched Rust rollouts of the exported skill. Legs: for each
-of the paper's task flows, ``--n-legs`` noisy rollouts from its initial set, leg after leg
-(``agents.evaluate.PAPER_FLOWS``). Prints Markdown and writes it to ``--out``.
+``agents.evaluate.TEST_SEED``), the success rate (reach the goal within the horizon without
+collision, noise on), the collision rate and the steps to the goal, evaluated with batched Rust
+rollouts of the exported skill. Legs: for each of the paper's task flows, ``--n-legs`` noisy
+rollouts from its initial set, leg after leg (``agents.evaluate.PAPER_FLOWS``). Prints Markdown
+and writes it to ``--out``. The table itself is :mod:`agents.skills_table`'s (also ``skillweave
+evaluate-skills``, for any scenario).
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script from a checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from agents.evaluate import PAPER_FLOWS, TEST_SEED, flow_reports, success_report
+from agents.evaluate import PAPER_FLOWS, flow_reports
 from agents.manifest import read_manifest
+from agents.skills_table import EvalSettings, skills_table
 from envs.scenarios import resolve_scenario
 from skillweave._core import Skill, load_skill
 
@@ -30,27 +33,10 @@ PAPER_SUCCESS = {"l1": 99.8, "l2": 83.3, "l3": 79.2}
 
 
 def table1(skills: dict[str, Skill], scenario_name: str, n_test: int, horizon: int) -> str:
-    """The Markdown Table 1 of ``skills`` (goal -> skill)."""
+    """The Markdown Table 1 of ``skills`` (goal -> skill), with the paper's figures beside."""
     scenario = resolve_scenario(scenario_name)
-    lines = [
-        f"Table 1 (scenario `{scenario.name}`, horizon {horizon} steps, noise on, "
-        f"test seed {TEST_SEED:#x})",
-        "",
-        "| skill | goal | training set (env steps) | test set | success | collisions "
-        "| median steps to goal | inside at horizon | paper (MPC imitation) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for goal, skill in skills.items():
-        r = success_report(skill, scenario, n_test, horizon)
-        steps = int(skill.metadata["training"]["steps"])
-        paper = PAPER_SUCCESS.get(goal)
-        lines.append(
-            f"| ξ{goal[1:] if goal[1:].isdigit() else goal} | {goal} | {steps:,} | {r.n_test:,} "
-            f"| {100 * r.success_rate:.1f}% | {100 * r.collision_rate:.1f}% "
-            f"| {r.median_steps:.0f} | {100 * r.inside_at_end:.1f}% "
-            f"| {'' if paper is None else f'{paper}%'} |"
-        )
-    return "\n".join(lines)
+    named = {f"ξ{g[1:]}" if g[1:].isdigit() else g: s for g, s in skills.items()}
+    return skills_table(named, scenario, EvalSettings(n_test, horizon), reference=PAPER_SUCCESS)
 
 
 def legs_table(skills: dict[str, Skill], scenario_name: str, n: int, horizon: int) -> str:
@@ -89,14 +75,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.n_test < 1 or args.horizon < 1 or args.n_legs < 1:
         raise SystemExit("--n-test, --horizon and --n-legs must be positive")
     manifest = read_manifest(args.skills)
-    scenario = resolve_scenario(manifest.scenario)
+    scenario = resolve_scenario(manifest.scenario_ref())
     skills = {
         e.goal: load_skill(e.path, scenario.hash)
         for e in sorted(manifest.skills.values(), key=lambda e: e.goal)
     }
-    parts = [table1(skills, manifest.scenario, args.n_test, args.horizon)]
+    parts = [table1(skills, manifest.scenario_ref(), args.n_test, args.horizon)]
     if not args.no_legs and manifest.scenario == "paper":
-        parts.append(legs_table(skills, manifest.scenario, args.n_legs, args.horizon))
+        parts.append(legs_table(skills, manifest.scenario_ref(), args.n_legs, args.horizon))
     text = "\n\n".join(parts) + "\n"
     print(text)
     out = Path(args.out) if args.out else Path(args.skills) / "table1.md"

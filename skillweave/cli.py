@@ -21,6 +21,9 @@
   (:mod:`skillweave.interop_cli`).
 * ``skillweave batch JOBS.toml --out DIR [--backend local|ray ...]`` and ``skillweave
   batch-train``: sweeps and parallel training (:mod:`skillweave.batch.command`).
+* ``skillweave train --scenario S --out DIR [--goals ...]`` and ``skillweave evaluate-skills
+  --skills DIR``: a scenario's skills with the shipped skills' recipe, and their Table 1
+  (:mod:`skillweave.train_cli`).
 """
 
 from __future__ import annotations
@@ -109,6 +112,9 @@ def _parser() -> argparse.ArgumentParser:
     from skillweave.batch.command import add_parsers as add_batch_parsers
 
     add_batch_parsers(sub)
+    from skillweave.train_cli import add_parsers as add_train_parsers
+
+    add_train_parsers(sub)
     return p
 
 
@@ -240,6 +246,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from skillweave.interop_cli import export_skill, import_skill
 
     commands.update({"import-skill": import_skill, "export-skill": export_skill})
+    from skillweave.train_cli import run as train_or_evaluate
+
+    commands.update({"train": train_or_evaluate, "evaluate-skills": train_or_evaluate})
     try:
         return commands[a.command](a)
     except (SkillweaveError, OSError, UnicodeDecodeError, InteropError) as e:

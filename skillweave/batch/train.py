@@ -20,7 +20,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from agents.manifest import MANIFEST_NAME, write_manifest
+from agents.manifest import MANIFEST_NAME, merge_manifest
 from agents.train import SkillResult, TrainConfig, skill_name, skill_targets, train_all
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import Scenario
@@ -101,7 +101,7 @@ def train_parallel(
         results.append(
             replace(r, skill_path=out / r.skill_path.name, model_path=out / r.model_path.name)
         )
-    write_manifest(
+    merge_manifest(
         out,
         scenario=scen.name,
         scenario_hash=scen.hash,
