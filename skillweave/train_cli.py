@@ -24,10 +24,14 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from agents.manifest import MANIFEST_NAME, Manifest, ManifestError, read_manifest, write_atomic
 from agents.skills_table import DEFAULT_EPISODES, DEFAULT_HORIZON, EvalSettings
 from skillweave._core import Scenario, SkillweaveError
+
+if TYPE_CHECKING:
+    from agents.train import TrainConfig
 
 
 class WorkspaceError(SkillweaveError):
@@ -191,9 +195,17 @@ def train_command(a: argparse.Namespace, goals: Sequence[str]) -> str:
     return " ".join(shlex.quote(w) for w in words)
 
 
+def train_config(a: argparse.Namespace) -> TrainConfig:
+    """The recipe (:func:`agents.recipe.recipe_config`) with the options of ``a``."""
+    from agents.recipe import recipe_config
+
+    config = recipe_config(a.timesteps, seed=a.seed, threads=a.threads, eval_states=a.episodes)
+    return replace(config, n_envs=a.n_envs, eval_horizon=a.horizon)
+
+
 def train(a: argparse.Namespace) -> int:
     """``skillweave train``."""
-    from agents.recipe import goal_margins, recipe_config
+    from agents.recipe import goal_margins
     from agents.train import train_all
 
     scenario = load_scenario(a.scenario)
@@ -202,8 +214,7 @@ def train(a: argparse.Namespace) -> int:
     check_out_folder(out)
     if (out / MANIFEST_NAME).exists():
         check_manifest_scenario(read_manifest(out), scenario, out / MANIFEST_NAME)
-    config = recipe_config(a.timesteps, seed=a.seed, threads=a.threads, eval_states=a.episodes)
-    config = replace(config, n_envs=a.n_envs, eval_horizon=a.horizon)
+    config = train_config(a)
     margins = goal_margins(scenario)
     source = scenario_source(a.scenario)
     command = train_command(a, goals)
