@@ -1,6 +1,7 @@
 # skillweave: the two commands of the README.
 #   make demo   - build everything into .venv and run the main demo (writes into out/demo/)
-#   make test   - format, lint, Rust tests and the Python test suite
+#   make test   - format, lint, the API reference, Rust tests and the Python test suite
+#   make docs   - the API reference from the docstrings (pdoc, warnings are errors) in out/docs/
 # Both start from a fresh clone with only the toolchains present; a second run reuses .venv.
 
 PYTHON ?= python3
@@ -9,7 +10,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.skillweave-deps
 OUT    ?= out
 
-.PHONY: demo test develop system-deps lint rust-test py-test bench clean
+.PHONY: demo test develop system-deps lint rust-test py-test docs bench clean
 
 # System tools used by the tests (MONA for the LTL oracle, Graphviz for DFA drawings).
 # Installed with apt-get when missing and we are root; otherwise the tests that need them say so.
@@ -51,7 +52,12 @@ rust-test:
 py-test: develop
 	$(BIN)/pytest -q
 
-test: develop lint rust-test py-test
+# The API reference of every module of the three packages, generated from their docstrings
+# with pdoc; any warning (an annotation or a name that does not resolve) fails the build.
+docs: develop
+	$(BIN)/python scripts/api_docs.py --out $(OUT)/docs
+
+test: develop lint docs rust-test py-test
 
 bench: develop
 	$(BIN)/python scripts/bench_env.py

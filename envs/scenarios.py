@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from skillweave._core import Scenario, ShapeError
 
-ScenarioLike: TypeAlias = "str | PathLike[str] | Scenario"
+ScenarioLike: TypeAlias = str | PathLike[str] | Scenario
 """What the envs accept as ``scenario``: a built-in name, a path to a TOML file, or a Scenario."""
 
 F64: TypeAlias = npt.NDArray[np.float64]
