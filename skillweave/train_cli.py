@@ -176,8 +176,8 @@ def check_manifest_scenario(manifest: Manifest, scenario: Scenario, where: Path)
     if manifest.scenario_source and Path(manifest.scenario_source).is_file():
         try:
             old = Scenario.load(manifest.scenario_source)
-            diff = getattr(scenario, "difference", None)
-            what = f"; {diff(old)}" if diff is not None else ""
+            diff = getattr(old, "difference", None)
+            what = f"; {diff(scenario)}" if diff is not None else ""
         except SkillweaveError:
             what = ""
     raise WorkspaceError(

@@ -92,6 +92,13 @@ def test_train_twice_merges_and_the_table_is_the_folders(
         main(["evaluate-skills", "--skills", "skills", "--episodes", "20", "--horizon", "60"]) == 0
     )
     assert capsys.readouterr().out == table
+    # The table moved by 5 cm: the skills no longer fit, and the error says what changed.
+    moved = LAB.replace("rect = [1.6, 2.4, 1.6, 2.4]", "rect = [1.65, 2.45, 1.6, 2.4]")
+    (lab / "moved.toml").write_text(moved)
+    capsys.readouterr()
+    assert main(["evaluate-skills", "--skills", "skills", "--scenario", "moved.toml"]) == 2
+    err = capsys.readouterr().err
+    assert "region `table` (regions[3]): `rect` changed from [1.6, 2.4, 1.6, 2.4] to [1.65" in err
     # Another seed: other test starts, same skills.
     args = ["evaluate-skills", "--skills", "skills", "--scenario", "lab.toml", "--seed", "5"]
     assert main([*args, "--episodes", "20", "--horizon", "60", "--out", "t.md"]) == 0
