@@ -4,9 +4,11 @@ Arrays are float64 numpy arrays unless stated; shapes are given as ``(N, 3)`` et
 a non-finite value raises :class:`ShapeError` naming the argument and the shape received.
 """
 
+from __future__ import annotations
+
 from collections.abc import Callable, Iterable, Sequence
 from os import PathLike
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -44,6 +46,8 @@ class RobotParams:
         noise_bound: float = 0.002,
         radius: float = 0.0,
     ) -> None: ...
+    def __eq__(self, other: object) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]  # compared by value, unhashable
 
 def sinc(z: float) -> float: ...
 def project_inputs(actions: F64, params: RobotParams) -> F64:

@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as _field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Literal, TypeAlias
 
 from skillweave._core import (
     CertificateFormatError,
@@ -37,8 +37,9 @@ from skillweave._core import (
     rollout_certificate,
 )
 
-if TYPE_CHECKING:
-    from skillweave._core import Precision
+Precision: TypeAlias = Literal["f64", "f32"]
+"""The arithmetic of the skills' networks (``skillweave._core.Precision`` of the stubs, defined
+here at run time too so that the API reference resolves it)."""
 
 SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
 """Where shipped skills live: one folder per scenario name."""
