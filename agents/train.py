@@ -655,7 +655,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--algo", choices=ALGORITHMS, default="ppo")
     p.add_argument("--steps", type=int, default=TrainConfig.steps, help="env steps per skill")
-    p.add_argument("--skills", default="", help="comma-separated goal regions (default: all)")
+    p.add_argument(
+        "--skills",
+        default="",
+        help="comma-separated goal regions (default: the targets the scenario's tasks name; "
+        "skillweave train trains every target)",
+    )
     p.add_argument("--net", type=_ints, default=TrainConfig.net, help="actor hidden sizes")
     p.add_argument("--critic-net", type=_ints, default=TrainConfig.critic_net)
     p.add_argument("--n-envs", type=int, default=TrainConfig.n_envs)

@@ -33,10 +33,12 @@ PAPER_SUCCESS = {"l1": 99.8, "l2": 83.3, "l3": 79.2}
 
 
 def table1(skills: dict[str, Skill], scenario_name: str, n_test: int, horizon: int) -> str:
-    """The Markdown Table 1 of ``skills`` (goal -> skill), with the paper's figures beside."""
+    """The Markdown Table 1 of ``skills`` (goal -> skill), with the paper's figures beside for
+    the ``paper`` scenario."""
     scenario = resolve_scenario(scenario_name)
     named = {f"ξ{g[1:]}" if g[1:].isdigit() else g: s for g, s in skills.items()}
-    return skills_table(named, scenario, EvalSettings(n_test, horizon), reference=PAPER_SUCCESS)
+    reference = PAPER_SUCCESS if scenario.name == "paper" else None
+    return skills_table(named, scenario, EvalSettings(n_test, horizon), reference=reference)
 
 
 def legs_table(skills: dict[str, Skill], scenario_name: str, n: int, horizon: int) -> str:
