@@ -46,7 +46,7 @@ import platform
 import shlex
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -793,8 +793,17 @@ def train_provable_all(
     return results
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m agents.train``."""
+Trainer: TypeAlias = Callable[..., list[SkillResult]]
+"""What :func:`main` trains with: :func:`train_all`'s signature (``skillweave batch-train`` gives
+:func:`skillweave.batch.train.train_parallel` on its backend)."""
+
+
+def main(
+    argv: Sequence[str] | None = None, *, trainer: Trainer | None = None, command: str = ""
+) -> int:
+    """Entry point of ``python -m agents.train``: parses ``argv`` and trains with ``trainer``
+    (default :func:`train_all`); ``command``: the command line recorded in the manifest
+    (default: ``python -m agents.train`` and ``argv``)."""
     args = parser().parse_args(argv)
     if min(args.steps, args.n_envs, args.threads, args.max_episode_steps) < 1:
         raise SystemExit("--steps, --n-envs, --max-episode-steps and --threads must be positive")
@@ -840,7 +849,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         warmup_reward=replace(base.warmup_reward, **shaping),
     )
     goals = [g.strip() for g in args.skills.split(",") if g.strip()]
-    command = "python -m agents.train " + " ".join(
+    command = command or "python -m agents.train " + " ".join(
         shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv)
     )
     margins = dict(args.clearance_margin_for)
@@ -878,7 +887,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         total = time.perf_counter() - start
         print(json.dumps({"total_wall_time_s": round(total, 1), "skills": fits}))
         return 0
-    results = train_all(
+    results = (trainer or train_all)(
         args.scenario,
         args.out,
         config,

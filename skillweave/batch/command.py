@@ -102,8 +102,9 @@ def _own_parser() -> argparse.ArgumentParser:
 
 
 def batch_train(argv: Sequence[str]) -> int:
-    """``skillweave batch-train``: ``agents.train.main`` with its sequential ``train_all``
-    replaced by :func:`~skillweave.batch.train.train_parallel` on the chosen backend."""
+    """``skillweave batch-train``: ``agents.train.main`` training with
+    :func:`~skillweave.batch.train.train_parallel` on the chosen backend instead of its
+    sequential ``train_all``."""
     import agents.train as recipe
     from skillweave.batch.errors import BatchError
     from skillweave.batch.train import train_parallel
@@ -118,7 +119,6 @@ def batch_train(argv: Sequence[str]) -> int:
     command = "skillweave batch-train " + " ".join(shlex.quote(x) for x in argv)
 
     def parallel(*args: Any, **kwargs: Any) -> Any:
-        kwargs["command"] = command
         return train_parallel(
             *args,
             backend=mine.backend,
@@ -128,12 +128,8 @@ def batch_train(argv: Sequence[str]) -> int:
             **kwargs,
         )
 
-    sequential = recipe.train_all
-    recipe.train_all = parallel  # type: ignore[assignment]
     try:
-        return recipe.main(rest)
+        return recipe.main(rest, trainer=parallel, command=command)
     except BatchError as e:
         print(f"skillweave batch-train: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
-    finally:
-        recipe.train_all = sequential  # type: ignore[assignment]
