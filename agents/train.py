@@ -486,7 +486,10 @@ def train_skill(
         last.append(decay)
 
     def bar(phase: str, total: int) -> list[BaseCallback]:
-        return [PhaseBar(skill_name(goal), phase, total)] if progress_bar else []
+        # PPO collects whole rollouts of n_envs x n_steps: the bar's total is what it will run
+        chunk = config.n_envs * int(config.ppo["n_steps"]) if config.algo == "ppo" else 1
+        planned = -(-int(total) // chunk) * chunk
+        return [PhaseBar(skill_name(goal), phase, planned)] if progress_bar else []
 
     start = time.perf_counter()
     if config.warmup_steps > 0:  # phase 1: episodes end on reaching (more starts per step)
