@@ -70,15 +70,18 @@ class CompositePolicy:
         skills: Any = None,
         monitor: bool = False,
     ) -> CompositePolicy:
-        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one); with
-        ``monitor`` under runtime assurance over the certificate's recorded sets."""
-        from skillweave.verify import Certificate, Document, _skills_for, as_scenario
+        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one), in the
+        scenario it carries (``scenario``: an override with the recorded hash) with the skills of
+        its recorded folder (or ``skills``: :mod:`skillweave.world`); with ``monitor`` under
+        runtime assurance over the certificate's recorded sets."""
+        from skillweave.verify import Certificate, Document
+        from skillweave.world import certificate_scenario, certificate_skills
 
         c = cert if isinstance(cert, Certificate) else Document.load(cert)
         if not isinstance(c, Certificate):
             raise ValueError("a diagnosis has no strategy to run")
-        sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
-        by_name = {s.name: s for s in _skills_for(c, sc, skills)}
+        sc = certificate_scenario(c.data, c.to_json(), scenario)
+        by_name = {s.name: s for s in certificate_skills(c.data, sc, skills)}
         legs: list[tuple[ComposeSkill | None, int]] = []
         for k, leg in enumerate(c.strategy):
             name = leg["skill"]

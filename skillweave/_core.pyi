@@ -117,6 +117,13 @@ class Scenario:
     @staticmethod
     def from_toml(text: str, source: str = "<string>") -> Scenario: ...
     def to_toml(self) -> str: ...
+    def difference(self, other: Scenario) -> str | None:
+        """The first physical difference from ``other`` (workspace, robot, regions) in words,
+        e.g. ``region `table` (regions[3]): `rect` changed from [...] to [...]``; None when both
+        have the same :attr:`hash`."""
+    @property
+    def source(self) -> str:
+        """Where it was read from (a path, ``builtin:NAME`` or ``<string>``)."""
     name: str
     description: str
     @property
@@ -821,7 +828,7 @@ def rollout_certificate(
 
 def check_certificate(
     certificate: str,
-    scenario: Scenario,
+    scenario: Scenario | None,
     skills: Sequence[ComposeSkill],
     seed: int | None = None,
     progress: Callable[[str, int, int], object] | None = None,
@@ -830,6 +837,11 @@ def check_certificate(
     ``found``, ``expected``): the document regenerated from its recorded inputs and compared
     field by field; ``seed`` also re-runs the strategy with that session seed's certifying
     seeds. Raises CertificateFormatError naming the field for a malformed document."""
+
+def certificate_scenario(text: str) -> Scenario:
+    """The scenario a certificate carries (``scenario.toml``, checked against the recorded hash),
+    or for a version-2 document the built-in scenario it names; CertificateError naming the
+    field otherwise (a name is never opened as a path)."""
 
 def parse_certificate(text: str) -> str:
     """The document re-serialised; CertificateFormatError naming the field when malformed."""

@@ -10,9 +10,12 @@ the sets (``validate(noise="adversarial")`` shows by how much); step mode report
 Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is not checked; a vacuous bound is
 no guarantee.
 
-Skills: by default the shipped skills of the scenario (``agents/skills/<scenario>/*.safetensors``);
-when a scenario ships none, hand-written go-to-point laws toward each target region stand in
-(``skills="goto"``), and the document records their hashes like any other skill.
+Skills (:mod:`skillweave.skills`): those given (a skills folder, a list, or ``"goto"`` for the
+hand-written go-to-point laws, only when asked for), else the scenario's ``[skills.*]`` table,
+else its shipped skills (``agents/skills/<scenario>/``); none found is an error naming where it
+looked. A certificate records the skills' hashes, its scenario (``scenario.toml``) and the folder
+the skills came from (``skills_folder``): :func:`check` and :func:`validate` need nothing else
+(:mod:`skillweave.world`).
 """
 
 from __future__ import annotations
@@ -20,13 +23,14 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from dataclasses import field as _field
 from pathlib import Path
 from typing import Any, Literal, TypeAlias
 
 from skillweave._core import (
+    CertificateError,
     CertificateFormatError,
     ComposeSkill,
     Scenario,
@@ -36,18 +40,15 @@ from skillweave._core import (
     parse_certificate,
     rollout_certificate,
 )
+from skillweave.skills import SKILLS_ROOT, SkillsLike, goto_skills, skills_for  # noqa: F401
+from skillweave.world import as_scenario, certificate_scenario, certificate_skills, hash_mismatch
 
 Precision: TypeAlias = Literal["f64", "f32"]
 """The arithmetic of the skills' networks (``skillweave._core.Precision`` of the stubs, defined
 here at run time too so that the API reference resolves it)."""
 
-SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
-"""Where shipped skills live: one folder per scenario name."""
-
 DEFAULT_SAMPLES: int = 100_000
 """M used when none is given (the paper uses 600,000; see docs/semantics.md for timings)."""
-
-SkillsLike = str | Path | Sequence[ComposeSkill] | None
 
 NOISE_KINDS: tuple[str, ...] = ("iid", "corners", "switching", "adversarial", "none")
 """The noise processes of :func:`validate` (``skillweave._core`` parses them into a typed enum)."""
@@ -64,40 +65,11 @@ BOUND_MEANING: dict[str, str] = {
 """What each ``bound.kind`` means, in the words every report uses."""
 
 
-def as_scenario(scenario: Scenario | str | Path) -> Scenario:
-    """A built-in name, a TOML path or a :class:`Scenario`."""
-    if isinstance(scenario, Scenario):
-        return scenario
-    text = str(scenario)
-    if text in Scenario.builtin_names():
-        return Scenario.builtin(text)
-    return Scenario.load(text)
-
-
-def goto_skills(scenario: Scenario) -> list[ComposeSkill]:
-    """Hand-written go-to-point stand-ins, one per target region."""
-    return [ComposeSkill.go_to(scenario, r.name) for r in scenario.regions if r.kind == "target"]
-
-
 def load_skills(scenario: Scenario, skills: SkillsLike = None) -> list[ComposeSkill]:
-    """Resolves ``skills``: a list of :class:`ComposeSkill`, a folder of ``.safetensors`` files,
-    ``"goto"`` (stand-ins), or ``None`` (the scenario's ``[skills]``, else the files under
-    :data:`SKILLS_ROOT`, else the stand-ins)."""
-    if skills is not None and not isinstance(skills, str | Path):
-        return list(skills)
-    if skills == "goto":
-        return goto_skills(scenario)
-    if skills is None and scenario.skills:
-        return [
-            ComposeSkill.from_file(path, scenario, name) for name, path in scenario.skills.items()
-        ]
-    folder = Path(skills) if skills is not None else SKILLS_ROOT / scenario.name
-    files = sorted(folder.glob("*.safetensors")) if folder.is_dir() else []
-    if not files:
-        if skills is not None:
-            raise FileNotFoundError(f"no .safetensors skill files in {folder}")
-        return goto_skills(scenario)
-    return [ComposeSkill.from_file(f, scenario) for f in files]
+    """Resolves ``skills`` for ``scenario`` (:func:`skillweave.skills.skills_for`): a list of
+    :class:`ComposeSkill`, a skills folder, ``"goto"`` (stand-ins, only when asked for), or
+    ``None`` (the scenario's ``[skills]``, else its shipped skills, else ``SkillsNotFound``)."""
+    return skills_for(scenario, skills).skills
 
 
 class Document:
@@ -282,7 +254,12 @@ def verify(
     """
     sc = as_scenario(scenario)
     if verifier is None:
-        verifier = Verifier(sc, load_skills(sc, skills))
+        found = skills_for(sc, skills)
+        verifier, folder = Verifier(sc, found.skills), found.folder
+    elif isinstance(skills, str | Path) and str(skills) != "goto":
+        folder = Path(skills).resolve()
+    else:
+        folder = None
     cb = _printer() if progress is True else (progress or None)
     text = verifier.verify(
         task,
@@ -297,7 +274,9 @@ def verify(
         precision=precision,
         **options,
     )
-    return Document.from_json(text)
+    doc = Document.from_json(text)
+    doc.data["skills_folder"] = None if folder is None else str(folder)
+    return doc
 
 
 @dataclass(frozen=True)
@@ -372,21 +351,22 @@ def check(
     wrong type. ``seed``: also re-run the strategy with that session seed's certifying seeds
     (``reseeded``; it does not change the verdict)."""
     text, data = _document_text(cert)
-    name = (data.get("scenario") or {}).get("name") if isinstance(data, dict) else None
     parse_certificate(text)  # malformed input raises CertificateFormatError naming the field
-    sc = as_scenario(scenario if scenario is not None else str(name))
-    report: dict[str, Any] = json.loads(
-        check_certificate(text, sc, _skills_for(Document(data), sc, skills), seed=seed)
-    )
-    return CheckResult.from_report(report)
+    given = as_scenario(scenario) if scenario is not None else None
+    if given is not None and hash_mismatch(data, text, given) is not None:
+        # Another scenario: the report names the field and what differs, before any skill loads.
+        return _report(check_certificate(text, given, [], seed=seed))
+    try:
+        sc = given if given is not None else certificate_scenario(data, text)
+    except CertificateError:
+        if int(data.get("version", 0)) < 3:
+            raise  # a version-2 document naming a scenario that is not built in: give it
+        return _report(check_certificate(text, None, [], seed=seed))  # names scenario.toml
+    return _report(check_certificate(text, given, certificate_skills(data, sc, skills), seed=seed))
 
 
-def _skills_for(c: Document, sc: Scenario, skills: SkillsLike) -> list[ComposeSkill]:
-    found = load_skills(sc, skills)
-    names = {s.name for s in found}
-    if skills is None and not all(s["name"] in names for s in c.data["skills"]):
-        found = goto_skills(sc)
-    return found
+def _report(text: str) -> CheckResult:
+    return CheckResult.from_report(json.loads(text))
 
 
 def validate(
@@ -416,12 +396,13 @@ def validate(
             f"noise = {noise!r} is invalid: must be one of {', '.join(NOISE_KINDS)}"
         )
     c = cert if isinstance(cert, Certificate) else Document.load(cert)
-    sc = as_scenario(scenario if scenario is not None else c.data["scenario"]["name"])
+    text = c.to_json()
+    sc = certificate_scenario(c.data, text, scenario)
     stats: dict[str, Any] = json.loads(
         rollout_certificate(
-            c.to_json(),
+            text,
             sc,
-            _skills_for(c, sc, skills),
+            certificate_skills(c.data, sc, skills),
             robots=rollouts,
             seed=seed,
             noise=noise,

@@ -49,7 +49,7 @@ def test_round_trip_and_check(
     path = doc.save(tmp_path / "c.json")
     back = Document.load(path)
     assert isinstance(back, Certificate) and back.data == doc.data
-    assert back.data["format"] == "skillweave-certificate" and back.data["version"] == 2
+    assert back.data["format"] == "skillweave-certificate" and back.data["version"] == 3
     for key in (
         "scenario",
         "task",

@@ -1,9 +1,10 @@
 """`check` against forgery: real certificates of the three paper tasks (small M), every one of
 at least 60 single-field mutations across the schema (numbers nudged, strings swapped, list
 items dropped, duplicated and reordered, a jump inserted at every position, sets shrunk, grown
-and moved, the bound's value and kind changed, unknown keys) rejected with the field named, the
-two forgeries of issue 14, and malformed documents refused as unreadable (exit 2, the field
-named)."""
+and moved, the bound's value and kind changed, unknown keys, the carried scenario text edited,
+broken or dropped) rejected with the field named, the recorded skills folder moved or pointed at
+another scenario's skills refused naming `skills_folder`, the two forgeries of issue 14, and
+malformed documents refused as unreadable (exit 2, the field named)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ import pytest
 from skillweave import Certificate, CertificateFormatError, check, verify
 from skillweave._core import Scenario
 from skillweave.cli import main
+from skillweave.skills import SKILLS_ROOT, SkillsNotFound
 from skillweave.verify import Document
 
 TASKS = ("sec5", "appendix_b", "hardware")
@@ -77,6 +79,15 @@ def name_of(path: list[Any]) -> str:
     for p in path:
         out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
     return out
+
+
+def moved_region(toml: str) -> str:
+    """The scenario text with its first region's first coordinate moved 5 cm."""
+    first = re.search(r"rect = \[([0-9.]+)", toml)
+    assert first is not None
+    edited = toml.replace(first[0], f"rect = [{float(first[1]) + 0.05!r}", 1)
+    assert edited != toml
+    return edited
 
 
 def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
@@ -142,6 +153,11 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
         (["parameters", "mode"], "trajectory", derived),
         (["parameters", "search"], "best", derived),
         (["parameters", "precision"], "f32", derived),
+        # The world the document carries (version 3).
+        (["scenario", "toml"], moved_region(doc.data["scenario"]["toml"]), exact("scenario.toml")),
+        (["scenario", "toml"], "[workspace\n", exact("scenario.toml")),
+        (["scenario", "toml"], None, exact("scenario.toml")),
+        (["scenario", "toml"], "# " + doc.data["scenario"]["toml"], exact("scenario.toml")),
     ]
     other = next(s["name"] for s in doc.data["skills"] if s["name"] != doc.strategy[k]["skill"])
     swaps.append((["strategy", k, "skill"], other, exact(f"strategy[{k}].skill")))
@@ -443,9 +459,36 @@ def test_malformed_documents_are_unreadable_naming_the_field(
         assert needle in str(e.value), (needle, str(e.value))
         assert main(["check", str(f)]) == 2
     with pytest.raises(CertificateFormatError, match="field version"):
-        Document.from_json(json.dumps({**good, "version": 3}))
+        Document.from_json(json.dumps({**good, "version": 4}))
     # An optional field left out reads as null: well-formed, but not the regenerated document.
     absent = copy.deepcopy(good)
     del absent["strategy"][0]["certify_seed"]
     r = check(Certificate(absent), scenario=paper)
     assert not r.checks and r.field == "strategy[0].certify_seed" and r.found == "(absent)"
+
+
+def test_the_recorded_skills_folder_is_named_when_it_does_not_fit(
+    certs: dict[str, Certificate], paper: Scenario, tmp_path: Path, capsys
+) -> None:
+    doc = certs["sec5"]
+    assert doc.data["skills_folder"] == str(SKILLS_ROOT / "paper")
+    assert check(doc).checks, "no --scenario, no --skills: the document's own world"
+    for folder, needle in (
+        (str(tmp_path / "gone"), "no such folder"),
+        (str(tmp_path), "not a skills folder: no skills.toml"),
+    ):
+        data = copy.deepcopy(doc.data)
+        data["skills_folder"] = folder
+        with pytest.raises(SkillsNotFound, match=f"certificate field skills_folder: .*{needle}"):
+            check(Certificate(data))
+        f = tmp_path / "moved.json"
+        f.write_text(json.dumps(data))
+        assert main(["check", str(f)]) == 2
+        assert "skills_folder" in capsys.readouterr().err
+        # A locator, not a certified fact: the skills given instead are matched by hash.
+        assert check(Certificate(data), skills=SKILLS_ROOT / "paper").checks
+    # Pointed at the skills of another set (the provable l1 only): the skill is named.
+    data = copy.deepcopy(doc.data)
+    data["skills_folder"] = str(SKILLS_ROOT / "provable")
+    r = check(Certificate(data))
+    assert not r.checks and r.field is not None and r.field.startswith("skills["), r.message

@@ -106,7 +106,7 @@ fn certificates_round_trip_check_and_reject_tampering() {
     let back = Certificate::from_json(&text).unwrap();
     assert_eq!(back, cert);
     let doc = |c: &Certificate| serde_json::to_value(c).unwrap();
-    let rep = check(&doc(&back), &sc, &skills, Some(5), &mut |_, _| true).unwrap();
+    let rep = check(&doc(&back), Some(&sc), &skills, Some(5), &mut |_, _| true).unwrap();
     assert!(rep.checks && rep.verified, "{rep:?}");
     assert_eq!(rep.bound.as_ref(), Some(&cert.bound_recomputed()));
     assert_eq!(
@@ -122,7 +122,7 @@ fn certificates_round_trip_check_and_reject_tampering() {
     }
     // Tampering: the report names the first differing field.
     let expect_field = |c: &Certificate, field: &str| {
-        let r = check(&doc(c), &sc, &skills, None, &mut |_, _| true).unwrap();
+        let r = check(&doc(c), Some(&sc), &skills, None, &mut |_, _| true).unwrap();
         assert!(!r.checks, "{field}: {r:?}");
         assert_eq!(r.mismatch.expect("a mismatch").field, field);
     };
@@ -158,16 +158,99 @@ fn certificates_round_trip_check_and_reject_tampering() {
         Certificate::from_json("{"),
         Err(CertificateError::Json { .. })
     ));
-    let bumped = text.replacen("\"version\": 2", "\"version\": 99", 1);
+    let bumped = text.replacen("\"version\": 3", "\"version\": 99", 1);
+    assert_ne!(bumped, text);
     assert!(
         matches!(Certificate::from_json(&bumped), Err(CertificateError::Malformed { field, .. }) if field == "version")
     );
     let mut v = doc(&cert);
     v["strategy"][0]["horizon"] = serde_json::json!("seven");
     assert!(matches!(
-        check(&v, &sc, &skills, None, &mut |_, _| true),
+        check(&v, Some(&sc), &skills, None, &mut |_, _| true),
         Err(CertificateError::Malformed { field, .. }) if field == "strategy[0].horizon"
     ));
+}
+
+#[test]
+fn the_certificate_carries_its_scenario_and_old_versions_still_check() {
+    let (sc, skills, mut v) = setup();
+    let cert = verify(&mut v, "a_then_b", SearchMode::Complete);
+    let doc = |c: &Certificate| serde_json::to_value(c).unwrap();
+    let run = |d: &serde_json::Value, given: Option<&Scenario>| {
+        check(d, given, &skills, None, &mut |_, _| true).unwrap()
+    };
+    // Version 3: the document's own scenario, no file needed; it is the given one, less its
+    // skill table.
+    let carried = cert.scenario().unwrap();
+    assert_eq!(carried.hash(), sc.hash());
+    assert_eq!(carried.tasks().len(), sc.tasks().len());
+    assert!(carried.skills().is_empty());
+    assert!(run(&doc(&cert), None).checks);
+    // An edited region in the carried text: refused, naming the field and what changed.
+    let moved = cert.scenario.toml.as_deref().unwrap().replace(
+        "rect = [3.3, 3.7, 0.6, 1.7]",
+        "rect = [3.35, 3.75, 0.6, 1.7]",
+    );
+    assert_ne!(Some(moved.as_str()), cert.scenario.toml.as_deref());
+    let mut t = cert.clone();
+    t.scenario.toml = Some(moved);
+    let m = run(&doc(&t), Some(&sc)).mismatch.expect("refused");
+    assert_eq!(m.field, "scenario.toml");
+    assert!(m.found.contains("region `o` (regions[2]): `rect` changed from [3.35, 3.75, 0.6, 1.7] to [3.3, 3.7, 0.6, 1.7]"), "{m:?}");
+    assert_eq!(run(&doc(&t), None).mismatch.unwrap().field, "scenario.toml");
+    // Non-physical edits keep the hash: the certified task's formula is cross-checked with the
+    // carried task of that name; text the certificate does not refer to (a description) is an
+    // input that changes nothing certified, like the run budget.
+    let mut t = cert.clone();
+    t.scenario.toml = t.scenario.toml.map(|x| x.replace("!o U b", "!o U a"));
+    assert_eq!(run(&doc(&t), None).mismatch.unwrap().field, "task.formula");
+    let mut t = cert.clone();
+    t.scenario.toml = t
+        .scenario
+        .toml
+        .map(|x| x.replace("far has no skill", "far away"));
+    assert_ne!(t, cert);
+    assert!(run(&doc(&t), None).checks);
+    // A text that is not the canonical one of its scenario is not the regenerated document.
+    let mut t = cert.clone();
+    t.scenario.toml = t.scenario.toml.map(|x| format!("# a comment\n{x}"));
+    assert_eq!(run(&doc(&t), None).mismatch.unwrap().field, "scenario.toml");
+    // Another scenario given: the first physical difference is named.
+    let wider = Scenario::from_toml(
+        &include_str!("data/corridor.toml").replace("xmax = 6.0", "xmax = 6.5"),
+        "wider.toml",
+    )
+    .unwrap();
+    let m = run(&doc(&cert), Some(&wider)).mismatch.unwrap();
+    assert_eq!(m.field, "scenario.hash");
+    assert!(
+        m.expected
+            .contains("`workspace.xmax` changed from 6.0 to 6.5"),
+        "{m:?}"
+    );
+    // The skills folder is an input taken as recorded; the regeneration keeps it.
+    let mut t = cert.clone();
+    t.skills_folder = Some("/somewhere/skills".into());
+    assert!(run(&doc(&t), None).checks);
+    // Version 2 (no scenario.toml, no skills_folder) still reads and checks with its scenario;
+    // without one it names a scenario that is not built in, and never opens it as a path.
+    let mut old = doc(&cert);
+    old["version"] = 2.into();
+    old["scenario"].as_object_mut().unwrap().remove("toml");
+    old.as_object_mut().unwrap().remove("skills_folder");
+    let parsed = Certificate::from_value(&old).unwrap();
+    assert!(run(&old, Some(&sc)).checks, "{:?}", run(&old, Some(&sc)));
+    assert!(
+        matches!(parsed.scenario(), Err(CertificateError::Field { field, .. }) if field == "scenario.name")
+    );
+    assert_eq!(run(&old, None).mismatch.unwrap().field, "scenario.name");
+    // A version-3 document without its scenario is not the regenerated one.
+    let mut absent = doc(&cert);
+    absent["scenario"].as_object_mut().unwrap().remove("toml");
+    assert_eq!(
+        run(&absent, Some(&sc)).mismatch.unwrap().field,
+        "scenario.toml"
+    );
 }
 
 #[test]

@@ -210,7 +210,7 @@ fn the_precision_travels_through_verify_certificate_and_check() {
     let back = Certificate::from_json(&text).unwrap();
     assert_eq!(back, c32);
     let doc = |c: &Certificate| serde_json::to_value(c).unwrap();
-    let rep = check(&doc(&back), &sc, &skills, None, &mut |_, _| true).unwrap();
+    let rep = check(&doc(&back), Some(&sc), &skills, None, &mut |_, _| true).unwrap();
     assert!(rep.checks, "check re-runs in f32: {rep:?}");
 
     // The f64 certificate: a different cache key and seed per leg, and different sets.
@@ -221,7 +221,7 @@ fn the_precision_travels_through_verify_certificate_and_check() {
     // Relabelling the f32 document as f64 is caught by the re-run (seed or sets differ).
     let mut t = c32.clone();
     t.parameters.precision = F64;
-    let r = check(&doc(&t), &sc, &skills, None, &mut |_, _| true).unwrap();
+    let r = check(&doc(&t), Some(&sc), &skills, None, &mut |_, _| true).unwrap();
     assert!(!r.checks);
     let field = r.mismatch.unwrap().field;
     assert!(
@@ -239,7 +239,7 @@ fn the_precision_travels_through_verify_certificate_and_check() {
         .expect("the field is written");
     let parsed = Certificate::from_value(&old).unwrap();
     assert_eq!(parsed.parameters.precision, F64);
-    let r = check(&old, &sc, &skills, None, &mut |_, _| true).unwrap();
+    let r = check(&old, Some(&sc), &skills, None, &mut |_, _| true).unwrap();
     assert_eq!(r.mismatch.unwrap().field, "parameters.precision");
 }
 

@@ -1,7 +1,10 @@
 //! Checking a certificate: regenerate it from its recorded inputs and compare, field by field.
 //!
-//! The inputs are the scenario (matched by its hash), the skills (matched by name, goal and
-//! hash), the task (formula, the scenario task's name when given by name, X0) and the
+//! The inputs are the scenario (the document's own `scenario.toml`, which must load and have the
+//! recorded hash, [`Certificate::scenario`]; a scenario given is compared with it by hash and
+//! the first physical difference named; a version-2 document names a built-in scenario or is
+//! given its scenario), the skills (matched by name, goal and hash) and the folder they were
+//! recorded from (an input taken as recorded), the task (formula, the scenario task's name when given by name, X0) and the
 //! parameters (M, ε, H̄, mode, search, seed, scaling, confidence, prefix lengths, run budget,
 //! hull recording, precision). From them [`check`] re-derives everything else: the DFA and its
 //! edges (rule, guards, candidates), then, before any re-run, the strategy's structure by the
@@ -27,6 +30,7 @@ use serde_json::Value;
 use super::diff::{first_difference, Mismatch, IGNORED, SET_TOLERANCE};
 use super::schema::{BoundDoc, Certificate};
 use super::structure::first_violation;
+use super::world::CARRIED_SOURCE;
 use super::CertificateError;
 use crate::compose::certify::certify;
 use crate::compose::{ComposeError, ComposeSkill, SearchParams, TaskSpec, Verifier, VerifyOptions};
@@ -95,10 +99,11 @@ fn compose_field(e: &ComposeError) -> &'static str {
     }
 }
 
-/// Checks the document `doc` (JSON text) against `scenario` and `skills`; see the module docs.
+/// Checks the document `doc` (JSON text) with `skills`, against `scenario` when one is given
+/// (else the one the document carries); see the module docs.
 pub fn check_json(
     doc: &str,
-    scenario: &Scenario,
+    scenario: Option<&Scenario>,
     skills: &[ComposeSkill],
     reseed: Option<u64>,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
@@ -116,7 +121,7 @@ pub fn check_json(
 /// docs. `Err` only for malformed input.
 pub fn check(
     doc: &Value,
-    scenario: &Scenario,
+    scenario: Option<&Scenario>,
     skills: &[ComposeSkill],
     reseed: Option<u64>,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
@@ -129,6 +134,64 @@ pub fn check(
             Mismatch::new(compose_field(&e), "a document the re-run fails on", e),
             None,
         )),
+    }
+}
+
+/// A [`CertificateError::Field`] as a [`Mismatch`] (any other error as one on `(document)`).
+fn field_mismatch(e: CertificateError) -> Mismatch {
+    match e {
+        CertificateError::Field {
+            field,
+            found,
+            expected,
+        } => Mismatch::new(field, found, expected),
+        other => Mismatch::new("(document)", "a document that does not read", other),
+    }
+}
+
+/// Why the carried scenario is refused, naming the edited field when a scenario given tells
+/// which it is: `scenario.hash` when the given one has the hash of `scenario.toml`,
+/// `scenario.toml` (with what differs) when it has the recorded hash.
+fn carried_mismatch(cert: &Certificate, given: Option<&Scenario>, e: CertificateError) -> Mismatch {
+    let carried = cert
+        .scenario
+        .toml
+        .as_deref()
+        .and_then(|t| Scenario::from_toml(t, CARRIED_SOURCE).ok());
+    if let (Some(g), Some(c)) = (given, carried) {
+        if g.hash() == c.hash() {
+            return Mismatch::new(
+                "scenario.hash",
+                &cert.scenario.hash,
+                format!(
+                    "{} (the hash of scenario.toml and of the scenario given)",
+                    g.hash()
+                ),
+            );
+        }
+        if g.hash() == cert.scenario.hash {
+            let what = c.difference(g).unwrap_or_default();
+            return Mismatch::new(
+                "scenario.toml",
+                format!("a scenario of hash {} ({what})", c.hash()),
+                format!(
+                    "the scenario given, of the recorded hash {}",
+                    cert.scenario.hash
+                ),
+            );
+        }
+    }
+    field_mismatch(e)
+}
+
+/// The regenerated document as version 2 wrote it: no `scenario.toml`, no `skills_folder`.
+fn as_version_2(value: &mut Value) {
+    value["version"] = Value::from(2);
+    if let Some(o) = value.as_object_mut() {
+        o.remove("skills_folder");
+    }
+    if let Some(o) = value["scenario"].as_object_mut() {
+        o.remove("toml");
     }
 }
 
@@ -150,19 +213,25 @@ fn differs<T>(m: Mismatch) -> Result<T, Stop> {
 fn regenerate(
     doc: &Value,
     cert: &Certificate,
-    scenario: &Scenario,
+    scenario: Option<&Scenario>,
     skills: &[ComposeSkill],
     reseed: Option<u64>,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
 ) -> Result<CheckReport, Stop> {
-    // Inputs: the scenario by hash, the skills by name, goal and hash.
-    if cert.scenario.hash != scenario.hash() {
-        return differs(Mismatch::new(
-            "scenario.hash",
-            &cert.scenario.hash,
-            format!("{} (scenario {:?} given)", scenario.hash(), scenario.name()),
-        ));
+    // Inputs: the scenario (the document's own copy, `scenario.toml`, which must load and have
+    // the recorded hash; a scenario given instead must have that hash, the first physical
+    // difference named otherwise; the regeneration uses the carried one, so names, tasks and
+    // initial sets are the document's; a version-2 document uses the one given or the built-in
+    // one it names), the skills by name, goal and hash.
+    let carried = match (cert.scenario(), scenario) {
+        (Ok(c), _) => c,
+        (Err(_), Some(given)) if cert.scenario.toml.is_none() && cert.version < 3 => given.clone(),
+        (Err(e), given) => return differs(carried_mismatch(cert, given, e)),
+    };
+    if let Some((found, expected)) = scenario.and_then(|g| cert.scenario_mismatch(g)) {
+        return differs(Mismatch::new("scenario.hash", found, expected));
     }
+    let scenario = &carried;
     let mut used = vec![];
     for (i, s) in cert.skills.iter().enumerate() {
         let Some(k) = skills.iter().find(|k| k.name == s.name) else {
@@ -258,8 +327,13 @@ fn regenerate(
         init: init.clone(),
     };
     let run = verifier.verify(&spec, &options, progress)?;
-    let regenerated = Certificate::build(scenario, &used, &run);
-    let value = serde_json::to_value(&regenerated).expect("the document serialises");
+    let mut regenerated = Certificate::build(scenario, &used, &run);
+    // An input, as recorded (a locator written by the Python layer).
+    regenerated.skills_folder = cert.skills_folder.clone();
+    let mut value = serde_json::to_value(&regenerated).expect("the document serialises");
+    if cert.version < 3 {
+        as_version_2(&mut value);
+    }
     let bound = Some(regenerated.bound.clone());
     if let Some(m) = first_difference(doc, &value) {
         return Err(Stop::Differs(Box::new((m, bound))));

@@ -4,18 +4,19 @@
 //! tried and why it failed). [`schema`] defines, reads and builds the document; [`mod@check`]
 //! regenerates a certificate from its recorded inputs and compares it with the given one
 //! ([`structure`]: the strategy's structure by the time semantics; [`diff`]: the field-by-field
-//! comparison naming the first differing path).
+//! comparison naming the first differing path); [`world`] is the scenario a document carries.
 
 pub mod check;
 pub mod diff;
 pub mod schema;
 pub mod structure;
+pub mod world;
 
 use thiserror::Error;
 
 pub use check::{check, check_json, CheckReport, Reseeded};
 pub use diff::{Mismatch, SET_TOLERANCE};
-pub use schema::{BoundKind, Certificate, FORMAT, VERSION};
+pub use schema::{BoundKind, Certificate, FORMAT, READABLE, VERSION};
 
 /// Errors of reading and checking certificates.
 #[derive(Debug, Error)]

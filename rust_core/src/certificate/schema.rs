@@ -6,10 +6,17 @@
 //! [`CertificateError::Json`], [`CertificateError::Malformed`]) from a well-formed document that
 //! [`fn@super::check`] then compares with its regeneration. Version 2 (issue 14) records both seeds
 //! of every leg (`search_seed`, `certify_seed`: the certifying re-run of [`crate::compose::certify`])
-//! and the bound's kind as a typed enum ([`BoundKind`]).
+//! and the bound's kind as a typed enum ([`BoundKind`]). Version 3 (issue 16) carries its world:
+//! `scenario.toml` is the scenario's canonical TOML without its `[skills]` table
+//! ([`Scenario::to_toml`]: the text [`Certificate::scenario`] loads and whose hash must be
+//! `scenario.hash`), `skills_folder` the folder the skills were loaded from (a locator written
+//! by the Python layer, the default place to look for them; the skills themselves are matched by
+//! hash). Version 2 documents still read ([`READABLE`]): they name a scenario (built in, or given
+//! by the caller) and have neither field.
 
 use serde::{Deserialize, Serialize};
 
+use super::world::carried_toml;
 use super::CertificateError;
 use crate::compose::leg::{LegKind, LegVerdict, StepSummary};
 use crate::compose::outcome::{total_horizon, Attempt};
@@ -21,8 +28,10 @@ use crate::scenario::Scenario;
 
 /// The `format` field.
 pub const FORMAT: &str = "skillweave-certificate";
-/// The schema version.
-pub const VERSION: u32 = 2;
+/// The schema version written.
+pub const VERSION: u32 = 3;
+/// The schema versions read (version 2: no `scenario.toml`, no `skills_folder`).
+pub const READABLE: [u32; 2] = [2, 3];
 
 /// The time semantics, as stored in every certificate (see [`crate::compose::semantics`]).
 pub const SEMANTICS: &str = "w = L(x_0) L(x_1) ... L(x_F); the DFA starts in q0 and reads L(x_0) first. \
@@ -50,6 +59,10 @@ pub struct ScenarioDoc {
     pub name: String,
     /// Its content hash ([`Scenario::hash`]).
     pub hash: String,
+    /// Its canonical TOML without the `[skills]` table ([`Scenario::to_toml`]; version 3): the
+    /// certificate's own copy of the world, which `check` and `validate` load when no scenario
+    /// file is given ([`Certificate::scenario`]). `None` only in version-2 documents.
+    pub toml: Option<String>,
 }
 
 /// The task.
@@ -309,6 +322,10 @@ pub struct Certificate {
     pub certify_failure: Option<String>,
     /// Whether the run budget stopped the search.
     pub budget_exhausted: bool,
+    /// The folder the skills were loaded from, when they came from one (version 3; written by
+    /// the Python layer). An input like the parameters: `check` takes it as recorded, the
+    /// skills found there (or given instead) are matched by name, goal and hash.
+    pub skills_folder: Option<String>,
     /// Timings.
     pub timings: TimingDoc,
 }
@@ -346,12 +363,12 @@ impl Certificate {
             }
         }
         match obj.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == VERSION as u64 => {}
+            Some(v) if READABLE.iter().any(|&r| u64::from(r) == v) => {}
             other => {
                 return Err(malformed(
                     "version",
                     format!(
-                        "found {}, this software reads version {VERSION} (re-verify to get a \
+                        "found {}, this software reads versions {READABLE:?} (re-verify to get a \
                          current certificate)",
                         other
                             .map_or_else(|| format!("{:?}", obj.get("version")), |v| v.to_string())
@@ -459,6 +476,7 @@ impl Certificate {
             scenario: ScenarioDoc {
                 name: scenario.name().into(),
                 hash: scenario.hash(),
+                toml: Some(carried_toml(scenario)),
             },
             task: TaskDoc {
                 name: run.task.name.clone(),
@@ -514,6 +532,7 @@ impl Certificate {
             initial_failure: run.result.initial_failure.clone(),
             certify_failure,
             budget_exhausted: run.result.budget_exhausted,
+            skills_folder: None,
             timings: TimingDoc {
                 total_seconds: run.seconds,
                 runs: run.result.runs,
@@ -641,12 +660,8 @@ impl Certificate {
         scenario: &Scenario,
         skills: &[ComposeSkill],
     ) -> Result<(), CertificateError> {
-        if self.scenario.hash != scenario.hash() {
-            return Err(CertificateError::field(
-                "scenario.hash",
-                &self.scenario.hash,
-                scenario.hash(),
-            ));
+        if let Some((found, expected)) = self.scenario_mismatch(scenario) {
+            return Err(CertificateError::field("scenario.hash", found, expected));
         }
         let r = scenario.robot();
         let p = &self.parameters;

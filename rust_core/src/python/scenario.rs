@@ -160,6 +160,17 @@ impl PyScenario {
         self.inner.to_toml()
     }
 
+    /// The first physical difference from `other` in words (`None`: the same hash).
+    fn difference(&self, other: &PyScenario) -> Option<String> {
+        self.inner.difference(&other.inner)
+    }
+
+    /// Where it was read from (a path, `builtin:NAME` or `<string>`).
+    #[getter]
+    fn source(&self) -> &str {
+        self.inner.source()
+    }
+
     #[getter]
     fn name(&self) -> &str {
         self.inner.name()

@@ -4,8 +4,9 @@
 //!
 //! Files: [`schema`] (reading the TOML table into raw values, each with its field path),
 //! [`validate`] (semantic checks, building a [`Scenario`]), [`items`] ([`InitialSet`], [`Task`],
-//! [`SkillRef`]), [`canonical`] (`to_toml` and the SHA-256 content hash), [`builtin`] (scenarios
-//! compiled into the crate, e.g. `paper`).
+//! [`SkillRef`]), [`canonical`] (`to_toml` and the SHA-256 content hash), [`compare`] (what differs
+//! between two scenarios' physical content, in words), [`builtin`] (scenarios compiled into the
+//! crate, e.g. `paper`).
 //!
 //! # File format
 //!
@@ -44,6 +45,7 @@
 
 pub mod builtin;
 pub mod canonical;
+pub mod compare;
 pub mod items;
 pub mod schema;
 pub mod validate;

@@ -1,0 +1,139 @@
+"""Where the composer's skills come from, with no silent stand-ins (issue 16).
+
+A *skills folder* is what ``skillweave train --out DIR`` writes: ``skills.toml`` (the manifest of
+:mod:`agents.manifest`: the scenario's name and hash, one ``[skills.NAME]`` table per skill) and
+the ``.safetensors`` files it lists; each skill is named by its file's stem (``l1`` for
+``l1.safetensors``), as the certificates record them. :func:`skills_for` resolves what a caller
+asked for, in this order:
+
+1. skills given: a list of :class:`ComposeSkill`, a skills folder, or ``"goto"`` (hand-written
+   go-to-point laws toward each target region, only when asked for by that name);
+2. the scenario's own ``[skills.*]`` table;
+3. the shipped skills of a scenario of that name, ``agents/skills/<name>/`` (:data:`SKILLS_ROOT`).
+
+Nothing found is a :class:`SkillsNotFound` naming every place looked in. A folder without
+``skills.toml``, or whose skills were trained for another scenario, is one too, naming the folder
+(and, where the training scenario is known, what differs from the one given:
+:meth:`Scenario.difference`). The :class:`SkillSet` keeps the folder the skills came from, which
+the certificate records (``skills_folder``) as the default place to find them again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from skillweave._core import ComposeSkill, Scenario, SkillError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
+"""Where shipped skills live: one folder per scenario name."""
+
+MANIFEST = "skills.toml"
+"""The manifest's file name inside a skills folder."""
+
+GOTO = "goto"
+"""The ``--skills`` value that asks for the go-to-point stand-ins."""
+
+SkillsLike = str | Path | Sequence[ComposeSkill] | None
+
+
+class SkillsNotFound(SkillError):
+    """No skills where they were looked for, a skills folder without a usable ``skills.toml``, or
+    skills trained for another scenario; the message names the place (and the field)."""
+
+
+@dataclass(frozen=True)
+class SkillSet:
+    """Resolved skills and the folder they were read from (absolute; ``None`` otherwise)."""
+
+    skills: list[ComposeSkill]
+    folder: Path | None = None
+
+
+def goto_skills(scenario: Scenario) -> list[ComposeSkill]:
+    """Hand-written go-to-point stand-ins, one per target region."""
+    return [ComposeSkill.go_to(scenario, r.name) for r in scenario.regions if r.kind == "target"]
+
+
+def _training_scenario(doc: dict, name: str, digest: str) -> Scenario | None:
+    """The scenario a manifest's skills were trained for, when the manifest carries its TOML
+    (``scenario_toml``) or names a built-in scenario with that hash; never a path."""
+    text = doc.get("scenario_toml")
+    try:
+        if isinstance(text, str):
+            sc = Scenario.from_toml(text, f"<{MANIFEST} scenario_toml>")
+        elif name in Scenario.builtin_names():
+            sc = Scenario.builtin(name)
+        else:
+            return None
+    except ValueError:
+        return None
+    return sc if sc.hash == digest else None
+
+
+def from_folder(folder: str | Path, scenario: Scenario, field: str = "--skills") -> SkillSet:
+    """The skills a folder's ``skills.toml`` lists, checked against ``scenario``'s hash;
+    :class:`SkillsNotFound` naming ``field`` and the folder when it is not a skills folder."""
+    where = Path(folder)
+    manifest = where / MANIFEST
+    if not where.is_dir():
+        raise SkillsNotFound(f"{field}: {where}: no such folder (a skills folder holds {MANIFEST})")
+    if not manifest.is_file():
+        raise SkillsNotFound(
+            f"{field}: {where}: not a skills folder: no {MANIFEST} (`skillweave train --out DIR` "
+            "writes one)"
+        )
+    try:
+        doc = tomllib.loads(manifest.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise SkillsNotFound(f"{field}: {manifest}: not valid TOML: {e}") from None
+    name, digest, table = doc.get("scenario"), doc.get("scenario_hash"), doc.get("skills")
+    if not isinstance(name, str) or not isinstance(digest, str) or not isinstance(table, dict):
+        raise SkillsNotFound(
+            f"{field}: {manifest}: needs `scenario`, `scenario_hash` and [skills.*] tables"
+        )
+    if digest != scenario.hash:
+        trained = _training_scenario(doc, name, digest)
+        what = trained.difference(scenario) if trained is not None else None
+        raise SkillsNotFound(
+            f"{field}: {where}: its skills were trained for scenario {name!r} (hash "
+            f"{digest[:12]}…), not for scenario {scenario.name!r} (hash {scenario.hash[:12]}…)"
+            + (f": {what}" if what else "")
+        )
+    files = []
+    for key, entry in sorted(table.items()):
+        path = entry.get("path") if isinstance(entry, dict) else None
+        if not isinstance(path, str):
+            raise SkillsNotFound(f"{field}: {manifest}: skills.{key}.path: missing")
+        files.append(where / path)
+    if not files:
+        raise SkillsNotFound(f"{field}: {manifest}: lists no skills")
+    return SkillSet([ComposeSkill.from_file(f, scenario) for f in files], where.resolve())
+
+
+def skills_for(scenario: Scenario, skills: SkillsLike = None) -> SkillSet:
+    """Resolves ``skills`` for ``scenario`` (see the module docs)."""
+    if skills is not None and not isinstance(skills, str | Path):
+        return SkillSet(list(skills))
+    if skills is not None and str(skills) == GOTO:
+        return SkillSet(goto_skills(scenario))
+    if skills is not None:
+        return from_folder(skills, scenario)
+    if scenario.skills:
+        return SkillSet(
+            [ComposeSkill.from_file(path, scenario, name) for name, path in scenario.skills.items()]
+        )
+    shipped = SKILLS_ROOT / scenario.name
+    if (shipped / MANIFEST).is_file():
+        return from_folder(shipped, scenario, field="shipped skills")
+    raise SkillsNotFound(
+        f"no skills for scenario {scenario.name!r}: looked in its [skills.*] table "
+        f"({scenario.source}) and for shipped skills in {shipped}; give --skills DIR (a folder "
+        f"`skillweave train --out DIR` wrote) or --skills {GOTO} for go-to-point stand-ins"
+    )
