@@ -15,12 +15,14 @@ Nothing found is a :class:`SkillsNotFound` naming every place looked in. A folde
 ``skills.toml``, or whose skills were trained for another scenario, is one too, naming the folder
 (and, where the training scenario is known, what differs from the one given:
 :meth:`Scenario.difference`). The :class:`SkillSet` keeps the folder the skills came from, which
-the certificate records (``skills_folder``) as the default place to find them again.
+the certificate records (``skills_folder``) as the default place to find them again (for a
+``[skills.*]`` table: the folder holding its files, when that folder's ``skills.toml`` lists
+them).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,8 +79,12 @@ def _training_scenario(doc: dict, name: str, digest: str) -> Scenario | None:
     return sc if sc.hash == digest else None
 
 
-def from_folder(folder: str | Path, scenario: Scenario, field: str = "--skills") -> SkillSet:
-    """The skills a folder's ``skills.toml`` lists, checked against ``scenario``'s hash;
+def from_folder(
+    folder: str | Path, scenario: Scenario, field: str = "--skills", names: Collection[str] = ()
+) -> SkillSet:
+    """The skills a folder's ``skills.toml`` lists (in file order), checked against
+    ``scenario``'s hash, each named by its file's stem, or by its manifest name when that is one
+    of ``names`` (the names a certificate recorded from a scenario's ``[skills.*]`` table);
     :class:`SkillsNotFound` naming ``field`` and the folder when it is not a skills folder."""
     where = Path(folder)
     manifest = where / MANIFEST
@@ -107,14 +113,42 @@ def from_folder(folder: str | Path, scenario: Scenario, field: str = "--skills")
             + (f": {what}" if what else "")
         )
     files = []
-    for key, entry in sorted(table.items()):
+    for key, entry in table.items():
         path = entry.get("path") if isinstance(entry, dict) else None
         if not isinstance(path, str):
             raise SkillsNotFound(f"{field}: {manifest}: skills.{key}.path: missing")
-        files.append(where / path)
+        files.append((where / path, key))
     if not files:
         raise SkillsNotFound(f"{field}: {manifest}: lists no skills")
-    return SkillSet([ComposeSkill.from_file(f, scenario) for f in files], where.resolve())
+    return SkillSet(
+        [
+            ComposeSkill.from_file(f, scenario, key if key in names else None)
+            for f, key in sorted(files)
+        ],
+        where.resolve(),
+    )
+
+
+def _listing_folder(table: dict[str, str]) -> Path | None:
+    """The one folder holding every file of a scenario's ``[skills.*]`` table, when its
+    ``skills.toml`` lists them under the table's names (or their stems): the folder a
+    certificate records, so that its skills are found again without the scenario file."""
+    folders = {Path(p).resolve().parent for p in table.values()}
+    if len(folders) != 1:
+        return None
+    folder = folders.pop()
+    try:
+        listed = tomllib.loads((folder / MANIFEST).read_text()).get("skills", {})
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return None
+    known = {
+        (n, (folder / str(e.get("path", ""))).resolve())
+        for key, e in listed.items()
+        if isinstance(e, dict)
+        for n in (key, Path(str(e.get("path", ""))).stem)
+    }
+    fits = all((name, Path(p).resolve()) in known for name, p in table.items())
+    return folder if fits else None
 
 
 def skills_for(scenario: Scenario, skills: SkillsLike = None) -> SkillSet:
@@ -126,8 +160,10 @@ def skills_for(scenario: Scenario, skills: SkillsLike = None) -> SkillSet:
     if skills is not None:
         return from_folder(skills, scenario)
     if scenario.skills:
+        table = dict(scenario.skills)
         return SkillSet(
-            [ComposeSkill.from_file(path, scenario, name) for name, path in scenario.skills.items()]
+            [ComposeSkill.from_file(path, scenario, name) for name, path in table.items()],
+            _listing_folder(table),
         )
     shipped = SKILLS_ROOT / scenario.name
     if (shipped / MANIFEST).is_file():

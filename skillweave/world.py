@@ -75,7 +75,9 @@ def certificate_skills(
     folder = data.get("skills_folder")
     if isinstance(folder, str):
         try:
-            return from_folder(folder, scenario, field="certificate field skills_folder").skills
+            names = {str(s["name"]) for s in data.get("skills", [])}
+            field = "certificate field skills_folder"
+            return from_folder(folder, scenario, field=field, names=names).skills
         except SkillsNotFound as e:
             raise SkillsNotFound(f"{e}; give the skills' folder with --skills DIR") from None
     try:

@@ -222,3 +222,24 @@ def test_version_2_documents_still_read(made: tuple[Path, Path, Path], tmp_path:
     v2["version"] = 2
     del v2["scenario"]["toml"], v2["skills_folder"]
     assert check(Certificate(v2)).checks
+
+
+def test_skills_of_a_scenario_table_are_found_again_from_the_certificate(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # `--scenario lab.toml` alone: its [skills.*] table names the files `skillweave train` wrote;
+    # the certificate records their folder, and the table's names, so it needs no file.
+    (tmp_path / "lab.toml").write_text(LAB)
+    skills = skills_folder(Scenario.load(tmp_path / "lab.toml"), tmp_path / "skills")
+    table = '\n[skills.reach_dock]\npath = "skills/dock.safetensors"\ngoal = "dock"\n'
+    (tmp_path / "lab.toml").write_text(LAB + table)
+    doc = verify(tmp_path / "lab.toml", "dock", **FAST)
+    assert isinstance(doc, Certificate), doc.summary()
+    assert [s["name"] for s in doc.data["skills"]] == ["reach_dock"]
+    assert doc.data["skills_folder"] == str(skills.resolve())
+    assert "safetensors" not in doc.data["scenario"]["toml"], "no path is carried"
+    cert = doc.save(tmp_path / "cert.json")
+    (tmp_path / "lab.toml").unlink()
+    monkeypatch.chdir(skills)
+    assert check(cert).checks
+    assert validate(cert, rollouts=100)["ok"]
