@@ -2,8 +2,9 @@
 (zero-shot: no training for the task), validate the certificate with Monte-Carlo rollouts, and
 write the Fig. 4-style plots, the DFA drawing and a Markdown report.
 
-The skills are the scenario's shipped ones (``agents/skills/paper/``); where none are shipped,
-hand-written go-to-point stand-ins are used and the demo says so. ``M`` defaults to 20,000
+The skills are the scenario's shipped ones (``agents/skills/paper/``) or those of its
+``[skills.*]`` table; a scenario with neither is an error naming where it looked (the go-to-point
+stand-ins are used only where asked for, as for the corridor below). ``M`` defaults to 20,000
 samples per set (the paper uses 600,000) so that the demo stays within about three minutes on a
 two-core machine; pass ``--samples`` to change it. When nothing verifies, the diagnosis (every leg
 tried and why it failed) is written and printed instead.
@@ -28,7 +29,7 @@ if __package__ in (None, ""):  # run as a file from a checkout: import the packa
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from skillweave import plots
-from skillweave.verify import SKILLS_ROOT, Certificate, as_scenario, load_skills, validate, verify
+from skillweave.verify import Certificate, as_scenario, load_skills, validate, verify
 
 DEMO_SAMPLES = 20_000
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
@@ -69,10 +70,9 @@ def run(
     """Verifies, validates and plots one task; returns 1 on a validation violation."""
     sc = as_scenario(scenario)
     skills = load_skills(sc, skill_spec)
-    shipped = bool(sc.skills) or any((SKILLS_ROOT / sc.name).glob("*.safetensors"))
     print(
         f"scenario {sc.name}: {len(skills)} skills "
-        + ("(shipped)" if shipped else "(no shipped skills: go-to-point stand-ins)")
+        + ("(go-to-point stand-ins, asked for)" if skill_spec == "goto" else "(shipped)")
         + ": "
         + ", ".join(f"{s.name} -> {s.goal}" for s in skills)
     )

@@ -4,14 +4,20 @@
   --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
   certificate (or diagnosis), per-transition plots, the DFA drawing and a Markdown report into
-  ``--out``.
-* ``skillweave check CERT [--seed S]``: regenerates a certificate from its recorded inputs (the
-  search and the certifying re-run, in its recorded precision) and compares it field by field;
-  exit 0 iff it checks, 1 when it does not (the first differing field is named with both
-  values), 2 when the file is unreadable, malformed or of another version.
+  ``--out``. Skills: ``--skills DIR`` (a folder with ``skills.toml``) or ``--skills goto`` (the
+  go-to-point stand-ins, only when asked for), else the scenario's ``[skills.*]`` table, else its
+  shipped skills; none found is an error (exit 2) naming where it looked.
+* ``skillweave check CERT [--seed S] [--scenario FILE] [--skills DIR]``: regenerates a
+  certificate from its recorded inputs (the search and the certifying re-run, in its recorded
+  precision) and compares it field by field; exit 0 iff it checks, 1 when it does not (the first
+  differing field is named with both values), 2 when the file is unreadable, malformed or of
+  another version, or its skills are not found. The certificate carries its scenario and the
+  folder of its skills: ``--scenario`` is an override that must have the recorded hash (a
+  mismatch names what differs), ``--skills`` one for a moved skills folder.
 * ``skillweave validate CERT --rollouts N [--seed S] [--noise iid|corners|switching|adversarial]``:
   Monte-Carlo rollouts under i.i.d. or worst-case bounded noise; exit 0 iff no task violation and
-  no robot outside a certified set (both counted per leg and step).
+  no robot outside a certified set (both counted per leg and step); ``--scenario``, ``--skills``
+  as for ``check``.
 * ``skillweave verify --automaton FILE.hoa --init NAME ...``: the same with a deterministic HOA v1
   automaton (a user's own monitor) instead of a formula (docs/interop.md).
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA;
@@ -35,6 +41,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from skillweave._core import SkillweaveError
+
+SCENARIO_OVERRIDE = (
+    "default: the scenario the certificate carries (a version-2 one: its built-in scenario); a "
+    "file given must have the recorded hash, a mismatch names what differs"
+)
+SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder or 'goto'"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -67,7 +79,12 @@ def _parser() -> argparse.ArgumentParser:
         "(faster; segment and trajectory modes only: step mode's finite-sample bound needs the "
         "exact f64 map); recorded in the certificate",
     )
-    v.add_argument("--skills", default=None, help="folder of .safetensors skills, or 'goto'")
+    v.add_argument(
+        "--skills",
+        default=None,
+        help="a skills folder (with skills.toml), or 'goto' for go-to-point stand-ins (default: "
+        "the scenario's [skills.*] table, else its shipped skills)",
+    )
     v.add_argument("--out", default=None, help="output folder (certificate, plots, report)")
     v.add_argument("--rollouts", type=int, default=20, help="rollouts overlaid on the plots")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -79,8 +96,8 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="also re-run the strategy with this session seed's certifying seeds (reported)",
     )
-    c.add_argument("--skills", default=None)
-    c.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
+    c.add_argument("--skills", default=None, help=SKILLS_OVERRIDE)
+    c.add_argument("--scenario", default=None, help=SCENARIO_OVERRIDE)
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
     val.add_argument("--rollouts", type=int, default=10_000)
@@ -94,8 +111,8 @@ def _parser() -> argparse.ArgumentParser:
         "leg, box corners searched to take the robot farthest outside one of the leg's "
         "certified sets)",
     )
-    val.add_argument("--skills", default=None)
-    val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
+    val.add_argument("--skills", default=None, help=SKILLS_OVERRIDE)
+    val.add_argument("--scenario", default=None, help=SCENARIO_OVERRIDE)
     d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz) or write it as HOA")
     d.add_argument("formula")
     d.add_argument("--out", default=None, help=".svg/.png/.pdf/.dot (hoa: file, else stdout)")
