@@ -53,6 +53,9 @@ class Manifest:
     skills: dict[str, SkillEntry]
     scenario_source: str = ""
     """The scenario's TOML file (absolute) when it was loaded from one, else ``""``."""
+    scenario_toml: str = ""
+    """The scenario's canonical TOML (``Scenario.to_toml``), so that a folder refused for another
+    scenario can say what differs (``Scenario.difference``) without opening any path."""
 
     def scenario_ref(self) -> str:
         """What to load the scenario from: its file when recorded, else its (built-in) name."""
@@ -80,15 +83,18 @@ def write_manifest(
     command: str,
     skills: Mapping[str, tuple[str, str]],
     scenario_source: str = "",
+    scenario_toml: str = "",
 ) -> Path:
     """Writes ``directory/skills.toml``; ``skills`` maps a name to ``(goal, file name)``, the file
-    given relative to ``directory``; ``scenario_source``: the scenario's TOML file, if any."""
+    given relative to ``directory``; ``scenario_source``: the scenario's TOML file, if any;
+    ``scenario_toml``: its canonical TOML."""
     lines = [
         "# Skills trained by skillweave's own training command (agents/train.py), one per target.",
         "# The [skills.*] tables use the scenario schema (path relative to this file, goal).",
         f"scenario = {_toml_str(scenario)}",
         f"scenario_hash = {_toml_str(scenario_hash)}",
         *([f"scenario_source = {_toml_str(scenario_source)}"] if scenario_source else []),
+        *([f"scenario_toml = {_toml_str(scenario_toml)}"] if scenario_toml else []),
         f"command = {_toml_str(command)}",
         "",
     ]
@@ -122,12 +128,13 @@ def merge_manifest(
     command: str,
     skills: Mapping[str, tuple[str, str]],
     scenario_source: str = "",
+    scenario_toml: str = "",
 ) -> Path:
     """:func:`write_manifest` of the union of ``skills`` and the skills already registered in
     ``directory`` (a name in both takes the new entry; ``command`` becomes the header's).
     :class:`ManifestError` when the existing manifest is unreadable or of another scenario."""
     old: dict[str, tuple[str, str]] = {}
-    old_source = ""
+    old_source = old_toml = ""
     path = Path(directory) / MANIFEST_NAME
     if path.exists():
         m = read_manifest(path)
@@ -138,7 +145,7 @@ def merge_manifest(
                 "train into another folder"
             )
         old = {n: (e.goal, os.path.relpath(e.path, path.parent)) for n, e in m.skills.items()}
-        old_source = m.scenario_source
+        old_source, old_toml = m.scenario_source, m.scenario_toml
     merged = {**old, **dict(skills)}
     return write_manifest(
         directory,
@@ -147,6 +154,7 @@ def merge_manifest(
         command=command,
         skills=merged,
         scenario_source=scenario_source or old_source,
+        scenario_toml=scenario_toml or old_toml,
     )
 
 
@@ -174,6 +182,7 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
             str(doc.get("command", "")),
             skills,
             str(doc.get("scenario_source", "")),
+            str(doc.get("scenario_toml", "")),
         )
     except (KeyError, TypeError, AttributeError) as e:
         raise ManifestError(f"{p}: missing or malformed field {e.args[0]!r}") from None

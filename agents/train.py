@@ -611,6 +611,7 @@ def train_all(
         command=command,
         skills={skill_name(r.goal): (r.goal, r.skill_path.name) for r in results},
         scenario_source=scenario_source,
+        scenario_toml=scen.to_toml(),
     )
     return results
 
@@ -792,6 +793,7 @@ def train_provable_all(
         scenario_hash=scen.hash,
         command=command,
         skills={skill_name(g): (g, f"{g}.safetensors") for g in targets},
+        scenario_toml=scen.to_toml(),
     )
     return results
 
