@@ -26,7 +26,7 @@ from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from skillweave._core import ComposeSkill, Scenario, SkillError
+from skillweave._core import ComposeSkill, Scenario, SkillError, VerificationError
 
 try:
     import tomllib
@@ -129,6 +129,26 @@ def from_folder(
     )
 
 
+def _table_skill(path: Path, scenario: Scenario, name: str) -> ComposeSkill:
+    """A skill of a scenario's ``[skills.*]`` table; refused for another scenario, the error
+    says what differs when the ``skills.toml`` beside the file carries its scenario."""
+    try:
+        return ComposeSkill.from_file(path, scenario, name)
+    except VerificationError as e:
+        if "trained for another scenario" not in str(e):
+            raise
+        try:
+            doc = tomllib.loads((path.parent / MANIFEST).read_text())
+        except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+            raise e from None
+        trained = _training_scenario(doc, str(doc.get("scenario")), str(doc.get("scenario_hash")))
+        what = trained.difference(scenario) if trained is not None else None
+        if not what:
+            raise
+        where = f"[skills.{name}] of scenario {scenario.name!r}"
+        raise SkillsNotFound(f"{where}: {e}: {what}") from None
+
+
 def _listing_folder(table: dict[str, str]) -> Path | None:
     """The one folder holding every file of a scenario's ``[skills.*]`` table, when its
     ``skills.toml`` lists them under the table's names (or their stems): the folder a
@@ -162,7 +182,7 @@ def skills_for(scenario: Scenario, skills: SkillsLike = None) -> SkillSet:
     if scenario.skills:
         table = dict(scenario.skills)
         return SkillSet(
-            [ComposeSkill.from_file(path, scenario, name) for name, path in table.items()],
+            [_table_skill(Path(path), scenario, name) for name, path in table.items()],
             _listing_folder(table),
         )
     shipped = SKILLS_ROOT / scenario.name

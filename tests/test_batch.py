@@ -80,7 +80,7 @@ def mixed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
         (SIX + 'inits = ["nowhere"]\n', "inits[0]", "not an initial set"),
         (SIX + 'inits = [{name = "b", lower = [1, 1], upper = [2, 2, 0]}]\n', "inits[0]", "lower"),
         (SIX.replace('"sec5", ', '"F l2", '), "tasks[0]", "no initial set of its own"),
-        (SIX + 'skills = ["no_such_folder"]\n', "skills[0]", "no .safetensors"),
+        (SIX + 'skills = ["no_such_folder"]\n', "skills[0]", "no_such_folder: no such folder"),
         ("samples = [1]\n", "scenarios", "missing"),
     ],
 )

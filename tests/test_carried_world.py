@@ -243,3 +243,10 @@ def test_skills_of_a_scenario_table_are_found_again_from_the_certificate(
     monkeypatch.chdir(skills)
     assert check(cert).checks
     assert validate(cert, rollouts=100)["ok"]
+    # Skills of a table trained for another layout: what changed is named (the skills.toml
+    # beside them carries the scenario they were trained for).
+    manifest = skills / "skills.toml"
+    manifest.write_text(f"scenario_toml = '''{LAB}'''\n{manifest.read_text()}")
+    (tmp_path / "edited.toml").write_text(LAB.replace(TABLE, MOVED) + table)
+    with pytest.raises(SkillsNotFound, match=r"\[skills.reach_dock\].*rect` changed from"):
+        verify(tmp_path / "edited.toml", "dock", **FAST)

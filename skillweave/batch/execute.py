@@ -42,10 +42,12 @@ def limit_threads(threads: int) -> None:
     os.environ["RAYON_NUM_THREADS"] = str(int(threads))
 
 
-def canonical(text: str) -> tuple[str, dict[str, Any]]:
-    """The core's document text with its wall-clock fields zeroed (module docs), and those
-    timings."""
+def canonical(text: str, folder: str | None = None) -> tuple[str, dict[str, Any]]:
+    """The core's document text with its wall-clock fields zeroed (module docs) and the skills
+    folder recorded (as ``verify`` records it), and those timings."""
     doc = json.loads(text)
+    if folder is not None:
+        doc["skills_folder"] = folder
     legs = doc.get("strategy") or []
     timings = {
         "search_seconds": doc["timings"]["total_seconds"],
@@ -83,7 +85,7 @@ def execute(job: Job, payload: Payload) -> dict[str, Any]:
         _hook(job.id)
         sc, skills = materialise(payload)
         text = Verifier(sc, skills).verify(job.task, progress=None, **job.verify_kwargs())
-        result["document"], timings = canonical(text)
+        result["document"], timings = canonical(text, payload.folder)
         verified = json.loads(result["document"])["verified"]
         result["status"] = "verified" if verified else "not_verified"
     except Exception as e:  # a failing job records its error; the others go on

@@ -35,14 +35,18 @@ class Payload:
     key: str
     scenario: Scenario
     skills: tuple[SkillSource, ...]
+    folder: str | None = None
+    """The driver's skills folder, recorded in the certificates (``skills_folder``)."""
 
     @staticmethod
-    def of(scenario: Scenario, skills: tuple[SkillSource, ...]) -> Payload:
+    def of(
+        scenario: Scenario, skills: tuple[SkillSource, ...], folder: Path | None = None
+    ) -> Payload:
         """The payload with its key (SHA-256 of the scenario's TOML and the skills' hashes)."""
         h = hashlib.sha256(scenario.to_toml().encode())
         for s in skills:
             h.update(f"\n{s.name}={s.hash}".encode())
-        return Payload(h.hexdigest(), scenario, skills)
+        return Payload(h.hexdigest(), scenario, skills, None if folder is None else str(folder))
 
 
 def sources(skills: list[ComposeSkill], candidates: list[Path]) -> tuple[SkillSource, ...]:

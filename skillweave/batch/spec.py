@@ -44,7 +44,8 @@ from skillweave._core import Scenario, SkillweaveError
 from skillweave._core import __version__ as VERSION
 from skillweave.batch.errors import JobsFileError
 from skillweave.batch.payload import Payload, sources
-from skillweave.verify import SKILLS_ROOT, as_scenario, load_skills
+from skillweave.skills import SKILLS_ROOT, skills_for
+from skillweave.verify import as_scenario
 
 try:
     import tomllib
@@ -383,11 +384,11 @@ class JobsSpec:
         spec: str | Path | None
         spec = None if entry == "default" else "goto" if entry == "goto" else self._path(entry)
         try:
-            skills = load_skills(sc, spec)
+            found = skills_for(sc, spec)
             folder = spec if isinstance(spec, Path) else SKILLS_ROOT / sc.name
             candidates = sorted(folder.glob("*.safetensors")) if folder.is_dir() else []
             candidates += [Path(p) for p in sc.skills.values()]
-            return Payload.of(sc, sources(skills, candidates))
+            return Payload.of(sc, sources(found.skills, candidates), found.folder)
         except (SkillweaveError, OSError) as e:
             raise JobsFileError(
                 f"skills[{s}]", f"skill set {entry!r} of scenario {label!r}: {e}", self.source
