@@ -8,7 +8,8 @@ Copies ``examples/lab.toml`` (a 4 m × 4 m lab: three targets, a table and a rot
 
 1. ``skillweave train --scenario lab.toml --out skills`` (every target; ``--timesteps`` is the
    step budget per skill, default the recipe's 3,000,000: about ten minutes on two cores);
-2. ``skillweave verify --scenario lab.toml --task TASK --skills skills --out cert``;
+2. ``skillweave verify --scenario lab.toml --task TASK --out cert`` (the skills come from the
+   scenario's ``[skills.*]`` tables; the certificate records their folder);
 3. ``skillweave check cert/certificate.json`` and ``skillweave validate cert/certificate.json``;
 4. one episode of ``skillweave/UnicycleTask-v0`` under the certified composite policy with the
    runtime monitor (:meth:`agents.composite.CompositePolicy.from_certificate`).
@@ -86,10 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     budget = ["--timesteps", str(args.timesteps), "--episodes", str(args.episodes)]
     step(["train", "--scenario", "lab.toml", "--out", "skills", *budget])
     samples = [] if args.samples is None else ["--samples", str(args.samples)]
-    # --skills skills: the certificate then records the folder, where check and validate find
-    # the skills (lab.toml's [skills.*] tables alone would do for verify itself)
-    verify = ["verify", "--scenario", "lab.toml", "--task", args.task, "--skills", "skills"]
-    step([*verify, "--out", "cert", *samples])
+    # the skills come from lab.toml's [skills.*] tables; the certificate records their folder
+    step(["verify", "--scenario", "lab.toml", "--task", args.task, "--out", "cert", *samples])
     step(["check", "cert/certificate.json"])
     step(["validate", "cert/certificate.json", "--rollouts", str(args.rollouts)])
     episode(args.task, seed=0)

@@ -167,23 +167,31 @@ def check_out_folder(out: Path) -> None:
         raise WorkspaceError(f"--out {out}: is a file, not a folder")
 
 
+def _recorded_scenario(manifest: Manifest) -> Scenario | None:
+    """The scenario the manifest's skills were trained for: its recorded canonical TOML, else its
+    recorded file if that still has the recorded hash (None when neither is available)."""
+    try:
+        if manifest.scenario_toml:
+            return Scenario.from_toml(manifest.scenario_toml, "<skills.toml scenario_toml>")
+        if manifest.scenario_source and Path(manifest.scenario_source).is_file():
+            old = Scenario.load(manifest.scenario_source)
+            return old if old.hash == manifest.scenario_hash else None
+    except SkillweaveError:
+        return None
+    return None
+
+
 def check_manifest_scenario(manifest: Manifest, scenario: Scenario, where: Path) -> None:
     """The manifest's skills must have been trained for ``scenario``; the error names what
-    differs when the recorded scenario file can still be read."""
+    differs (``Scenario.difference``) when the manifest records the scenario it was made for."""
     if manifest.scenario_hash == scenario.hash:
         return
-    what = ""
-    if manifest.scenario_source and Path(manifest.scenario_source).is_file():
-        try:
-            old = Scenario.load(manifest.scenario_source)
-            diff = getattr(old, "difference", None)
-            what = f"; {diff(scenario)}" if diff is not None else ""
-        except SkillweaveError:
-            what = ""
+    old = _recorded_scenario(manifest)
+    change = old.difference(scenario) if old is not None else None
     raise WorkspaceError(
         f"{where}: its skills were trained for scenario {manifest.scenario!r} (hash "
         f"{manifest.scenario_hash[:12]}…), not for {scenario.name!r} (hash "
-        f"{scenario.hash[:12]}…){what}"
+        f"{scenario.hash[:12]}…){'' if change is None else f'; {change}'}"
     )
 
 

@@ -92,17 +92,19 @@ def test_train_twice_merges_and_the_table_is_the_folders(
         main(["evaluate-skills", "--skills", "skills", "--episodes", "20", "--horizon", "60"]) == 0
     )
     assert capsys.readouterr().out == table
-    # The table moved by 5 cm: the skills no longer fit, and the error says what changed.
-    moved = LAB.replace("rect = [1.6, 2.4, 1.6, 2.4]", "rect = [1.65, 2.45, 1.6, 2.4]")
-    (lab / "moved.toml").write_text(moved)
-    capsys.readouterr()
-    assert main(["evaluate-skills", "--skills", "skills", "--scenario", "moved.toml"]) == 2
-    err = capsys.readouterr().err
-    assert "region `table` (regions[3]): `rect` changed from [1.6, 2.4, 1.6, 2.4] to [1.65" in err
     # Another seed: other test starts, same skills.
     args = ["evaluate-skills", "--skills", "skills", "--scenario", "lab.toml", "--seed", "5"]
     assert main([*args, "--episodes", "20", "--horizon", "60", "--out", "t.md"]) == 0
     assert sorted(_rows((lab / "t.md").read_text())) == ["reach_desk", "reach_dock"]
+    # The table moved by 5 cm in lab.toml itself: the skills no longer fit, and the error says
+    # what changed (from the scenario recorded in skills.toml).
+    (lab / "lab.toml").write_text(
+        LAB.replace("rect = [1.6, 2.4, 1.6, 2.4]", "rect = [1.65, 2.45, 1.6, 2.4]")
+    )
+    capsys.readouterr()
+    assert main(["evaluate-skills", "--skills", "skills"]) == 2
+    err = capsys.readouterr().err
+    assert "region `table` (regions[3]): `rect` changed from [1.6, 2.4, 1.6, 2.4] to [1.65" in err
 
 
 def test_the_default_trains_every_target(lab: Path) -> None:
