@@ -19,6 +19,7 @@ not a target (the targets are named), an ``--out`` that is a file, a skills fold
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import time
 from collections.abc import Sequence
@@ -239,7 +240,27 @@ def train(a: argparse.Namespace) -> int:
             scenario_source=source,
         )
     print(f"trained {len(goals)} skill(s) in {time.perf_counter() - start:.0f} s -> {out}")
-    return _table(out, scenario, EvalSettings(a.episodes, a.horizon), out / "table1.md")
+    rc = _table(out, scenario, EvalSettings(a.episodes, a.horizon), out / "table1.md")
+    if hint := skills_table_hint(scenario, source, out):
+        print(hint)
+    return rc
+
+
+def skills_table_hint(scenario: Scenario, source: str, out: Path) -> str:
+    """For a scenario file whose ``[skills.*]`` tables do not list every skill of ``out``: the
+    tables to add, so that ``verify --scenario FILE`` finds them without ``--skills``."""
+    if not source:
+        return ""
+    listed = {Path(p).resolve() for p in scenario.skills.values()}
+    base = Path(source).parent
+    missing = [e for e in read_manifest(out).skills.values() if e.path.resolve() not in listed]
+    if not missing:
+        return ""
+    lines = [f"to use them with --scenario {source} alone, add to it:"]
+    for e in sorted(missing, key=lambda e: e.name):
+        rel = Path(os.path.relpath(e.path.resolve(), base.resolve())).as_posix()
+        lines += ["", f"[skills.{e.name}]", f'path = "{rel}"', f'goal = "{e.goal}"']
+    return "\n".join(lines)
 
 
 def evaluate_skills(a: argparse.Namespace) -> int:

@@ -73,6 +73,7 @@ def test_train_twice_merges_and_the_table_is_the_folders(
     )
     first = capsys.readouterr()
     assert "reach_desk warm-up 1/2" in first.err and "reach_desk main 2/2" in first.err
+    assert "add to it" not in first.out  # lab.toml's [skills.*] tables already list skills/
     assert (
         main(["train", "--scenario", "lab.toml", "--out", "skills", "--goals", "dock", *TINY]) == 0
     )
@@ -107,8 +108,11 @@ def test_train_twice_merges_and_the_table_is_the_folders(
     assert "region `table` (regions[3]): `rect` changed from [1.6, 2.4, 1.6, 2.4] to [1.65" in err
 
 
-def test_the_default_trains_every_target(lab: Path) -> None:
+def test_the_default_trains_every_target(lab: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["train", "--scenario", "lab.toml", "--out", "all", "--no-progress", *TINY]) == 0
+    # lab.toml's tables point at skills/, not all/: the tables to add are printed
+    out = capsys.readouterr().out
+    assert '[skills.reach_sink]\npath = "all/sink.safetensors"\ngoal = "sink"' in out
     m = read_manifest(lab / "all")
     assert sorted(e.goal for e in m.skills.values()) == ["desk", "dock", "sink"]
     assert sorted(_rows((lab / "all" / "table1.md").read_text())) == [
