@@ -2,7 +2,9 @@
 
 * ``skillweave import-skill MODEL --scenario S --goal G --out DIR``: an ONNX policy
   (``.onnx``) or a ``torch.nn.Sequential`` ``state_dict`` (``.pt``/``.pth``, with
-  ``--activation``) converted to a skill, written only after the parity gate;
+  ``--activation``) converted to a skill, written only after the parity gate and registered in
+  the folder's ``skills.toml`` (merged, as ``reach_GOAL``), so that the folder is a skills folder
+  for ``--skills``;
 * ``skillweave export-skill SKILL --onnx OUT [--include-observation] [--dtype float64|float32]``:
   a skill as ONNX, with the same gate through ``onnxruntime``.
 
@@ -69,6 +71,8 @@ def import_skill(a: argparse.Namespace) -> int:
     model = Path(a.model)
     if not model.exists():
         raise FileNotFoundError(f"{model}: no such file")
+    folder = Path(a.out) if Path(a.out).suffix != ".safetensors" else Path(a.out).parent
+    _fits_folder(folder, sc)  # before anything is written
     options = {"states": a.states, "seed": a.seed, "tolerance": a.tolerance}
     if model.suffix == ".onnx":
         from agents.onnx_import import import_onnx
@@ -87,7 +91,37 @@ def import_skill(a: argparse.Namespace) -> int:
             state, sc, a.goal, a.out, activation=a.activation, squash=a.squash, **options
         )
     _print_report(path, report)
+    from agents.manifest import merge_manifest
+
+    listed = merge_manifest(
+        path.parent,
+        scenario=sc.name,
+        scenario_hash=sc.hash,
+        command=f"skillweave import-skill {model} --goal {a.goal}",
+        skills={f"reach_{a.goal}": (a.goal, path.name)},
+        scenario_toml=sc.to_toml(),
+    )
+    print(f"registered {path.name} in {listed}")
     return 0
+
+
+def _fits_folder(folder: Path, sc: Any) -> None:
+    """``InteropError`` when ``folder`` holds the skills of another scenario (its
+    ``skills.toml``, which the imported skill is merged into, would refuse it)."""
+    from agents.manifest import MANIFEST_NAME, read_manifest
+    from agents.skill_gate import InteropError
+
+    if not (folder / MANIFEST_NAME).is_file():
+        return
+    try:
+        m = read_manifest(folder)
+    except ValueError as e:
+        raise InteropError(str(e)) from None
+    if m.scenario_hash != sc.hash:
+        raise InteropError(
+            f"--out {folder}: its skills.toml lists skills of scenario {m.scenario!r} (hash "
+            f"{m.scenario_hash[:12]}…), not of {sc.name!r}: import into another folder"
+        )
 
 
 def export_skill(a: argparse.Namespace) -> int:

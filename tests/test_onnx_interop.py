@@ -121,6 +121,7 @@ def test_shipped_ppo_to_certificate_that_checks(tmp_path: Path) -> None:
     skills = tmp_path / "skills"
     assert main(["import-skill", str(src), "--goal", "l3", "--out", str(skills)]) == 0
     imported = skillweave.load_skill(skills / "l3.safetensors")
+    assert '[skills.reach_l3]\npath = "l3.safetensors"' in (skills / "skills.toml").read_text()
     assert imported.metadata["observation"]["normalize"]["clip"] == pytest.approx(10.0)
     hoa = tmp_path / "task.hoa"
     task = "F l3 & (!(l4 | l5) U l3)"
