@@ -5,7 +5,7 @@ Keys (lists are grid dimensions; the product of all of them is the job list)::
     scenarios = ["paper"]                 # built-in names or scenario TOML paths
     tasks     = ["sec5", "F l2 & (!l4 U l2)", {formula = "F l1", init = "hardware"}]
     inits     = ["task", "sec5", {name = "corner", lower = [..], upper = [..]}]
-    skills    = ["default"]               # "default", "goto" or a folder of .safetensors
+    skills    = ["default"]               # "default", "goto" or a skills folder (skills.toml)
     modes     = ["segment"]               # segment | step | trajectory
     searches  = ["paper"]                 # paper | complete | best
     samples   = [2000, 10000]             # M
