@@ -26,13 +26,15 @@ from agents.evaluate import PAPER_FLOWS, flow_reports
 from agents.manifest import read_manifest
 from agents.skills_table import EvalSettings, skills_table
 from envs.scenarios import resolve_scenario
-from skillweave._core import Skill, load_skill
+from skillweave._core import Scenario, Skill, load_skill
 
 PAPER_SUCCESS = {"l1": 99.8, "l2": 83.3, "l3": 79.2}
 """Table 1 of the paper (MPC-imitation skills ξ1, ξ2, ξ3), success in %."""
 
 
-def table1(skills: dict[str, Skill], scenario_name: str, n_test: int, horizon: int) -> str:
+def table1(
+    skills: dict[str, Skill], scenario_name: Scenario | str, n_test: int, horizon: int
+) -> str:
     """The Markdown Table 1 of ``skills`` (goal -> skill), with the paper's figures beside for
     the ``paper`` scenario."""
     scenario = resolve_scenario(scenario_name)
@@ -77,12 +79,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.n_test < 1 or args.horizon < 1 or args.n_legs < 1:
         raise SystemExit("--n-test, --horizon and --n-legs must be positive")
     manifest = read_manifest(args.skills)
-    scenario = resolve_scenario(manifest.scenario_ref())
+    # The scenario the folder's skills.toml carries (no path opened), else its built-in name or
+    # recorded file.
+    if manifest.scenario_toml:
+        scenario = Scenario.from_toml(manifest.scenario_toml, f"<{args.skills}/skills.toml>")
+    else:
+        scenario = resolve_scenario(manifest.scenario_ref())
     skills = {
         e.goal: load_skill(e.path, scenario.hash)
         for e in sorted(manifest.skills.values(), key=lambda e: e.goal)
     }
-    parts = [table1(skills, manifest.scenario_ref(), args.n_test, args.horizon)]
+    parts = [table1(skills, scenario, args.n_test, args.horizon)]
     if not args.no_legs and manifest.scenario == "paper":
         parts.append(legs_table(skills, manifest.scenario_ref(), args.n_legs, args.horizon))
     text = "\n\n".join(parts) + "\n"
