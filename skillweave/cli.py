@@ -3,7 +3,8 @@
 * ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
   --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
-  certificate (or diagnosis), per-transition plots, the DFA drawing and a Markdown report into
+  certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
+  diagnosis: the failing leg's, with rollouts), the DFA drawing and a Markdown report into
   ``--out``. Skills: ``--skills DIR`` (a folder with ``skills.toml``) or ``--skills goto`` (the
   go-to-point stand-ins, only when asked for), else the scenario's ``[skills.*]`` table, else its
   shipped skills; none found is an error (exit 2) naming where it looked.
@@ -137,7 +138,15 @@ def _parser() -> argparse.ArgumentParser:
 
 def _verify(a: argparse.Namespace) -> int:
     from skillweave import plots
-    from skillweave.verify import DEFAULT_SAMPLES, Certificate, as_scenario, validate, verify
+    from skillweave.verify import (
+        DEFAULT_SAMPLES,
+        Certificate,
+        Diagnosis,
+        as_scenario,
+        load_skills,
+        validate,
+        verify,
+    )
 
     sc = as_scenario(a.scenario)
     task = a.task if a.task is not None else Path(a.automaton).read_text()
@@ -161,13 +170,15 @@ def _verify(a: argparse.Namespace) -> int:
         name = "certificate.json" if doc.verified else "diagnosis.json"
         path = doc.save(out / name)
         print(f"wrote {path}")
-        trajectories = None
+        trajectories, rollouts = None, None
+        if isinstance(doc, Diagnosis) and a.rollouts > 0:
+            rollouts = doc.rollouts(sc, load_skills(sc, a.skills), n=a.rollouts, seed=a.seed)
         if isinstance(doc, Certificate) and a.rollouts > 0:
             stats = validate(
                 doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=a.skills, keep=a.rollouts
             )
             trajectories = stats["trajectories"]
-        for p in plots.write_all(doc, sc, out, trajectories=trajectories):
+        for p in plots.write_all(doc, sc, out, trajectories=trajectories, rollouts=rollouts):
             print(f"wrote {p}")
     return 0 if doc.verified else 1
 

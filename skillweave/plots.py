@@ -3,7 +3,8 @@
 Per DFA transition of the strategy, the projections of the padded sets R̄_t on the position
 plane, coloured as in the paper: **yellow** outside the leg's target, **green** inside it,
 **red** hitting a region to avoid; the regions to reach green, those to avoid red, others grey,
-all labelled; a few rollouts overlaid. The DFA is drawn through its DOT text (Graphviz), and a
+all labelled; a few rollouts overlaid. A diagnosis gets the figure of its failing leg
+(:func:`failure_plot`). The DFA is drawn through its DOT text (Graphviz), and a
 Markdown report ties everything together.
 """
 
@@ -130,6 +131,59 @@ def transition_plot(
     return path
 
 
+def failure_plot(
+    diag: Diagnosis,
+    scenario: Scenario,
+    path: Path,
+    rollouts: list[npt.NDArray[Any]] | None = None,
+) -> tuple[Path, list[Any]]:
+    """The figure of a diagnosis' failing leg (:attr:`Diagnosis.failed_leg`): its sets coloured
+    by status, the set that failed outlined thick in its status colour, the regions the failure
+    names (those it may touch) red, the others grey, and ``rollouts``
+    (:meth:`Diagnosis.rollouts`) overlaid. Returns the file and the set patches drawn (the
+    failing set last)."""
+    failed = diag.failed_leg
+    if failed is None:
+        raise ValueError("the diagnosis has no failed leg (nothing was tried)")
+    attempt = diag.attempts[failed["attempt"]]
+    verdict = attempt["verdict"]
+    touched = set(verdict.get("regions", []))
+    fail_step = verdict.get("step", failed["steps"][-1]["step"] if failed["steps"] else None)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    x0, x1, y0, y1 = scenario.bounds
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    for r in scenario.regions:
+        colour = STATUS_COLOURS["violates"] if r.name in touched else "#999999"
+        ax.add_patch(Polygon(r.vertices, closed=True, fc=colour, ec="k", alpha=0.35, lw=1))
+        cx, cy = r.centroid
+        ax.annotate(r.name, (cx, cy), ha="center", va="center", fontsize=11, weight="bold")
+    drawn: list[Any] = []
+    last = None
+    for s in failed["steps"]:
+        outline = padded_outline(s["polygon"], s["padding"])
+        if len(outline) < 3:
+            continue
+        c = STATUS_COLOURS[s["status"]]
+        if s["step"] == fail_step:
+            last = Polygon(outline, closed=True, fc=c, ec=c, alpha=0.9, lw=2.5)
+        else:
+            patch = Polygon(outline, closed=True, fc=c, ec="k", alpha=0.4, lw=0.5)
+            drawn.append(ax.add_patch(patch))
+    if last is not None:
+        drawn.append(ax.add_patch(last))
+    for tr in rollouts or []:
+        ax.plot(tr[:, 0], tr[:, 1], "-", color="#1f77b4", lw=0.6, alpha=0.7)
+    ax.set_title(f"{diag.attempt_name(attempt)}\n{diag.outcome(attempt)}", fontsize=9, wrap=True)
+    ax.set_xlabel("x1 [m]")
+    ax.set_ylabel("x2 [m]")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path, drawn
+
+
 def bound_caption(cert: Certificate) -> str:
     """The caption every figure of a certificate carries: what the sets and the bound are."""
     from skillweave.verify import BOUND_MEANING
@@ -215,8 +269,10 @@ def write_all(
     out: str | Path,
     trajectories: list[list[list[float]]] | None = None,
     stats: dict[str, Any] | None = None,
+    rollouts: list[npt.NDArray[Any]] | None = None,
 ) -> list[Path]:
-    """Every figure (one per moving leg), the DFA drawing and the report; returns the paths."""
+    """Every figure (one per moving leg of a certificate, the failing leg's of a diagnosis with
+    its ``rollouts``), the DFA drawing and the report; returns the paths."""
     from skillweave.verify import Certificate
 
     out = Path(out)
@@ -225,5 +281,7 @@ def write_all(
         for k, leg in enumerate(doc.strategy):
             if leg["skill"] is not None:
                 files.append(transition_plot(doc, scenario, k, out / f"leg{k}.png", trajectories))
+    elif doc.failed_leg is not None:
+        files.append(failure_plot(doc, scenario, out / "failed_leg.png", rollouts)[0])
     files.append(report(doc, files, out, stats))
     return files

@@ -29,15 +29,20 @@ from dataclasses import field as _field
 from pathlib import Path
 from typing import Any, Literal, TypeAlias
 
+import numpy as np
+import numpy.typing as npt
+
 from skillweave._core import (
     CertificateError,
     CertificateFormatError,
     ComposeSkill,
     Scenario,
+    Simulator,
     VerificationError,
     Verifier,
     check_certificate,
     parse_certificate,
+    project_inputs,
     rollout_certificate,
 )
 from skillweave.skills import SKILLS_ROOT, SkillsLike, goto_skills, skills_for  # noqa: F401
@@ -208,9 +213,51 @@ class Diagnosis(Document):
             out.append("the search stopped on its run budget (max_runs)")
         return out
 
+    @property
+    def hints(self) -> list[dict[str, Any]]:
+        """What is worth a try, derived by the core from the failure data (``kind``: one of
+        :class:`skillweave.hints.HintKind`, the suggested value, ``because``)."""
+        return list(self.data.get("hints", []))
+
+    @property
+    def failed_leg(self) -> dict[str, Any] | None:
+        """The last leg tried that did not verify: ``attempt`` (its index in
+        :attr:`attempts`) and ``steps``, its sets (as a certificate's legs record them)."""
+        return self.data.get("failed_leg")
+
+    def rollouts(
+        self, scenario: Scenario, skills: list[ComposeSkill], n: int = 20, seed: int = 0
+    ) -> list[npt.NDArray[np.float64]]:
+        """``n`` noisy rollouts of the failing leg's skill from x0 uniform in X0, one (T+1, 3)
+        array each (T: the leg's last set), when that leg starts from X0; ``[]`` when it starts
+        from a computed set (its start is not recorded) or nothing failed."""
+        failed = self.failed_leg
+        if failed is None or n < 1 or not failed["steps"]:
+            return []
+        attempt = self.attempts[failed["attempt"]]
+        if attempt["node"] != 0:
+            return []
+        name = self.data["skills"][attempt["skill"]]["name"]
+        skill = next(k for k in skills if k.name == name)
+        x = scenario.initial_sets[self.task["init"]].sample(n, seed)
+        sim = Simulator(scenario.robot, n, seed)
+        sim.set_states(x)
+        states = [x]
+        precision = self.parameters.get("precision", "f64")
+        for _ in range(int(failed["steps"][-1]["step"])):
+            u = project_inputs(skill.inputs(sim.states, precision=precision), scenario.robot)
+            states.append(sim.step(u))
+        path = np.stack(states, axis=1)
+        return list(path)
+
     def summary(self) -> str:
-        """The reasons as text."""
-        return "NOT VERIFIED\n" + "\n".join("  " + r for r in self.reasons())
+        """The reasons, then the hints, as text."""
+        from skillweave.hints import render
+
+        lines = ["NOT VERIFIED", *("  " + r for r in self.reasons())]
+        if self.hints:
+            lines += ["hints:", *("  " + render(h) for h in self.hints)]
+        return "\n".join(lines)
 
 
 def _printer() -> Callable[[str, int, int], bool]:

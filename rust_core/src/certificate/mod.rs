@@ -4,10 +4,12 @@
 //! tried and why it failed). [`schema`] defines, reads and builds the document; [`mod@check`]
 //! regenerates a certificate from its recorded inputs and compares it with the given one
 //! ([`structure`]: the strategy's structure by the time semantics; [`diff`]: the field-by-field
-//! comparison naming the first differing path); [`world`] is the scenario a document carries.
+//! comparison naming the first differing path); [`world`] is the scenario a document carries;
+//! [`hints`] what a diagnosis suggests trying.
 
 pub mod check;
 pub mod diff;
+pub mod hints;
 pub mod schema;
 pub mod structure;
 pub mod world;

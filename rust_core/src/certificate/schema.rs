@@ -16,10 +16,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::hints::{hints, Hint};
 use super::world::carried_toml;
 use super::CertificateError;
 use crate::compose::leg::{LegKind, LegVerdict, StepSummary};
-use crate::compose::outcome::{total_horizon, Attempt};
+use crate::compose::outcome::{total_horizon, Attempt, FailedLeg};
 use crate::compose::semantics::{checked_guards, EdgeRule};
 use crate::compose::{ComposeSkill, VerifyRun};
 use crate::policy::NetworkPrecision;
@@ -326,6 +327,12 @@ pub struct Certificate {
     /// the Python layer). An input like the parameters: `check` takes it as recorded, the
     /// skills found there (or given instead) are matched by name, goal and hash.
     pub skills_folder: Option<String>,
+    /// A diagnosis' last leg that did not verify, with its sets (absent in a certificate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed_leg: Option<FailedLeg>,
+    /// What a diagnosis suggests trying, from its failure data (absent in a certificate).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hints: Vec<Hint>,
     /// Timings.
     pub timings: TimingDoc,
 }
@@ -465,7 +472,7 @@ impl Certificate {
             .collect();
         let bound = bound_of(&strategy, o.reach.mode, o.reach.confidence);
         let r = scenario.robot();
-        Self {
+        let mut doc = Self {
             format: FORMAT.into(),
             version: VERSION,
             verified,
@@ -533,13 +540,26 @@ impl Certificate {
             certify_failure,
             budget_exhausted: run.result.budget_exhausted,
             skills_folder: None,
+            failed_leg: None,
+            hints: vec![],
             timings: TimingDoc {
                 total_seconds: run.seconds,
                 runs: run.result.runs,
                 cache_hits: run.cache.0,
                 cache_misses: run.cache.1,
             },
+        };
+        if !verified {
+            doc.failed_leg = run.result.last_failure.clone();
+            doc.hints = hints(
+                false,
+                &doc.parameters,
+                &doc.attempts,
+                doc.failed_leg.as_ref(),
+                doc.budget_exhausted,
+            );
         }
+        doc
     }
 
     /// The skill names of the strategy's moving legs, in order.

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::leg::{LegKind, LegRecord, LegVerdict};
+use super::leg::{LegKind, LegRecord, LegVerdict, StepSummary};
 
 /// One leg of a found strategy.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +61,17 @@ pub struct SearchResult {
     pub no_candidates: Vec<usize>,
     /// Why the initial set fits no guard out of q0 (then nothing was tried).
     pub initial_failure: Option<String>,
+    /// The last leg tried that did not verify, with its sets (the diagnosis' figure).
+    pub last_failure: Option<FailedLeg>,
+}
+
+/// A leg that did not verify, with the sets it computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailedLeg {
+    /// Its index in [`SearchResult::attempts`].
+    pub attempt: usize,
+    /// Its sets, in order (the last is the one that failed, or the one at H̄).
+    pub steps: Vec<StepSummary>,
 }
 
 impl SearchResult {

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use super::graph::TaskGraph;
 use super::leg::{GuardRef, LegKind, LegOutcome, LegRunner, LegSpec};
-use super::outcome::{Attempt, ChosenLeg, SearchResult};
+use super::outcome::{Attempt, ChosenLeg, FailedLeg, SearchResult};
 use super::{ComposeError, SearchMode, SearchParams};
 
 /// The state of a running search: graph, runner, budget and log.
@@ -46,6 +46,12 @@ impl<R: LegRunner> Ctx<'_, R> {
             verdict: out.record.verdict.clone(),
             cached,
         });
+        if out.record.verdict.horizon().is_none() {
+            self.result.last_failure = Some(FailedLeg {
+                attempt: self.result.attempts.len() - 1,
+                steps: out.record.steps.clone(),
+            });
+        }
         Ok(Some(out))
     }
 
