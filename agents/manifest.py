@@ -20,6 +20,10 @@ import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from skillweave._core import Scenario
 
 try:
     import tomllib
@@ -52,14 +56,12 @@ class Manifest:
     command: str
     skills: dict[str, SkillEntry]
     scenario_source: str = ""
-    """The scenario's TOML file (absolute) when it was loaded from one, else ``""``."""
+    """The scenario's TOML file (absolute) when it was loaded from one, else ``""``: information
+    only, never opened (the document may come from another machine); the scenario is
+    :attr:`scenario_toml` (:func:`manifest_scenario`)."""
     scenario_toml: str = ""
     """The scenario's canonical TOML (``Scenario.to_toml``), so that a folder refused for another
     scenario can say what differs (``Scenario.difference``) without opening any path."""
-
-    def scenario_ref(self) -> str:
-        """What to load the scenario from: its file when recorded, else its (built-in) name."""
-        return self.scenario_source or self.scenario
 
     def by_goal(self, goal: str) -> SkillEntry:
         """The skill that reaches ``goal`` (``KeyError`` naming the known goals otherwise)."""
@@ -86,8 +88,8 @@ def write_manifest(
     scenario_toml: str = "",
 ) -> Path:
     """Writes ``directory/skills.toml``; ``skills`` maps a name to ``(goal, file name)``, the file
-    given relative to ``directory``; ``scenario_source``: the scenario's TOML file, if any;
-    ``scenario_toml``: its canonical TOML."""
+    given relative to ``directory``; ``scenario_source``: the scenario's TOML file, if any (for
+    people; never opened); ``scenario_toml``: its canonical TOML."""
     lines = [
         "# Skills trained by skillweave's own training command (agents/train.py), one per target.",
         "# The [skills.*] tables use the scenario schema (path relative to this file, goal).",
@@ -155,6 +157,32 @@ def merge_manifest(
         skills=merged,
         scenario_source=scenario_source or old_source,
         scenario_toml=scenario_toml or old_toml,
+    )
+
+
+def manifest_scenario(manifest: Manifest, where: str | os.PathLike[str]) -> Scenario:
+    """The scenario ``manifest``'s skills were trained for, from what it carries and never from
+    a path it records: its ``scenario_toml`` (which must have the recorded ``scenario_hash``),
+    else its built-in ``scenario`` name. Otherwise a :class:`ManifestError` naming ``where``
+    (the manifest's file) and the field."""
+    from skillweave._core import Scenario, SkillweaveError
+
+    if manifest.scenario_toml:
+        try:
+            sc = Scenario.from_toml(manifest.scenario_toml, f"<{where} scenario_toml>")
+        except SkillweaveError as e:
+            raise ManifestError(f"{where}: field scenario_toml: {e}") from None
+        if sc.hash != manifest.scenario_hash:
+            raise ManifestError(
+                f"{where}: field scenario_toml has hash {sc.hash[:12]}…, not the recorded "
+                f"scenario_hash {manifest.scenario_hash[:12]}…"
+            )
+        return sc
+    if manifest.scenario in Scenario.builtin_names():
+        return Scenario.builtin(manifest.scenario)
+    raise ManifestError(
+        f"{where}: no field scenario_toml and scenario {manifest.scenario!r} is not built in: "
+        "give the scenario (--scenario FILE)"
     )
 
 

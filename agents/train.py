@@ -584,9 +584,9 @@ def train_all(
     scenario_source: str = "",
 ) -> list[SkillResult]:
     """Trains every skill ``goals`` (default :func:`skill_targets`) and merges them into the
-    folder's manifest (``scenario_source``: the scenario's TOML file, recorded there).
-    ``clearance_margins`` (goal -> margin) overrides the clearance-shaping margin of both reward
-    phases for those goals (:func:`with_clearance_margin`)."""
+    folder's manifest (``scenario_source``: the scenario's TOML file, recorded there for people,
+    never opened). ``clearance_margins`` (goal -> margin) overrides the clearance-shaping margin
+    of both reward phases for those goals (:func:`with_clearance_margin`)."""
     scen = resolve_scenario(scenario)
     targets = list(goals) if goals else skill_targets(scen)
     margins = dict(clearance_margins or {})

@@ -23,7 +23,7 @@ if __package__ in (None, ""):  # run as a script from a checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agents.evaluate import PAPER_FLOWS, flow_reports
-from agents.manifest import read_manifest
+from agents.manifest import MANIFEST_NAME, ManifestError, manifest_scenario, read_manifest
 from agents.skills_table import EvalSettings, skills_table
 from envs.scenarios import resolve_scenario
 from skillweave._core import Scenario, Skill, load_skill
@@ -43,7 +43,9 @@ def table1(
     return skills_table(named, scenario, EvalSettings(n_test, horizon), reference=reference)
 
 
-def legs_table(skills: dict[str, Skill], scenario_name: str, n: int, horizon: int) -> str:
+def legs_table(
+    skills: dict[str, Skill], scenario_name: Scenario | str, n: int, horizon: int
+) -> str:
     """The Markdown table of the paper's task legs in closed loop."""
     scenario = resolve_scenario(scenario_name)
     lines = [
@@ -78,20 +80,21 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.n_test < 1 or args.horizon < 1 or args.n_legs < 1:
         raise SystemExit("--n-test, --horizon and --n-legs must be positive")
-    manifest = read_manifest(args.skills)
-    # The scenario the folder's skills.toml carries (no path opened), else its built-in name or
-    # recorded file.
-    if manifest.scenario_toml:
-        scenario = Scenario.from_toml(manifest.scenario_toml, f"<{args.skills}/skills.toml>")
-    else:
-        scenario = resolve_scenario(manifest.scenario_ref())
+    try:
+        manifest = read_manifest(args.skills)
+        scenario = manifest_scenario(manifest, Path(args.skills) / MANIFEST_NAME)
+    except ManifestError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    # The scenario the folder's skills.toml carries (its scenario_toml, else a built-in name):
+    # no path it records is opened (a ManifestError above otherwise).
     skills = {
         e.goal: load_skill(e.path, scenario.hash)
         for e in sorted(manifest.skills.values(), key=lambda e: e.goal)
     }
     parts = [table1(skills, scenario, args.n_test, args.horizon)]
-    if not args.no_legs and manifest.scenario == "paper":
-        parts.append(legs_table(skills, manifest.scenario_ref(), args.n_legs, args.horizon))
+    if not args.no_legs and scenario.hash == Scenario.builtin("paper").hash:
+        parts.append(legs_table(skills, scenario, args.n_legs, args.horizon))
     text = "\n\n".join(parts) + "\n"
     print(text)
     out = Path(args.out) if args.out else Path(args.skills) / "table1.md"

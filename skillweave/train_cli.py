@@ -27,7 +27,14 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from agents.manifest import MANIFEST_NAME, Manifest, ManifestError, read_manifest, write_atomic
+from agents.manifest import (
+    MANIFEST_NAME,
+    Manifest,
+    ManifestError,
+    manifest_scenario,
+    read_manifest,
+    write_atomic,
+)
 from agents.skills_table import DEFAULT_EPISODES, DEFAULT_HORIZON, EvalSettings
 from skillweave._core import Scenario, SkillweaveError
 
@@ -169,17 +176,13 @@ def check_out_folder(out: Path) -> None:
 
 
 def _recorded_scenario(manifest: Manifest) -> Scenario | None:
-    """The scenario the manifest's skills were trained for: its recorded canonical TOML, else its
-    recorded file if that still has the recorded hash (None when neither is available)."""
+    """The scenario the manifest's skills were trained for, from its recorded canonical TOML or
+    built-in name (:func:`agents.manifest.manifest_scenario`; no recorded path is opened), None
+    when it carries neither."""
     try:
-        if manifest.scenario_toml:
-            return Scenario.from_toml(manifest.scenario_toml, "<skills.toml scenario_toml>")
-        if manifest.scenario_source and Path(manifest.scenario_source).is_file():
-            old = Scenario.load(manifest.scenario_source)
-            return old if old.hash == manifest.scenario_hash else None
-    except SkillweaveError:
+        return manifest_scenario(manifest, MANIFEST_NAME)
+    except ManifestError:
         return None
-    return None
 
 
 def check_manifest_scenario(manifest: Manifest, scenario: Scenario, where: Path) -> None:
@@ -269,7 +272,8 @@ def evaluate_skills(a: argparse.Namespace) -> int:
     if not folder.is_dir():
         raise WorkspaceError(f"--skills {folder}: not a folder")
     manifest = read_manifest(folder)
-    scenario = load_scenario(a.scenario if a.scenario else manifest.scenario_ref())
+    where = folder / MANIFEST_NAME
+    scenario = load_scenario(a.scenario) if a.scenario else manifest_scenario(manifest, where)
     settings = EvalSettings(a.episodes, a.horizon, a.seed)
     if a.out and Path(a.out).is_dir():
         raise WorkspaceError(f"--out {a.out}: is a folder, not a file")

@@ -5,6 +5,7 @@ the table is the folder's, and every bad input is exit 2 with nothing written.""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -97,15 +98,45 @@ def test_train_twice_merges_and_the_table_is_the_folders(
     args = ["evaluate-skills", "--skills", "skills", "--scenario", "lab.toml", "--seed", "5"]
     assert main([*args, "--episodes", "20", "--horizon", "60", "--out", "t.md"]) == 0
     assert sorted(_rows((lab / "t.md").read_text())) == ["reach_desk", "reach_dock"]
-    # The table moved by 5 cm in lab.toml itself: the skills no longer fit, and the error says
-    # what changed (from the scenario recorded in skills.toml).
+    # The table moved by 5 cm in lab.toml itself. skills.toml's recorded scenario_source is
+    # never opened: without --scenario the table is still the trained layout's ...
     (lab / "lab.toml").write_text(
         LAB.replace("rect = [1.6, 2.4, 1.6, 2.4]", "rect = [1.65, 2.45, 1.6, 2.4]")
     )
     capsys.readouterr()
-    assert main(["evaluate-skills", "--skills", "skills"]) == 2
+    again = ["evaluate-skills", "--skills", "skills", "--episodes", "20", "--horizon", "60"]
+    assert main(again) == 0
+    assert capsys.readouterr().out == table
+    # ... and given the edited file, the skills no longer fit and the error says what changed
+    # (from the scenario recorded in skills.toml).
+    assert main(["evaluate-skills", "--skills", "skills", "--scenario", "lab.toml"]) == 2
     err = capsys.readouterr().err
     assert "region `table` (regions[3]): `rect` changed from [1.6, 2.4, 1.6, 2.4] to [1.65" in err
+
+
+def test_a_recorded_scenario_path_is_never_opened(
+    lab: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A skills.toml without scenario_toml whose scenario_source names a file of the right
+    scenario (and hash) is still refused, naming the missing field: the path is not opened."""
+    from scripts.table1 import main as table1
+
+    manifest = lab / "skills" / "skills.toml"
+    manifest.parent.mkdir()
+    sc = Scenario.from_toml(LAB)
+    header = f'scenario = "lab"\nscenario_hash = "{sc.hash}"\ncommand = ""\n'
+    manifest.write_text(header + f'scenario_source = "{lab / "lab.toml"}"\n')
+    assert Scenario.load(lab / "lab.toml").hash == sc.hash
+    assert main(["evaluate-skills", "--skills", "skills"]) == 2
+    err = capsys.readouterr().err
+    assert "skills/skills.toml: no field scenario_toml and scenario 'lab' is not built in" in err
+    assert table1(["--skills", "skills", "--no-legs"]) == 2
+    assert "no field scenario_toml" in capsys.readouterr().err
+    # A scenario_toml of another hash than the recorded one is named too.
+    moved = LAB.replace("rect = [1.6, 2.4, 1.6, 2.4]", "rect = [1.65, 2.45, 1.6, 2.4]")
+    manifest.write_text(f"scenario_toml = {json.dumps(moved)}\n{manifest.read_text()}")
+    assert table1(["--skills", "skills", "--no-legs"]) == 2
+    assert "field scenario_toml has hash" in capsys.readouterr().err
 
 
 def test_the_default_trains_every_target(lab: Path, capsys: pytest.CaptureFixture[str]) -> None:
