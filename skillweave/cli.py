@@ -3,16 +3,23 @@
 * ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
   --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
-  certificate (or diagnosis), per-transition plots, the DFA drawing and a Markdown report into
-  ``--out``.
-* ``skillweave check CERT [--seed S]``: regenerates a certificate from its recorded inputs (the
-  search and the certifying re-run, in its recorded precision) and compares it field by field;
-  exit 0 iff it checks, 1 when it does not (the first differing field is named with both
-  values), 2 when the file is unreadable, malformed or of another version.
+  certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
+  diagnosis: the failing leg's, with rollouts), the DFA drawing and a Markdown report into
+  ``--out``. Skills: ``--skills DIR`` (a folder with ``skills.toml``) or ``--skills goto`` (the
+  go-to-point stand-ins, only when asked for), else the scenario's ``[skills.*]`` table, else its
+  shipped skills; none found is an error (exit 2) naming where it looked.
+* ``skillweave check CERT [--seed S] [--scenario FILE] [--skills DIR]``: regenerates a
+  certificate from its recorded inputs (the search and the certifying re-run, in its recorded
+  precision) and compares it field by field; exit 0 iff it checks, 1 when it does not (the first
+  differing field is named with both values), 2 when the file is unreadable, malformed or of
+  another version, or its skills are not found. The certificate carries its scenario and the
+  folder of its skills: ``--scenario`` is an override that must have the recorded hash (a
+  mismatch names what differs), ``--skills`` one for a moved skills folder.
 * ``skillweave validate CERT --rollouts N [--seed S] [--noise iid|corners|switching|adversarial]
   [--tube certified|search]``: Monte-Carlo rollouts under i.i.d. or worst-case bounded noise; exit
   0 iff no task violation and no robot outside a set of the tube (both counted per leg and step);
-  ``--tube search`` measures the search's own legs, re-run from their recorded seeds.
+  ``--tube search`` measures the search's own legs, re-run from their recorded seeds;
+  ``--scenario``, ``--skills`` as for ``check``.
 * ``skillweave verify --automaton FILE.hoa --init NAME ...``: the same with a deterministic HOA v1
   automaton (a user's own monitor) instead of a formula (docs/interop.md).
 * ``skillweave dfa "<formula>" --out f.svg [--scenario paper]``: draws the task's DFA;
@@ -22,6 +29,9 @@
   (:mod:`skillweave.interop_cli`).
 * ``skillweave batch JOBS.toml --out DIR [--backend local|ray ...]`` and ``skillweave
   batch-train``: sweeps and parallel training (:mod:`skillweave.batch.command`).
+* ``skillweave train --scenario S --out DIR [--goals ...]`` and ``skillweave evaluate-skills
+  --skills DIR``: a scenario's skills with the shipped skills' recipe, and their Table 1
+  (:mod:`skillweave.train_cli`).
 """
 
 from __future__ import annotations
@@ -33,6 +43,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from skillweave._core import SkillweaveError
+
+SCENARIO_OVERRIDE = (
+    "default: the scenario the certificate carries (a version-2 one: its built-in scenario); a "
+    "file given must have the recorded hash, a mismatch names what differs"
+)
+SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder or 'goto'"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -65,7 +81,12 @@ def _parser() -> argparse.ArgumentParser:
         "(faster; segment and trajectory modes only: step mode's finite-sample bound needs the "
         "exact f64 map); recorded in the certificate",
     )
-    v.add_argument("--skills", default=None, help="folder of .safetensors skills, or 'goto'")
+    v.add_argument(
+        "--skills",
+        default=None,
+        help="a skills folder (with skills.toml), or 'goto' for go-to-point stand-ins (default: "
+        "the scenario's [skills.*] table, else its shipped skills)",
+    )
     v.add_argument("--out", default=None, help="output folder (certificate, plots, report)")
     v.add_argument("--rollouts", type=int, default=20, help="rollouts overlaid on the plots")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -77,8 +98,8 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="also re-run the strategy with this session seed's certifying seeds (reported)",
     )
-    c.add_argument("--skills", default=None)
-    c.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
+    c.add_argument("--skills", default=None, help=SKILLS_OVERRIDE)
+    c.add_argument("--scenario", default=None, help=SCENARIO_OVERRIDE)
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
     val.add_argument("--rollouts", type=int, default=10_000)
@@ -99,8 +120,8 @@ def _parser() -> argparse.ArgumentParser:
         help="the sets measured: certified (the recorded ones, default) or search (the search's "
         "own legs, re-run from their recorded search seeds; never certified, for audits)",
     )
-    val.add_argument("--skills", default=None)
-    val.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
+    val.add_argument("--skills", default=None, help=SKILLS_OVERRIDE)
+    val.add_argument("--scenario", default=None, help=SCENARIO_OVERRIDE)
     d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz) or write it as HOA")
     d.add_argument("formula")
     d.add_argument("--out", default=None, help=".svg/.png/.pdf/.dot (hoa: file, else stdout)")
@@ -117,12 +138,23 @@ def _parser() -> argparse.ArgumentParser:
     from skillweave.batch.command import add_parsers as add_batch_parsers
 
     add_batch_parsers(sub)
+    from skillweave.train_cli import add_parsers as add_train_parsers
+
+    add_train_parsers(sub)
     return p
 
 
 def _verify(a: argparse.Namespace) -> int:
     from skillweave import plots
-    from skillweave.verify import DEFAULT_SAMPLES, Certificate, as_scenario, validate, verify
+    from skillweave.verify import (
+        DEFAULT_SAMPLES,
+        Certificate,
+        Diagnosis,
+        as_scenario,
+        load_skills,
+        validate,
+        verify,
+    )
 
     sc = as_scenario(a.scenario)
     task = a.task if a.task is not None else Path(a.automaton).read_text()
@@ -146,13 +178,15 @@ def _verify(a: argparse.Namespace) -> int:
         name = "certificate.json" if doc.verified else "diagnosis.json"
         path = doc.save(out / name)
         print(f"wrote {path}")
-        trajectories = None
+        trajectories, rollouts = None, None
+        if isinstance(doc, Diagnosis) and a.rollouts > 0:
+            rollouts = doc.rollouts(sc, load_skills(sc, a.skills), n=a.rollouts, seed=a.seed)
         if isinstance(doc, Certificate) and a.rollouts > 0:
             stats = validate(
                 doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=a.skills, keep=a.rollouts
             )
             trajectories = stats["trajectories"]
-        for p in plots.write_all(doc, sc, out, trajectories=trajectories):
+        for p in plots.write_all(doc, sc, out, trajectories=trajectories, rollouts=rollouts):
             print(f"wrote {p}")
     return 0 if doc.verified else 1
 
@@ -251,6 +285,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from skillweave.interop_cli import export_skill, import_skill
 
     commands.update({"import-skill": import_skill, "export-skill": export_skill})
+    from skillweave.train_cli import run as train_or_evaluate
+
+    commands.update({"train": train_or_evaluate, "evaluate-skills": train_or_evaluate})
     try:
         return commands[a.command](a)
     except (SkillweaveError, OSError, UnicodeDecodeError, InteropError) as e:

@@ -5,19 +5,22 @@
 //! regenerates a certificate from its recorded inputs and compares it with the given one
 //! ([`structure`]: the strategy's structure by the time semantics; [`diff`]: the field-by-field
 //! comparison naming the first differing path; [`tube`]: the sets a validation measures, the
-//! certified ones or the search's own).
+//! certified ones or the search's own); [`world`] is the scenario a document carries;
+//! [`hints`] what a diagnosis suggests trying.
 
 pub mod check;
 pub mod diff;
+pub mod hints;
 pub mod schema;
 pub mod structure;
 pub mod tube;
+pub mod world;
 
 use thiserror::Error;
 
 pub use check::{check, check_json, CheckReport, Reseeded};
 pub use diff::{Mismatch, SET_TOLERANCE};
-pub use schema::{BoundKind, Certificate, FORMAT, VERSION};
+pub use schema::{BoundKind, Certificate, FORMAT, READABLE, VERSION};
 pub use tube::{search_tube, Tube};
 
 /// Errors of reading and checking certificates.
