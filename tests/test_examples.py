@@ -39,5 +39,8 @@ def test_own_workspace_runs_end_to_end(tmp_path: Path) -> None:
     goal = {sk["name"]: sk["goal"] for sk in cert["skills"]}
     assert cert["verified"] and [goal[leg["skill"]] for leg in cert["strategy"]] == ["desk"]
     assert "certificate checks: every field regenerated" in r.stdout
-    assert "300 rollouts, noise iid: 0 task violations, 0 left a certified set -> OK" in r.stdout
+    assert (
+        "300 rollouts, noise iid, certified tube: 0 task violations, 0 left a certified set -> OK"
+        in r.stdout
+    )
     assert "accepted: True, monitor alarm: None" in r.stdout
