@@ -18,6 +18,8 @@ from skillweave._core import (
     FormulaError,
     GeometryError,
     Guard,
+    InputFileError,
+    LimitError,
     ReachAvoidEdge,
     ScenarioError,
     ShapeError,
@@ -27,7 +29,10 @@ from skillweave._core import (
     Unrolled,
     VerificationError,
     Verifier,
+    get_limits,
     load_skill,
+    read_input,
+    set_limits,
 )
 from skillweave.verify import Certificate, CheckResult, Diagnosis, check, validate, verify
 
@@ -46,6 +51,8 @@ __all__ = [
     "FormulaError",
     "GeometryError",
     "Guard",
+    "InputFileError",
+    "LimitError",
     "ReachAvoidEdge",
     "ScenarioError",
     "ShapeError",
@@ -57,7 +64,10 @@ __all__ = [
     "Verifier",
     "__version__",
     "check",
+    "get_limits",
     "load_skill",
+    "read_input",
+    "set_limits",
     "validate",
     "verify",
 ]

@@ -26,6 +26,29 @@ class AutomatonError(SkillweaveError): ...
 class ShapeError(SkillweaveError): ...
 class GeometryError(SkillweaveError): ...
 
+class LimitError(SkillweaveError):
+    """A size over its limit, refused before any work (see docs/limits.md)."""
+
+    parameter: str
+    value: int
+    limit: int
+
+class InputFileError(SkillweaveError):
+    """An input file that is not a regular file, is over its size cap, or is not UTF-8."""
+
+def set_limits(
+    *, max_memory: int | str | None = None, max_dfa_work: int | str | None = None
+) -> None:
+    """Sets the memory budget (bytes or text like "32G") and the automaton work budget;
+    "default" restores a default, None leaves it."""
+
+def get_limits() -> dict[str, int]:
+    """The current limits (max_memory, max_dfa_work and the fixed ones)."""
+
+def read_input(path: str | PathLike[str], what: str) -> str:
+    """Reads a regular text file of at most the cap of `what` (scenario, certificate, automaton,
+    skill); InputFileError for a device, FIFO, directory, too large or non-UTF-8 file."""
+
 # ---------------------------------------------------------------------------------------------
 # dynamics (src/python/dynamics.rs)
 class RobotParams:

@@ -28,10 +28,25 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from skillweave._core import SkillweaveError
+from skillweave._core import SkillweaveError, read_input
+
+
+def _count(least: int) -> Callable[[str], int]:
+    """An argparse type: an integer of at least ``least`` (argparse then exits 2 naming it)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {value}")
+        return value
+
+    return parse
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -66,7 +81,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--skills", default=None, help="folder of .safetensors skills, or 'goto'")
     v.add_argument("--out", default=None, help="output folder (certificate, plots, report)")
-    v.add_argument("--rollouts", type=int, default=20, help="rollouts overlaid on the plots")
+    v.add_argument("--rollouts", type=_count(0), default=20, help="rollouts overlaid on the plots")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
     c = sub.add_parser("check", help="re-run a certificate")
     c.add_argument("cert")
@@ -80,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
-    val.add_argument("--rollouts", type=int, default=10_000)
+    val.add_argument("--rollouts", type=_count(1), default=10_000)
     val.add_argument("--seed", type=int, default=0)
     val.add_argument(
         "--noise",
@@ -117,7 +132,7 @@ def _verify(a: argparse.Namespace) -> int:
     from skillweave.verify import DEFAULT_SAMPLES, Certificate, as_scenario, validate, verify
 
     sc = as_scenario(a.scenario)
-    task = a.task if a.task is not None else Path(a.automaton).read_text()
+    task = a.task if a.task is not None else read_input(Path(a.automaton), "automaton")
     doc = verify(
         sc,
         task,

@@ -34,6 +34,7 @@ from skillweave._core import (
     Verifier,
     check_certificate,
     parse_certificate,
+    read_input,
     rollout_certificate,
 )
 
@@ -114,7 +115,7 @@ class Document:
     @classmethod
     def load(cls, path: str | Path) -> Certificate | Diagnosis:
         """Reads a document from a file."""
-        return cls.from_json(Path(path).read_text())
+        return cls.from_json(read_input(Path(path), "certificate"))
 
     @property
     def verified(self) -> bool:
@@ -347,7 +348,7 @@ def _document_text(cert: Document | str | Path) -> tuple[str, dict[str, Any]]:
     parsed data; ``CertificateFormatError`` when it is not JSON."""
     if isinstance(cert, Document):
         return json.dumps(cert.data), cert.data
-    text = Path(cert).read_text()
+    text = read_input(Path(cert), "certificate")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:

@@ -19,6 +19,8 @@
 //! - [`compose`]: the searches over the DFA (paper, complete, best), caching, rollouts of a
 //!   certified strategy.
 //! - [`certificate`]: the versioned JSON certificate (or diagnosis) and its checking.
+//! - [`limits`]: resource limits checked before work (memory budget, automaton work, file sizes)
+//!   and the interrupt flag that every long loop polls.
 //! - [`proof`]: proven tubes: sound closed-loop enclosures on pieces of X0 (DeepZ, outward
 //!   rounding), chains of legs proven under every bounded noise sequence.
 //!
@@ -31,6 +33,7 @@ pub mod dfa;
 pub mod dynamics;
 pub mod envcore;
 pub mod geometry;
+pub mod limits;
 pub mod ltl;
 pub mod monitor;
 pub mod observation;

@@ -89,7 +89,10 @@ impl CheckReport {
 fn compose_field(e: &ComposeError) -> &'static str {
     match e {
         ComposeError::Task { .. } | ComposeError::UnknownProposition { .. } => "task.formula",
-        ComposeError::Param { .. } | ComposeError::Reach { .. } => "parameters",
+        ComposeError::Param { .. }
+        | ComposeError::Reach { .. }
+        | ComposeError::Limit(_)
+        | ComposeError::Interrupted(_) => "parameters",
         ComposeError::Skill { .. } | ComposeError::Unknown { .. } => "skills",
         ComposeError::OutOfRange { .. } => "strategy",
     }
@@ -125,6 +128,8 @@ pub fn check(
     match regenerate(doc, &cert, scenario, skills, reseed, progress) {
         Ok(r) => Ok(r),
         Err(Stop::Differs(b)) => Ok(CheckReport::differs(b.0, b.1)),
+        // A limit or an interrupt is not a finding about the document.
+        Err(Stop::Compose(e)) if e.is_limit_or_interrupt() => Err(e.into()),
         Err(Stop::Compose(e)) => Ok(CheckReport::differs(
             Mismatch::new(compose_field(&e), "a document the re-run fails on", e),
             None,

@@ -47,6 +47,12 @@ pub use verifier::{ComposeSkill, TaskSpec, Verifier, VerifyOptions, VerifyRun};
 /// Errors of the composer.
 #[derive(Debug, Error)]
 pub enum ComposeError {
+    /// A size over its limit (rollouts), refused before any work.
+    #[error("{0}")]
+    Limit(#[from] crate::limits::LimitError),
+    /// Stopped by an interrupt (Ctrl-C).
+    #[error("{0}")]
+    Interrupted(#[from] crate::limits::Interrupted),
     /// The task formula does not parse, is not co-safe, or its automaton is too large.
     #[error("task {task:?}: {source}")]
     Task {
@@ -113,6 +119,27 @@ pub enum ComposeError {
         /// How many there are.
         count: usize,
     },
+}
+
+impl ComposeError {
+    /// Whether this is a limit or an interrupt (of the composer or of a reachability run), not a
+    /// finding about the task or its inputs.
+    pub fn is_limit_or_interrupt(&self) -> bool {
+        use crate::reach::ReachError;
+        matches!(
+            self,
+            ComposeError::Limit(_)
+                | ComposeError::Interrupted(_)
+                | ComposeError::Reach {
+                    source: ReachError::Limit(_) | ReachError::Interrupted(_),
+                    ..
+                }
+                | ComposeError::Task {
+                    source: crate::dfa::DfaError::Limit(_) | crate::dfa::DfaError::Interrupted(_),
+                    ..
+                }
+        )
+    }
 }
 
 impl ComposeError {

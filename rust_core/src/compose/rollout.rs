@@ -137,6 +137,9 @@ pub struct RolloutStats {
     pub trajectories: Vec<Vec<State>>,
 }
 
+/// Estimated bytes held per robot (state, noise stream, per-leg flags and distances).
+pub const ROBOT_BYTES: u128 = 512;
+
 /// Runs the rollouts.
 pub fn rollout(
     scenario: &Scenario,
@@ -149,6 +152,7 @@ pub fn rollout(
     if cfg.robots == 0 {
         return Err(ComposeError::param("robots", ">= 1", cfg.robots));
     }
+    crate::limits::check_memory("rollouts", cfg.robots as u128, ROBOT_BYTES, 0)?;
     for p in plan {
         if let Some(s) = p.leg.skill {
             if s >= skills.len() {
@@ -239,6 +243,7 @@ pub fn rollout(
         };
         for h in 1..=p.leg.horizon {
             t += 1;
+            crate::limits::check_interrupt()?;
             let set = p.sets.get(h - 1);
             x.par_chunks(1024)
                 .zip(u.par_chunks_mut(1024))

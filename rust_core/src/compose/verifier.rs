@@ -148,6 +148,18 @@ fn check_region(scenario: &Scenario, skill: &str, region: &str) -> Result<(), Co
             ),
         });
     }
+    if let Ok(r) = scenario.layout().region(region) {
+        if r.kind() == Some(crate::geometry::RegionKind::Obstacle) {
+            return Err(ComposeError::Skill {
+                skill: skill.into(),
+                reason: format!(
+                    "goal {region:?} is an obstacle of scenario {:?}; a skill's goal must be a \
+                     target region",
+                    scenario.name()
+                ),
+            });
+        }
+    }
     Ok(())
 }
 

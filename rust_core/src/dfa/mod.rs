@@ -41,6 +41,12 @@ pub enum DfaError {
     /// The formula does not parse or is not co-safe.
     #[error(transparent)]
     Formula(#[from] LtlError),
+    /// A construction over its work budget (refused before the work is done).
+    #[error("{0}")]
+    Limit(#[from] crate::limits::LimitError),
+    /// Stopped by an interrupt (Ctrl-C).
+    #[error("{0}")]
+    Interrupted(#[from] crate::limits::Interrupted),
     /// Too many propositions for the letter representation.
     #[error("{count} propositions {what}; at most {limit} are supported")]
     TooManyPropositions {

@@ -19,6 +19,7 @@ use std::collections::HashMap;
 
 use super::bdd::{Bdd, BddId, TRUE};
 use super::DfaError;
+use crate::limits::{check_interrupt, max_dfa_work, work::dfa_work_error};
 use crate::ltl::{CoSafe, Nnf, NnfArena, NodeId};
 
 /// Largest number of automaton states built before giving up.
@@ -239,13 +240,18 @@ pub(crate) fn progression(f: &CoSafe) -> Result<Raw, DfaError> {
     index.insert(init.clone(), 0);
     states.push(init);
     let mut edges: Vec<Vec<(usize, BddId)>> = Vec::new();
-    let mut s = 0;
-    while s < states.len() {
-        let state = states[s].clone();
+    // The work budget counts each state's letters when the state is discovered (before they are
+    // enumerated), so a formula whose automaton blows up is refused while the first states are
+    // being expanded.
+    let budget = max_dfa_work() as u128;
+    let mut work: u128 = 0;
+    let mut masks: Vec<u64> = Vec::new();
+    let reads_of = pr.reads.clone();
+    let admit = |state: &Pdnf, count: usize, work: &mut u128| -> Result<u64, DfaError> {
         let mask = state
             .iter()
             .flatten()
-            .fold(0u64, |m, &a| m | pr.reads[a as usize]);
+            .fold(0u64, |m, &a| m | reads_of[a as usize]);
         if mask.count_ones() > MAX_READ {
             return Err(DfaError::TooManyPropositions {
                 count: mask.count_ones() as usize,
@@ -253,9 +259,26 @@ pub(crate) fn progression(f: &CoSafe) -> Result<Raw, DfaError> {
                 what: "read by one automaton state in a single step",
             });
         }
+        *work += 1u128 << mask.count_ones();
+        if *work > budget {
+            return Err(dfa_work_error(*work, count).into());
+        }
+        Ok(mask)
+    };
+    masks.push(admit(&states[0], 1, &mut work)?);
+    let mut s = 0;
+    while s < states.len() {
+        let state = states[s].clone();
+        let mask = masks[s];
+        check_interrupt()?;
         let mut out: Vec<(usize, BddId)> = Vec::new();
         let mut sub = 0u64;
+        let mut polled = 0u32;
         loop {
+            polled = polled.wrapping_add(1);
+            if polled.is_multiple_of(256) {
+                check_interrupt()?;
+            }
             let succ = pr.successor(&state, sub);
             let d = match index.get(&succ) {
                 Some(&d) => d,
@@ -264,6 +287,7 @@ pub(crate) fn progression(f: &CoSafe) -> Result<Raw, DfaError> {
                         return Err(DfaError::TooManyStates { limit: MAX_STATES });
                     }
                     let d = states.len();
+                    masks.push(admit(&succ, d + 1, &mut work)?);
                     index.insert(succ.clone(), d);
                     states.push(succ);
                     d

@@ -52,6 +52,9 @@ pub enum EnvError {
         /// The number of environments.
         num_envs: usize,
     },
+    /// A size over its limit (environments), refused before any work.
+    #[error("{0}")]
+    Limit(#[from] crate::limits::LimitError),
     /// A configuration value is invalid.
     #[error("`{field}` = {value}: {reason}")]
     Config {

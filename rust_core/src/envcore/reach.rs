@@ -183,6 +183,9 @@ pub struct ReachCore {
     slots: Vec<Slot>,
 }
 
+/// Estimated bytes per environment (its slot, observation row, buffers of a step).
+pub const ENV_BYTES: u128 = 1024;
+
 impl ReachCore {
     /// Episodes toward the region `goal` of `scenario`. Fails on an unknown goal, avoid region or
     /// initial set, zero environments or steps, or when no free start state exists.
@@ -194,6 +197,7 @@ impl ReachCore {
                 reason: "must be at least 1",
             });
         }
+        crate::limits::check_memory("num_envs", opts.num_envs as u128, ENV_BYTES, 0)?;
         if opts.max_steps == 0 {
             return Err(EnvError::Config {
                 field: "max_steps",

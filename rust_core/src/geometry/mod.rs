@@ -42,6 +42,20 @@ pub enum GeometryError {
         /// Number of vertices given.
         count: usize,
     },
+    /// More vertices than [`polygon::MAX_VERTICES`].
+    #[error("a polygon may have at most {limit} vertices, got {count} (this limit is fixed: no workspace region needs more)")]
+    TooManyVertices {
+        /// Number of vertices given.
+        count: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The edges of a consistently turning polygon wind more than once around (a star).
+    #[error("the polygon intersects itself: its edges turn {turns} times around (a convex polygon turns once)")]
+    Winds {
+        /// The turning number.
+        turns: usize,
+    },
     /// A coordinate is NaN or infinite.
     #[error("vertex {index} is not finite: {value:?}")]
     NonFinite {

@@ -2,8 +2,39 @@
 //! convexity, collinear vertices), counter-clockwise normalisation, signed distance and
 //! containment with a margin, area, centroid and bounding box.
 
-use super::point::{cross, dist_to_segment, dot, orient, segments_touch, sub, Point};
+use super::point::{cross, dist_to_segment, dot, segments_touch, sub, Point};
 use super::GeometryError;
+
+/// Largest polygon searched for a pair of crossing edges when it is not convex (the search is
+/// quadratic; a larger invalid polygon is refused naming the vertex or its turning number).
+pub const SEARCHED_VERTICES: usize = 512;
+
+/// Largest number of vertices of one polygon (validation is linear; the region tests of the
+/// reachability engine are linear in it per set).
+pub const MAX_VERTICES: usize = 4096;
+
+/// The first pair of non-adjacent edges that touch, as an error.
+fn crossing_edges(points: &[Point]) -> Option<GeometryError> {
+    let n = points.len();
+    for i in 0..n {
+        for j in (i + 2)..n {
+            if i == 0 && j == n - 1 {
+                continue;
+            }
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            let (c, d) = (points[j], points[(j + 1) % n]);
+            if segments_touch(a, b, c, d) {
+                return Some(GeometryError::SelfIntersecting {
+                    edge_a: i,
+                    edge_b: j,
+                    a: [a, b],
+                    b: [c, d],
+                });
+            }
+        }
+    }
+    None
+}
 
 /// A strictly convex polygon with counter-clockwise vertices, its outward unit edge normals and
 /// offsets precomputed (`n_i · p ≤ c_i` for every edge `i` ⇔ `p` inside).
@@ -21,6 +52,12 @@ impl ConvexPolygon {
         let n = points.len();
         if n < 3 {
             return Err(GeometryError::TooFewVertices { count: n });
+        }
+        if n > MAX_VERTICES {
+            return Err(GeometryError::TooManyVertices {
+                count: n,
+                limit: MAX_VERTICES,
+            });
         }
         if let Some(index) = points
             .iter()
@@ -41,46 +78,50 @@ impl ConvexPolygon {
                 });
             }
         }
-        // Non-adjacent edges must not touch (a pentagram turns consistently yet is not simple).
-        for i in 0..n {
-            for j in (i + 2)..n {
-                if i == 0 && j == n - 1 {
-                    continue;
-                }
-                let (a, b) = (points[i], points[(i + 1) % n]);
-                let (c, d) = (points[j], points[(j + 1) % n]);
-                if segments_touch(a, b, c, d) {
-                    return Err(GeometryError::SelfIntersecting {
-                        edge_a: i,
-                        edge_b: j,
-                        a: [a, b],
-                        b: [c, d],
-                    });
-                }
-            }
-        }
+        // O(n): every vertex turns the same way, no vertex is collinear with its neighbours
+        // (relative to the edge lengths, with an allowance for rounding at large coordinates),
+        // and the edges turn once around (a consistently turning polygon that winds k > 1 times,
+        // a pentagram, is not simple). Only a polygon that fails is searched for a crossing pair
+        // of edges (O(n^2), up to SEARCHED_VERTICES), to name it.
         let twice_area: f64 = (0..n).map(|i| cross(points[i], points[(i + 1) % n])).sum();
         let sign = twice_area.signum();
         let scale = points
             .iter()
             .flat_map(|p| [p[0].abs(), p[1].abs()])
             .fold(1.0, f64::max);
+        let mut turning = 0.0;
+        let mut failure = None;
         for i in 0..n {
             let prev = points[(i + n - 1) % n];
             let next = points[(i + 1) % n];
-            let o = orient(prev, points[i], next);
-            if o.abs() <= 1e-12 * scale * scale {
-                return Err(GeometryError::Collinear {
+            let (e1, e2) = (sub(points[i], prev), sub(next, points[i]));
+            let (l1, l2) = (e1[0].hypot(e1[1]), e2[0].hypot(e2[1]));
+            let o = cross(e1, e2);
+            let tol = 1e-12 * l1 * l2 + 4.0 * f64::EPSILON * scale * (l1 + l2);
+            if o.abs() <= tol {
+                failure.get_or_insert(GeometryError::Collinear {
+                    index: i,
+                    value: points[i],
+                });
+            } else if o.signum() != sign {
+                failure.get_or_insert(GeometryError::NonConvex {
                     index: i,
                     value: points[i],
                 });
             }
-            if o.signum() != sign {
-                return Err(GeometryError::NonConvex {
-                    index: i,
-                    value: points[i],
-                });
+            turning += o.atan2(dot(e1, e2));
+        }
+        let turns = (turning.abs() / std::f64::consts::TAU).round() as usize;
+        if failure.is_none() && turns != 1 {
+            failure = Some(GeometryError::Winds { turns });
+        }
+        if let Some(f) = failure {
+            if n <= SEARCHED_VERTICES {
+                if let Some(e) = crossing_edges(points) {
+                    return Err(e);
+                }
             }
+            return Err(f);
         }
         let mut vertices = points.to_vec();
         if sign < 0.0 {
@@ -286,6 +327,29 @@ mod tests {
             bad(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.0, 1.0]]),
             E::Collinear { index: 1, .. }
         ));
+        // A valid rectangle far from the origin is not "collinear" (relative tolerance).
+        assert!(ConvexPolygon::new(&[
+            [5e11, 0.0],
+            [5e11 + 1.0, 0.0],
+            [5e11 + 1.0, 1.0],
+            [5e11, 1.0]
+        ])
+        .is_ok());
+        // A large star (winds twice) is refused in linear time, naming its turning number.
+        let big_star: Vec<Point> = (0..2001)
+            .map(|k| {
+                let a = k as f64 * 2.0 * std::f64::consts::TAU / 2001.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert_eq!(bad(&big_star), E::Winds { turns: 2 });
+        let many: Vec<Point> = (0..MAX_VERTICES + 1)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / (MAX_VERTICES + 1) as f64;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert!(matches!(bad(&many), E::TooManyVertices { .. }));
         assert!(matches!(
             ConvexPolygon::from_box(1.0, 0.0, 0.0, 1.0).unwrap_err(),
             E::InvalidBox { .. }

@@ -11,7 +11,7 @@ pub mod printer;
 
 pub use ast::{Binary, Formula, FormulaKind, Span, Unary};
 pub use cosafe::{CoSafe, Nnf, NnfArena, NodeId};
-pub use parser::{parse, parse_with_propositions, MAX_DEPTH};
+pub use parser::{parse, parse_with_propositions, MAX_DEPTH, MAX_HEIGHT};
 
 use thiserror::Error;
 
@@ -75,6 +75,14 @@ pub enum LtlError {
         /// The node that went over it.
         span: Span,
     },
+    /// A tree taller than [`parser::MAX_HEIGHT`] (a chain of that many operators).
+    #[error("formula tree is taller than {limit} levels at {} (a chain of more than {limit} operators)", span.start)]
+    TooTall {
+        /// The limit.
+        limit: usize,
+        /// The node that went over it.
+        span: Span,
+    },
     /// A proposition that is not one of the known ones (the scenario's regions).
     #[error("unknown proposition '{name}' at {span}: not a region of the scenario (known: {})", known.join(", "))]
     UnknownProposition {
@@ -108,6 +116,7 @@ impl LtlError {
             | LtlError::UnclosedParen { span, .. }
             | LtlError::TrailingInput { span, .. }
             | LtlError::TooDeep { span, .. }
+            | LtlError::TooTall { span, .. }
             | LtlError::UnknownProposition { span, .. }
             | LtlError::NotCoSafe { span, .. } => *span,
         })

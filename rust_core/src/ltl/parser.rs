@@ -2,15 +2,19 @@
 //! (right-associative), `|`, `&` (left-associative), the binary temporal operators `U R W M`
 //! (right-associative), then the prefix operators `! X F G`.
 //!
-//! Nesting depth and tree height are capped at [`MAX_DEPTH`] so that no input can exhaust the
+//! Nesting depth (parentheses, prefix operators, right-associative chains: the parser's own
+//! recursion) is capped at [`MAX_DEPTH`], and the tree height (which a flat left-associative chain
+//! such as `a & a & …` grows without nesting) at [`MAX_HEIGHT`], so that no input can exhaust the
 //! stack, here or in the recursive passes that follow.
 
 use super::ast::{Binary, Formula, FormulaKind, Span, Unary};
 use super::lexer::{tokenize, Tok, Token};
 use super::LtlError;
 
-/// Largest accepted nesting depth / tree height.
+/// Largest accepted nesting depth.
 pub const MAX_DEPTH: usize = 256;
+/// Largest accepted tree height (a flat chain of `&` or `|` of this many terms parses).
+pub const MAX_HEIGHT: usize = 2048;
 
 /// Parses `text` into a formula.
 pub fn parse(text: &str) -> Result<Formula, LtlError> {
@@ -82,10 +86,21 @@ impl Parser<'_> {
         }
     }
 
+    fn check_height(&self, height: usize, span: Span) -> Result<(), LtlError> {
+        if height > MAX_HEIGHT {
+            Err(LtlError::TooTall {
+                limit: MAX_HEIGHT,
+                span,
+            })
+        } else {
+            Ok(())
+        }
+    }
+
     fn binary(&self, op: Binary, a: Parsed, b: Parsed) -> Result<Parsed, LtlError> {
         let span = a.0.span.join(b.0.span);
         let h = 1 + a.1.max(b.1);
-        self.check_depth(h, span)?;
+        self.check_height(h, span)?;
         Ok((
             Formula::new(FormulaKind::Binary(op, Box::new(a.0), Box::new(b.0)), span),
             h,
@@ -196,7 +211,7 @@ impl Parser<'_> {
             self.check_depth(depth + 1, t.span)?;
             let (a, h) = self.operand(Some(&t), depth + 1, Self::unary)?;
             let span = t.span.join(a.span);
-            self.check_depth(h + 1, span)?;
+            self.check_height(h + 1, span)?;
             return Ok((
                 Formula::new(FormulaKind::Unary(op, Box::new(a)), span),
                 h + 1,
@@ -370,7 +385,13 @@ mod tests {
         let bangs = format!("{}a", "!".repeat(10_000));
         assert!(matches!(parse(&bangs), Err(LtlError::TooDeep { .. })));
         let chain = vec!["a"; 10_000].join(" & ");
-        assert!(matches!(parse(&chain), Err(LtlError::TooDeep { .. })));
+        assert!(matches!(parse(&chain), Err(LtlError::TooTall { .. })));
+        // A flat chain does not nest: only its height counts, up to MAX_HEIGHT terms.
+        let flat = vec!["a"; 257].join(" & ");
+        assert!(parse(&flat).is_ok());
+        let tallest = vec!["F a"; MAX_HEIGHT - 1].join(" | ");
+        let f = parse(&tallest).unwrap();
+        assert_eq!(parse(&f.to_string()).unwrap(), f);
         let ok = vec!["a"; 200].join(" U ");
         assert!(parse(&ok).is_ok());
     }

@@ -21,10 +21,11 @@ pub fn load_skill(
     expected_scenario_hash: Option<&str>,
 ) -> Result<Skill, PolicyError> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| PolicyError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
+    let bytes = crate::limits::read_regular(path, "skill file", crate::limits::MAX_SKILL_BYTES)
+        .map_err(|e| PolicyError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
     skill_from_bytes(&bytes, expected_scenario_hash)
 }
 

@@ -26,14 +26,14 @@ fn check_certificate(
     let skills: Vec<_> = skills.iter().map(|s| s.inner.clone()).collect();
     let sc = scenario.inner.clone();
     let text = certificate.to_string();
-    py.detach(move || {
+    super::limits::interruptible(py, move || {
         let mut cb = |what: &str, p: crate::reach::Progress| match &progress {
             None => true,
             Some(f) => Python::attach(|py| f.call1(py, (what, p.step, p.horizon)).is_ok()),
         };
         check_json(&text, &sc, &skills, seed, &mut cb)
             .map(|r| serde_json::to_string(&r).expect("report serialises"))
-    })
+    })?
     .map_err(cert_to_py)
 }
 

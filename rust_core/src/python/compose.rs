@@ -5,7 +5,7 @@
 //! Composer errors raise `VerificationError`, certificate errors `CertificateError`.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use pyo3::prelude::*;
 
@@ -26,12 +26,16 @@ use crate::scenario::InitialSet;
 
 /// Maps a composer error to `VerificationError`.
 pub(crate) fn to_py(e: ComposeError) -> PyErr {
-    VerificationError::new_err(e.to_string())
+    Python::attach(|py| super::limits::special(py, &e))
+        .unwrap_or_else(|| VerificationError::new_err(e.to_string()))
 }
 
 /// Maps a certificate error to `CertificateError` (composer errors inside it to
 /// `VerificationError`).
 pub(crate) fn cert_to_py(e: CertificateError) -> PyErr {
+    if let Some(p) = Python::attach(|py| super::limits::special(py, &e)) {
+        return p;
+    }
     match e {
         CertificateError::Compose(c) => to_py(c),
         e @ (CertificateError::Json { .. } | CertificateError::Malformed { .. }) => {
@@ -55,9 +59,9 @@ impl PyComposeSkill {
     #[staticmethod]
     #[pyo3(signature = (path, scenario, name=None))]
     fn from_file(path: PathBuf, scenario: &PyScenario, name: Option<String>) -> PyResult<Self> {
-        let bytes = std::fs::read(&path).map_err(|e| {
-            VerificationError::new_err(format!("cannot read skill file {}: {e}", path.display()))
-        })?;
+        let bytes =
+            crate::limits::read_regular(&path, "skill file", crate::limits::MAX_SKILL_BYTES)
+                .map_err(|e| VerificationError::new_err(e.to_string()))?;
         let skill =
             crate::policy::skill_from_bytes(&bytes, Some(&scenario.inner.hash())).map_err(|e| {
                 VerificationError::new_err(format!("skill file {}: {e}", path.display()))
@@ -151,10 +155,19 @@ fn progress_fn(callback: Option<Py<PyAny>>) -> impl FnMut(&str, Progress) -> boo
     }
 }
 
-/// A verification session over a scenario and skills, caching leg results across calls.
-#[pyclass(name = "Verifier", module = "skillweave._core")]
+/// A verification session over a scenario and skills, caching leg results across calls. It may
+/// be shared by threads: calls on one session take turns (a lock taken with the GIL released),
+/// so concurrent `verify` calls run one after the other and share the cache.
+#[pyclass(name = "Verifier", module = "skillweave._core", frozen)]
 pub struct PyVerifier {
-    inner: Verifier,
+    inner: Mutex<Verifier>,
+}
+
+impl PyVerifier {
+    /// Runs `f` on the session, waiting for the lock with the GIL released.
+    fn with<T: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Verifier) -> T + Send) -> T {
+        py.detach(|| f(&mut self.inner.lock().unwrap_or_else(|p| p.into_inner())))
+    }
 }
 
 #[pymethods]
@@ -162,7 +175,9 @@ impl PyVerifier {
     #[new]
     fn new(scenario: &PyScenario, skills: Vec<PyRef<'_, PyComposeSkill>>) -> PyResult<Self> {
         Ok(Self {
-            inner: Verifier::new(scenario.inner.clone(), skills_of(&skills)).map_err(to_py)?,
+            inner: Mutex::new(
+                Verifier::new(scenario.inner.clone(), skills_of(&skills)).map_err(to_py)?,
+            ),
         })
     }
 
@@ -173,7 +188,7 @@ impl PyVerifier {
         confidence=0.9996, scaling=(1.0, 1.0), progress=None, precision="f64"))]
     #[allow(clippy::too_many_arguments)]
     fn verify(
-        &mut self,
+        &self,
         py: Python<'_>,
         task: &str,
         init: Option<&str>,
@@ -219,21 +234,48 @@ impl PyVerifier {
             precision,
         };
         options.validate().map_err(to_py)?;
-        let spec = self.inner.resolve(task, init).map_err(to_py)?;
-        let verifier = &mut self.inner;
-        let text = py.detach(move || {
+        let inner = &self.inner;
+        let text = super::limits::interruptible(py, move || {
+            let mut verifier = inner.lock().unwrap_or_else(|p| p.into_inner());
+            let spec = verifier.resolve(task, init)?;
             let mut cb = progress_fn(progress);
             let run = verifier.verify(&spec, &options, &mut cb)?;
             Ok::<_, ComposeError>(
                 Certificate::build(verifier.scenario(), verifier.skills(), &run).to_json(),
             )
-        });
+        })?;
         text.map_err(to_py)
     }
 
     /// The DOT text of the task's (pruned) automaton.
-    fn dot(&self, task: &str) -> PyResult<String> {
-        let spec = self.inner.resolve(task, None).or_else(|_| {
+    fn dot(&self, py: Python<'_>, task: &str) -> PyResult<String> {
+        self.with(py, |v| Self::dot_of(v, task))
+    }
+
+    /// Number of cached leg results.
+    fn cache_len(&self, py: Python<'_>) -> usize {
+        self.with(py, |v| v.cache_len())
+    }
+
+    /// Forgets the cache.
+    fn clear_cache(&self, py: Python<'_>) {
+        self.with(py, |v| v.clear_cache())
+    }
+
+    /// The skills.
+    fn skills(&self, py: Python<'_>) -> Vec<PyComposeSkill> {
+        self.with(py, |v| {
+            v.skills()
+                .iter()
+                .map(|s| PyComposeSkill { inner: s.clone() })
+                .collect()
+        })
+    }
+}
+
+impl PyVerifier {
+    fn dot_of(verifier: &Verifier, task: &str) -> PyResult<String> {
+        let spec = verifier.resolve(task, None).or_else(|_| {
             Ok::<_, ComposeError>(crate::compose::TaskSpec {
                 name: None,
                 formula: task.into(),
@@ -245,26 +287,7 @@ impl PyVerifier {
             })
         });
         let formula = spec.map(|s| s.formula).unwrap_or_else(|_| task.into());
-        Ok(self.inner.graph(&formula).map_err(to_py)?.dfa.to_dot())
-    }
-
-    /// Number of cached leg results.
-    fn cache_len(&self) -> usize {
-        self.inner.cache_len()
-    }
-
-    /// Forgets the cache.
-    fn clear_cache(&mut self) {
-        self.inner.clear_cache()
-    }
-
-    /// The skills.
-    fn skills(&self) -> Vec<PyComposeSkill> {
-        self.inner
-            .skills()
-            .iter()
-            .map(|s| PyComposeSkill { inner: s.clone() })
-            .collect()
+        Ok(verifier.graph(&formula).map_err(to_py)?.dfa.to_dot())
     }
 }
 
@@ -305,7 +328,7 @@ fn rollout_certificate(
         .map(|s| s.at_precision(precision))
         .collect();
     let sc = scenario.inner.clone();
-    py.detach(move || {
+    super::limits::interruptible(py, move || {
         cert.inputs_match(&sc, &skills)
             .map_err(cert_to_py_detached)?;
         let plan = cert.rollout_plan(&skills).map_err(cert_to_py_detached)?;
@@ -325,7 +348,7 @@ fn rollout_certificate(
         let stats =
             rollout(&sc, &skills, &graph.dfa, &plan, &init, &cfg).map_err(Detached::Compose)?;
         Ok(serde_json::to_string(&stats).expect("stats serialise"))
-    })
+    })?
     .map_err(|e: Detached| match e {
         Detached::Compose(c) => to_py(c),
         Detached::Certificate(c) => cert_to_py(c),

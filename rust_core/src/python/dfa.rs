@@ -20,6 +20,8 @@ use crate::ltl::{parse_with_propositions, Formula};
 /// Maps a [`DfaError`] to its Python exception.
 pub fn dfa_err(py: Python<'_>, e: DfaError) -> PyErr {
     match &e {
+        DfaError::Limit(l) => super::limits::limit_err(py, l),
+        DfaError::Interrupted(_) => pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"),
         DfaError::Formula(f) => ltl_err(py, f),
         DfaError::TooManyPropositions { .. } | DfaError::TooManyStates { .. } => {
             FormulaError::new_err(e.to_string())
@@ -249,6 +251,9 @@ impl PyUnrolled {
     }
 }
 
+/// What `Dfa.__reduce__` returns: `dfa_from_hoa` and its arguments.
+type Reduced<'py> = (Bound<'py, PyAny>, (String, Vec<String>));
+
 /// A minimal DFA accepting the good prefixes of a co-safe formula (see `skillweave.ltl`).
 #[pyclass(name = "Dfa", module = "skillweave._core", frozen)]
 pub struct PyDfa {
@@ -257,6 +262,34 @@ pub struct PyDfa {
 
 #[pymethods]
 impl PyDfa {
+    /// Pickling: an unpruned DFA travels as its HOA text (read back by `dfa_from_hoa`, which
+    /// gives the same minimal automaton); a pruned one (edges removed) cannot be written as HOA
+    /// faithfully and raises `TypeError`: pickle the formula and the realisable labels instead.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Reduced<'py>> {
+        if self.inner.is_pruned() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "a pruned Dfa cannot be pickled; pickle its formula and realisable labels and \
+                 translate again",
+            ));
+        }
+        let text = self.inner.to_hoa(None, None).map_err(|e| dfa_err(py, e))?;
+        let f = py.import("skillweave._core")?.getattr("dfa_from_hoa")?;
+        Ok((f, (text, self.inner.props().to_vec())))
+    }
+
+    /// A Dfa is immutable: a copy is the object itself.
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    /// A Dfa is immutable: a deep copy is the object itself.
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Dfa(states={}, initial={}, accepting={:?}, sink={}, propositions={:?}{})",

@@ -22,6 +22,7 @@ pub(crate) fn to_py(e: EnvError) -> PyErr {
         EnvError::Rows { .. } => ShapeError::new_err(e.to_string()),
         EnvError::Index { .. } => PyIndexError::new_err(e.to_string()),
         EnvError::Config { .. } => SkillweaveError::new_err(e.to_string()),
+        EnvError::Limit(l) => Python::attach(|py| super::limits::limit_err(py, &l)),
     }
 }
 

@@ -73,13 +73,13 @@ impl PyFormula {
         let labels = realisable
             .map(|r| labels_from(r, "realisable"))
             .transpose()?;
-        let d = py.detach(|| -> Result<Dfa, crate::dfa::DfaError> {
+        let d = super::limits::interruptible(py, || -> Result<Dfa, crate::dfa::DfaError> {
             let d = Dfa::from_cosafe(cs)?;
             Ok(match &labels {
                 Some(l) => d.prune(l),
                 None => d,
             })
-        });
+        })?;
         Ok(PyDfa {
             inner: d.map_err(|e| dfa_err(py, e))?,
         })
@@ -88,6 +88,22 @@ impl PyFormula {
 
 #[pymethods]
 impl PyFormula {
+    /// Pickling: a formula travels as its text (`parse`).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py.import("skillweave._core")?.getattr("parse")?;
+        Ok((f, (self.inner.to_string(),)))
+    }
+
+    /// A Formula is immutable: a copy is the object itself.
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    /// A Formula is immutable: a deep copy is the object itself.
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
+    }
+
     fn __str__(&self) -> String {
         self.inner.to_string()
     }

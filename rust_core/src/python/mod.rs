@@ -12,6 +12,7 @@ pub mod dynamics;
 pub mod envcore;
 pub mod errors;
 pub mod geometry;
+pub mod limits;
 pub mod ltl;
 pub mod monitor;
 pub mod observation;
@@ -26,6 +27,7 @@ pub mod slip;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    limits::register(m)?;
     dynamics::register(m)?;
     geometry::register(m)?;
     scenario::register(m)?;

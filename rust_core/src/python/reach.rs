@@ -27,6 +27,9 @@ use crate::reach::{
 
 /// Maps a reach error to its Python exception.
 pub(crate) fn to_py(e: ReachError) -> PyErr {
+    if let Some(p) = Python::attach(|py| super::limits::special(py, &e)) {
+        return p;
+    }
     match e {
         ReachError::NonFinite { .. } | ReachError::Empty { .. } | ReachError::InvalidBox { .. } => {
             ShapeError::new_err(e.to_string())
@@ -641,7 +644,7 @@ fn reach(
     let stay_g = stay.map(|s| dnf(sc, s)).transpose()?;
     let names = sc.layout().region_names();
     let mut callback_error: Option<PyErr> = None;
-    let result = py.detach(|| {
+    let result = super::limits::interruptible(py, || {
         let system = System {
             robot: sc.robot(),
             law: law.get(),
@@ -665,7 +668,7 @@ fn reach(
             })
         };
         core::run(system, &start, transition, &params, &mut on_step)
-    });
+    })?;
     if let Some(e) = callback_error {
         return Err(e);
     }

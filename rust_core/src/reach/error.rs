@@ -14,6 +14,12 @@ pub enum ReachError {
         /// The value received, formatted.
         value: String,
     },
+    /// A size over its limit (samples, horizon), refused before any work.
+    #[error("{0}")]
+    Limit(#[from] crate::limits::LimitError),
+    /// Stopped by an interrupt (Ctrl-C).
+    #[error("{0}")]
+    Interrupted(#[from] crate::limits::Interrupted),
     /// A box set is empty, inverted or not finite.
     #[error("box set is invalid: lower {lower:?}, upper {upper:?} (need finite lower < upper in every coordinate)")]
     InvalidBox {

@@ -41,6 +41,7 @@ use super::verdict::{FailedCheck, ProbabilityReport, ReachResult, StepRecord, Ti
 use crate::dynamics::noise::NoiseSource;
 use crate::dynamics::{step_projected, Input, RobotParams, State};
 use crate::geometry::Layout;
+use crate::limits;
 
 /// Stream purposes (see [`stream_id`]).
 const SAMPLING: u64 = 1;
@@ -81,6 +82,9 @@ impl Mode {
         }
     }
 }
+
+/// Estimated bytes held per sample during a run (state, input, scaled copy, hull pre-filter).
+pub const SAMPLE_BYTES: u128 = 160;
 
 /// Parameters of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -130,6 +134,14 @@ impl ReachParams {
         if self.horizon < 1 {
             return Err(ReachError::param("horizon", ">= 1", self.horizon));
         }
+        limits::check_fixed(
+            "horizon",
+            self.horizon as u128,
+            limits::MAX_HORIZON as u128,
+            "a leg not reached in that many steps will not be certified by running longer",
+        )?;
+        // Particles, their inputs, scaled copies and the hull pre-filter's work arrays.
+        limits::check_memory("samples", self.num_samples as u128, SAMPLE_BYTES, 0)?;
         if !(self.confidence > 0.0 && self.confidence <= 1.0) {
             return Err(ReachError::param(
                 "confidence",
@@ -293,6 +305,7 @@ pub fn run(
     let mut t = 0;
     while verdict.is_none() && t < params.horizon {
         t += 1;
+        limits::check_interrupt()?;
         if !progress(Progress {
             step: t,
             horizon: params.horizon,

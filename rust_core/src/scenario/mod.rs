@@ -228,6 +228,18 @@ impl Scenario {
     /// Parses and validates TOML text; `source` names it in errors and anchors relative skill
     /// paths (its parent directory) when it is a file path.
     pub fn from_toml(text: &str, source: &str) -> Result<Self, ScenarioError> {
+        if text.len() as u64 > crate::limits::MAX_SCENARIO_BYTES {
+            return Err(ScenarioError::Io {
+                file: source.into(),
+                message: crate::limits::LimitError::fixed(
+                    "scenario text size (bytes)",
+                    text.len() as u128,
+                    crate::limits::MAX_SCENARIO_BYTES as u128,
+                    "no scenario of at most 64 regions is that large",
+                )
+                .to_string(),
+            });
+        }
         let raw = schema::parse(text, source)?;
         validate::build(raw, source)
     }
@@ -235,7 +247,12 @@ impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        let text = crate::limits::read_regular_text(
+            path,
+            "scenario file",
+            crate::limits::MAX_SCENARIO_BYTES,
+        )
+        .map_err(|e| ScenarioError::Io {
             file: file.clone(),
             message: e.to_string(),
         })?;
