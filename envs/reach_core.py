@@ -18,7 +18,14 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from envs.scenarios import ScenarioLike, as_states, check_init_set, draw_seed, resolve_scenario
+from envs.scenarios import (
+    ScenarioLike,
+    as_states,
+    check_init_set,
+    check_num_envs,
+    draw_seed,
+    resolve_scenario,
+)
 from envs.spaces import action_space, reach_observation_space
 from skillweave._core import ReachCore, RewardConfig, Scenario
 
@@ -57,11 +64,11 @@ def build_reach_core(
 ) -> ReachSetup:
     """``num_envs`` reach episodes toward ``goal`` truncated by the core after ``max_steps``.
 
-    Raises ``ValueError`` for ``num_envs`` or ``max_steps`` below 1 or an unknown ``init_set``,
-    and the core's typed errors for an unknown goal or avoided region.
+    Raises ``TypeError`` for a ``num_envs`` that is not an int, ``ValueError`` for ``num_envs``
+    or ``max_steps`` below 1 or an unknown ``init_set``, ``LimitError`` for more environments than
+    the memory budget holds, and the core's typed errors for an unknown goal or avoided region.
     """
-    if int(num_envs) < 1:
-        raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+    num_envs = check_num_envs(num_envs)
     if int(max_steps) < 1:
         raise ValueError(f"max_episode_steps must be at least 1, got {max_steps}")
     resolved = resolve_scenario(scenario)

@@ -21,7 +21,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
 from envs.reach_core import build_reach_core, start_states
-from envs.scenarios import ScenarioLike, draw_seed, parse_reset_options
+from envs.scenarios import ScenarioLike, as_action, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
@@ -83,7 +83,7 @@ class ReachVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         """Stores the (N, 2) normalised actions for :meth:`step_wait`."""
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2)
+        self._actions = as_action(actions, (self.num_envs, 2), "actions")
 
     def step_wait(self) -> VecEnvStepReturn:
         """One core step of every robot; returns ``(obs, rewards, dones, infos)``."""

@@ -65,6 +65,32 @@ def as_states(value: Any, num: int, name: str = "options['state']") -> F64:
     return states
 
 
+def as_action(value: Any, shape: tuple[int, ...], name: str = "action") -> F64:
+    """The one action-shape rule of every env: ``value`` as float64 of exactly ``shape``
+    (``(2,)`` for one robot, ``(N, 2)`` for N), never broadcast; otherwise ``ShapeError`` naming
+    the expected shape."""
+    try:
+        action = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ShapeError(f"{name} must be a float array of shape {shape}, got {value!r}") from e
+    if action.shape != shape:
+        raise ShapeError(
+            f"{name} must have shape {shape} (normalised (u1, u2) per robot), "
+            f"got shape {action.shape}"
+        )
+    return action
+
+
+def check_num_envs(num_envs: Any) -> int:
+    """``num_envs`` as an int: a positive integer (not a bool, float or string), else
+    ``TypeError`` / ``ValueError``."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+        raise TypeError(f"num_envs must be a positive int, got {num_envs!r}")
+    if int(num_envs) < 1:
+        raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+    return int(num_envs)
+
+
 def check_init_set(scenario: Scenario, name: str, what: str = "init_set") -> str:
     """Returns ``name`` if it is an initial set of ``scenario``, else raises ``ValueError``."""
     names = sorted(scenario.initial_sets)
@@ -85,8 +111,13 @@ def parse_reset_options(
     Unknown keys, both keys at once, and an unknown initial-set name raise ``ValueError``; the state
     is returned as given (callers validate its shape with :func:`as_state` / :func:`as_states`).
     """
-    if not options:
+    if options is None:
         return None, None
+    if not isinstance(options, Mapping):
+        raise TypeError(
+            f"reset options must be a dict such as {{'init_set': name}}, "
+            f"got {type(options).__name__} {options!r}"
+        )
     unknown = sorted(set(options) - allowed)
     if unknown:
         raise ValueError(f"unknown reset option(s) {unknown}; allowed: {sorted(allowed)}")

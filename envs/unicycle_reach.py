@@ -14,10 +14,12 @@ from typing import Any, SupportsFloat, TypeAlias
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
+from gymnasium.error import ResetNeeded
 
+from envs.pickling import reduce_env, remember
 from envs.reach_core import build_reach_core, start_states
 from envs.rendering import RENDER_MODES, ScenarioRenderer
-from envs.scenarios import ScenarioLike, as_state, draw_seed, parse_reset_options
+from envs.scenarios import ScenarioLike, as_action, as_state, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
@@ -126,6 +128,16 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             raise ValueError(
                 f"render_mode must be None or one of {RENDER_MODES}, got {render_mode!r}"
             )
+        remember(
+            self,
+            scenario=scenario,
+            goal=goal,
+            avoid=avoid,
+            reward_config=reward_config,
+            noise=noise,
+            init_set=init_set,
+            render_mode=render_mode,
+        )
         setup = build_reach_core(
             scenario, goal, 1, avoid, reward_config, noise, init_set, CORE_NO_TRUNCATION
         )
@@ -140,6 +152,10 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._action: F64 = np.zeros((1, 2))
         self._trajectory: list[F64] = []
         self._renderer: ScenarioRenderer | None = None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as the constructor arguments, the generator and the current state."""
+        return reduce_env(self, lambda: self._state.copy() if self._trajectory else None)
 
     @property
     def state(self) -> F64:
@@ -164,7 +180,9 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     def step(self, action: npt.ArrayLike) -> tuple[F64, SupportsFloat, bool, bool, dict[str, Any]]:
         """Applies one normalised action; returns the Gymnasium 5-tuple."""
-        self._action[0] = action  # cast into the (1, 2) float64 buffer the core reads
+        if not self._trajectory:
+            raise ResetNeeded("step() before reset(): call reset() first")
+        self._action[0] = as_action(action, (2,))  # into the (1, 2) buffer the core reads
         obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(
             self._action
         )

@@ -8,15 +8,19 @@ hook marked ``LTL-HOOK`` below.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, SupportsFloat, TypeAlias
 
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
+from gymnasium.error import ResetNeeded
 
+from envs.pickling import reduce_env, remember
 from envs.rendering import RENDER_MODES, ScenarioRenderer
 from envs.scenarios import (
     ScenarioLike,
+    as_action,
     as_state,
     check_init_set,
     draw_seed,
@@ -129,6 +133,14 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
             raise ValueError(
                 f"render_mode must be None or one of {RENDER_MODES}, got {render_mode!r}"
             )
+        remember(
+            self,
+            scenario=scenario,
+            task=task,
+            init_set=init_set,
+            noise=noise,
+            render_mode=render_mode,
+        )
         self.scenario: Scenario = resolve_scenario(scenario)
         if init_set is not None:
             check_init_set(self.scenario, init_set)
@@ -144,6 +156,12 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
         self._state: F64 = np.zeros(3)
         self._trajectory: list[F64] = []
         self._renderer: ScenarioRenderer | None = None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as the constructor arguments (with the current task), the generator and the
+        current state."""
+        self._init_kwargs["task"] = self.formula or self._init_kwargs["task"]
+        return reduce_env(self, lambda: self._state.copy() if self._trajectory else None)
 
     def _set_task(self, task: str | None) -> None:
         """Selects a task: a scenario task name, LTL text, or ``None`` (the first named task)."""
@@ -184,6 +202,8 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     ) -> tuple[F64, dict[str, Any]]:
         """Starts an episode; seeds the core's noise from ``self.np_random``."""
         super().reset(seed=seed)
+        if options is not None and not isinstance(options, Mapping):
+            parse_reset_options(self.scenario, options)  # raises the TypeError naming the type
         options = dict(options or {})
         if "task" in options:
             self._set_task(options.pop("task"))
@@ -211,7 +231,9 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     def step(self, action: npt.ArrayLike) -> tuple[F64, SupportsFloat, bool, bool, dict[str, Any]]:
         """Applies one normalised action; returns the Gymnasium 5-tuple."""
-        state, label, collided = self.core.step(np.asarray(action, dtype=np.float64).reshape(2))
+        if not self._trajectory:
+            raise ResetNeeded("step() before reset(): call reset() first")
+        state, label, collided = self.core.step(as_action(action, (2,)))
         self._state = np.array(state, dtype=np.float64)
         self._trajectory.append(self._state.copy())
         # LTL-HOOK: advance the DFA on the label; reward 1 and terminate on acceptance.

@@ -15,11 +15,13 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from envs.pickling import reduce_env, remember
 from envs.reach_core import build_reach_core, start_states
-from envs.scenarios import ScenarioLike, draw_seed, parse_reset_options
+from envs.scenarios import ScenarioLike, as_action, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
 
 F64: TypeAlias = npt.NDArray[np.float64]
@@ -59,6 +61,17 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
             raise ValueError(
                 f"the native vector env does not render, got render_mode={render_mode!r}"
             )
+        remember(
+            self,
+            num_envs=num_envs,
+            scenario=scenario,
+            goal=goal,
+            avoid=avoid,
+            reward_config=reward_config,
+            noise=noise,
+            init_set=init_set,
+            max_episode_steps=max_episode_steps,
+        )
         setup = build_reach_core(
             scenario, goal, num_envs, avoid, reward_config, noise, init_set, max_episode_steps
         )
@@ -73,6 +86,7 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._all = np.ones(self.num_envs, dtype=np.bool_)
+        self._started = False
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -86,13 +100,16 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
         obs = self.core.reset(
             start_states(self.scenario, self.num_envs, state, init_set, self.np_random)
         )
+        self._started = True
         return obs, {}
 
     def step(
         self, actions: npt.ArrayLike
     ) -> tuple[F64, npt.NDArray[Any], npt.NDArray[Any], npt.NDArray[Any], dict[str, Any]]:
         """Steps every robot with (N, 2) normalised actions (same-step autoreset)."""
-        acts = np.asarray(actions, dtype=np.float64)
+        if not self._started:
+            raise ResetNeeded("step() before reset(): call reset() first")
+        acts = as_action(actions, (self.num_envs, 2), "actions")
         obs, reward, terminated, truncated, final_obs, reached, collided = self.core.step(acts)
         done = terminated | truncated
         infos: dict[str, Any] = {
@@ -114,6 +131,10 @@ class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]])
             }
             infos["_final_info"] = done
         return obs, reward, terminated, truncated, infos
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles as the constructor arguments, the generator and the current states."""
+        return reduce_env(self, lambda: self.core.states if self._started else None)
 
     @property
     def states(self) -> F64:
