@@ -95,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--scenario", default=None, help="default: the certificate's (built-in) one")
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
-    val.add_argument("--rollouts", type=_count(1), default=10_000)
+    val.add_argument("--rollouts", type=int, default=10_000)
     val.add_argument("--seed", type=int, default=0)
     val.add_argument(
         "--noise",

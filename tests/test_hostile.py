@@ -356,14 +356,13 @@ def test_envs_pickle_and_deep_copy_continue_from_the_same_state() -> None:
 def test_negative_rollouts_are_refused_by_the_cli(capsys: pytest.CaptureFixture[str]) -> None:
     from skillweave.cli import main
 
-    for argv in (
-        ["validate", str(CERT), "--rollouts", "-5"],
-        ["verify", "--task", "F l1", "--rollouts", "-5"],
-    ):
-        with pytest.raises(SystemExit) as e:
-            main(argv)
-        assert e.value.code == 2
-        assert "--rollouts: must be at least" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        main(["verify", "--task", "F l1", "--rollouts", "-5"])
+    assert e.value.code == 2
+    assert "--rollouts: must be at least 0, got -5" in capsys.readouterr().err
+    args = [str(CERT), "--scenario", str(CORRIDOR), "--skills", "goto", "--rollouts", "-5"]
+    assert main(["validate", *args]) == 2
+    assert "rollouts = -5" in capsys.readouterr().err
 
 
 def test_formula_and_dfa_pickle_and_copy() -> None:
@@ -396,3 +395,17 @@ def test_a_skill_toward_an_obstacle_is_refused() -> None:
     sc = c.Scenario.load(str(CORRIDOR))
     with pytest.raises(c.VerificationError, match="obstacle"):
         c.ComposeSkill.go_to(sc, "o")
+
+
+def test_labels_naming_unknown_propositions_are_refused() -> None:
+    import skillweave._core as c
+
+    known = ["l1", "l2", "l4"]
+    with pytest.raises(c.FormulaError, match=r"realisable\[1\] names unknown proposition \"l9\""):
+        c.to_dfa("F l1", realisable=[set(), {"l9"}], propositions=known)
+    d = c.to_dfa("F l1", propositions=known)
+    assert d.step(d.initial, {"l2"}) == d.initial  # a known region the formula does not read
+    with pytest.raises(c.FormulaError, match='label names unknown proposition "l9"'):
+        d.step(d.initial, {"l9"})
+    with pytest.raises(c.FormulaError, match=r"word\[0\] names unknown proposition \"x\""):
+        d.accepts([{"x"}])

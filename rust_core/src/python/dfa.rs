@@ -252,12 +252,36 @@ impl PyUnrolled {
 }
 
 /// What `Dfa.__reduce__` returns: `dfa_from_hoa` and its arguments.
-type Reduced<'py> = (Bound<'py, PyAny>, (String, Vec<String>));
+type Reduced<'py> = (Bound<'py, PyAny>, (String, Option<Vec<String>>));
 
 /// A minimal DFA accepting the good prefixes of a co-safe formula (see `skillweave.ltl`).
 #[pyclass(name = "Dfa", module = "skillweave._core", frozen)]
 pub struct PyDfa {
     pub(crate) inner: Dfa,
+    /// The propositions a label may name (given to `to_dfa`/`dfa_from_hoa` as `propositions`):
+    /// a label naming another one is refused. `None`: any name, those not read are ignored.
+    pub(crate) known: Option<Vec<String>>,
+}
+
+/// `FormulaError` when `label` names a proposition outside `known`.
+pub(crate) fn check_known(label: &BTreeSet<String>, known: &[String], what: &str) -> PyResult<()> {
+    match label.iter().find(|n| !known.contains(n)) {
+        None => Ok(()),
+        Some(n) => Err(FormulaError::new_err(format!(
+            "{what} names unknown proposition {n:?} (known: {})",
+            known.join(", ")
+        ))),
+    }
+}
+
+impl PyDfa {
+    /// Checks a label against the known propositions, when there are any.
+    fn check_label(&self, label: &BTreeSet<String>, what: &str) -> PyResult<()> {
+        match &self.known {
+            Some(k) => check_known(label, k, what),
+            None => Ok(()),
+        }
+    }
 }
 
 #[pymethods]
@@ -265,10 +289,7 @@ impl PyDfa {
     /// Pickling: an unpruned DFA travels as its HOA text (read back by `dfa_from_hoa`, which
     /// gives the same minimal automaton); a pruned one (edges removed) cannot be written as HOA
     /// faithfully and raises `TypeError`: pickle the formula and the realisable labels instead.
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<Reduced<'py>> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         if self.inner.is_pruned() {
             return Err(pyo3::exceptions::PyTypeError::new_err(
                 "a pruned Dfa cannot be pickled; pickle its formula and realisable labels and \
@@ -277,7 +298,7 @@ impl PyDfa {
         }
         let text = self.inner.to_hoa(None, None).map_err(|e| dfa_err(py, e))?;
         let f = py.import("skillweave._core")?.getattr("dfa_from_hoa")?;
-        Ok((f, (text, self.inner.props().to_vec())))
+        Ok((f, (text, self.known.clone())))
     }
 
     /// A Dfa is immutable: a copy is the object itself.
@@ -381,12 +402,16 @@ impl PyDfa {
     /// Whether the word (a list of labels, each a set of region names) is a good prefix.
     fn accepts(&self, word: &Bound<'_, PyAny>) -> PyResult<bool> {
         let w = labels_from(word, "word")?;
+        for (i, l) in w.iter().enumerate() {
+            self.check_label(l, &format!("word[{i}]"))?;
+        }
         Ok(self.inner.accepts_labels(&w))
     }
 
     /// The successor of q under a label, or None when a pruned DFA has no edge for it.
     fn step(&self, py: Python<'_>, q: usize, label: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
         let l = label_from(label, "label")?;
+        self.check_label(&l, "label")?;
         let letter = self.inner.letter(l.iter().map(String::as_str));
         self.inner.step(q, letter).map_err(|e| dfa_err(py, e))
     }
@@ -394,8 +419,12 @@ impl PyDfa {
     /// This DFA without the edges no realisable label enables (and the unreachable states).
     fn prune(&self, py: Python<'_>, realisable: &Bound<'_, PyAny>) -> PyResult<PyDfa> {
         let labels = labels_from(realisable, "realisable")?;
+        for (i, l) in labels.iter().enumerate() {
+            self.check_label(l, &format!("realisable[{i}]"))?;
+        }
         Ok(PyDfa {
             inner: py.detach(|| self.inner.prune(&labels)),
+            known: self.known.clone(),
         })
     }
 
@@ -458,7 +487,7 @@ fn to_dfa(
             // Re-check the propositions of an already parsed formula.
             parse_with_propositions(&f.inner.to_string(), known).map_err(|e| ltl_err(py, &e))?;
         }
-        return f.dfa(py, realisable);
+        return f.dfa(py, realisable, propositions);
     }
     let text: String = formula.extract()?;
     let parsed = match &propositions {
@@ -466,7 +495,7 @@ fn to_dfa(
         None => Formula::parse(&text),
     }
     .map_err(|e| ltl_err(py, &e))?;
-    PyFormula::new(parsed).dfa(py, realisable)
+    PyFormula::new(parsed).dfa(py, realisable, propositions)
 }
 
 /// Reads a deterministic HOA v1 automaton (terminal state-based acceptance, explicit labels;
@@ -477,7 +506,10 @@ fn dfa_from_hoa(py: Python<'_>, text: &str, propositions: Option<Vec<String>>) -
     let inner = py
         .detach(|| Dfa::from_hoa(text, propositions.as_deref()))
         .map_err(|e| dfa_err(py, e))?;
-    Ok(PyDfa { inner })
+    Ok(PyDfa {
+        inner,
+        known: propositions,
+    })
 }
 
 /// Adds this module's classes and functions to the extension module.

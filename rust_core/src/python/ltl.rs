@@ -68,11 +68,17 @@ impl PyFormula {
         &self,
         py: Python<'_>,
         realisable: Option<&Bound<'_, PyAny>>,
+        known: Option<Vec<String>>,
     ) -> PyResult<PyDfa> {
         let cs = self.cosafe.as_ref().map_err(|e| ltl_err(py, e))?;
         let labels = realisable
             .map(|r| labels_from(r, "realisable"))
             .transpose()?;
+        if let (Some(labels), Some(known)) = (&labels, &known) {
+            for (i, l) in labels.iter().enumerate() {
+                super::dfa::check_known(l, known, &format!("realisable[{i}]"))?;
+            }
+        }
         let d = super::limits::interruptible(py, || -> Result<Dfa, crate::dfa::DfaError> {
             let d = Dfa::from_cosafe(cs)?;
             Ok(match &labels {
@@ -82,6 +88,7 @@ impl PyFormula {
         })?;
         Ok(PyDfa {
             inner: d.map_err(|e| dfa_err(py, e))?,
+            known,
         })
     }
 }
@@ -152,7 +159,7 @@ impl PyFormula {
     /// The minimal good-prefix DFA, pruned to the realisable labels when given.
     #[pyo3(signature = (realisable=None))]
     fn to_dfa(&self, py: Python<'_>, realisable: Option<&Bound<'_, PyAny>>) -> PyResult<PyDfa> {
-        self.dfa(py, realisable)
+        self.dfa(py, realisable, None)
     }
 }
 
