@@ -31,7 +31,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from skillweave._core import SkillweaveError, read_input
+from skillweave._core import SkillweaveError, read_input, set_limits
 
 
 def _count(least: int) -> Callable[[str], int]:
@@ -53,6 +53,12 @@ def _parser() -> argparse.ArgumentParser:
     from skillweave.verify import DEFAULT_SAMPLES
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--max-memory",
+        default=None,
+        help="memory budget checked before samples, rollouts and environments are allocated "
+        "(bytes or e.g. 32G; default half of the machine's memory, see docs/limits.md)",
+    )
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("verify", help="verify a task with the scenario's skills")
     v.add_argument("--scenario", default="paper", help="built-in name or TOML path")
@@ -256,6 +262,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     commands.update({"import-skill": import_skill, "export-skill": export_skill})
     try:
+        if a.max_memory is not None:
+            set_limits(max_memory=a.max_memory)
         return commands[a.command](a)
     except (SkillweaveError, OSError, UnicodeDecodeError, InteropError) as e:
         print(f"skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)

@@ -409,3 +409,66 @@ def test_labels_naming_unknown_propositions_are_refused() -> None:
         d.step(d.initial, {"l9"})
     with pytest.raises(c.FormulaError, match=r"word\[0\] names unknown proposition \"x\""):
         d.accepts([{"x"}])
+
+
+def test_ctrl_c_stops_training_leaving_no_skill_file(tmp_path: Path) -> None:
+    out = tmp_path / "train"
+    code = (
+        "import signal, sys, runpy\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        f"sys.path.insert(0, {str(ROOT)!r})\n"
+        f"sys.argv = ['train', '--scenario', 'paper', '--out', {str(out)!r}, "
+        "'--steps', '10000000', '--skills', 'l1']\n"
+        "try:\n"
+        "    runpy.run_module('agents.train', run_name='__main__')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+        "    sys.exit(3)\n"
+    )
+    p = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "RAYON_NUM_THREADS": "2"},
+    )
+    deadline = time.monotonic() + 120
+    while not out.exists() and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.2)
+    time.sleep(3)  # into the training loop
+    t = time.perf_counter()
+    os.kill(p.pid, signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 3 and "interrupted" in stdout, (p.returncode, stderr[-1500:])
+    assert time.perf_counter() - t < 10
+    assert not list(out.glob("*.safetensors")), list(out.iterdir())
+
+
+def test_a_certificate_asking_for_too_many_samples_is_refused_before_the_rerun() -> None:
+    expect_error(
+        """
+import json
+doc = json.loads(open(CERT).read())
+doc["parameters"]["samples"] = 10**10
+sc = c.Scenario.load(CORRIDOR)
+skills = [c.ComposeSkill.go_to(sc, r) for r in ("a", "b")]
+c.check_certificate(json.dumps(doc), sc, skills)
+""",
+        "LimitError",
+        "samples = 10000000000",
+    )
+
+
+def test_cli_max_memory_lowers_the_budget() -> None:
+    argv = ["--max-memory", "1M", "verify", "--scenario", str(CORRIDOR), "--task", "a_then_b"]
+    argv += ["--skills", "goto", "--samples", "100000", "--quiet"]
+    r = subprocess.run(
+        [sys.executable, "-m", "skillweave.cli", *argv],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert r.returncode == 2 and "LimitError: samples = 100000" in r.stderr, r.stderr[-1500:]
+    assert "max_memory 1.0 MiB" in r.stderr
