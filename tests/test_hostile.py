@@ -387,6 +387,12 @@ def test_formula_and_dfa_pickle_and_copy() -> None:
         assert [e.step(q, x) for x in labels] == [d.step(q, x) for x in labels]
     with pytest.raises(TypeError, match="pruned"):
         pickle.dumps(d.prune([set(), {"l1"}]))
+    sc = c.Scenario.builtin("paper")
+    for twin in (pickle.loads(pickle.dumps(sc)), copy.deepcopy(sc)):
+        assert twin.hash == sc.hash
+    skill = c.load_skill(str(ROOT / "agents" / "skills" / "paper" / "l1.safetensors"))
+    for twin in (pickle.loads(pickle.dumps(skill)), copy.deepcopy(skill)):
+        assert twin.to_bytes() == skill.to_bytes()
 
 
 def test_a_skill_toward_an_obstacle_is_refused() -> None:
