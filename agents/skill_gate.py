@@ -13,18 +13,14 @@ half-written file.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
-from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from skillweave._core import ObservationTransform, Scenario, Skill
+from skillweave.outputs import write_atomic as write_atomic  # the importers and exporters use it
 
 F64 = npt.NDArray[np.float64]
 
@@ -133,26 +129,3 @@ def check_parity(
 def skill_actions(skill: Skill, obs: F64, precision: str = "f64") -> F64:
     """The skill's actions on observations (Rust, GIL released)."""
     return np.asarray(skill.evaluate(obs, precision=precision))
-
-
-def write_atomic(path: str | os.PathLike[str], data: bytes | Callable[[Path], None]) -> Path:
-    """Writes ``data`` (bytes, or a function writing the given temporary path) to ``path`` through
-    a temporary file in the same folder and ``os.replace``: the file appears whole or not at all."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            if isinstance(data, bytes | bytearray):
-                f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        if not isinstance(data, bytes | bytearray):
-            data(tmp)
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-    return out

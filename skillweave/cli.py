@@ -31,17 +31,25 @@
 * ``skillweave train --scenario S --out DIR [--goals ...]`` and ``skillweave evaluate-skills
   --skills DIR``: a scenario's skills with the shipped skills' recipe, and their Table 1
   (:mod:`skillweave.train_cli`).
+
+Errors: every bad value and OS error is ``error: ...`` on stderr with exit status 2 (1 means "not
+verified" / "does not check"). ``verify --out DIR`` holds one run
+(:class:`skillweave.outputs.RunFolder`): the folder is checked for writability and locked before
+the verification (a second run into it is refused), the earlier run's files are removed, per its
+manifest, before the new ones are written, each atomically.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from skillweave._core import SkillweaveError, read_input, set_limits
+from skillweave.outputs import RunFolder, write_atomic
 
 
 def _count(least: int) -> Callable[[str], int]:
@@ -57,6 +65,18 @@ def _count(least: int) -> Callable[[str], int]:
         return value
 
     return parse
+
+
+SEED_MAX = 2**64 - 1
+
+
+def _seed(text: str) -> int:
+    """An argparse type: a seed, an integer in [0, 2^64 - 1] (the core's u64)."""
+    value = _count(0)(text)
+    if value > SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be at most 2^64 - 1 = {SEED_MAX}, got {value}")
+    return value
+
 
 SCENARIO_OVERRIDE = (
     "default: the scenario the certificate carries (a version-2 one: its built-in scenario); a "
@@ -84,15 +104,15 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
     v.add_argument(
         "--samples",
-        type=int,
+        type=_count(0),  # 0 reaches the core's check (naming num_samples); < 0 is not a u64
         default=None,
         help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
     )
     v.add_argument("--eps", type=float, default=0.03, help="padding ε")
     v.add_argument("--mode", default="segment", choices=["segment", "step", "trajectory"])
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
-    v.add_argument("--seed", type=int, default=0)
-    v.add_argument("--horizon", type=int, default=50, help="H̄, the horizon bound per leg")
+    v.add_argument("--seed", type=_seed, default=0)
+    v.add_argument("--horizon", type=_count(0), default=50, help="H̄, the horizon bound per leg")
     v.add_argument(
         "--precision",
         default="f64",
@@ -114,7 +134,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("cert")
     c.add_argument(
         "--seed",
-        type=int,
+        type=_seed,
         default=None,
         help="also re-run the strategy with this session seed's certifying seeds (reported)",
     )
@@ -123,7 +143,7 @@ def _parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
     val.add_argument("--rollouts", type=int, default=10_000)
-    val.add_argument("--seed", type=int, default=0)
+    val.add_argument("--seed", type=_seed, default=0)
     val.add_argument(
         "--noise",
         default="iid",
@@ -187,7 +207,7 @@ def _verify(a: argparse.Namespace) -> int:
     )
     print(doc.summary())
     if a.out is not None:
-        out = Path(a.out)
+        out = a.run_folder.begin()  # the earlier run's files go; every file written is listed
         name = "certificate.json" if doc.verified else "diagnosis.json"
         path = doc.save(out / name)
         print(f"wrote {path}")
@@ -270,8 +290,7 @@ def _dfa(a: argparse.Namespace) -> int:
         if a.out is None:
             print(text, end="")
         else:
-            Path(a.out).write_text(text)
-            print(f"wrote {a.out}")
+            print(f"wrote {write_atomic(a.out, text)}")
         return 0
     if a.out is None:
         raise SkillweaveError("dfa: --out is required to draw (or use --format hoa)")
@@ -298,12 +317,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     from skillweave.train_cli import run as train_or_evaluate
 
     commands.update({"train": train_or_evaluate, "evaluate-skills": train_or_evaluate})
+    # verify's --out is checked for writability and locked before the verification starts
+    a.run_folder = RunFolder(a.out) if a.command == "verify" and a.out is not None else None
     try:
         if a.max_memory is not None:
             set_limits(max_memory=a.max_memory)
-        return commands[a.command](a)
-    except (SkillweaveError, OSError, UnicodeDecodeError, InteropError) as e:
-        print(f"skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
+        with a.run_folder.hold() if a.run_folder is not None else contextlib.nullcontext():
+            return commands[a.command](a)
+    except (SkillweaveError, OSError, UnicodeDecodeError, OverflowError, InteropError) as e:
+        print(f"error: skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
 
 

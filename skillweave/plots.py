@@ -25,6 +25,7 @@ import numpy.typing as npt  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from skillweave._core import Scenario  # noqa: E402
+from skillweave.outputs import save_figure, write_atomic  # noqa: E402
 
 if TYPE_CHECKING:
     from skillweave.verify import Certificate, Diagnosis
@@ -126,7 +127,7 @@ def transition_plot(
     ax.set_xlabel("x1 [m]")
     ax.set_ylabel("x2 [m]")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -179,7 +180,7 @@ def failure_plot(
     ax.set_xlabel("x1 [m]")
     ax.set_ylabel("x2 [m]")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path, drawn
 
@@ -202,13 +203,11 @@ def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
     dot = doc.dot()
     exe = shutil.which("dot")
     if exe is None:
-        out = path.with_suffix(".dot")
-        out.write_text(dot)
-        return out
-    subprocess.run(
-        [exe, "-T" + path.suffix.lstrip("."), "-o", str(path)], input=dot.encode(), check=True
+        return write_atomic(path.with_suffix(".dot"), dot)
+    drawn = subprocess.run(
+        [exe, "-T" + path.suffix.lstrip(".")], input=dot.encode(), check=True, capture_output=True
     )
-    return path
+    return write_atomic(path, drawn.stdout)
 
 
 def report(
@@ -258,9 +257,7 @@ def report(
             "",
         ]
     lines += ["## Figures", ""] + [f"![{f.name}]({f.name})" for f in files]
-    p = out / "report.md"
-    p.write_text("\n".join(lines) + "\n")
-    return p
+    return write_atomic(out / "report.md", "\n".join(lines) + "\n")
 
 
 def write_all(

@@ -120,11 +120,11 @@ class Document:
         return json.dumps(self.data, indent=2)
 
     def save(self, path: str | Path) -> Path:
-        """Writes the document; returns the path."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(self.to_json())
-        return p
+        """Writes the document (atomically: :func:`skillweave.outputs.write_atomic`); returns the
+        path."""
+        from skillweave.outputs import write_atomic
+
+        return write_atomic(path, self.to_json())
 
     def dot(self) -> str:
         """The DOT text of the task's automaton."""

@@ -21,6 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from skillweave.outputs import save_figure  # noqa: E402
+
 RED = np.array([0.839, 0.153, 0.157])
 GREEN = np.array([0.173, 0.627, 0.173])
 GREY = np.array([0.55, 0.55, 0.55])
@@ -95,7 +97,7 @@ def write_plots(rows: list[dict[str, Any]], folder: Path) -> list[Path]:
     for k, ((scenario, task), group) in enumerate(sorted(tasks.items())):
         fig = verdict_figure(group)
         path = folder / f"verdict_{k:02d}_{slug(Path(scenario).stem)}_{slug(task)}.png"
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, dpi=100)
         plt.close(fig)
         paths.append(path)
     return paths

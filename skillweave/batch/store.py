@@ -17,9 +17,7 @@ dies): a second run into the same folder is refused with :class:`BatchError`.
 
 from __future__ import annotations
 
-import fcntl
 import json
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -27,20 +25,9 @@ from typing import Any
 
 from skillweave.batch.errors import BatchError
 from skillweave.batch.spec import Job
+from skillweave.outputs import folder_lock, write_atomic
 
 DOCUMENTS = ("certificate.json", "diagnosis.json")
-
-
-def write_atomic(path: Path, text: str) -> Path:
-    """Writes ``text`` to ``path`` through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    return path
 
 
 class Store:
@@ -52,16 +39,8 @@ class Store:
     @contextmanager
     def lock(self) -> Iterator[None]:
         """Holds the folder's lock for a run; :class:`BatchError` when another run holds it."""
-        self.root.mkdir(parents=True, exist_ok=True)
-        with open(self.root / ".lock", "w") as f:
-            try:
-                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise BatchError(f"another batch run is writing into {self.root}") from None
-            try:
-                yield
-            finally:
-                fcntl.flock(f, fcntl.LOCK_UN)
+        with folder_lock(self.root, lambda d: BatchError(f"another batch run is writing into {d}")):
+            yield
 
     def job_dir(self, job_id: str) -> Path:
         """Where a job's files live."""

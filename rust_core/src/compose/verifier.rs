@@ -302,28 +302,37 @@ impl Verifier {
                 .expect("one")
                 .clone(),
             (None, None) => {
-                return Err(ComposeError::Unknown {
-                    what: "initial set (give one with --init)",
-                    name: String::new(),
-                    known: self.known_inits(),
-                })
+                return Err(self.formula_first(
+                    &formula,
+                    ComposeError::Unknown {
+                        what: "initial set (give one with --init)",
+                        name: String::new(),
+                        known: self.known_inits(),
+                    },
+                ))
             }
         };
-        let init = self
-            .scenario
-            .initial_sets()
-            .get(&init_name)
-            .cloned()
-            .ok_or_else(|| ComposeError::Unknown {
-                what: "initial set",
-                name: init_name.clone(),
-                known: self.known_inits(),
-            })?;
+        let Some(init) = self.scenario.initial_sets().get(&init_name).cloned() else {
+            return Err(self.formula_first(
+                &formula,
+                ComposeError::Unknown {
+                    what: "initial set",
+                    name: init_name.clone(),
+                    known: self.known_inits(),
+                },
+            ));
+        };
         Ok(TaskSpec {
             name: named.map(|t| t.name.clone()),
             formula,
             init,
         })
+    }
+
+    /// The formula's own error when it has one (a syntax error, an unknown proposition), else
+    /// `other`: a task that does not parse is reported before its initial set is looked up.
+    fn formula_first(&self, formula: &str, other: ComposeError) -> ComposeError {
+        self.graph(formula).err().unwrap_or(other)
     }
 
     fn known_inits(&self) -> String {
