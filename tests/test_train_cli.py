@@ -171,7 +171,7 @@ def test_bad_input_is_exit_2_and_writes_nothing(
     listing = _listing(lab)
     assert main([*argv, *(TINY if argv[0] == "train" else TINY[4:])]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"skillweave {argv[0]}: ") and message in err, err
+    assert err.startswith(f"error: skillweave {argv[0]}: ") and message in err, err
     assert _listing(lab) == listing
     assert {p: p.stat().st_mtime_ns for p in lab.rglob("*")} == before
     if case == "goal not a target":

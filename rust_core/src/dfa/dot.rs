@@ -38,60 +38,77 @@ impl Dfa {
     }
 
     /// Writes the drawing to `path`; the format follows the extension (`.png`, `.svg`, `.pdf`
-    /// through Graphviz, `.dot` as text).
+    /// through Graphviz, `.dot` as text). The file is written atomically (a temporary file in
+    /// the same folder, synced and renamed): it appears whole or not at all.
     pub fn render(&self, path: &Path) -> Result<(), DfaError> {
         let shown = path.display().to_string();
+        let failed = |message: String| DfaError::Render {
+            path: shown.clone(),
+            message,
+        };
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let fmt = match ext.as_deref() {
             Some("dot") => {
-                return std::fs::write(path, self.to_dot()).map_err(|e| DfaError::Render {
-                    path: shown,
-                    message: e.to_string(),
-                });
+                return write_atomic(path, self.to_dot().as_bytes())
+                    .map_err(|e| failed(e.to_string()));
             }
             Some(f @ ("png" | "svg" | "pdf")) => f.to_string(),
             _ => return Err(DfaError::UnsupportedFormat { path: shown }),
         };
         let mut child = Command::new("dot")
             .arg(format!("-T{fmt}"))
-            .arg("-o")
-            .arg(path)
             .stdin(Stdio::piped())
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .map_err(|e| DfaError::GraphvizMissing {
                 path: shown.clone(),
                 source: e,
             })?;
-        child
-            .stdin
-            .take()
-            .expect("stdin piped")
-            .write_all(self.to_dot().as_bytes())
-            .map_err(|e| DfaError::Render {
-                path: shown.clone(),
-                message: e.to_string(),
-            })?;
-        let out = child.wait_with_output().map_err(|e| DfaError::Render {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
+        let dot = self.to_dot();
+        let mut stdin = child.stdin.take().expect("stdin piped");
+        // Fed from a thread: dot may fill its stdout pipe before it has read all its input.
+        let feeder = std::thread::spawn(move || stdin.write_all(dot.as_bytes()));
+        let out = child
+            .wait_with_output()
+            .map_err(|e| failed(e.to_string()))?;
+        feeder
+            .join()
+            .unwrap_or_else(|_| Err(std::io::Error::other("the writer thread panicked")))
+            .map_err(|e| failed(e.to_string()))?;
         if !out.status.success() {
-            return Err(DfaError::Render {
-                path: shown,
-                message: format!(
-                    "dot exited with {}: {}",
-                    out.status,
-                    String::from_utf8_lossy(&out.stderr).trim()
-                ),
-            });
+            return Err(failed(format!(
+                "dot exited with {}: {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr).trim()
+            )));
         }
-        Ok(())
+        write_atomic(path, &out.stdout).map_err(|e| failed(e.to_string()))
     }
+}
+
+/// Writes `data` to `path` through a temporary file in the same folder, synced, then renamed.
+fn write_atomic(path: &Path, data: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::other("not a file name"))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(data)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 #[cfg(test)]
@@ -110,5 +127,20 @@ mod tests {
             d.render(Path::new("/tmp/x.jpeg2000")),
             Err(DfaError::UnsupportedFormat { .. })
         ));
+    }
+
+    #[test]
+    fn render_writes_the_whole_file_and_no_temporary() {
+        let d = Dfa::parse("!o U g").unwrap();
+        let dir = std::env::temp_dir().join(format!("skillweave-dot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("task.dot");
+        d.render(&path).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), d.to_dot());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1, "only task.dot: {left:?}");
+        let missing = dir.join("absent").join("task.dot");
+        assert!(matches!(d.render(&missing), Err(DfaError::Render { .. })));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
