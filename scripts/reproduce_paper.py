@@ -58,6 +58,7 @@ from skillweave._core import (  # noqa: E402
     SlipSimulator,
     load_skill,
 )
+from skillweave.outputs import save_figure, write_atomic  # noqa: E402
 from skillweave.reach import Law, Leg, initial_box, run_chain  # noqa: E402
 from skillweave.verify import (  # noqa: E402
     Certificate,
@@ -189,7 +190,7 @@ def figure(
     for tr in trajectories:
         ax.plot(tr[:, 0], tr[:, 1], color=colour, lw=0.8)
     ax.set_title(title)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -292,7 +293,7 @@ def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title
                 closed = np.vstack([poly, poly[:1]])
                 ax.plot(closed[:, 0], closed[:, 1], color="tab:red", lw=1.6)
     ax.set_title(title)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -393,7 +394,7 @@ def sweep(out: Path, sc: Scenario, st: Settings) -> Section:
     ax.set_xlabel("M (samples)")
     ax.set_ylabel("runtime (s); black dot: verified")
     ax.legend()
-    fig.savefig(out / "sweep.png", dpi=120, bbox_inches="tight")
+    save_figure(fig, out / "sweep.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
     return Section("Sweep over M and ε", [*rows, "", "![sweep](sweep.png)"])
 
@@ -620,7 +621,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
     ]
     body = [line for s in sections for line in ["", f"## {s.title}", "", *s.lines]]
-    (out / "report.md").write_text("\n".join(head + body) + "\n")
+    write_atomic(out / "report.md", "\n".join(head + body) + "\n")
     print(f"[reproduce] wrote {out / 'report.md'} in {total:.1f} s")
     return 0
 

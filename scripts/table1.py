@@ -27,6 +27,7 @@ from agents.manifest import read_manifest
 from agents.skills_table import EvalSettings, skills_table
 from envs.scenarios import resolve_scenario
 from skillweave._core import Scenario, Skill, load_skill
+from skillweave.outputs import write_atomic
 
 PAPER_SUCCESS = {"l1": 99.8, "l2": 83.3, "l3": 79.2}
 """Table 1 of the paper (MPC-imitation skills ξ1, ξ2, ξ3), success in %."""
@@ -95,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n\n".join(parts) + "\n"
     print(text)
     out = Path(args.out) if args.out else Path(args.skills) / "table1.md"
-    out.write_text(text)
+    write_atomic(out, text)
     print(f"written {out}", file=sys.stderr)
     return 0
 
