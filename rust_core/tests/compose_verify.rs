@@ -348,3 +348,28 @@ fn rollouts_follow_the_certified_dfa_run() {
         assert_eq!(run(k).noise, k);
     }
 }
+
+#[test]
+fn a_formulas_own_error_comes_before_the_initial_set_lookup() {
+    let (_, _, v) = setup();
+    for (task, init, needle) in [
+        ("((", None, "(("),
+        ("G a", None, "co-safe"),
+        ("F l9", None, "l9"),
+        ("F l9", Some("nowhere"), "l9"),
+    ] {
+        let msg = v.resolve(task, init).err().expect("refused").to_string();
+        assert!(
+            msg.contains(needle) && !msg.contains("initial set"),
+            "{task}: {msg}"
+        );
+    }
+    let msg = v.resolve("F a", None).err().expect("no init").to_string();
+    assert!(msg.contains("initial set (give one with --init)"), "{msg}");
+    let msg = v
+        .resolve("F a", Some("nowhere"))
+        .err()
+        .expect("unknown init")
+        .to_string();
+    assert!(msg.contains("nowhere"), "{msg}");
+}
