@@ -358,18 +358,17 @@ fn a_formulas_own_error_comes_before_the_initial_set_lookup() {
         ("F l9", None, "l9"),
         ("F l9", Some("nowhere"), "l9"),
     ] {
-        let msg = v.resolve(task, init).err().expect("refused").to_string();
+        let msg = v.resolve(task, init).expect_err("refused").to_string();
         assert!(
             msg.contains(needle) && !msg.contains("initial set"),
             "{task}: {msg}"
         );
     }
-    let msg = v.resolve("F a", None).err().expect("no init").to_string();
+    let msg = v.resolve("F a", None).expect_err("no init").to_string();
     assert!(msg.contains("initial set (give one with --init)"), "{msg}");
     let msg = v
         .resolve("F a", Some("nowhere"))
-        .err()
-        .expect("unknown init")
+        .expect_err("unknown init")
         .to_string();
     assert!(msg.contains("nowhere"), "{msg}");
 }
