@@ -32,17 +32,52 @@
 * ``skillweave train --scenario S --out DIR [--goals ...]`` and ``skillweave evaluate-skills
   --skills DIR``: a scenario's skills with the shipped skills' recipe, and their Table 1
   (:mod:`skillweave.train_cli`).
+
+Errors: every bad value and OS error is ``error: ...`` on stderr with exit status 2 (1 means "not
+verified" / "does not check"). ``verify --out DIR`` holds one run
+(:class:`skillweave.outputs.RunFolder`): the folder is checked for writability and locked before
+the verification (a second run into it is refused), the earlier run's files are removed, per its
+manifest, before the new ones are written, each atomically.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from skillweave._core import SkillweaveError
+from skillweave._core import SkillweaveError, read_input, set_limits
+from skillweave.outputs import RunFolder, write_atomic
+
+
+def _count(least: int) -> Callable[[str], int]:
+    """An argparse type: an integer of at least ``least`` (argparse then exits 2 naming it)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {value}")
+        return value
+
+    return parse
+
+
+SEED_MAX = 2**64 - 1
+
+
+def _seed(text: str) -> int:
+    """An argparse type: a seed, an integer in [0, 2^64 - 1] (the core's u64)."""
+    value = _count(0)(text)
+    if value > SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be at most 2^64 - 1 = {SEED_MAX}, got {value}")
+    return value
+
 
 SCENARIO_OVERRIDE = (
     "default: the scenario the certificate carries (a version-2 one: its built-in scenario); a "
@@ -55,6 +90,12 @@ def _parser() -> argparse.ArgumentParser:
     from skillweave.verify import DEFAULT_SAMPLES
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--max-memory",
+        default=None,
+        help="memory budget checked before samples, rollouts and environments are allocated "
+        "(bytes or e.g. 32G; default half of the machine's memory, see docs/limits.md)",
+    )
     sub = p.add_subparsers(dest="command", required=True)
     v = sub.add_parser("verify", help="verify a task with the scenario's skills")
     v.add_argument("--scenario", default="paper", help="built-in name or TOML path")
@@ -64,15 +105,15 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
     v.add_argument(
         "--samples",
-        type=int,
+        type=_count(0),  # 0 reaches the core's check (naming num_samples); < 0 is not a u64
         default=None,
         help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
     )
     v.add_argument("--eps", type=float, default=0.03, help="padding ε")
     v.add_argument("--mode", default="segment", choices=["segment", "step", "trajectory"])
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
-    v.add_argument("--seed", type=int, default=0)
-    v.add_argument("--horizon", type=int, default=50, help="H̄, the horizon bound per leg")
+    v.add_argument("--seed", type=_seed, default=0)
+    v.add_argument("--horizon", type=_count(0), default=50, help="H̄, the horizon bound per leg")
     v.add_argument(
         "--precision",
         default="f64",
@@ -88,13 +129,13 @@ def _parser() -> argparse.ArgumentParser:
         "the scenario's [skills.*] table, else its shipped skills)",
     )
     v.add_argument("--out", default=None, help="output folder (certificate, plots, report)")
-    v.add_argument("--rollouts", type=int, default=20, help="rollouts overlaid on the plots")
+    v.add_argument("--rollouts", type=_count(0), default=20, help="rollouts overlaid on the plots")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
     c = sub.add_parser("check", help="re-run a certificate")
     c.add_argument("cert")
     c.add_argument(
         "--seed",
-        type=int,
+        type=_seed,
         default=None,
         help="also re-run the strategy with this session seed's certifying seeds (reported)",
     )
@@ -103,7 +144,7 @@ def _parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="Monte-Carlo rollouts of a certificate")
     val.add_argument("cert")
     val.add_argument("--rollouts", type=int, default=10_000)
-    val.add_argument("--seed", type=int, default=0)
+    val.add_argument("--seed", type=_seed, default=0)
     val.add_argument(
         "--noise",
         default="iid",
@@ -157,7 +198,7 @@ def _verify(a: argparse.Namespace) -> int:
     )
 
     sc = as_scenario(a.scenario)
-    task = a.task if a.task is not None else Path(a.automaton).read_text()
+    task = a.task if a.task is not None else read_input(Path(a.automaton), "automaton")
     doc = verify(
         sc,
         task,
@@ -174,7 +215,7 @@ def _verify(a: argparse.Namespace) -> int:
     )
     print(doc.summary())
     if a.out is not None:
-        out = Path(a.out)
+        out = a.run_folder.begin()  # the earlier run's files go; every file written is listed
         name = "certificate.json" if doc.verified else "diagnosis.json"
         path = doc.save(out / name)
         print(f"wrote {path}")
@@ -260,8 +301,7 @@ def _dfa(a: argparse.Namespace) -> int:
         if a.out is None:
             print(text, end="")
         else:
-            Path(a.out).write_text(text)
-            print(f"wrote {a.out}")
+            print(f"wrote {write_atomic(a.out, text)}")
         return 0
     if a.out is None:
         raise SkillweaveError("dfa: --out is required to draw (or use --format hoa)")
@@ -288,10 +328,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     from skillweave.train_cli import run as train_or_evaluate
 
     commands.update({"train": train_or_evaluate, "evaluate-skills": train_or_evaluate})
+    # verify's --out is checked for writability and locked before the verification starts
+    a.run_folder = RunFolder(a.out) if a.command == "verify" and a.out is not None else None
     try:
-        return commands[a.command](a)
-    except (SkillweaveError, OSError, UnicodeDecodeError, InteropError) as e:
-        print(f"skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
+        if a.max_memory is not None:
+            set_limits(max_memory=a.max_memory)
+        with a.run_folder.hold() if a.run_folder is not None else contextlib.nullcontext():
+            return commands[a.command](a)
+    except (SkillweaveError, OSError, UnicodeDecodeError, OverflowError, InteropError) as e:
+        print(f"error: skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
 
 

@@ -43,6 +43,7 @@ from skillweave._core import (
     check_certificate,
     parse_certificate,
     project_inputs,
+    read_input,
     rollout_certificate,
 )
 from skillweave.skills import SKILLS_ROOT, SkillsLike, goto_skills, skills_for  # noqa: F401
@@ -96,7 +97,7 @@ class Document:
     @classmethod
     def load(cls, path: str | Path) -> Certificate | Diagnosis:
         """Reads a document from a file."""
-        return cls.from_json(Path(path).read_text())
+        return cls.from_json(read_input(Path(path), "certificate"))
 
     @property
     def verified(self) -> bool:
@@ -123,11 +124,11 @@ class Document:
         return json.dumps(self.data, indent=2)
 
     def save(self, path: str | Path) -> Path:
-        """Writes the document; returns the path."""
-        p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(self.to_json())
-        return p
+        """Writes the document (atomically: :func:`skillweave.outputs.write_atomic`); returns the
+        path."""
+        from skillweave.outputs import write_atomic
+
+        return write_atomic(path, self.to_json())
 
     def dot(self) -> str:
         """The DOT text of the task's automaton."""
@@ -378,7 +379,7 @@ def _document_text(cert: Document | str | Path) -> tuple[str, dict[str, Any]]:
     parsed data; ``CertificateFormatError`` when it is not JSON."""
     if isinstance(cert, Document):
         return json.dumps(cert.data), cert.data
-    text = Path(cert).read_text()
+    text = read_input(Path(cert), "certificate")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:

@@ -413,3 +413,27 @@ fn the_search_tube_is_the_search_own_legs_rerun_from_their_recorded_seeds() {
     assert!(bad.contains("certified") && bad.contains("search") && bad.contains("audit"));
     assert_eq!(Tube::parse("search").unwrap(), Tube::Search);
 }
+
+#[test]
+fn a_formulas_own_error_comes_before_the_initial_set_lookup() {
+    let (_, _, v) = setup();
+    for (task, init, needle) in [
+        ("((", None, "(("),
+        ("G a", None, "co-safe"),
+        ("F l9", None, "l9"),
+        ("F l9", Some("nowhere"), "l9"),
+    ] {
+        let msg = v.resolve(task, init).expect_err("refused").to_string();
+        assert!(
+            msg.contains(needle) && !msg.contains("initial set"),
+            "{task}: {msg}"
+        );
+    }
+    let msg = v.resolve("F a", None).expect_err("no init").to_string();
+    assert!(msg.contains("initial set (give one with --init)"), "{msg}");
+    let msg = v
+        .resolve("F a", Some("nowhere"))
+        .expect_err("unknown init")
+        .to_string();
+    assert!(msg.contains("nowhere"), "{msg}");
+}

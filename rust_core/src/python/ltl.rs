@@ -68,26 +68,49 @@ impl PyFormula {
         &self,
         py: Python<'_>,
         realisable: Option<&Bound<'_, PyAny>>,
+        known: Option<Vec<String>>,
     ) -> PyResult<PyDfa> {
         let cs = self.cosafe.as_ref().map_err(|e| ltl_err(py, e))?;
         let labels = realisable
             .map(|r| labels_from(r, "realisable"))
             .transpose()?;
-        let d = py.detach(|| -> Result<Dfa, crate::dfa::DfaError> {
+        if let (Some(labels), Some(known)) = (&labels, &known) {
+            for (i, l) in labels.iter().enumerate() {
+                super::dfa::check_known(l, known, &format!("realisable[{i}]"))?;
+            }
+        }
+        let d = super::limits::interruptible(py, || -> Result<Dfa, crate::dfa::DfaError> {
             let d = Dfa::from_cosafe(cs)?;
             Ok(match &labels {
                 Some(l) => d.prune(l),
                 None => d,
             })
-        });
+        })?;
         Ok(PyDfa {
             inner: d.map_err(|e| dfa_err(py, e))?,
+            known,
         })
     }
 }
 
 #[pymethods]
 impl PyFormula {
+    /// Pickling: a formula travels as its text (`parse`).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py.import("skillweave._core")?.getattr("parse")?;
+        Ok((f, (self.inner.to_string(),)))
+    }
+
+    /// A Formula is immutable: a copy is the object itself.
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    /// A Formula is immutable: a deep copy is the object itself.
+    fn __deepcopy__(slf: Py<Self>, _memo: &Bound<'_, PyAny>) -> Py<Self> {
+        slf
+    }
+
     fn __str__(&self) -> String {
         self.inner.to_string()
     }
@@ -136,7 +159,7 @@ impl PyFormula {
     /// The minimal good-prefix DFA, pruned to the realisable labels when given.
     #[pyo3(signature = (realisable=None))]
     fn to_dfa(&self, py: Python<'_>, realisable: Option<&Bound<'_, PyAny>>) -> PyResult<PyDfa> {
-        self.dfa(py, realisable)
+        self.dfa(py, realisable, None)
     }
 }
 
