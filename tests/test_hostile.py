@@ -236,9 +236,14 @@ c.to_dfa(f)
 
 
 def test_ctrl_c_stops_verify_without_a_progress_callback() -> None:
+    # A robot that cannot move (u1_max = 0) never reaches `a`: the leg runs to the horizon bound,
+    # far longer than the wait, however fast the machine (a reaching leg can finish first).
     rc, out, dt = interrupt_after_ready(
-        GOTO
-        + """
+        """
+text = open(CORRIDOR).read().replace("u1_max = 0.22", "u1_max = 0.0")
+assert "u1_max = 0.0" in text
+sc = c.Scenario.from_toml(text)
+v = c.Verifier(sc, [c.ComposeSkill.go_to(sc, r) for r in ("a", "b")])
 READY
 v.verify('a_then_b', samples=400_000, horizon=100_000, eps=1e-6)
 """
