@@ -26,6 +26,7 @@ from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import Scenario
 from skillweave.batch.errors import BackendError
 from skillweave.batch.execute import limit_threads
+from skillweave.outputs import write_atomic
 
 TRAIN_BACKENDS = ("serial", "local", "ray")
 
@@ -96,7 +97,7 @@ def train_parallel(
     results = []
     for o in outputs:
         for name, data in o["files"].items():
-            (out / name).write_bytes(data)
+            write_atomic(out / name, data)
         r: SkillResult = o["result"]
         results.append(
             replace(r, skill_path=out / r.skill_path.name, model_path=out / r.model_path.name)
