@@ -46,9 +46,9 @@ class ProvableConfig:
 
     seed: int = 0
     net: tuple[int, ...] = (40, 40)
-    batches: int = 3000
+    batches: int = 4000
     batch_size: int = 4096
-    deepz_batch: int = 512
+    deepz_batch: int = 4096
     """States per batch whose boxes enter the DeepZ term (the first of the batch)."""
     learning_rate: float = 3e-3
     learning_rate_final: float = 1e-4
@@ -59,6 +59,8 @@ class ProvableConfig:
     rollout_steps: int = 40
     perturb: float = 0.3
     uniform_fraction: float = 0.3
+    k_ang: float = 1.0
+    """The law's heading gain (``GoToPoint``'s ``k_ang``; the teacher's saturations stay)."""
     threads: int = 1
 
     def summary(self) -> dict[str, Any]:
@@ -91,12 +93,14 @@ def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
     return j
 
 
-def law_actions(states: F64, goal: tuple[float, float], u_max: tuple[float, float]) -> F64:
-    """The go-to-point law (``skillweave.GoToPoint`` with its defaults: forward only, gains 1,
-    saturations at the input bounds) as actions in ``[−1, 1]²``."""
+def law_actions(
+    states: F64, goal: tuple[float, float], u_max: tuple[float, float], k_ang: float = 1.0
+) -> F64:
+    """The go-to-point law (``skillweave.GoToPoint``: forward only, linear gain 1, heading gain
+    ``k_ang`` (its default 1), saturations at the input bounds) as actions in ``[−1, 1]²``."""
     o = observe(states, goal)
     u1 = np.clip(o[:, 4], 0.0, u_max[0])
-    u2 = np.clip(o[:, 5], -u_max[1], u_max[1])
+    u2 = np.clip(k_ang * o[:, 5], -u_max[1], u_max[1])
     return np.stack([u1 / u_max[0], u2 / u_max[1]], axis=1)
 
 
@@ -141,7 +145,7 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
         for _ in range(config.rollout_steps):
             visited.append(x)
             x = unicycle_step(
-                x, law_actions(x, g, u_max) * np.array(u_max), rng.uniform(-v, v, x.shape), r.tau
+                x, law_actions(x, g, u_max, config.k_ang) * np.array(u_max), rng.uniform(-v, v, x.shape), r.tau
             )
     visited_arr = np.vstack(visited)
     p = config.perturb
@@ -154,32 +158,58 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
     return np.vstack([visited_arr, perturbed, uniform])
 
 
+def _relax(c: torch.Tensor, rad: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """DeepZ's slope ``λ`` and offset ``μ`` per neuron of pre-activation centre ``c`` and
+    radius ``rad`` (stable neurons: ``λ`` 0 or 1, ``μ`` 0)."""
+    lo, hi = c - rad, c + rad
+    strad = (lo < 0) & (hi > 0)
+    lam = torch.where(strad, hi / (hi - lo).clamp_min(1e-12), (lo >= 0).to(c.dtype))
+    mu = torch.where(strad, -lam * lo / 2, torch.zeros_like(c))
+    return lam, mu
+
+
+def _fresh_radius(m: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+    """Per neuron, the radius ``Σ_k |m_ik| μ_k`` of a block of fresh generators ``m · diag(μ)``
+    (``m`` shared (n, k) or per sample (B, n, k); ``μ ≥ 0``)."""
+    return mu @ m.abs().T if m.dim() == 2 else (m.abs() * mu.unsqueeze(-2)).sum(-1)
+
+
 def deepz_relaxation_error(
     layers: list[nn.Linear], centre: torch.Tensor, gens: torch.Tensor
 ) -> torch.Tensor:
     """Per sample, the output radius (summed over outputs) contributed by DeepZ's fresh
     generators of straddling ReLUs, for the input zonotope ``centre`` (B, n) + ``gens``
-    (B, n, k)."""
+    (B, n, k).
+
+    The fresh generators of one layer are kept factored, as a matrix times ``diag(μ)`` with the
+    matrix shared by the batch until a later layer's slopes enter it (and those slopes only
+    folded into the next weight matrix), so no (B, n, n) tensor is formed for two hidden layers:
+    about 10× faster than materialising the generators, the same values."""
     c, g = centre, gens
-    err: torch.Tensor | None = None
+    # Per layer of fresh symbols: (slopes pending from the last ReLU or None, matrix, μ).
+    blocks: list[tuple[torch.Tensor | None, torch.Tensor, torch.Tensor]] = []
     for i, layer in enumerate(layers):
-        c = c @ layer.weight.T + layer.bias
-        g = torch.einsum("oi,bik->bok", layer.weight, g)
-        if err is not None:
-            err = torch.einsum("oi,bik->bok", layer.weight, err)
+        w = layer.weight
+        c = c @ w.T + layer.bias
+        g = torch.matmul(w, g)
+        blocks = [
+            (None, torch.matmul(w if lam is None else w * lam.unsqueeze(-2), m), mu)
+            for lam, m, mu in blocks
+        ]
         if i + 1 == len(layers):
             break
-        rad = g.abs().sum(-1) + (err.abs().sum(-1) if err is not None else 0.0)
-        lo, hi = c - rad, c + rad
-        strad = (lo < 0) & (hi > 0)
-        lam = torch.where(strad, hi / (hi - lo).clamp_min(1e-12), (lo >= 0).to(c.dtype))
-        mu = torch.where(strad, -lam * lo / 2, torch.zeros_like(c))
+        rad = g.abs().sum(-1)
+        for _, m, mu in blocks:
+            rad = rad + _fresh_radius(m, mu)
+        lam, mu = _relax(c, rad)
         c = lam * c + mu
         g = lam.unsqueeze(-1) * g
-        fresh = torch.diag_embed(mu)
-        err = fresh if err is None else torch.cat([lam.unsqueeze(-1) * err, fresh], dim=-1)
-    assert err is not None
-    return err.abs().sum(dim=(-1, -2))
+        blocks = [(lam, m, mu_k) for _, m, mu_k in blocks]
+        blocks.append((None, torch.eye(c.shape[-1], dtype=c.dtype), mu))
+    total = torch.zeros(centre.shape[0], dtype=centre.dtype)
+    for _, m, mu in blocks:
+        total = total + _fresh_radius(m, mu).sum(-1)
+    return total
 
 
 def train_provable_skill(
@@ -204,16 +234,17 @@ def train_provable_skill(
     std = np.sqrt(var + NORMALIZE_EPS)
     obs_n = np.clip((obs - mean) / std, -NORMALIZE_CLIP, NORMALIZE_CLIP)
     jac_n = observe_jacobian(states, g) / std[None, :, None]
-    target = law_actions(states, g, u_max)
+    target = law_actions(states, g, u_max, config.k_ang)
     sizes = [6, *config.net, 2]
     layers = [
-        nn.Linear(a, b, dtype=torch.float64) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
+        nn.Linear(a, b, dtype=torch.float32) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
     ]
     params = [p for layer in layers for p in layer.parameters()]
     opt = torch.optim.Adam(params, lr=config.learning_rate)
     decay = (config.learning_rate_final / config.learning_rate) ** (1.0 / max(config.batches, 1))
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, decay)
-    o_t, j_t, y_t = (torch.from_numpy(a) for a in (obs_n, jac_n, target))
+    # float32 like the file's weights (about 2x faster than float64 on this CPU).
+    o_t, j_t, y_t = (torch.from_numpy(a.astype(np.float32)) for a in (obs_n, jac_n, target))
     gen = torch.Generator().manual_seed(config.seed)
     history = []
     for b in range(config.batches):
@@ -227,7 +258,7 @@ def train_provable_skill(
         mse = ((h - y_t[idx]) ** 2).mean()
         # The term is measured in every run (reported), and enters the loss with its weight.
         nb = min(config.deepz_batch, config.batch_size)
-        half = config.box_half_width * torch.rand((nb, 3), generator=gen, dtype=torch.float64)
+        half = config.box_half_width * torch.rand((nb, 3), generator=gen)
         gens = j_t[idx[:nb]] * half.unsqueeze(1)
         term = deepz_relaxation_error(layers, x[:nb], gens).mean()
         loss = mse + config.deepz_weight * term
@@ -240,12 +271,12 @@ def train_provable_skill(
             if progress:
                 print(f"{goal} batch {b}: mse {float(mse):.5f} deepz {float(term):.4f}", flush=True)
     with torch.no_grad():
-        h = torch.from_numpy(obs_n)
+        h = o_t
         for i, layer in enumerate(layers):
             h = layer(h)
             if i + 1 < len(layers):
                 h = torch.relu(h)
-        rms = torch.sqrt(((h.clamp(-1, 1) - torch.from_numpy(target)) ** 2).mean(0)).numpy()
+        rms = torch.sqrt(((h.clamp(-1, 1) - y_t) ** 2).mean(0)).numpy()
     seconds = time.perf_counter() - start
     summary = {
         "imitation_rms": [float(v) for v in rms],

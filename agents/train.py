@@ -165,7 +165,7 @@ class TrainConfig:
     with a penalty on DeepZ's relaxation error); the PPO options are then unused."""
     provable_weight: float = 0.3
     """Weight of the DeepZ relaxation-error term (``provable`` only)."""
-    provable_batches: int = 3000
+    provable_batches: int = 4000
     """Adam batches of the distillation (``provable`` only)."""
     provable_box: float = 0.15
     """Largest half-width (x, y, θ) of the boxes of the DeepZ term (``provable`` only)."""
