@@ -144,9 +144,8 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
         v = scale * r.noise_bound
         for _ in range(config.rollout_steps):
             visited.append(x)
-            x = unicycle_step(
-                x, law_actions(x, g, u_max, config.k_ang) * np.array(u_max), rng.uniform(-v, v, x.shape), r.tau
-            )
+            u = law_actions(x, g, u_max, config.k_ang) * np.array(u_max)
+            x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), r.tau)
     visited_arr = np.vstack(visited)
     p = config.perturb
     perturbed = visited_arr + rng.uniform(-p, p, visited_arr.shape)
