@@ -32,6 +32,7 @@ import torch
 from torch import nn
 
 from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
+from agents.teacher import Teacher, TeacherLaw
 from skillweave._core import Scenario
 
 F64 = npt.NDArray[np.float64]
@@ -59,14 +60,19 @@ class ProvableConfig:
     rollout_steps: int = 40
     perturb: float = 0.3
     uniform_fraction: float = 0.3
+    teacher: Teacher = Teacher.GO_TO_POINT
+    """The law distilled (:mod:`agents.teacher`)."""
     k_ang: float = 1.0
-    """The law's heading gain (``GoToPoint``'s ``k_ang``; the teacher's saturations stay)."""
+    """The teacher's heading gain (``GoToPoint``'s ``k_ang``; the saturations stay)."""
+    k_turn: float = 0.0
+    """The teacher's slow-down while off its direction (:mod:`agents.teacher`; 0: none)."""
     threads: int = 1
 
     def summary(self) -> dict[str, Any]:
         doc = asdict(self)
         doc["net"] = list(self.net)
         doc["noise_scales"] = list(self.noise_scales)
+        doc["teacher"] = self.teacher.value
         return doc
 
 
@@ -93,17 +99,6 @@ def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
     return j
 
 
-def law_actions(
-    states: F64, goal: tuple[float, float], u_max: tuple[float, float], k_ang: float = 1.0
-) -> F64:
-    """The go-to-point law (``skillweave.GoToPoint``: forward only, linear gain 1, heading gain
-    ``k_ang`` (its default 1), saturations at the input bounds) as actions in ``[−1, 1]²``."""
-    o = observe(states, goal)
-    u1 = np.clip(o[:, 4], 0.0, u_max[0])
-    u2 = np.clip(k_ang * o[:, 5], -u_max[1], u_max[1])
-    return np.stack([u1 / u_max[0], u2 / u_max[1]], axis=1)
-
-
 def unicycle_step(states: F64, u: F64, noise: F64, tau: float) -> F64:
     """The exact-discretised unicycle step (``rust_core/src/dynamics/unicycle.rs``)."""
     z = 0.5 * u[:, 1] * tau
@@ -117,11 +112,16 @@ def unicycle_step(states: F64, u: F64, noise: F64, tau: float) -> F64:
     )
 
 
+def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> TeacherLaw:
+    """The teacher ``config`` names for ``goal``."""
+    return TeacherLaw(scenario, goal, config.teacher, config.k_ang, config.k_turn)
+
+
 def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
     """The states the skill is fitted on (see the module docs)."""
+    law = teacher_law(scenario, goal, config)
     rng = np.random.default_rng(config.seed)
     r = scenario.robot
-    g = tuple(scenario.region(goal).centroid)
     u_max = (r.u1_max, r.u2_max)
     n = config.rollouts
     starts = scenario.sample_free(n, config.seed, exclude=[goal])
@@ -144,7 +144,7 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
         v = scale * r.noise_bound
         for _ in range(config.rollout_steps):
             visited.append(x)
-            u = law_actions(x, g, u_max, config.k_ang) * np.array(u_max)
+            u = law.actions(x) * np.array(u_max)
             x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), r.tau)
     visited_arr = np.vstack(visited)
     p = config.perturb
@@ -225,15 +225,13 @@ def train_provable_skill(
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     g = tuple(scenario.region(goal).centroid)
-    r = scenario.robot
-    u_max = (r.u1_max, r.u2_max)
     states = training_states(scenario, goal, config)
     obs = observe(states, g)
     mean, var = obs.mean(0), obs.var(0)
     std = np.sqrt(var + NORMALIZE_EPS)
     obs_n = np.clip((obs - mean) / std, -NORMALIZE_CLIP, NORMALIZE_CLIP)
     jac_n = observe_jacobian(states, g) / std[None, :, None]
-    target = law_actions(states, g, u_max, config.k_ang)
+    target = teacher_law(scenario, goal, config).actions(states)
     sizes = [6, *config.net, 2]
     layers = [
         nn.Linear(a, b, dtype=torch.float32) for a, b in zip(sizes[:-1], sizes[1:], strict=True)

@@ -17,11 +17,11 @@ import skillweave
 from agents.provable import (
     ProvableConfig,
     deepz_relaxation_error,
-    law_actions,
     observe,
     observe_jacobian,
     train_provable_skill,
 )
+from agents.teacher import Teacher, TeacherLaw
 from agents.train import main as train_main
 from skillweave._core import Scenario
 
@@ -69,9 +69,6 @@ def test_the_observation_jacobian_and_the_deepz_term():
         e[k] = h
         fd = (observe(x + e, g) - observe(x - e, g)) / (2 * h)
         assert np.allclose(j[:, :, k], fd, atol=1e-6)
-    # The law saturates at the input bounds and drives forward only.
-    a = law_actions(x, g, (0.22, 0.15))
-    assert np.all(a[:, 0] >= 0) and np.all(np.abs(a) <= 1)
     # DeepZ's term is zero for a degenerate box and for an affine (no hidden unit straddles)
     # net, and positive for a straddling one.
     torch.manual_seed(0)
@@ -94,3 +91,28 @@ def test_provable_is_a_training_option(paper, tmp_path, capsys):
     assert "--provable" in (out / "skills.toml").read_text()
     with pytest.raises(SystemExit):
         train_main([*args[:-4], "--provable-weight", "-1"])
+
+
+def test_the_teachers(paper):
+    x = paper.sample_free(400, 5, exclude=["l1"])
+    g = np.asarray(paper.region("l1").centroid)
+    law = TeacherLaw(paper, "l1")
+    a = law.actions(x)
+    # The go-to-point law: forward only, saturated at the input bounds, its heading command the
+    # goal's lateral offset in the robot's frame.
+    assert np.all(a[:, 0] >= 0) and np.all(np.abs(a) <= 1)
+    c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
+    lat = -s * (g[0] - x[:, 0]) + c * (g[1] - x[:, 1])
+    assert np.allclose(a[:, 1], np.clip(lat, -0.15, 0.15) / 0.15)
+    # Slowing down while off the direction only lowers the speed.
+    slow = TeacherLaw(paper, "l1", k_turn=2.0).actions(x)
+    assert np.all(slow[:, 0] <= a[:, 0]) and np.any(slow[:, 0] < a[:, 0])
+    # The geodesic teacher heads straight at the goal where nothing is in the way (just below l1)
+    # and around l4 from behind it (south-east of l4 the straight line crosses it).
+    geo = TeacherLaw(paper, "l1", Teacher.GEODESIC)
+    near = geo.target(np.array([[0.6, 3.3, 0.0]]))[0]
+    assert near[0] == pytest.approx(0.0, abs=0.03) and near[1] == pytest.approx(0.8, abs=0.05)
+    behind = geo.target(np.array([[2.3, 2.2, 0.0]]))[0]
+    straight = g - np.array([2.3, 2.2])
+    cross = straight[0] * behind[1] - straight[1] * behind[0]
+    assert abs(cross) / (np.linalg.norm(straight) * np.linalg.norm(behind)) > 0.1
