@@ -26,6 +26,7 @@ from typing import TypeAlias
 import numpy as np
 import numpy.typing as npt
 
+from agents.clearance import ClearanceField
 from agents.grid import WorkspaceGrid
 from skillweave._core import Scenario
 
@@ -53,7 +54,9 @@ def _dijkstra(dist: F64, allowed: npt.NDArray[np.bool_], h: float) -> None:
 
 
 class GeodesicField:
-    """Shortest free-space path length to ``goal``'s centroid (see the module docs)."""
+    """Shortest free-space path length to ``goal``'s centroid (see the module docs);
+    ``margin`` > 0 also counts positions within ``margin`` of a collision as blocked (the field
+    is continued into them like into the cells in collision)."""
 
     def __init__(
         self,
@@ -61,6 +64,7 @@ class GeodesicField:
         goal: str,
         avoid: Sequence[str] | None = None,
         resolution: float = 0.025,
+        margin: float = 0.0,
     ) -> None:
         self.grid = WorkspaceGrid(scenario, resolution)
         g = self.grid
@@ -68,6 +72,9 @@ class GeodesicField:
         self.origin = g.origin
         free = ~scenario.in_collision(g.points(), None if avoid is None else list(avoid))
         free = free.reshape(g.shape)
+        if margin > 0:
+            # Paths keep ``margin`` (m) of clearance where they can (agents.teacher).
+            free &= ClearanceField(scenario, avoid, resolution).values > margin
         cx, cy = scenario.region(goal).centroid
         ci, cj = g.node(cx, cy)
         if not free[ci, cj]:
@@ -75,8 +82,11 @@ class GeodesicField:
         dist = np.full(g.shape, np.inf)
         dist[ci, cj] = math.hypot(g.xs[ci] - cx, g.ys[cj] - cy)
         _dijkstra(dist, free, self.h)
-        _dijkstra(dist, np.ones_like(free), self.h)  # continue into the cells in collision
-        self.values = dist
+        inward = dist.copy()
+        _dijkstra(inward, np.ones_like(free), self.h)  # continue into the cells in collision
+        # Only blocked (or cut-off) cells take the continued values: relaxed through every
+        # cell, a free cell's distance would otherwise shrink along paths through obstacles.
+        self.values = np.where(free & np.isfinite(dist), dist, inward)
         self.free = free
 
     def __call__(self, positions: npt.ArrayLike) -> F64:

@@ -66,6 +66,10 @@ class ProvableConfig:
     """The teacher's heading gain (``GoToPoint``'s ``k_ang``; the saturations stay)."""
     k_turn: float = 0.0
     """The teacher's slow-down while off its direction (:mod:`agents.teacher`; 0: none)."""
+    near_goal_weight: float = 1.0
+    """States within ``near_goal_radius`` of the goal's centroid are drawn this many times as
+    often as the others (the last approach, where the proofs failed; 1: uniform)."""
+    near_goal_radius: float = 1.5
     threads: int = 1
 
     def summary(self) -> dict[str, Any]:
@@ -244,8 +248,15 @@ def train_provable_skill(
     o_t, j_t, y_t = (torch.from_numpy(a.astype(np.float32)) for a in (obs_n, jac_n, target))
     gen = torch.Generator().manual_seed(config.seed)
     history = []
+    weights = None
+    if config.near_goal_weight != 1.0:
+        near = np.hypot(states[:, 0] - g[0], states[:, 1] - g[1]) < config.near_goal_radius
+        weights = torch.from_numpy(np.where(near, config.near_goal_weight, 1.0))
     for b in range(config.batches):
-        idx = torch.randint(0, len(o_t), (config.batch_size,), generator=gen)
+        if weights is None:
+            idx = torch.randint(0, len(o_t), (config.batch_size,), generator=gen)
+        else:
+            idx = torch.multinomial(weights, config.batch_size, replacement=True, generator=gen)
         x = o_t[idx]
         h = x
         for i, layer in enumerate(layers):

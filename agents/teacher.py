@@ -49,12 +49,14 @@ class TeacherLaw:
     k_turn: float = 0.0
     smoothing: float = 0.1
     """Standard deviation (m) of the Gaussian smoothing of the geodesic field (``GEODESIC``)."""
+    margin: float = 0.25
+    """Clearance (m) the geodesic routes keep from obstacles and walls where they can."""
     _grad: tuple[F64, F64] | None = field(default=None, init=False, repr=False)
     _field: GeodesicField | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.teacher is Teacher.GEODESIC:
-            f = GeodesicField(self.scenario, self.goal)
+            f = GeodesicField(self.scenario, self.goal, margin=self.margin)
             smooth = gaussian_filter(f.values, self.smoothing / f.h, mode="nearest")
             gx, gy = np.gradient(smooth, f.h)
             self._field, self._grad = f, (gx, gy)
