@@ -14,6 +14,7 @@ from safetensors.numpy import load_file
 from torch import nn
 
 import skillweave
+from agents.geodesic import GeodesicField, _dijkstra
 from agents.provable import (
     ProvableConfig,
     deepz_relaxation_error,
@@ -116,3 +117,21 @@ def test_the_teachers(paper):
     straight = g - np.array([2.3, 2.2])
     cross = straight[0] * behind[1] - straight[1] * behind[0]
     assert abs(cross) / (np.linalg.norm(straight) * np.linalg.norm(behind)) > 0.1
+
+
+def test_the_geodesic_field_does_not_cut_through_obstacles(paper):
+    field = GeodesicField(paper, "l1", resolution=0.05)
+    g = field.grid
+    cx, cy = paper.region("l1").centroid
+    ci, cj = g.node(cx, cy)
+    free_only = np.full(g.shape, np.inf)
+    free_only[ci, cj] = np.hypot(g.xs[ci] - cx, g.ys[cj] - cy)
+    _dijkstra(free_only, field.free, g.h)
+    reach = field.free & np.isfinite(free_only)
+    assert np.array_equal(field.values[reach], free_only[reach])
+    # Continued into the obstacles: finite everywhere.
+    assert np.all(np.isfinite(field.values))
+    # A margin blocks more cells and only lengthens the routes.
+    wide = GeodesicField(paper, "l1", resolution=0.05, margin=0.25)
+    assert wide.free.sum() < field.free.sum()
+    assert np.all(wide.values[wide.free] >= field.values[wide.free] - 1e-12)
