@@ -1,6 +1,8 @@
 """Skills trained to be provable (issue 15): a network of the shipped layout (``goal_relative_v1``
 observation, VecNormalize-style clipped normalisation, 6-40-40-2 ReLU, clip-then-scale actions)
-distilled from the analytic go-to-point law with a penalty on DeepZ's relaxation error.
+distilled from an analytic teacher (:mod:`agents.teacher`; by default the go-to-point law with
+heading gain 0.3 and a slow-down while off its direction) with a penalty on DeepZ's relaxation
+error.
 
 The penalty is the verifier's own weakness, measured where the skill goes: for each training
 state ``x`` a box of random half-widths up to ``box_half_width`` (x, y, θ) around it is mapped to
@@ -10,11 +12,20 @@ generators), pushed through the network by DeepZ (Singh et al., NeurIPS 2018: a 
 generator), and the part of the output radius that comes from those fresh generators is added
 to the imitation loss with weight ``deepz_weight``. It is a training signal, not a bound (the
 proof engine, ``rust_core/src/proof/``, computes the bounds). The measured starting point of
-issue 15's probe 4: weight 0.3, boxes up to 0.15 wide.
+issue 15's probe 4: weight 0.3, boxes up to 0.15 wide, on every state of each batch. The term is
+computed with each layer's fresh generators kept factored (:func:`deepz_relaxation_error`) and
+the fit runs in float32: 4,000 batches of 4,096 in about 4 minutes on one shared core.
+
+Why the teacher's gains: across a proof piece as wide as the noise tube near the goal (0.25 to
+0.45 m), gain 1 sweeps the heading command through its whole clip range; gain 0.3 keeps it
+inside the clips. Without a slow-down the first turn of the Sec. V leg (full speed at the
+largest turn rate: a 1.5 m radius) takes the robot to the west edge of the goal; ``k_turn`` 0.2
+tightens it so that the last approach is nearly centred (``docs/proven.md``, "What was tried").
 
 The training states are those of noisy closed loops of the law (noise 1, 5 and 20 × V) from
 uniform free starts and from the other targets, the same perturbed by up to ``perturb``, and a
-share of uniform workspace states. Deterministic for a seed (torch on CPU, one thread by
+share of uniform workspace states; the batches draw states within ``near_goal_radius`` of the
+goal ``near_goal_weight`` times as often. Deterministic for a seed (torch on CPU, one thread by
 default). ``train_provable_skill`` writes one skill file; ``python -m agents.train --provable``
 trains a set.
 """
@@ -62,11 +73,11 @@ class ProvableConfig:
     uniform_fraction: float = 0.3
     teacher: Teacher = Teacher.GO_TO_POINT
     """The law distilled (:mod:`agents.teacher`)."""
-    k_ang: float = 1.0
+    k_ang: float = 0.3
     """The teacher's heading gain (``GoToPoint``'s ``k_ang``; the saturations stay)."""
-    k_turn: float = 0.0
+    k_turn: float = 0.2
     """The teacher's slow-down while off its direction (:mod:`agents.teacher`; 0: none)."""
-    near_goal_weight: float = 1.0
+    near_goal_weight: float = 4.0
     """States within ``near_goal_radius`` of the goal's centroid are drawn this many times as
     often as the others (the last approach, where the proofs failed; 1: uniform)."""
     near_goal_radius: float = 1.5

@@ -8,9 +8,10 @@ frame ``(f, l) = R(−θ) w``, then ``u1 = clip(f − k_turn·|l|, 0, u1_max)`` 
 - ``GO_TO_POINT``: ``w = g − p``, straight at the goal's centroid (``skillweave.GoToPoint`` with
   ``k_turn = 0``; obstacle-blind).
 - ``GEODESIC``: ``w = D(p)·n(p)`` with ``D`` the geodesic distance field around the obstacles
-  (:class:`agents.geodesic.GeodesicField`) and ``n`` the unit vector along ``−∇D`` (the field
-  smoothed over a few cells first, so the direction turns smoothly). Inside the convex,
-  obstacle-free goal it equals ``g − p`` up to the grid.
+  (:class:`agents.geodesic.GeodesicField`, its routes kept ``margin`` from obstacles and walls
+  where they can) and ``n`` the unit vector along ``−∇D`` (the field smoothed over a few cells
+  first, so the direction turns smoothly). Inside the convex, obstacle-free goal it equals
+  ``g − p`` up to the grid.
 
 ``k_turn > 0`` slows the robot while its heading is off the target direction (it turns more on
 the spot), so that it does not sweep wide arcs into walls.

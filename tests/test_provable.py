@@ -135,3 +135,34 @@ def test_the_geodesic_field_does_not_cut_through_obstacles(paper):
     wide = GeodesicField(paper, "l1", resolution=0.05, margin=0.25)
     assert wide.free.sum() < field.free.sum()
     assert np.all(wide.values[wide.free] >= field.values[wide.free] - 1e-12)
+
+
+def _naive_deepz_error(layers, c, g):
+    """DeepZ with every fresh generator materialised (the term's definition)."""
+    err = torch.zeros((c.shape[0], c.shape[1], 0), dtype=c.dtype)
+    for i, layer in enumerate(layers):
+        c = c @ layer.weight.T + layer.bias
+        g = torch.einsum("oi,bik->bok", layer.weight, g)
+        err = torch.einsum("oi,bik->bok", layer.weight, err)
+        if i + 1 == len(layers):
+            return err.abs().sum(dim=(-1, -2))
+        rad = g.abs().sum(-1) + err.abs().sum(-1)
+        lo, hi = c - rad, c + rad
+        strad = (lo < 0) & (hi > 0)
+        lam = torch.where(strad, hi / (hi - lo), (lo >= 0).to(c.dtype))
+        mu = torch.where(strad, -lam * lo / 2, torch.zeros_like(c))
+        c, g = lam * c + mu, lam.unsqueeze(-1) * g
+        err = torch.cat([lam.unsqueeze(-1) * err, torch.diag_embed(mu)], dim=-1)
+
+
+@pytest.mark.parametrize("sizes", [(6, 8, 2), (6, 40, 40, 2), (6, 20, 30, 10, 2)])
+def test_the_factored_deepz_term_equals_the_materialised_one(sizes):
+    torch.manual_seed(len(sizes))
+    layers = [
+        nn.Linear(a, b, dtype=torch.float64) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
+    ]
+    c = torch.randn((32, 6), dtype=torch.float64)
+    g = 0.5 * torch.randn((32, 6, 3), dtype=torch.float64)
+    fast = deepz_relaxation_error(layers, c, g)
+    assert torch.all(fast > 0)
+    assert torch.allclose(fast, _naive_deepz_error(layers, c, g), rtol=1e-12, atol=1e-14)
