@@ -2,7 +2,8 @@
 into ℓ1, proven on pieces (``rust_core/src/proof/``) with the shipped skills and with the
 provable set, side by side with the sampled extents (i.i.d. uniform noise) per step.
 
-    python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--skills-l1 PATH]
+    python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--max-errors 24]
+        [--skills-l1 PATH]
 
 Prints the CPU, per leg and step the proven and sampled widths (x, y, θ), pieces and straddling
 neurons, the time per stage, the excess growth per step, and the verdict. ``docs/proven.md``
@@ -76,11 +77,12 @@ def report(name: str, sc, skills, args) -> None:
         (tuple(init.lower), tuple(init.upper)),
         legs(20, args.h1),
         max_pieces=args.max_pieces,
+        max_errors=args.max_errors,
     )
     wall = time.perf_counter() - t0
     horizons = [len(leg["steps"]) for leg in rep["legs"]]
     samp = sampled(sc, skills[: len(horizons)], horizons, args.samples, 0)
-    print(f"\n## {name}: {rep['verdict']} in {wall:.2f} s wall")
+    print(f"\n## {name}: {rep['verdict']} in {wall:.2f} s wall ({args.max_errors} error symbols)")
     if rep["failure"]:
         print(f"failure: {rep['failure']}")
     for k, leg in enumerate(rep["legs"]):
@@ -115,6 +117,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--samples", type=int, default=20_000)
     p.add_argument("--max-pieces", type=int, default=20_000)
+    p.add_argument(
+        "--max-errors", type=int, default=24, help="error symbols kept per piece (the rest boxed)"
+    )
     p.add_argument("--h1", type=int, default=40, help="step bound of the second leg")
     p.add_argument("--skills-l1", default=str(ROOT / "agents/skills/provable/l1.safetensors"))
     p.add_argument("--only", choices=["paper", "provable"], default=None)
