@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ from agents.provable import (
 )
 from agents.teacher import Teacher, TeacherLaw
 from agents.train import main as train_main
-from skillweave._core import Scenario
+from skillweave._core import Scenario, prove_strategy
 
 TINY = ProvableConfig(batches=60, batch_size=256, rollouts=64, rollout_steps=8, seed=3)
 
@@ -166,3 +167,25 @@ def test_the_factored_deepz_term_equals_the_materialised_one(sizes):
     fast = deepz_relaxation_error(layers, c, g)
     assert torch.all(fast > 0)
     assert torch.allclose(fast, _naive_deepz_error(layers, c, g), rtol=1e-12, atol=1e-14)
+
+
+def test_the_shipped_provable_l1_proves_the_sec5_strategy(paper):
+    """ξ3 then the shipped provable l1 skill: proven at the real V with 64 error symbols per
+    piece, and not with the default 24 within a small budget (docs/proven.md)."""
+    root = Path(__file__).resolve().parents[1] / "agents/skills"
+    skills = [
+        skillweave.load_skill(root / "paper/l3.safetensors", paper.hash),
+        skillweave.load_skill(root / "provable/l1.safetensors", paper.hash),
+    ]
+    init = paper.initial_sets["sec5"]
+    avoid = ["l4", "l5"]
+    legs = [
+        (0, [(["l3"], ["l1", *avoid])], [([], ["l1", *avoid])], 20),
+        (1, [(["l1"], avoid)], [([], avoid)], 40),
+    ]
+    box = (tuple(init.lower), tuple(init.upper))
+    rep = prove_strategy(paper, skills, box, legs, max_pieces=2000, max_errors=64)
+    assert rep["verdict"] == "proven", rep["failure"]
+    assert [len(leg["steps"]) for leg in rep["legs"]] == [7, 21]
+    fewer = prove_strategy(paper, skills, box, legs, max_pieces=200, max_errors=24)
+    assert fewer["verdict"] != "proven" and fewer["failure"]["leg"] == 1
