@@ -780,6 +780,11 @@ class Monitor:
 # ---------------------------------------------------------------------------------------------
 # BEGIN compose / certificate (src/python/compose.rs, src/python/certificate.rs)
 class VerificationError(SkillweaveError): ...
+
+class ProofUnsupportedError(VerificationError):
+    """Proven mode: a skill uses a map the proof engine has no sound relaxation for; the
+    message names the skill and the map."""
+
 class CertificateError(SkillweaveError): ...
 class CertificateFormatError(CertificateError): ...
 
@@ -826,10 +831,17 @@ class Verifier:
         scaling: tuple[float, float] = (1.0, 1.0),
         progress: Callable[[str, int, int], object] | None = None,
         precision: Precision = "f64",
+        proof_grid: tuple[int, int, int] = (5, 5, 1),
+        proof_max_pieces: int = 20000,
+        proof_max_errors: int = 24,
     ) -> str:
         """The certificate (or diagnosis) as JSON text. ``precision``: the arithmetic of the
-        skills' networks, recorded as ``parameters.precision`` ("f32" is refused in step mode;
-        a bad value raises VerificationError)."""
+        skills' networks, recorded as ``parameters.precision`` ("f32" is refused in step and
+        proven modes; a bad value raises VerificationError). ``mode="proven"``: every leg is
+        proven by the proof engine on pieces of X0 (``proof_grid``: the initial split,
+        ``proof_max_pieces``: the bisection budget per leg, ``proof_max_errors``: error
+        generators kept per piece; recorded as ``parameters.proof``); a skill without a
+        relaxation raises ProofUnsupportedError."""
     def dot(self, task: str) -> str: ...
     def cache_len(self) -> int: ...
     def clear_cache(self) -> None: ...

@@ -1,7 +1,7 @@
 """The ``skillweave`` console script.
 
 * ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
-  --mode segment|step|trajectory --search paper|complete|best --seed S --horizon H
+  --mode segment|step|trajectory|proven --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
   certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
   diagnosis: the failing leg's, with rollouts), the DFA drawing and a Markdown report into
@@ -51,6 +51,20 @@ from pathlib import Path
 
 from skillweave._core import SkillweaveError, read_input, set_limits
 from skillweave.outputs import RunFolder, write_atomic
+
+
+def _grid(text: str) -> tuple[int, int, int]:
+    """An argparse type: three positive integers ``NX,NY,NTHETA`` (the proof's grid of X0)."""
+    parts = text.split(",")
+    try:
+        values = tuple(int(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(
+            f"expected three positive integers NX,NY,NTHETA, got {text!r}"
+        )
+    return (values[0], values[1], values[2])
 
 
 def _count(least: int) -> Callable[[str], int]:
@@ -110,7 +124,32 @@ def _parser() -> argparse.ArgumentParser:
         help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
     )
     v.add_argument("--eps", type=float, default=0.03, help="padding ε")
-    v.add_argument("--mode", default="segment", choices=["segment", "step", "trajectory"])
+    v.add_argument(
+        "--mode",
+        default="segment",
+        choices=["segment", "step", "trajectory", "proven"],
+        help="segment/trajectory/step: sets estimated from samples; proven: every leg proven "
+        "on pieces of X0 for every start and every noise sequence within V (bound kind proven: "
+        "probability 1 under the model; --samples and --eps are then not used)",
+    )
+    v.add_argument(
+        "--proof-grid",
+        type=_grid,
+        default=(5, 5, 1),
+        help="proven mode: the initial split of X0 as NX,NY,NTHETA (default 5,5,1)",
+    )
+    v.add_argument(
+        "--proof-pieces",
+        type=_count(1),
+        default=20_000,
+        help="proven mode: the most pieces alive in a leg (bisection budget, default 20000)",
+    )
+    v.add_argument(
+        "--proof-errors",
+        type=_count(0),
+        default=24,
+        help="proven mode: error generators kept per piece (default 24)",
+    )
     v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
     v.add_argument("--seed", type=_seed, default=0)
     v.add_argument("--horizon", type=_count(0), default=50, help="H̄, the horizon bound per leg")
@@ -212,6 +251,9 @@ def _verify(a: argparse.Namespace) -> int:
         precision=a.precision,
         progress=not a.quiet,
         skills=a.skills,
+        proof_grid=a.proof_grid,
+        proof_max_pieces=a.proof_pieces,
+        proof_max_errors=a.proof_errors,
     )
     print(doc.summary())
     if a.out is not None:

@@ -191,10 +191,12 @@ def bound_caption(cert: Certificate) -> str:
 
     b = cert.bound
     value = "none" if b["value"] is None else f"{b['value']:.4f}"
-    return (
-        f"Sets: ε-RandUP estimates (certifying re-run). Bound {value} ({b['kind']}): "
-        f"{BOUND_MEANING.get(b['kind'], b['kind'])}."
+    sets = (
+        "proven enclosures (convex hull of the pieces' interval boxes)"
+        if b["kind"] == "proven"
+        else "ε-RandUP estimates (certifying re-run)"
     )
+    return f"Sets: {sets}. Bound {value} ({b['kind']}): {BOUND_MEANING.get(b['kind'], b['kind'])}."
 
 
 def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
@@ -252,8 +254,13 @@ def report(
             "",
             f"{stats['robots']} rollouts ({stats['noise']} noise): {stats['accepted']} accepted, "
             f"{stats['violations']} task violations, {stats['collisions']} collisions, "
-            f"{stats['outside_sets']} left a certified set. i.i.d. noise is what the sets were "
-            "estimated from; `skillweave validate --noise adversarial` measures worst-case noise.",
+            f"{stats['outside_sets']} left a certified set. "
+            + (
+                "The sets are proven for every noise sequence within V; rollouts only illustrate."
+                if isinstance(doc, Certificate) and doc.bound["kind"] == "proven"
+                else "i.i.d. noise is what the sets were estimated from; `skillweave validate "
+                "--noise adversarial` measures worst-case noise."
+            ),
             "",
         ]
     lines += ["## Figures", ""] + [f"![{f.name}]({f.name})" for f in files]

@@ -7,8 +7,11 @@ simulator, under i.i.d. or worst-case bounded noise).
 What a bound means (:data:`BOUND_MEANING`): segment/trajectory modes report the paper's
 convention p^F, not a theorem, estimated from i.i.d. noise samples, and worst-case noise can leave
 the sets (``validate(noise="adversarial")`` shows by how much); step mode reports ε-RandUP's
-Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is not checked; a vacuous bound is
-no guarantee.
+Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is not checked; proven mode
+(``mode="proven"``) reports ``proven``: every leg was proven on pieces of X0 by the proof engine,
+probability 1 under the model (bounded additive noise |ν_t| ≤ V componentwise, exact dynamics,
+labels read at the discrete time steps), a theorem about that model, not about the robot; a vacuous
+bound is no guarantee.
 
 Skills (:mod:`skillweave.skills`): those given (a skills folder, a list, or ``"goto"`` for the
 hand-written go-to-point laws, only when asked for), else the scenario's ``[skills.*]`` table,
@@ -59,6 +62,9 @@ DEFAULT_SAMPLES: int = 100_000
 NOISE_KINDS: tuple[str, ...] = ("iid", "corners", "switching", "adversarial", "none")
 """The noise processes of :func:`validate` (``skillweave._core`` parses them into a typed enum)."""
 
+MODES: tuple[str, ...] = ("segment", "trajectory", "step", "proven")
+"""The propagation modes of :func:`verify` (``skillweave._core`` parses them into a typed enum)."""
+
 TUBES: tuple[str, ...] = ("certified", "search")
 """The tubes :func:`validate` measures departures from: the certified sets (the certifying
 re-run's, as recorded) or the search's own (its legs re-run from the recorded ``search_seed``)."""
@@ -69,6 +75,10 @@ BOUND_MEANING: dict[str, str] = {
     "adversarial` shows by how much)",
     "finite_sample": "ε-RandUP Theorem 2 with a union bound, conditional on ∂Y ⊆ f(∂X), which is "
     "not checked",
+    "proven": "probability 1 under the model: every start in X0 and every noise sequence with "
+    "|ν_t| ≤ V componentwise satisfy the task (exact-discretised unicycle, the networks in real "
+    "arithmetic with outward rounding, labels at the discrete steps); a theorem about that model, "
+    "not about the robot (noise beyond V, unmodelled dynamics, motion between steps)",
     "vacuous": "no guarantee",
     "none": "no guarantee",
 }
@@ -300,9 +310,20 @@ def verify(
     Returns a :class:`Certificate` when a composition verified, else a :class:`Diagnosis`.
     ``verifier`` reuses a session (and its cache of leg results) across calls; further keyword
     ``options`` go to :meth:`Verifier.verify` (``prefix_lengths``, ``max_runs``,
-    ``record_hulls``, ``confidence``, ``scaling``). ``precision`` is the arithmetic of the
+    ``record_hulls``, ``confidence``, ``scaling``, and in proven mode ``proof_grid``,
+    ``proof_max_pieces``, ``proof_max_errors``). ``precision`` is the arithmetic of the
     skills' networks: ``"f64"``, or ``"f32"`` as torch evaluates them (segment and trajectory
     modes only; recorded in the certificate, which ``check`` re-runs in the same precision).
+
+    ``mode`` (:data:`MODES`): ``"segment"``, ``"trajectory"`` (sampled, the paper's convention,
+    not a theorem), ``"step"`` (sampled, ε-RandUP's theorem under an unchecked condition) or
+    ``"proven"``: every leg any search tries is proven by the proof engine on pieces of X0 (for
+    every start and every noise sequence within V; horizons come from the proof: a leg ends at the
+    first step where its reach guard holds on every piece); a leg that cannot be proven is a
+    failed attempt naming its step (piece budget exhausted after a stay guard failed, or the
+    reach guard not held by H̄), and the search tries the next candidate. ``samples`` and
+    ``eps`` are not used in proven mode (recorded as given); a skill without a relaxation raises
+    ``ProofUnsupportedError``.
     """
     sc = as_scenario(scenario)
     if verifier is None:

@@ -99,6 +99,8 @@ fn compose_field(e: &ComposeError) -> &'static str {
         | ComposeError::Interrupted(_) => "parameters",
         ComposeError::Skill { .. } | ComposeError::Unknown { .. } => "skills",
         ComposeError::OutOfRange { .. } => "strategy",
+        ComposeError::Proof(crate::proof::ProofError::Param { .. }) => "parameters.proof",
+        ComposeError::Proof(_) => "skills",
     }
 }
 

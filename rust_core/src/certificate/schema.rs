@@ -169,6 +169,10 @@ pub struct ParamsDoc {
     /// the field existed read as `f64`.
     #[serde(default)]
     pub precision: NetworkPrecision,
+    /// `proven` mode: the proof engine's options (piece grid, piece budget, error generators);
+    /// absent in the sampled modes (`docs/certificate-schema.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proof: Option<crate::compose::proof_runner::ProofParams>,
 }
 
 /// One leg of the strategy.
@@ -221,6 +225,9 @@ pub enum BoundKind {
     Vacuous,
     /// No statement (step mode without a Lipschitz bound): no guarantee.
     None,
+    /// Proven mode: every set encloses every trajectory from X0 under every noise sequence with
+    /// `|ν_t| ≤ V` componentwise (probability 1 under the model).
+    Proven,
 }
 
 impl BoundKind {
@@ -231,6 +238,7 @@ impl BoundKind {
             Self::FiniteSample => "finite_sample",
             Self::Vacuous => "vacuous",
             Self::None => "none",
+            Self::Proven => "proven",
         }
     }
 
@@ -239,6 +247,7 @@ impl BoundKind {
         match self {
             Self::PaperConvention => PAPER_CONVENTION_MEANING,
             Self::FiniteSample => FINITE_SAMPLE_MEANING,
+            Self::Proven => PROVEN_MEANING,
             Self::Vacuous | Self::None => "no guarantee",
         }
     }
@@ -249,6 +258,9 @@ pub const PAPER_CONVENTION_MEANING: &str = "the paper's convention p^F, not a th
 
 /// What a `finite_sample` bound is (step mode).
 pub const FINITE_SAMPLE_MEANING: &str = "ε-RandUP Theorem 2 (Lew et al., L4DC 2022) per set with a union bound, conditional on ∂Y ⊆ f(∂X) for every step map, which is not checked; the sets are those of the certifying re-run with fresh seeds, so the search's selection does not bias them";
+
+/// What a `proven` bound is (proven mode).
+pub const PROVEN_MEANING: &str = "probability 1 under the model: every start in X0 and every noise sequence with |ν_t| ≤ V componentwise satisfy the task, for the exact-discretised unicycle with the skills' networks in real arithmetic (outward rounding by documented margins) and labels read at the discrete time steps; a theorem about that model, not about the robot: noise beyond V, unmodelled dynamics, the f32 network (about 1e-7) and the motion between steps are not covered";
 
 /// The probability statement for the whole strategy.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -445,6 +457,7 @@ impl Certificate {
             Some(c) if verified => &c.legs,
             _ => &[],
         };
+        let proven = o.reach.mode == Mode::Proven;
         let strategy: Vec<LegDoc> = chosen
             .iter()
             .zip(searched)
@@ -458,9 +471,10 @@ impl Certificate {
                     skill: l.skill.and_then(name),
                     skill_hash: l.skill.and_then(|s| skills.get(s).map(|k| k.hash.clone())),
                     horizon: l.horizon,
-                    search_seed: search.map(|r| r.seed),
+                    // A proven leg has no seed: the proof is deterministic.
+                    search_seed: search.map(|r| r.seed).filter(|_| !proven),
                     search_horizon: search.map(|_| s.horizon),
-                    certify_seed: rec.map(|r| r.seed),
+                    certify_seed: rec.map(|r| r.seed).filter(|_| !proven),
                     sets: rec.map_or(0, |r| r.sets),
                     risk: rec.map(|r| r.risk).filter(|r| r.is_finite()),
                     verdict: rec.map(|r| r.verdict.clone()),
@@ -517,6 +531,7 @@ impl Certificate {
                 max_runs: o.search.max_runs,
                 record_hulls: o.record_hulls,
                 precision: o.precision,
+                proof: (o.reach.mode == Mode::Proven).then_some(o.proof),
             },
             bound: BoundDoc {
                 total_horizon: total_horizon(chosen),
@@ -586,6 +601,15 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
         note: String::new(),
     };
     match mode {
+        Mode::Proven => BoundDoc {
+            kind: BoundKind::Proven,
+            value: Some(1.0),
+            note: format!(
+                "{PROVEN_MEANING}. Each of the {sets} sets was proven on pieces of X0 (the \
+                 recorded set per step is the convex hull of the union of its pieces' boxes)"
+            ),
+            ..empty
+        },
         Mode::Segment | Mode::Trajectory => BoundDoc {
             kind: BoundKind::PaperConvention,
             value: Some(confidence.powi(sets as i32)),
@@ -782,8 +806,21 @@ impl Certificate {
 }
 
 impl ParamsDoc {
+    /// The padding (scaled coordinates) of a set rebuilt from its recorded hull vertices: ε in
+    /// the sampled modes; in `proven` mode the hull is the proven set, padded only by
+    /// [`crate::compose::proof_runner::PROVEN_PADDING`] against the membership test's rounding.
+    pub fn set_padding(&self) -> f64 {
+        if self.mode == Mode::Proven {
+            crate::compose::proof_runner::PROVEN_PADDING
+        } else {
+            self.epsilon
+        }
+    }
+
     /// The sets of leg `k`'s step summaries `steps`, rebuilt from their hull vertices (physical)
-    /// padded by ε in these parameters' scaling; none when hulls were not recorded. A vertex
+    /// padded by ε in these parameters' scaling (in `proven` mode by
+    /// [`crate::compose::proof_runner::PROVEN_PADDING`]: the hull is the proven set); none when
+    /// hulls were not recorded. A vertex
     /// list that is not a hull is named by its path (`strategy[k].steps[t].hull_vertices`).
     pub fn recorded_sets(
         &self,
@@ -810,7 +847,7 @@ impl ParamsDoc {
             };
             let hull = Hull::of_points(&z).map_err(bad)?;
             sets.push(ReachSet::Padded(
-                PaddedHull::new(hull, self.epsilon, self.scaling).map_err(bad)?,
+                PaddedHull::new(hull, self.set_padding(), self.scaling).map_err(bad)?,
             ));
         }
         Ok(sets)
@@ -839,6 +876,7 @@ impl ParamsDoc {
             },
             record_hulls: self.record_hulls,
             precision: self.precision,
+            proof: self.proof.unwrap_or_default(),
         }
     }
 }

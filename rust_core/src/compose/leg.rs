@@ -150,6 +150,9 @@ pub struct StepSummary {
     /// The hull vertices `(x, y, θ)` (physical), when recorded.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hull_vertices: Vec<[f64; 3]>,
+    /// `proven` mode: the number of pieces whose union the set covers (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pieces: Option<usize>,
 }
 
 /// Everything a runner reports about one leg.

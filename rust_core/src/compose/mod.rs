@@ -13,7 +13,8 @@
 //! semantics and the expected DFA run of a strategy), [`search_paper`] (Alg. 2 as written),
 //! [`search_complete`] (every skill, plus self-loop prefixes), [`search_best`] (best-first by
 //! risk), [`outcome`] (strategy and diagnosis), [`cache`] (memo of leg results),
-//! [`reach_runner`] (the concrete runner), [`certify`] (the certifying re-run of a chosen
+//! [`reach_runner`] (the concrete runner), [`proof_runner`] (the runner of `proven` mode: every
+//! leg proven on pieces by [`crate::proof`]), [`certify`] (the certifying re-run of a chosen
 //! strategy with fresh seeds), [`verifier`] (the session object tying scenario,
 //! skills, cache and searches together), [`rollout`] (batch rollouts of a certified strategy), [`rollout_noise`] (their noise processes,
 //! worst-case ones included).
@@ -25,6 +26,7 @@ pub mod graph;
 pub mod labels;
 pub mod leg;
 pub mod outcome;
+pub mod proof_runner;
 pub mod reach_runner;
 pub mod rollout;
 pub mod rollout_adversary;
@@ -109,6 +111,11 @@ pub enum ComposeError {
         /// What is wrong.
         reason: String,
     },
+    /// The proof engine refused a skill or a parameter (`proven` mode): a skill without a
+    /// sound relaxation (named with the part of its pipeline), a network of the wrong shape, a
+    /// proof parameter out of range.
+    #[error("proven mode: {0}")]
+    Proof(#[from] crate::proof::ProofError),
     /// A leg refers to something the task graph does not have.
     #[error("leg {what} {index} out of range (there are {count})")]
     OutOfRange {

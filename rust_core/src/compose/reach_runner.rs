@@ -55,6 +55,56 @@ pub fn to_dnf(guard: &Guard, layout: &Layout) -> Result<Dnf, ComposeError> {
     })
 }
 
+/// The checked guards of every leg of a task graph, as DNFs over a layout's regions: per edge
+/// the stay guard (`None` without self-loop) and the reach guard of `semantics::checked_guards`
+/// with their texts (for cache keys), and per DFA state its self-loop guard (for prefixes).
+pub struct LegGuards {
+    /// Per edge: the guard of the sets before `H`.
+    pub stay: Vec<Option<Dnf>>,
+    /// Per edge: the guard of the set at `H`.
+    pub reach: Vec<Dnf>,
+    /// Per state: `X_{q→q}`.
+    pub loops: Vec<Option<Dnf>>,
+    /// Per edge: the stay and reach guards as text.
+    pub texts: Vec<(String, String)>,
+}
+
+/// The [`LegGuards`] of `graph` over `layout`.
+pub fn leg_guards(graph: &TaskGraph, layout: &Layout) -> Result<LegGuards, ComposeError> {
+    let mut stay = vec![];
+    let mut reach = vec![];
+    let mut texts = vec![];
+    let loops: Vec<Option<Dnf>> = (0..graph.dfa.num_states())
+        .map(|q| graph.stay_guard(q).map(|g| to_dnf(g, layout)).transpose())
+        .collect::<Result<_, _>>()?;
+    // The guards each edge's sets are checked against (`semantics::checked_guards`): under
+    // the settling rule, (X_{q→q} ∨ X_{q→q'}) ∧ X_{q'→q'} before H and X_{q→q'} ∧ X_{q'→q'}
+    // at H; under the strict rule the DFA's guards themselves.
+    for i in 0..graph.edges.len() {
+        let g = edge_guards(graph, i);
+        let s = g.stay.map(|g| to_dnf(g, layout)).transpose()?;
+        let r = to_dnf(g.reach, layout)?;
+        match g.after.map(|a| to_dnf(a, layout)).transpose()? {
+            Some(after) => {
+                stay.push(s.map(|s| s.or(&r).and(&after)));
+                reach.push(r.and(&after));
+            }
+            None => {
+                stay.push(s);
+                reach.push(r);
+            }
+        }
+        let (_, stay_text, reach_text) = checked_guards(graph, i);
+        texts.push((stay_text.unwrap_or_else(|| "none".into()), reach_text));
+    }
+    Ok(LegGuards {
+        stay,
+        reach,
+        loops,
+        texts,
+    })
+}
+
 /// A digest of a start set's content.
 pub fn fingerprint(start: &Start) -> CacheKey {
     match start {
@@ -125,32 +175,12 @@ impl<'a> ReachRunner<'a> {
     ) -> Result<Self, ComposeError> {
         let (vlayout, robot) = verification_layout(scenario)?;
         let layout = &vlayout;
-        let mut stay = vec![];
-        let mut reach = vec![];
-        let mut texts = vec![];
-        let loops: Vec<Option<Dnf>> = (0..graph.dfa.num_states())
-            .map(|q| graph.stay_guard(q).map(|g| to_dnf(g, layout)).transpose())
-            .collect::<Result<_, _>>()?;
-        // The guards each edge's sets are checked against (`semantics::checked_guards`): under
-        // the settling rule, (X_{q→q} ∨ X_{q→q'}) ∧ X_{q'→q'} before H and X_{q→q'} ∧ X_{q'→q'}
-        // at H; under the strict rule the DFA's guards themselves.
-        for i in 0..graph.edges.len() {
-            let g = edge_guards(graph, i);
-            let s = g.stay.map(|g| to_dnf(g, layout)).transpose()?;
-            let r = to_dnf(g.reach, layout)?;
-            match g.after.map(|a| to_dnf(a, layout)).transpose()? {
-                Some(after) => {
-                    stay.push(s.map(|s| s.or(&r).and(&after)));
-                    reach.push(r.and(&after));
-                }
-                None => {
-                    stay.push(s);
-                    reach.push(r);
-                }
-            }
-            let (_, stay_text, reach_text) = checked_guards(graph, i);
-            texts.push((stay_text.unwrap_or_else(|| "none".into()), reach_text));
-        }
+        let LegGuards {
+            stay,
+            reach,
+            loops,
+            texts,
+        } = leg_guards(graph, layout)?;
         // The regions every term of an edge's checked guard names positively.
         let need = reach
             .iter()
@@ -424,6 +454,7 @@ impl<'a> ReachRunner<'a> {
                     } else {
                         vec![]
                     },
+                    pieces: None,
                 }
             })
             .collect::<Vec<_>>();
@@ -537,7 +568,7 @@ impl LegRunner for ReachRunner<'_> {
     fn per_set_risk(&self) -> f64 {
         match self.params.mode {
             Mode::Segment | Mode::Trajectory => -self.params.confidence.ln(),
-            Mode::Step => 0.0,
+            Mode::Step | Mode::Proven => 0.0,
         }
     }
 }

@@ -15,6 +15,7 @@ use super::cache::LegCache;
 use super::certify::{certify, Certified};
 use super::graph::TaskGraph;
 use super::outcome::SearchResult;
+use super::proof_runner::{ProofParams, ProofRunner, SharedProven};
 use super::reach_runner::{ReachRunner, SharedStart};
 use super::search::search;
 use super::{ComposeError, SearchParams};
@@ -40,6 +41,9 @@ pub struct ComposeSkill {
     /// The same law with its network evaluated in `f32`; `None` for a hand-written law, which
     /// has no network (it is evaluated in `f64` whatever the precision asked).
     pub law_f32: Option<Arc<dyn FeedbackLaw + Send + Sync>>,
+    /// The trained skill itself (`None` for a hand-written law): what `proven` mode relaxes
+    /// ([`crate::proof::ProvableSkill`]).
+    pub network: Option<Arc<Skill>>,
 }
 
 impl std::fmt::Debug for ComposeSkill {
@@ -80,17 +84,23 @@ impl ComposeSkill {
         let goal = skill.metadata().goal.clone();
         check_region(scenario, name, &goal)?;
         let r = scenario.robot();
-        let law = SkillLaw::new(name, skill, [r.u1_max, r.u2_max], &position_box(scenario)?)
-            .map_err(|e| ComposeError::Skill {
-                skill: name.into(),
-                reason: e.to_string(),
-            })?;
+        let law = SkillLaw::new(
+            name,
+            skill.clone(),
+            [r.u1_max, r.u2_max],
+            &position_box(scenario)?,
+        )
+        .map_err(|e| ComposeError::Skill {
+            skill: name.into(),
+            reason: e.to_string(),
+        })?;
         Ok(Self {
             name: name.into(),
             goal,
             hash: sha256_hex(file_bytes),
             law_f32: Some(Arc::new(law.clone().with_precision(NetworkPrecision::F32))),
             law: Arc::new(law),
+            network: Some(skill),
         })
     }
 
@@ -133,6 +143,7 @@ impl ComposeSkill {
             hash,
             law: Arc::new(law),
             law_f32: None,
+            network: None,
         })
     }
 }
@@ -173,8 +184,12 @@ pub struct VerifyOptions {
     /// Keep hull vertices per step (for plots and rollout containment checks).
     pub record_hulls: bool,
     /// The arithmetic of the skills' networks. `F32` is refused in step mode, whose
-    /// finite-sample theorem needs the Lipschitz bound of the exact (`f64`) map.
+    /// finite-sample theorem needs the Lipschitz bound of the exact (`f64`) map, and in
+    /// `proven` mode.
     pub precision: NetworkPrecision,
+    /// The proof engine's options, used in `proven` mode (`reach.mode == Mode::Proven`; M, ε
+    /// and the confidence are then not used).
+    pub proof: ProofParams,
 }
 
 impl Default for VerifyOptions {
@@ -184,6 +199,7 @@ impl Default for VerifyOptions {
             search: SearchParams::default(),
             record_hulls: true,
             precision: NetworkPrecision::F64,
+            proof: ProofParams::default(),
         }
     }
 }
@@ -204,6 +220,17 @@ impl VerifyOptions {
                  exact map; use f32 with segment or trajectory mode)",
                 self.precision,
             ));
+        }
+        if self.reach.mode == Mode::Proven {
+            if self.precision != NetworkPrecision::F64 {
+                return Err(ComposeError::param(
+                    "precision",
+                    "f64 in proven mode (the proof encloses the network in real arithmetic \
+                     from its f64 weights)",
+                    self.precision,
+                ));
+            }
+            self.proof.validate()?;
         }
         Ok(())
     }
@@ -244,6 +271,7 @@ pub struct Verifier {
     scenario: Scenario,
     skills: Vec<ComposeSkill>,
     cache: LegCache<SharedStart>,
+    proof_cache: LegCache<SharedProven>,
 }
 
 impl Verifier {
@@ -263,6 +291,7 @@ impl Verifier {
             scenario,
             skills,
             cache: LegCache::default(),
+            proof_cache: LegCache::default(),
         })
     }
 
@@ -276,14 +305,15 @@ impl Verifier {
         &self.skills
     }
 
-    /// Number of cached leg results.
+    /// Number of cached leg results (sampled and proven).
     pub fn cache_len(&self) -> usize {
-        self.cache.len()
+        self.cache.len() + self.proof_cache.len()
     }
 
-    /// Forgets the cache.
+    /// Forgets the caches.
     pub fn clear_cache(&mut self) {
         self.cache.clear();
+        self.proof_cache.clear();
     }
 
     /// Resolves `task` (a scenario task name, else LTL text) and the initial set (`init`, else the
@@ -423,6 +453,9 @@ impl Verifier {
         options: &VerifyOptions,
         progress: &mut dyn FnMut(&str, Progress) -> bool,
     ) -> Result<VerifyRun, ComposeError> {
+        if options.reach.mode == Mode::Proven {
+            return self.verify_proven(task, options, progress);
+        }
         let t0 = Instant::now();
         let graph = self.graph(&task.formula)?;
         let (h0, m0) = (self.cache.hits, self.cache.misses);
@@ -438,6 +471,46 @@ impl Verifier {
         Ok(VerifyRun {
             task: task.clone(),
             cache: (self.cache.hits - h0, self.cache.misses - m0),
+            certified,
+            graph,
+            result,
+            options: options.clone(),
+            seconds: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// `proven` mode: the search over a [`ProofRunner`], every leg proven; the chosen strategy
+    /// is certified as found (a proof is deterministic: a re-run would prove the same legs).
+    fn verify_proven(
+        &mut self,
+        task: &TaskSpec,
+        options: &VerifyOptions,
+        progress: &mut dyn FnMut(&str, Progress) -> bool,
+    ) -> Result<VerifyRun, ComposeError> {
+        let t0 = Instant::now();
+        options.validate()?;
+        let graph = self.graph(&task.formula)?;
+        let (h0, m0) = (self.proof_cache.hits, self.proof_cache.misses);
+        let mut runner = ProofRunner::new(
+            &self.scenario,
+            &self.skills,
+            &graph,
+            options.proof,
+            options.reach.horizon,
+            &task.init,
+            options.record_hulls,
+            &mut self.proof_cache,
+            progress,
+        )?;
+        let result = search(&graph, &mut runner, &options.search)?;
+        let certified = result.strategy.as_ref().map(|legs| Certified {
+            legs: legs.clone(),
+            failure: None,
+            failed_leg: None,
+        });
+        Ok(VerifyRun {
+            task: task.clone(),
+            cache: (self.proof_cache.hits - h0, self.proof_cache.misses - m0),
             certified,
             graph,
             result,

@@ -1,5 +1,6 @@
 //! The tube of a certificate: the initial box X0 at step 0, then every leg's recorded hulls
-//! (physical vertices, padded by the certificate's ε in its scaled coordinates) in order, as
+//! (physical vertices, padded by the certificate's ε in its scaled coordinates, by a rounding
+//! margin only in `proven` mode: `ParamsDoc::set_padding`) in order, as
 //! [`crate::certificate::Certificate::rollout_plan`] rebuilds them for the rollouts.
 
 use super::{CertifiedTube, MonitorError};
@@ -46,7 +47,7 @@ pub fn tube_from_certificate(cert: &Certificate) -> Result<CertifiedTube, Monito
             };
             let hull = Hull::of_points(&z).map_err(bad)?;
             sets.push(ReachSet::Padded(
-                PaddedHull::new(hull, p.epsilon, p.scaling).map_err(bad)?,
+                PaddedHull::new(hull, p.set_padding(), p.scaling).map_err(bad)?,
             ));
         }
         if sets.len() != leg.horizon {

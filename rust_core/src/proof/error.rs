@@ -9,6 +9,8 @@ pub enum Unsupported {
     ActionKind,
     /// An observation transform.
     Observation,
+    /// A feedback law without a network (a hand-written law).
+    Law,
 }
 
 impl std::fmt::Display for Unsupported {
@@ -17,6 +19,7 @@ impl std::fmt::Display for Unsupported {
             Self::Activation => "activation",
             Self::ActionKind => "action kind",
             Self::Observation => "observation transform",
+            Self::Law => "feedback law",
         })
     }
 }

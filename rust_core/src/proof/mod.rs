@@ -75,6 +75,6 @@ pub use error::{ProofError, Unsupported};
 pub use piece::{Piece, Symbol};
 pub use strategy::{prove_strategy, NamedGuard, NamedLeg};
 pub use tube::{
-    grid_pieces, prove_chain, LegReport, ProofLeg, ProofOptions, ProofReport, ProofVerdict,
-    StepReport,
+    grid_pieces, prove_chain, prove_leg, LegProof, LegReport, ProofLeg, ProofOptions, ProofReport,
+    ProofVerdict, StepReport,
 };

@@ -61,7 +61,8 @@ impl Default for ProofOptions {
 }
 
 impl ProofOptions {
-    fn validate(&self) -> Result<(), ProofError> {
+    /// Checks the options (a [`ProofError::Param`] naming the field).
+    pub fn validate(&self) -> Result<(), ProofError> {
         let bad = |field, requirement, value: String| {
             Err(ProofError::Param {
                 field,
@@ -255,6 +256,200 @@ impl LegRun<'_> {
     }
 }
 
+/// One leg proven from given pieces: [`prove_leg`]'s answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegProof {
+    /// The leg's report (its `horizon` is set when the leg was proven).
+    pub report: LegReport,
+    /// Why the leg is not proven (`None` when it is).
+    pub failure: Option<ProofVerdict>,
+    /// The pieces at the leg's last step, when proven (the next leg's start).
+    pub end: Vec<Piece>,
+    /// When `opts.record`: per step `0..=H`, the pieces.
+    pub tube: Vec<Vec<Piece>>,
+}
+
+/// Proves one leg (index `li` in its chain) with `skill` from `pieces`, whose noise symbols so
+/// far are those of global steps `1..=offset` (the leg's step `t` is global step `offset + t`).
+/// The leg ends at the first step `t ≥ min_steps` where the reach guard holds on every piece
+/// (`min_steps = 1` for a reach-avoid edge; a self-loop prefix of `n` steps passes its stay
+/// guard as `reach` and `min_steps = max_steps = n`). `opts` is taken as validated.
+/// `on_step(t, pieces, reached)` sees every completed step's pieces (and how many reach);
+/// returning `false` stops the leg with a failure (a cancel).
+#[allow(clippy::too_many_arguments)]
+pub fn prove_leg(
+    layout: &Layout,
+    skill: &ProvableSkill,
+    pieces: Vec<Piece>,
+    leg: &ProofLeg,
+    li: usize,
+    opts: &ProofOptions,
+    offset: u32,
+    min_steps: usize,
+    on_step: &mut dyn FnMut(usize, &[&Piece], usize) -> bool,
+) -> LegProof {
+    let t_leg = Instant::now();
+    let run = LegRun {
+        layout,
+        skill,
+        leg,
+        opts,
+        offset,
+        alive: AtomicUsize::new(pieces.len()),
+        splits: AtomicUsize::new(0),
+    };
+    let mut tube = vec![];
+    if opts.record {
+        tube.push(pieces.clone());
+    }
+    let mut cur: Vec<(Piece, Piece)> = pieces.into_iter().map(|p| (p.clone(), p)).collect();
+    let mut lr = LegReport {
+        leg: li,
+        skill: skill.name().to_string(),
+        horizon: None,
+        steps: vec![],
+        splits: 0,
+        times: StageTimes::default(),
+        seconds: 0.0,
+    };
+    let mut failure = None;
+    for t in 1..=leg.max_steps {
+        let stepped: Vec<(Piece, Piece, Check, StageTimes)> = std::mem::take(&mut cur)
+            .into_par_iter()
+            .map(|(s, p)| {
+                let mut times = StageTimes::default();
+                let q = run.advance(&p, t, &mut times);
+                let c = check(layout, leg, &q, &mut times);
+                (s, q, c, times)
+            })
+            .collect();
+        let mut next = Vec::with_capacity(stepped.len());
+        let mut redo = vec![];
+        let mut reached = 0usize;
+        for (s, q, c, times) in stepped {
+            lr.times.add(&times);
+            if c.stay || c.reach {
+                reached += c.reach as usize;
+                next.push((s, q, c.reach));
+            } else {
+                redo.push(s);
+            }
+        }
+        // A set that is in the reach guard but not the stay guard is only admissible if
+        // this is the leg's last step; re-split those when another piece has not reached.
+        let all_reach = redo.is_empty() && reached == next.len() && t >= min_steps;
+        if !all_reach {
+            let mut keep = vec![];
+            for (s, q, r) in next {
+                if r && !check(layout, leg, &q, &mut lr.times).stay {
+                    redo.push(s);
+                } else {
+                    keep.push((s, q, r));
+                }
+            }
+            next = keep;
+        }
+        let grown: Vec<Grown> = redo
+            .into_par_iter()
+            .map(|s| {
+                let mut times = StageTimes::default();
+                (run.grow(s, t, &mut times), times)
+            })
+            .collect();
+        for (g, times) in grown {
+            lr.times.add(&times);
+            match g {
+                Ok(v) => next.extend(v),
+                Err(step) => {
+                    failure.get_or_insert(ProofVerdict::Failed {
+                        leg: li,
+                        step: t,
+                        reason: format!(
+                            "piece budget of {} exhausted at leg {li} step {t} (a re-propagated \
+                             half failed the stay guard at step {step})",
+                            opts.max_pieces
+                        ),
+                    });
+                }
+            }
+        }
+        if failure.is_some() {
+            break;
+        }
+        let reached = next.iter().filter(|x| x.2).count();
+        let mut lower = [f64::INFINITY; 3];
+        let mut upper = [f64::NEG_INFINITY; 3];
+        let mut widest = [0.0f64; 3];
+        let mut strad = 0usize;
+        for (_, q, _) in &next {
+            let (l, u) = q.hull();
+            for i in 0..3 {
+                lower[i] = lower[i].min(l[i]);
+                upper[i] = upper[i].max(u[i]);
+                widest[i] = widest[i].max(u[i] - l[i]);
+            }
+            strad += q.straddling;
+        }
+        lr.steps.push(StepReport {
+            step: t,
+            pieces: next.len(),
+            lower,
+            upper,
+            max_piece_width: widest,
+            straddling: strad as f64 / next.len().max(1) as f64,
+            reached,
+        });
+        let done = reached == next.len() && t >= min_steps;
+        cur = next.into_iter().map(|(s, q, _)| (s, q)).collect();
+        let refs: Vec<&Piece> = cur.iter().map(|(_, q)| q).collect();
+        if !on_step(t, &refs, reached) {
+            failure = Some(ProofVerdict::Failed {
+                leg: li,
+                step: t,
+                reason: format!("cancelled after leg {li} step {t}"),
+            });
+            break;
+        }
+        if opts.record {
+            tube.push(cur.iter().map(|(_, q)| q.clone()).collect());
+        }
+        if done {
+            lr.horizon = Some(t);
+            break;
+        }
+        if t == leg.max_steps {
+            failure = Some(ProofVerdict::Failed {
+                leg: li,
+                step: t,
+                reason: format!(
+                    "the reach guard holds on {reached} of {} pieces at the step bound {t}",
+                    cur.len()
+                ),
+            });
+        }
+    }
+    if leg.max_steps == 0 {
+        failure = Some(ProofVerdict::Failed {
+            leg: li,
+            step: 0,
+            reason: "step bound 0".into(),
+        });
+    }
+    lr.splits = run.splits.load(Ordering::Relaxed);
+    lr.seconds = t_leg.elapsed().as_secs_f64();
+    let end = if failure.is_none() {
+        cur.into_iter().map(|(_, q)| q).collect()
+    } else {
+        vec![]
+    };
+    LegProof {
+        report: lr,
+        failure,
+        end,
+        tube,
+    }
+}
+
 /// Proves the chain `legs` from X0 = `x0` (see the module docs). `layout` is the point-robot
 /// layout of the by-kind labels ([`crate::compose::labels::verification_layout`]).
 pub fn prove_chain(
@@ -284,156 +479,27 @@ pub fn prove_chain(
     };
     let mut offset = 0u32;
     for (li, leg) in legs.iter().enumerate() {
-        let t_leg = Instant::now();
-        let run = LegRun {
+        let out = prove_leg(
             layout,
-            skill: &skills[leg.skill],
+            &skills[leg.skill],
+            pieces,
             leg,
+            li,
             opts,
             offset,
-            alive: AtomicUsize::new(pieces.len()),
-            splits: AtomicUsize::new(0),
-        };
-        let mut cur: Vec<(Piece, Piece)> = pieces.iter().map(|p| (p.clone(), p.clone())).collect();
-        let mut tube = vec![];
+            1,
+            &mut |_, _, _| true,
+        );
+        offset += out.report.horizon.unwrap_or(0) as u32;
+        report.legs.push(out.report);
         if opts.record {
-            tube.push(pieces.clone());
+            report.tubes.push(out.tube);
         }
-        let mut lr = LegReport {
-            leg: li,
-            skill: skills[leg.skill].name().to_string(),
-            horizon: None,
-            steps: vec![],
-            splits: 0,
-            times: StageTimes::default(),
-            seconds: 0.0,
-        };
-        let mut failure = None;
-        for t in 1..=leg.max_steps {
-            let stepped: Vec<(Piece, Piece, Check, StageTimes)> = std::mem::take(&mut cur)
-                .into_par_iter()
-                .map(|(s, p)| {
-                    let mut times = StageTimes::default();
-                    let q = run.advance(&p, t, &mut times);
-                    let c = check(layout, leg, &q, &mut times);
-                    (s, q, c, times)
-                })
-                .collect();
-            let mut next = Vec::with_capacity(stepped.len());
-            let mut redo = vec![];
-            let mut reached = 0usize;
-            for (s, q, c, times) in stepped {
-                lr.times.add(&times);
-                if c.stay || c.reach {
-                    reached += c.reach as usize;
-                    next.push((s, q, c.reach));
-                } else {
-                    redo.push(s);
-                }
-            }
-            // A set that is in the reach guard but not the stay guard is only admissible if
-            // this is the leg's last step; re-split those when another piece has not reached.
-            let all_reach = redo.is_empty() && reached == next.len();
-            if !all_reach {
-                let mut keep = vec![];
-                for (s, q, r) in next {
-                    if r && !check(layout, leg, &q, &mut lr.times).stay {
-                        redo.push(s);
-                    } else {
-                        keep.push((s, q, r));
-                    }
-                }
-                next = keep;
-            }
-            let grown: Vec<Grown> = redo
-                .into_par_iter()
-                .map(|s| {
-                    let mut times = StageTimes::default();
-                    (run.grow(s, t, &mut times), times)
-                })
-                .collect();
-            for (g, times) in grown {
-                lr.times.add(&times);
-                match g {
-                    Ok(v) => next.extend(v),
-                    Err(step) => {
-                        failure.get_or_insert(ProofVerdict::Failed {
-                            leg: li,
-                            step: t,
-                            reason: format!(
-                                "piece budget of {} exhausted at leg {li} step {t} (a re-propagated \
-                                 half failed the stay guard at step {step})",
-                                opts.max_pieces
-                            ),
-                        });
-                    }
-                }
-            }
-            if failure.is_some() {
-                break;
-            }
-            let reached = next.iter().filter(|x| x.2).count();
-            let mut lower = [f64::INFINITY; 3];
-            let mut upper = [f64::NEG_INFINITY; 3];
-            let mut widest = [0.0f64; 3];
-            let mut strad = 0usize;
-            for (_, q, _) in &next {
-                let (l, u) = q.hull();
-                for i in 0..3 {
-                    lower[i] = lower[i].min(l[i]);
-                    upper[i] = upper[i].max(u[i]);
-                    widest[i] = widest[i].max(u[i] - l[i]);
-                }
-                strad += q.straddling;
-            }
-            lr.steps.push(StepReport {
-                step: t,
-                pieces: next.len(),
-                lower,
-                upper,
-                max_piece_width: widest,
-                straddling: strad as f64 / next.len().max(1) as f64,
-                reached,
-            });
-            let done = reached == next.len();
-            cur = next.into_iter().map(|(s, q, _)| (s, q)).collect();
-            if opts.record {
-                tube.push(cur.iter().map(|(_, q)| q.clone()).collect());
-            }
-            if done {
-                lr.horizon = Some(t);
-                break;
-            }
-            if t == leg.max_steps {
-                failure = Some(ProofVerdict::Failed {
-                    leg: li,
-                    step: t,
-                    reason: format!(
-                        "the reach guard holds on {reached} of {} pieces at the step bound {t}",
-                        cur.len()
-                    ),
-                });
-            }
-        }
-        if leg.max_steps == 0 {
-            failure = Some(ProofVerdict::Failed {
-                leg: li,
-                step: 0,
-                reason: "step bound 0".into(),
-            });
-        }
-        lr.splits = run.splits.load(Ordering::Relaxed);
-        lr.seconds = t_leg.elapsed().as_secs_f64();
-        offset += lr.horizon.unwrap_or(0) as u32;
-        report.legs.push(lr);
-        if opts.record {
-            report.tubes.push(tube);
-        }
-        if let Some(f) = failure {
+        if let Some(f) = out.failure {
             report.verdict = f;
             break;
         }
-        pieces = cur.into_iter().map(|(_, q)| q).collect();
+        pieces = out.end;
     }
     report.seconds = start.elapsed().as_secs_f64();
     Ok(report)

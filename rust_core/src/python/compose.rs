@@ -2,7 +2,8 @@
 //! go-to law, with its hash), `Verifier` (the session with its cache; `verify` returns the
 //! certificate or diagnosis as JSON text, with the GIL released during the search and reacquired
 //! only for the progress callback) and `rollout_certificate` (batch Monte-Carlo rollouts).
-//! Composer errors raise `VerificationError`, certificate errors `CertificateError`.
+//! Composer errors raise `VerificationError` (a skill without a relaxation in `proven` mode its
+//! subclass `ProofUnsupportedError`), certificate errors `CertificateError`.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -10,11 +11,13 @@ use std::sync::{Arc, Mutex};
 use pyo3::prelude::*;
 
 use super::errors::{
-    CertificateError as PyCertificateError, CertificateFormatError, ShapeError, VerificationError,
+    CertificateError as PyCertificateError, CertificateFormatError, ProofUnsupportedError,
+    ShapeError, VerificationError,
 };
 use super::policy::precision_of;
 use super::scenario::PyScenario;
 use crate::certificate::{Certificate, CertificateError, Tube};
+use crate::compose::proof_runner::ProofParams;
 use crate::compose::rollout::{rollout, RolloutConfig};
 use crate::compose::rollout_noise::NoiseKind;
 use crate::compose::{
@@ -24,8 +27,12 @@ use crate::policy::NetworkPrecision;
 use crate::reach::{Mode, Progress, ReachParams, Scaling};
 use crate::scenario::InitialSet;
 
-/// Maps a composer error to `VerificationError`.
+/// Maps a composer error to `VerificationError` (a skill the proof engine has no relaxation
+/// for to its subclass `ProofUnsupportedError`).
 pub(crate) fn to_py(e: ComposeError) -> PyErr {
+    if let ComposeError::Proof(p @ crate::proof::ProofError::NoRelaxation { .. }) = &e {
+        return ProofUnsupportedError::new_err(format!("proven mode: {p}"));
+    }
     Python::attach(|py| super::limits::special(py, &e))
         .unwrap_or_else(|| VerificationError::new_err(e.to_string()))
 }
@@ -185,7 +192,8 @@ impl PyVerifier {
     /// diagnosis, `verified = false`) as JSON text.
     #[pyo3(signature = (task, init=None, samples=600_000, eps=0.03, mode="segment", search="paper",
         seed=0, horizon=50, prefix_lengths=vec![2, 4, 8, 16], max_runs=2000, record_hulls=true,
-        confidence=0.9996, scaling=(1.0, 1.0), progress=None, precision="f64"))]
+        confidence=0.9996, scaling=(1.0, 1.0), progress=None, precision="f64",
+        proof_grid=(5, 5, 1), proof_max_pieces=20_000, proof_max_errors=24))]
     #[allow(clippy::too_many_arguments)]
     fn verify(
         &self,
@@ -205,6 +213,9 @@ impl PyVerifier {
         scaling: (f64, f64),
         progress: Option<Py<PyAny>>,
         precision: &str,
+        proof_grid: (usize, usize, usize),
+        proof_max_pieces: usize,
+        proof_max_errors: usize,
     ) -> PyResult<String> {
         let mode = Mode::parse(mode).map_err(|e| VerificationError::new_err(e.to_string()))?;
         let precision = NetworkPrecision::parse(precision)
@@ -232,6 +243,11 @@ impl PyVerifier {
             },
             record_hulls,
             precision,
+            proof: ProofParams {
+                grid: [proof_grid.0, proof_grid.1, proof_grid.2],
+                max_pieces: proof_max_pieces,
+                max_errors: proof_max_errors,
+            },
         };
         options.validate().map_err(to_py)?;
         let inner = &self.inner;

@@ -65,6 +65,15 @@ create_exception!(
 
 create_exception!(
     _core,
+    ProofUnsupportedError,
+    VerificationError,
+    "Proven mode: a skill uses a map the proof engine has no sound relaxation for (an activation, \
+     action kind, observation transform, or a hand-written law); the message names the skill \
+     and the map."
+);
+
+create_exception!(
+    _core,
     CertificateError,
     SkillweaveError,
     "A certificate is malformed or cannot be used (the message names the field)."
@@ -90,6 +99,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SkillError", py.get_type::<SkillError>())?;
     m.add("ReachError", py.get_type::<ReachError>())?;
     m.add("VerificationError", py.get_type::<VerificationError>())?;
+    m.add(
+        "ProofUnsupportedError",
+        py.get_type::<ProofUnsupportedError>(),
+    )?;
     m.add("CertificateError", py.get_type::<CertificateError>())?;
     m.add(
         "CertificateFormatError",

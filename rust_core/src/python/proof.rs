@@ -5,7 +5,7 @@
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use super::errors::VerificationError;
+use super::errors::{ProofUnsupportedError, VerificationError};
 use super::policy::PySkill;
 use super::scenario::PyScenario;
 use crate::proof::{
@@ -15,7 +15,10 @@ use crate::proof::{
 use crate::reach::BoxSet;
 
 fn to_py(e: ProofError) -> PyErr {
-    VerificationError::new_err(e.to_string())
+    match e {
+        e @ ProofError::NoRelaxation { .. } => ProofUnsupportedError::new_err(e.to_string()),
+        e => VerificationError::new_err(e.to_string()),
+    }
 }
 
 type Guard = Vec<(Vec<String>, Vec<String>)>;

@@ -99,7 +99,9 @@ pub enum ReachError {
         count: usize,
     },
     /// An unknown mode name.
-    #[error("unknown reach mode {name:?}: expected \"segment\", \"step\" or \"trajectory\"")]
+    #[error(
+        "unknown reach mode {name:?}: expected \"segment\", \"step\", \"trajectory\" or \"proven\""
+    )]
     UnknownMode {
         /// The name given.
         name: String,

@@ -58,15 +58,19 @@ pub enum Mode {
     Step,
     /// Same particles through the whole strategy.
     Trajectory,
+    /// Not a sampled mode: the composer proves every leg on pieces of X0 with the proof engine
+    /// (`crate::compose::proof_runner`, `crate::proof`); [`run`] refuses it.
+    Proven,
 }
 
 impl Mode {
-    /// Parses `"segment"`, `"step"` or `"trajectory"`.
+    /// Parses `"segment"`, `"step"`, `"trajectory"` or `"proven"`.
     pub fn parse(name: &str) -> Result<Self, ReachError> {
         match name {
             "segment" => Ok(Self::Segment),
             "step" => Ok(Self::Step),
             "trajectory" => Ok(Self::Trajectory),
+            "proven" => Ok(Self::Proven),
             _ => Err(ReachError::UnknownMode {
                 name: name.to_string(),
             }),
@@ -79,6 +83,7 @@ impl Mode {
             Self::Segment => "segment",
             Self::Step => "step",
             Self::Trajectory => "trajectory",
+            Self::Proven => "proven",
         }
     }
 }
@@ -203,6 +208,13 @@ pub fn run(
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<ReachResult, ReachError> {
     params.validate()?;
+    if params.mode == Mode::Proven {
+        return Err(ReachError::ModeMismatch {
+            mode: "proven",
+            start: "a sampled run",
+            hint: "proven legs are decided by the proof engine (skillweave verify --mode proven)",
+        });
+    }
     system.robot.validate()?;
     system.law.check_system(system.robot, system.layout)?;
     let t_run = Instant::now();
@@ -315,7 +327,8 @@ pub fn run(
         }
         let mut acceptance = None;
         let next = match params.mode {
-            Mode::Segment | Mode::Trajectory => {
+            // `Proven` is refused at the top of `run`.
+            Mode::Segment | Mode::Trajectory | Mode::Proven => {
                 advance(
                     &mut particles,
                     &mut inputs,

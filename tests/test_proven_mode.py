@@ -1,0 +1,164 @@
+"""`--mode proven` end to end (issue 15 item 4): the Sec. V leg-0 task verified in proven mode
+with the paper's skills (bound kind `proven`, the proven sets and piece counts recorded), checked
+(exit 0), validated under adversarial noise (0 set departures, 0 violations) and read by the
+runtime monitor; the full Sec. V task not proven with a diagnosis naming leg 1 and its step; a
+tampered proven certificate rejected naming the field; a skill without a relaxation a typed
+error (Python) and `error: ...` exit 2 (CLI). Small piece budgets keep it fast."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from skillweave import Certificate, Diagnosis, ProofUnsupportedError, check, validate, verify
+from skillweave._core import CertifiedTube, Scenario
+from skillweave.cli import main
+
+LEG0 = "F l3 & (!(l4 | l5) U l3)"
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return Scenario.builtin("paper")
+
+
+@pytest.fixture(scope="module")
+def leg0(paper: Scenario) -> Certificate:
+    doc = verify(paper, LEG0, init="sec5", mode="proven", progress=False)
+    assert isinstance(doc, Certificate), doc.summary()
+    return doc
+
+
+def test_the_sec5_first_leg_is_proven_with_its_sets_and_pieces_recorded(leg0: Certificate) -> None:
+    p = leg0.parameters
+    assert p["mode"] == "proven"
+    assert p["proof"] == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 24}
+    b = leg0.bound
+    assert (b["kind"], b["value"]) == ("proven", 1.0)
+    assert "probability 1 under the model" in b["note"] and "not about the robot" in b["note"]
+    (leg,) = leg0.strategy
+    # The horizon comes from the proof: the first step where every piece is inside l3.
+    assert leg["skill"] == "l3" and leg["horizon"] == 7
+    assert leg["search_seed"] is None and leg["certify_seed"] is None
+    assert leg["probability"]["kind"] == "proven"
+    steps = leg["steps"]
+    assert [s["step"] for s in steps] == list(range(1, 8))
+    assert all(s["pieces"] == 25 for s in steps)
+    assert [s["status"] for s in steps] == ["outside"] * 6 + ["inside"]
+    assert all(len(s["hull_vertices"]) >= 4 for s in steps)
+    assert "proven" in leg0.summary() and "probability 1 under the model" in leg0.summary()
+
+
+def test_a_proven_certificate_checks_and_no_adversarial_robot_leaves_its_sets(
+    leg0: Certificate, paper: Scenario
+) -> None:
+    r = check(leg0)
+    assert r.checks, r.message
+    assert r.bound is not None and r.bound["kind"] == "proven"
+    assert "probability 1 under the model" in r.message
+    s = validate(leg0, rollouts=60, seed=3, noise="adversarial")
+    assert s["outside_sets"] == 0 and s["violations"] == 0, s
+    assert s["accepted"] == 60
+    # The monitor reads the same sets: every recorded vertex is inside its own set, and a
+    # point beyond the hull is outside it.
+    tube = CertifiedTube.from_certificate(leg0.to_json())
+    assert tube.last_step == 7
+    v = leg0.strategy[0]["steps"][6]["hull_vertices"]
+    assert tube.contains(7, [v[0]]).all()
+    far = [[v[0][0] + 1.0, v[0][1], v[0][2]]]
+    assert not tube.contains(7, far).any()
+
+
+def test_the_full_sec5_task_is_not_proven_and_the_diagnosis_names_leg_1_and_its_step(
+    paper: Scenario,
+) -> None:
+    doc = verify(paper, "sec5", mode="proven", progress=False, proof_max_pieces=60)
+    assert isinstance(doc, Diagnosis)
+    failed = [a for a in doc.attempts if a["verdict"]["kind"] == "failed"]
+    leg1 = [a for a in failed if "at leg 1 step" in a["verdict"]["reason"]]
+    assert leg1, doc.summary()
+    v = leg1[0]["verdict"]
+    assert v["condition"] in ("proof_budget", "proof_reach") and v["step"] >= 1
+    assert f"step {v['step']}" in v["reason"]
+    assert "NOT VERIFIED" in doc.summary() and "not proven" in doc.summary()
+
+
+def _tampered(doc: Certificate, edit: Any) -> dict[str, Any]:
+    d = copy.deepcopy(doc.data)
+    edit(d)
+    return d
+
+
+def _set(path: list[Any], value: Any) -> Any:
+    def edit(d: dict[str, Any]) -> None:
+        node = d
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+
+    return edit
+
+
+def _grown(d: dict[str, Any]) -> None:
+    vs = d["strategy"][0]["steps"][3]["hull_vertices"]
+    vs[0] = [vs[0][0] - 0.05, vs[0][1], vs[0][2]]
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (_set(["bound", "kind"], "paper_convention"), "bound.kind"),
+        (_set(["bound", "value"], 0.99), "bound.value"),
+        (_grown, "strategy[0].steps[3].hull_vertices"),
+        (_set(["strategy", 0, "steps", 2, "pieces"], 24), "strategy[0].steps[2].pieces"),
+        (_set(["strategy", 0, "horizon"], 6), "strategy[0].horizon"),
+        (_set(["strategy", 0, "probability", "splits"], 3), "strategy[0].probability.splits"),
+    ],
+)
+def test_a_tampered_proven_certificate_does_not_check(
+    leg0: Certificate, edit: Any, field: str, tmp_path: Path
+) -> None:
+    d = _tampered(leg0, edit)
+    r = check(Certificate(d))
+    assert not r.checks and r.field is not None and r.field.startswith(field), (r.field, field)
+    path = tmp_path / "forged.json"
+    path.write_text(json.dumps(d))
+    assert main(["check", str(path)]) == 1
+
+
+def test_a_skill_without_a_relaxation_is_a_typed_error_naming_it(
+    paper: Scenario, capsys: pytest.CaptureFixture[str]
+) -> None:
+    unsupported = r"skill `go_to_l\d`: no relaxation for the feedback law"
+    with pytest.raises(ProofUnsupportedError, match=unsupported):
+        verify(paper, LEG0, init="sec5", mode="proven", skills="goto", progress=False)
+    rc = main(
+        ["verify", "--task", LEG0, "--init", "sec5", "--mode", "proven", "--skills", "goto"]
+        + ["--quiet"]
+    )
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: ") and "ProofUnsupportedError" in err
+    assert "go_to_l" in err and "feedback law" in err
+    with pytest.raises(SystemExit) as bad_grid:
+        main(["verify", "--task", LEG0, "--mode", "proven", "--proof-grid", "5,0,1"])
+    assert bad_grid.value.code == 2 and "--proof-grid" in capsys.readouterr().err
+
+
+def test_the_cli_writes_a_proven_certificate_that_checks_and_validates(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    argv = ["verify", "--task", LEG0, "--init", "sec5", "--mode", "proven", "--quiet"]
+    assert main([*argv, "--out", str(out), "--rollouts", "4"]) == 0
+    text = capsys.readouterr().out
+    assert "(proven)" in text and "probability 1 under the model" in text
+    report = (out / "report.md").read_text()
+    assert "proven enclosures" in report and "not about the robot" in report
+    cert = str(out / "certificate.json")
+    assert main(["check", cert]) == 0
+    assert "proven" in capsys.readouterr().out
+    assert main(["validate", cert, "--rollouts", "40", "--noise", "adversarial"]) == 0
