@@ -162,3 +162,16 @@ def test_the_cli_writes_a_proven_certificate_that_checks_and_validates(
     assert main(["check", cert]) == 0
     assert "proven" in capsys.readouterr().out
     assert main(["validate", cert, "--rollouts", "40", "--noise", "adversarial"]) == 0
+
+
+@pytest.mark.parametrize("search", ["complete", "best"])
+def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -> None:
+    doc = verify(
+        paper, LEG0, init="sec5", mode="proven", search=search, progress=False, proof_max_pieces=200
+    )
+    assert isinstance(doc, Certificate), doc.summary()
+    assert doc.parameters["search"] == search and doc.bound["kind"] == "proven"
+    assert all(leg["probability"]["kind"] == "proven" for leg in doc.strategy)
+    # Each leg's recorded sets end inside its guard: the last step is the horizon.
+    assert all(leg["steps"][-1]["step"] == leg["horizon"] for leg in doc.strategy)
+    assert check(doc).checks
