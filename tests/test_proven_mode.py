@@ -63,6 +63,12 @@ def test_a_proven_certificate_checks_and_no_adversarial_robot_leaves_its_sets(
     s = validate(leg0, rollouts=60, seed=3, noise="adversarial")
     assert s["outside_sets"] == 0 and s["violations"] == 0, s
     assert s["accepted"] == 60
+    # No certifying re-run in proven mode: the search's tube is the recorded one, and there is
+    # no other seed to re-run with.
+    s = validate(leg0, rollouts=20, seed=4, noise="corners", tube="search")
+    assert (s["tube"], s["outside_sets"], s["violations"]) == ("search", 0, 0), s
+    r = check(leg0, seed=5)
+    assert r.checks and r.reseeded is None
     # The monitor reads the same sets: every recorded vertex is inside its own set, and a
     # point beyond the hull is outside it.
     tube = CertifiedTube.from_certificate(leg0.to_json())

@@ -22,7 +22,8 @@
 //! (`verified = false`) is reproduced but certifies nothing: `checks = false`, no mismatch.
 //!
 //! `reseed` additionally re-runs the chosen strategy with the certifying seeds of another session
-//! seed (a robustness check reported beside the verdict, which it does not change).
+//! seed (a robustness check reported beside the verdict, which it does not change; none in
+//! `proven` mode, which has no seeds).
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -322,7 +323,10 @@ fn regenerate(
         return Err(Stop::Differs(Box::new((m, bound))));
     }
     let reseeded = match (reseed, &run.result.strategy) {
-        (Some(seed), Some(legs)) if regenerated.verified => {
+        // Proven mode samples nothing: there is no other seed to re-run with.
+        (Some(seed), Some(legs))
+            if regenerated.verified && cert.parameters.mode != crate::reach::Mode::Proven =>
+        {
             let c = verifier.with_runner(&graph, &init, &options, progress, |runner| {
                 certify(runner, legs, seed)
             })?;

@@ -61,7 +61,8 @@ impl std::fmt::Display for Tube {
 
 impl Certificate {
     /// The rollout plan of the strategy over `skills` against the sets of `tube`: the recorded
-    /// sets ([`Certificate::rollout_plan`]) or the search's ([`search_tube`]).
+    /// sets ([`Certificate::rollout_plan`]) or the search's ([`search_tube`]; in `proven` mode
+    /// the recorded sets, which are the search's proven legs).
     pub fn validation_plan(
         &self,
         tube: Tube,
@@ -71,6 +72,10 @@ impl Certificate {
     ) -> Result<Vec<PlanLeg>, CertificateError> {
         match tube {
             Tube::Certified => self.rollout_plan(skills),
+            // Proven mode has no certifying re-run: the recorded legs are the search's own.
+            Tube::Search if self.parameters.mode == crate::reach::Mode::Proven => {
+                self.rollout_plan(skills)
+            }
             Tube::Search => search_tube(self, scenario, skills, progress),
         }
     }
