@@ -11,9 +11,10 @@
 //! What a proven leg records ([`StepSummary`] per step): the convex hull of the union of its
 //! pieces' interval boxes (`hull_vertices`, physical; a sound superset of every piece's set),
 //! the position projection (the hull of the pieces' zonogons, padded by their largest disc),
-//! the clearances of that projection, and the number of pieces. The results are memoised per
-//! verification in a [`LegCache`] of their own (keyed by the start's derivation, the skill's
-//! hash, the guards, the proof parameters and V).
+//! the clearances of that projection, and the number of pieces. The results are memoised for
+//! the session (`Verifier`) in a [`LegCache`] of their own, keyed by the start's derivation (X0,
+//! the grid and the legs that led to it), the skill's hash, the guards, H̄, the proof
+//! parameters, V, the robot and the layout.
 
 use std::sync::Arc;
 use std::time::Instant;
