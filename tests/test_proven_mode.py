@@ -181,3 +181,29 @@ def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -
     # Each leg's recorded sets end inside its guard: the last step is the horizon.
     assert all(leg["steps"][-1]["step"] == leg["horizon"] for leg in doc.strategy)
     assert check(doc).checks
+
+
+def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenario) -> None:
+    """The provable set (agents/skills/provable: the provable l1, the paper's l2 and l3) proves
+    the whole Sec. V task with 64 error symbols per piece: ξ3 into ℓ3, then the provable l1 into
+    ℓ1, each leg ending where every piece is inside its goal; the certificate checks and no
+    adversarial robot leaves its sets or violates the task."""
+    skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
+    doc = verify(
+        paper, "sec5", mode="proven", skills=str(skills), proof_max_errors=64, progress=False
+    )
+    assert isinstance(doc, Certificate), doc.summary()
+    assert (doc.bound["kind"], doc.bound["value"]) == ("proven", 1.0)
+    legs = [(leg["skill"], leg["horizon"]) for leg in doc.strategy]
+    assert [s for s, _ in legs] == ["l3", "l1"], legs
+    assert all(h > 0 for _, h in legs)
+    assert doc.parameters["proof"]["max_errors"] == 64
+    r = check(doc)
+    assert r.checks, r.message
+    s = validate(doc, rollouts=40, seed=2, noise="adversarial")
+    assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
+    # With the default 24 error symbols the same skills do not prove it: a diagnosis, not a pass.
+    weaker = verify(
+        paper, "sec5", mode="proven", skills=str(skills), proof_max_pieces=200, progress=False
+    )
+    assert isinstance(weaker, Diagnosis), weaker.summary()
