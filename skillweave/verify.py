@@ -445,8 +445,9 @@ def validate(
     neither a violation nor a robot outside a set. ``tube`` (:data:`TUBES`): the sets measured,
     ``"certified"`` (the recorded ones) or ``"search"`` (the search's own legs, re-run from their
     recorded ``search_seed`` with their ``search_horizon``; never certified, for audits of the
-    tube the search chose on). ``progress``: ``True`` prints that re-run's progress on stderr, a
-    callable ``(what, step, horizon) -> bool`` receives it."""
+    tube the search chose on). ``progress``: ``True`` prints on stderr the progress of that re-run
+    and, under ``"adversarial"`` noise, of the adversary's planning (robots planned of all, per
+    phase: ``what`` names it); a callable ``(what, step, horizon) -> bool`` receives it."""
     if rollouts < 1:
         raise VerificationError(f"rollouts = {rollouts} is invalid: must be >= 1")
     if isinstance(noise, str) and noise not in NOISE_KINDS:

@@ -23,7 +23,7 @@ use crate::dfa::Dfa;
 use crate::dynamics::noise::seeded_rng;
 use crate::dynamics::{step_projected, Input, State};
 use crate::geometry::relation::convex_distance;
-use crate::reach::{project, ReachSet};
+use crate::reach::{project, Progress, ReachSet};
 use crate::scenario::{InitialSet, Scenario};
 
 /// One leg as the simulator runs it.
@@ -149,6 +149,21 @@ pub fn rollout(
     init: &InitialSet,
     cfg: &RolloutConfig,
 ) -> Result<RolloutStats, ComposeError> {
+    rollout_reporting(scenario, skills, dfa, plan, init, cfg, &mut |_, _| true)
+}
+
+/// [`rollout`], with `progress(what, done, total)` called while the adversary plans (robots
+/// planned per phase, [`super::rollout_adversary::PHASES`]); `false` from it stops the run with
+/// [`ComposeError::Interrupted`].
+pub fn rollout_reporting(
+    scenario: &Scenario,
+    skills: &[ComposeSkill],
+    dfa: &Dfa,
+    plan: &[PlanLeg],
+    init: &InitialSet,
+    cfg: &RolloutConfig,
+    progress: &mut dyn FnMut(&str, Progress) -> bool,
+) -> Result<RolloutStats, ComposeError> {
     if cfg.robots == 0 {
         return Err(ComposeError::param("robots", ">= 1", cfg.robots));
     }
@@ -237,7 +252,7 @@ pub fn rollout(
     let adversarial =
         cfg.noise == NoiseKind::Adversarial && plan.iter().any(|p| !p.sets.is_empty());
     if adversarial {
-        planned = adversary_plans(skills, plan, &robot, &x, &box_corners);
+        planned = adversary_plans(skills, plan, &robot, &x, &box_corners, progress)?;
     }
     for (k, p) in plan.iter().enumerate() {
         let Some(s) = p.leg.skill else { continue };

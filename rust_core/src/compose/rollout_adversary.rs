@@ -21,14 +21,19 @@
 //!   the robot then is, against the leg's sets), then, from their concatenation, the search
 //!   through the whole strategy against all its sets (noise in one leg may push the robot out
 //!   of a later leg's sets), both on the 3-D distance and on the heading's distance outside the
-//!   sets' heading ranges ([`best_plan`] picks one per robot).
+//!   sets' heading ranges ([`best_plan`] picks one per robot). Each phase runs over all robots
+//!   in parallel (rayon; a robot's plan depends on that robot alone, so the plans do not depend
+//!   on the thread count), reporting robots planned and stopping on an interrupt.
+
+use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::rollout::PlanLeg;
 use super::verifier::ComposeSkill;
 use crate::dynamics::{step_projected, Input, RobotParams, State};
-use crate::reach::{FeedbackLaw, ReachSet};
+use crate::limits::Interrupted;
+use crate::reach::{FeedbackLaw, Progress, ReachSet};
 
 /// A skill's law as the rollouts hold it.
 pub type Law = dyn FeedbackLaw + Send + Sync;
@@ -253,6 +258,49 @@ pub fn best_plan(
     }
 }
 
+/// One phase of [`adversary_plans`]: `plan(i)` for every robot `i < n`, in parallel over the
+/// robots (rayon; each robot's plan depends on that robot alone, so the result does not depend
+/// on the thread count), in chunks of [`CHUNK`] robots per thread. Before each chunk and at the
+/// end `progress(what, robots planned, n)` is called; a pending interrupt or a `false` from
+/// `progress` stops the phase (the robots not yet started are skipped) with [`Interrupted`].
+fn phase<R: Send>(
+    what: &str,
+    n: usize,
+    plan: impl Fn(usize) -> R + Sync,
+    progress: &mut dyn FnMut(&str, Progress) -> bool,
+    t0: Instant,
+) -> Result<Vec<R>, Interrupted> {
+    let chunk = CHUNK * rayon::current_num_threads().max(1);
+    let mut out: Vec<R> = Vec::with_capacity(n);
+    let mut report = |done: usize| {
+        let p = Progress {
+            step: done,
+            horizon: n,
+            elapsed: t0.elapsed().as_secs_f64(),
+        };
+        if progress(what, p) {
+            crate::limits::check_interrupt()
+        } else {
+            Err(Interrupted)
+        }
+    };
+    for start in (0..n).step_by(chunk) {
+        report(start)?;
+        let part: Vec<Option<R>> = (start..(start + chunk).min(n))
+            .into_par_iter()
+            .map(|i| (!crate::limits::interrupt::requested()).then(|| plan(i)))
+            .collect();
+        for r in part {
+            out.push(r.ok_or(Interrupted)?);
+        }
+    }
+    report(n)?;
+    Ok(out)
+}
+
+/// Robots per thread between two progress reports of [`adversary_plans`].
+pub const CHUNK: usize = 16;
+
 /// The adversary's noise for every robot (initial states `x0`) through the moving legs of
 /// `plan`, one state per step `t = 1..F`. Per robot, first the leg plans: at each leg's start,
 /// from where the robot then is, [`best_plan`] through the leg against the leg's sets (no noise
@@ -260,14 +308,19 @@ pub fn best_plan(
 /// the whole strategy against all its sets, so that noise early in one leg may push the robot
 /// out of a later leg's sets (the audit's held corner with one switch crosses legs). Every move
 /// the search keeps raises its score, so the whole-strategy plan takes a robot outside whenever
-/// the leg plans do, at least as far in 3-D or in heading.
+/// the leg plans do, at least as far in 3-D or in heading. The two phases run one after the
+/// other over all robots, each in parallel over the robots; `progress(what, robots planned,
+/// robots)` reports each ([`PHASES`]), and an interrupt (or `false` from `progress`) stops
+/// planning within one robot's search per thread.
 pub fn adversary_plans(
     skills: &[ComposeSkill],
     plan: &[PlanLeg],
     robot: &RobotParams,
     x0: &[State],
     cs: &[State; 8],
-) -> Vec<Vec<State>> {
+    progress: &mut dyn FnMut(&str, Progress) -> bool,
+) -> Result<Vec<Vec<State>>, Interrupted> {
+    let t0 = Instant::now();
     let mut laws: Vec<&Law> = vec![];
     let mut sets: Vec<Option<&ReachSet>> = vec![];
     let mut legs: Vec<(usize, usize, bool)> = vec![];
@@ -286,29 +339,37 @@ pub fn adversary_plans(
         .collect();
     let d3 = |h: usize, y: State| sets[h].map_or(f64::NEG_INFINITY, |s| distance(s, y));
     let dh = |h: usize, y: State| headings[h].map_or(f64::NEG_INFINITY, |r| heading_excess(r, y));
-    x0.par_iter()
-        .map(|x| {
-            let mut warm = Vec::with_capacity(laws.len());
-            let mut y = *x;
-            let mut u = [[0.0; 2]];
-            for &(a, b, has_sets) in &legs {
-                let seg = if has_sets {
-                    let d3a = |h: usize, y: State| d3(a + h, y);
-                    let dha = |h: usize, y: State| dh(a + h, y);
-                    best_plan(&laws[a..b], robot, y, (&d3a, &dha), cs, None)
-                } else {
-                    vec![[0.0; 3]; b - a]
-                };
-                for (h, v) in seg.iter().enumerate() {
-                    laws[a + h].inputs(&[y], &mut u);
-                    y = step_projected(y, u[0], *v, robot);
-                }
-                warm.extend(seg);
+    let leg_plans = |i: usize| {
+        let mut warm = Vec::with_capacity(laws.len());
+        let mut y = x0[i];
+        let mut u = [[0.0; 2]];
+        for &(a, b, has_sets) in &legs {
+            let seg = if has_sets {
+                let d3a = |h: usize, y: State| d3(a + h, y);
+                let dha = |h: usize, y: State| dh(a + h, y);
+                best_plan(&laws[a..b], robot, y, (&d3a, &dha), cs, None)
+            } else {
+                vec![[0.0; 3]; b - a]
+            };
+            for (h, v) in seg.iter().enumerate() {
+                laws[a + h].inputs(&[y], &mut u);
+                y = step_projected(y, u[0], *v, robot);
             }
-            best_plan(&laws, robot, *x, (&d3, &dh), cs, Some(&warm))
-        })
-        .collect()
+            warm.extend(seg);
+        }
+        warm
+    };
+    let warm = phase(PHASES[0], x0.len(), leg_plans, progress, t0)?;
+    let whole = |i: usize| best_plan(&laws, robot, x0[i], (&d3, &dh), cs, Some(&warm[i]));
+    phase(PHASES[1], x0.len(), whole, progress, t0)
 }
+
+/// The `what` of [`adversary_plans`]'s progress reports: the leg plans, then the search through
+/// the whole strategy (the step and horizon reported are robots planned and robots).
+pub const PHASES: [&str; 2] = [
+    "adversary: robots planned, per leg",
+    "adversary: robots planned, whole strategy",
+];
 
 #[cfg(test)]
 mod tests {

@@ -15,7 +15,7 @@ use super::errors::{
 use super::policy::precision_of;
 use super::scenario::PyScenario;
 use crate::certificate::{Certificate, CertificateError, Tube};
-use crate::compose::rollout::{rollout, RolloutConfig};
+use crate::compose::rollout::{rollout_reporting, RolloutConfig};
 use crate::compose::rollout_noise::NoiseKind;
 use crate::compose::{
     ComposeError, ComposeSkill, SearchMode, SearchParams, Verifier, VerifyOptions,
@@ -309,7 +309,9 @@ fn noise_kind(noise: &Bound<'_, PyAny>) -> PyResult<NoiseKind> {
 /// `tube` (`certified`, the default, or `search`: the search's own legs re-run from their
 /// recorded seeds, `certificate::tube`); returns the statistics as JSON text (see
 /// `compose::rollout::RolloutStats`, with the key `tube` added). `progress(what, step, horizon)`
-/// is called during the re-run of the search's legs.
+/// is called during the re-run of the search's legs and, under `adversarial` noise, while the
+/// adversary plans (`what` names the phase, `step`/`horizon` are robots planned / robots); an
+/// exception from it stops the run.
 #[pyfunction]
 #[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=None, keep=0, tube=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
@@ -355,8 +357,8 @@ fn rollout_certificate(
             noise,
             keep,
         };
-        let stats =
-            rollout(&sc, &skills, &graph.dfa, &plan, &init, &cfg).map_err(Detached::Compose)?;
+        let stats = rollout_reporting(&sc, &skills, &graph.dfa, &plan, &init, &cfg, &mut cb)
+            .map_err(Detached::Compose)?;
         let mut json = serde_json::to_value(&stats).expect("stats serialise");
         json["tube"] = serde_json::Value::from(tube.as_str());
         Ok(json.to_string())
