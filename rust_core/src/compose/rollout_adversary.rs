@@ -258,20 +258,21 @@ pub fn best_plan(
     }
 }
 
-/// One phase of [`adversary_plans`]: `plan(i)` for every robot `i < n`, in parallel over the
-/// robots (rayon; each robot's plan depends on that robot alone, so the result does not depend
-/// on the thread count), in chunks of [`CHUNK`] robots per thread. Before each chunk and at the
-/// end `progress(what, robots planned, n)` is called; a pending interrupt or a `false` from
-/// `progress` stops the phase (the robots not yet started are skipped) with [`Interrupted`].
-fn phase<R: Send>(
+/// One phase of [`adversary_plans`]: `plan(i, &mut items[i])` for every robot `i`, in parallel
+/// over the robots (rayon; each robot's plan depends on that robot alone, so the result does not
+/// depend on the thread count), in chunks of [`CHUNK`] robots per thread. Before each chunk and
+/// at the end `progress(what, robots planned, robots)` is called; a pending interrupt or a
+/// `false` from `progress` stops the phase (the robots not yet started are skipped) with
+/// [`Interrupted`].
+fn phase<T: Send>(
     what: &str,
-    n: usize,
-    plan: impl Fn(usize) -> R + Sync,
+    items: &mut [T],
+    plan: impl Fn(usize, &mut T) + Sync,
     progress: &mut dyn FnMut(&str, Progress) -> bool,
     t0: Instant,
-) -> Result<Vec<R>, Interrupted> {
+) -> Result<(), Interrupted> {
+    let n = items.len();
     let chunk = CHUNK * rayon::current_num_threads().max(1);
-    let mut out: Vec<R> = Vec::with_capacity(n);
     let mut report = |done: usize| {
         let p = Progress {
             step: done,
@@ -284,18 +285,15 @@ fn phase<R: Send>(
             Err(Interrupted)
         }
     };
-    for start in (0..n).step_by(chunk) {
-        report(start)?;
-        let part: Vec<Option<R>> = (start..(start + chunk).min(n))
-            .into_par_iter()
-            .map(|i| (!crate::limits::interrupt::requested()).then(|| plan(i)))
-            .collect();
-        for r in part {
-            out.push(r.ok_or(Interrupted)?);
-        }
+    for (k, part) in items.chunks_mut(chunk).enumerate() {
+        report(k * chunk)?;
+        part.par_iter_mut().enumerate().for_each(|(j, item)| {
+            if !crate::limits::interrupt::requested() {
+                plan(k * chunk + j, item);
+            }
+        });
     }
-    report(n)?;
-    Ok(out)
+    report(n)
 }
 
 /// Robots per thread between two progress reports of [`adversary_plans`].
@@ -339,8 +337,8 @@ pub fn adversary_plans(
         .collect();
     let d3 = |h: usize, y: State| sets[h].map_or(f64::NEG_INFINITY, |s| distance(s, y));
     let dh = |h: usize, y: State| headings[h].map_or(f64::NEG_INFINITY, |r| heading_excess(r, y));
-    let leg_plans = |i: usize| {
-        let mut warm = Vec::with_capacity(laws.len());
+    let leg_plans = |i: usize, warm: &mut Vec<State>| {
+        warm.reserve(laws.len());
         let mut y = x0[i];
         let mut u = [[0.0; 2]];
         for &(a, b, has_sets) in &legs {
@@ -357,11 +355,15 @@ pub fn adversary_plans(
             }
             warm.extend(seg);
         }
-        warm
     };
-    let warm = phase(PHASES[0], x0.len(), leg_plans, progress, t0)?;
-    let whole = |i: usize| best_plan(&laws, robot, x0[i], (&d3, &dh), cs, Some(&warm[i]));
-    phase(PHASES[1], x0.len(), whole, progress, t0)
+    // Each robot's leg plans, then in their place its whole-strategy plan started from them.
+    let mut plans: Vec<Vec<State>> = vec![Vec::new(); x0.len()];
+    phase(PHASES[0], &mut plans, leg_plans, progress, t0)?;
+    let whole = |i: usize, p: &mut Vec<State>| {
+        *p = best_plan(&laws, robot, x0[i], (&d3, &dh), cs, Some(p));
+    };
+    phase(PHASES[1], &mut plans, whole, progress, t0)?;
+    Ok(plans)
 }
 
 /// The `what` of [`adversary_plans`]'s progress reports: the leg plans, then the search through
