@@ -18,15 +18,6 @@ from skillweave import Certificate, validate, verify
 from skillweave._core import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def default_sigint() -> None:
-    """Child setup: SIGINT back to its default, so that Python installs its KeyboardInterrupt
-    handler even when the test run inherited an ignored SIGINT (a runner started in the
-    background by a non-interactive shell ignores it, and exec keeps ignored signals)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
 FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
 PHASES = ("adversary: robots planned, per leg", "adversary: robots planned, whole strategy")
@@ -99,7 +90,6 @@ def test_ctrl_c_stops_the_adversary_while_it_plans(cert: Certificate, tmp_path: 
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        preexec_fn=default_sigint,
         env={**os.environ, "RAYON_NUM_THREADS": "2", "PYTHONPATH": str(ROOT)},
     )
     assert p.stdout is not None

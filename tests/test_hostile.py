@@ -15,15 +15,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def default_sigint() -> None:
-    """Child setup: SIGINT back to its default, so that Python installs its KeyboardInterrupt
-    handler even when the test run inherited an ignored SIGINT (a runner started in the
-    background by a non-interactive shell ignores it, and exec keeps ignored signals)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
 CERT = ROOT / "rust_core" / "tests" / "data" / "fuzz" / "certificate.json"
 LIMIT_AS = 2 << 30
@@ -215,7 +206,6 @@ def interrupt_after_ready(body: str, wait: float = 0.7) -> tuple[int, str, float
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        preexec_fn=default_sigint,
         env={**os.environ, "RAYON_NUM_THREADS": "2"},
     )
     assert p.stdout is not None
@@ -451,7 +441,6 @@ def test_ctrl_c_stops_training_leaving_no_skill_file(tmp_path: Path) -> None:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        preexec_fn=default_sigint,
         env={**os.environ, "RAYON_NUM_THREADS": "2"},
     )
     deadline = time.monotonic() + 120
