@@ -15,9 +15,12 @@ One option of the recipe is per goal: ξ1 of the built-in ``paper`` scenario was
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
-from agents.train import TrainConfig
 from skillweave._core import Scenario
+
+if TYPE_CHECKING:  # agents.train imports stable-baselines3: only recipe_config needs it
+    from agents.train import TrainConfig
 
 RECIPE_STEPS = 3_000_000
 """Env steps per skill."""
@@ -41,6 +44,8 @@ def recipe_config(
     steps: int = RECIPE_STEPS, *, seed: int = 0, threads: int = 1, eval_states: int = 1200
 ) -> TrainConfig:
     """The recipe's :class:`~agents.train.TrainConfig` for a budget of ``steps`` per skill."""
+    from agents.train import TrainConfig
+
     base = TrainConfig()
     return TrainConfig(
         steps=int(steps),

@@ -809,23 +809,24 @@ def main(
     """Entry point of ``python -m agents.train``: parses ``argv`` and trains with ``trainer``
     (default :func:`train_all`); ``command``: the command line recorded in the manifest
     (default: ``python -m agents.train`` and ``argv``)."""
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
     if min(args.steps, args.n_envs, args.threads, args.max_episode_steps) < 1:
-        raise SystemExit("--steps, --n-envs, --max-episode-steps and --threads must be positive")
+        p.error("--steps, --n-envs, --max-episode-steps and --threads must be positive")
     if not 0 <= args.warmup_steps < args.steps:
-        raise SystemExit("--warmup-steps must be in [0, --steps)")
+        p.error("--warmup-steps must be in [0, --steps)")
     if not 0.0 <= args.near_fraction <= 1.0 or not args.near_margin > 0:
-        raise SystemExit("--near-fraction must be in [0, 1] and --near-margin positive")
+        p.error("--near-fraction must be in [0, 1] and --near-margin positive")
     if not args.collision_penalty >= 0:
-        raise SystemExit("--collision-penalty must be non-negative")
+        p.error("--collision-penalty must be non-negative")
     if not 0.0 <= args.hard_fraction <= 1.0 or args.hard_every < 1:
-        raise SystemExit("--hard-fraction must be in [0, 1] and --hard-every positive")
+        p.error("--hard-fraction must be in [0, 1] and --hard-every positive")
     if not args.clearance_shaping >= 0 or not args.clearance_margin > 0:
-        raise SystemExit("--clearance-shaping must be non-negative and --clearance-margin positive")
+        p.error("--clearance-shaping must be non-negative and --clearance-margin positive")
     for name in ("lr_final", "ent_final"):
         value = getattr(args, name)
         if value is not None and not (np.isfinite(value) and value >= 0):
-            raise SystemExit(f"--{name.replace('_', '-')} must be non-negative, got {value}")
+            p.error(f"--{name.replace('_', '-')} must be non-negative, got {value}")
     base = TrainConfig()
     shaping = {
         "collision_penalty": args.collision_penalty,
@@ -859,21 +860,21 @@ def main(
     )
     margins = dict(args.clearance_margin_for)
     if len(margins) < len(args.clearance_margin_for):
-        raise SystemExit("--clearance-margin-for names a goal twice")
+        p.error("--clearance-margin-for names a goal twice")
     targets = goals or skill_targets(resolve_scenario(args.scenario))
     if unknown := sorted(set(margins) - set(targets)):
-        raise SystemExit(
+        p.error(
             f"--clearance-margin-for names goals that are not trained: {unknown} "
             f"(trained: {targets})"
         )
     start = time.perf_counter()
     if args.provable:
         if not (np.isfinite(args.provable_weight) and args.provable_weight >= 0):
-            raise SystemExit("--provable-weight must be non-negative")
+            p.error("--provable-weight must be non-negative")
         if args.provable_batches < 1:
-            raise SystemExit("--provable-batches must be positive")
+            p.error("--provable-batches must be positive")
         if not (np.isfinite(args.provable_box) and args.provable_box > 0):
-            raise SystemExit("--provable-box must be positive")
+            p.error("--provable-box must be positive")
         config = replace(
             config,
             provable=True,
@@ -915,4 +916,6 @@ def main(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from skillweave.cli_support import run_command
+
+    raise SystemExit(run_command("python -m agents.train", main))

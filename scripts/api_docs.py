@@ -17,9 +17,6 @@ import sys
 import warnings
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 PACKAGES = ("skillweave", "envs", "agents")
 """The documented packages."""
 

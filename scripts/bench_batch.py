@@ -26,7 +26,6 @@ import json
 import os
 import platform
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -34,11 +33,9 @@ from typing import Any
 
 os.environ["RAYON_NUM_THREADS"] = "1"  # before the core's first parallel call
 
-if __package__ in (None, ""):  # run as a script from a checkout
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from skillweave.batch import JobsSpec, run_batch  # noqa: E402
-from skillweave.batch.execute import execute  # noqa: E402
+from skillweave.batch import JobsSpec, run_batch
+from skillweave.batch.execute import execute
 
 
 def cpu() -> tuple[str, str]:

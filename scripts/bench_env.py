@@ -20,18 +20,13 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, cast
 
 import gymnasium
 import numpy as np
 import numpy.typing as npt
-
-if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import envs
 from envs.vector import UnicycleReachVectorEnv

@@ -18,21 +18,17 @@ Usage: ``python scripts/bench_reach.py [--modes segment step] [--precision f64 f
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from safetensors.numpy import load as load_tensors
 from scipy.spatial import ConvexHull
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from safetensors.numpy import load as load_tensors  # noqa: E402
-
-from scripts.reproduce_paper import paper_order_legs  # noqa: E402
-from skillweave._core import Scenario, Skill, load_skill  # noqa: E402
-from skillweave.reach import Leg, initial_box, run_chain  # noqa: E402
+from skillweave._core import Scenario, Skill, load_skill
+from skillweave.paper.reproduce import paper_order_legs
+from skillweave.reach import Leg, initial_box, run_chain
 
 F64 = np.ndarray
 

@@ -26,9 +26,6 @@ import gymnasium
 import numpy as np
 import numpy.typing as npt
 
-if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 import envs
 from envs.rendering import save_trajectory_png
 from envs.scenarios import resolve_scenario

@@ -27,9 +27,6 @@ import sys
 import time
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 from skillweave.verify import Certificate, validate, verify
 
 NOISES = ("iid", "switching", "adversarial")

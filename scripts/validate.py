@@ -17,13 +17,16 @@ import sys
 import time
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
+from skillweave.cli_support import run_command
 from skillweave.verify import DEFAULT_SAMPLES, Certificate, Document, validate, verify
 
 
 def main() -> int:
+    """Entry point: :func:`validate_main` with the CLI's error reporting and exit statuses."""
+    return run_command("validate.py", validate_main)
+
+
+def validate_main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("cert", nargs="?", help="certificate JSON")
     p.add_argument("--rollouts", type=int, default=10_000)

@@ -32,9 +32,16 @@
 * ``skillweave train --scenario S --out DIR [--goals ...]`` and ``skillweave evaluate-skills
   --skills DIR``: a scenario's skills with the shipped skills' recipe, and their Table 1
   (:mod:`skillweave.train_cli`).
+* ``skillweave demo --out DIR`` and ``skillweave reproduce [--quick] [--out DIR]``: the README's
+  demo and the paper's experiments (:mod:`skillweave.paper`).
+* ``skillweave --version``.
 
-Errors: every bad value and OS error is ``error: ...`` on stderr with exit status 2 (1 means "not
-verified" / "does not check"). ``verify --out DIR`` holds one run
+Every subcommand takes ``--format text|json`` (``json``: one JSON object alone on stdout, the
+prose on stderr) and exits 0 ok, 1 on a negative answer (not verified, does not check,
+violations), 2 on an error: every bad value, OS error or missing optional dependency is
+``error: ...`` with its cause on stderr (:mod:`skillweave.cli_support`, the one place these
+conventions are written). ``verify`` without matplotlib (the ``plots`` extra) writes its
+documents and says that it skipped the figures. ``verify --out DIR`` holds one run
 (:class:`skillweave.outputs.RunFolder`): the folder is checked for writability and locked before
 the verification (a second run into it is refused), the earlier run's files are removed, per its
 manifest, before the new ones are written, each atomically.
@@ -44,12 +51,18 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from skillweave._core import SkillweaveError, read_input, set_limits
+from skillweave.cli_support import (
+    ExitStatus,
+    add_format_option,
+    output_format,
+    run_command,
+)
 from skillweave.outputs import RunFolder, write_atomic
 
 
@@ -101,9 +114,11 @@ SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder 
 
 
 def _parser() -> argparse.ArgumentParser:
+    from skillweave import __version__
     from skillweave.verify import DEFAULT_SAMPLES
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
+    p.add_argument("--version", action="version", version=f"skillweave {__version__}")
     p.add_argument(
         "--max-memory",
         default=None,
@@ -205,7 +220,13 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("dfa", help="draw a formula's DFA (Graphviz) or write it as HOA")
     d.add_argument("formula")
     d.add_argument("--out", default=None, help=".svg/.png/.pdf/.dot (hoa: file, else stdout)")
-    d.add_argument("--format", default="draw", choices=["draw", "hoa"], help="output kind")
+    d.add_argument(
+        "--format",
+        default="text",
+        choices=["text", "json", "hoa", "draw"],
+        help="text (or draw): draw into --out; json: the same, with the JSON object on stdout; "
+        "hoa: write the automaton as HOA v1",
+    )
     d.add_argument(
         "--scenario",
         default=None,
@@ -221,11 +242,31 @@ def _parser() -> argparse.ArgumentParser:
     from skillweave.train_cli import add_parsers as add_train_parsers
 
     add_train_parsers(sub)
+    from skillweave.paper import commands as paper_commands
+
+    paper_commands.add_parsers(sub)
+    for name, parser in sub.choices.items():
+        if name != "dfa":  # dfa's --format also names its drawing kinds
+            add_format_option(parser)
     return p
 
 
+def _plots() -> Any:
+    """:mod:`skillweave.plots`, or ``None`` (said on stderr) without matplotlib."""
+    try:
+        from skillweave import plots
+    except ModuleNotFoundError as e:
+        if e.name is None or e.name.split(".")[0] != "matplotlib":
+            raise
+        print(
+            "figures skipped: matplotlib is not installed (pip install 'skillweave[plots]')",
+            file=sys.stderr,
+        )
+        return None
+    return plots
+
+
 def _verify(a: argparse.Namespace) -> int:
-    from skillweave import plots
     from skillweave.verify import (
         DEFAULT_SAMPLES,
         Certificate,
@@ -256,11 +297,17 @@ def _verify(a: argparse.Namespace) -> int:
         proof_max_errors=a.proof_errors,
     )
     print(doc.summary())
+    files: list[str] = []
+    a.result.update(verified=bool(doc.verified), summary=doc.summary(), files=files)
     if a.out is not None:
         out = a.run_folder.begin()  # the earlier run's files go; every file written is listed
         name = "certificate.json" if doc.verified else "diagnosis.json"
         path = doc.save(out / name)
         print(f"wrote {path}")
+        files.append(str(path))
+        plots = _plots()
+        if plots is None:
+            return _verdict(doc.verified)
         trajectories, rollouts = None, None
         if isinstance(doc, Diagnosis) and a.rollouts > 0:
             rollouts = doc.rollouts(sc, load_skills(sc, a.skills), n=a.rollouts, seed=a.seed)
@@ -271,7 +318,13 @@ def _verify(a: argparse.Namespace) -> int:
             trajectories = stats["trajectories"]
         for p in plots.write_all(doc, sc, out, trajectories=trajectories, rollouts=rollouts):
             print(f"wrote {p}")
-    return 0 if doc.verified else 1
+            files.append(str(p))
+    return _verdict(doc.verified)
+
+
+def _verdict(positive: bool) -> int:
+    """Exit status 0 for a positive answer, 1 for a negative one."""
+    return int(ExitStatus.OK if positive else ExitStatus.NEGATIVE)
 
 
 def _check(a: argparse.Namespace) -> int:
@@ -288,7 +341,17 @@ def _check(a: argparse.Namespace) -> int:
     if r.reseeded is not None:
         print(f"re-run with the certifying seeds of session seed {a.seed}: {r.reseeded}")
     print(r.message)
-    return 0 if r.checks else 1
+    a.result.update(
+        checks=bool(r.checks),
+        field=r.field,
+        found=r.found,
+        expected=r.expected,
+        bound=r.bound,
+        horizons=r.horizons,
+        reseeded=r.reseeded,
+        message=r.message,
+    )
+    return _verdict(bool(r.checks))
 
 
 def _validate(a: argparse.Namespace) -> int:
@@ -305,9 +368,9 @@ def _validate(a: argparse.Namespace) -> int:
         progress=True,
     )
     s.pop("trajectories", None)
-    print(json.dumps(s, indent=2))
+    a.result.update(s)
     print(validation_summary(s))
-    return 0 if s["ok"] else 1
+    return _verdict(bool(s["ok"]))
 
 
 def validation_summary(s: dict) -> str:
@@ -344,42 +407,53 @@ def _dfa(a: argparse.Namespace) -> int:
             print(text, end="")
         else:
             print(f"wrote {write_atomic(a.out, text)}")
+            a.result.update(out=str(a.out))
         return 0
     if a.out is None:
         raise SkillweaveError("dfa: --out is required to draw (or use --format hoa)")
     dfa = ltl.to_dfa(a.formula, scenario=sc)
     dfa.render(a.out)
     print(f"wrote {a.out} ({dfa.num_states} states)")
+    a.result.update(out=str(a.out), states=dfa.num_states)
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
+    """Entry point; returns the exit status (:class:`~skillweave.cli_support.ExitStatus`)."""
     from skillweave.batch.command import batch, batch_train
 
     args = list(sys.argv[1:] if argv is None else argv)
     if args[:1] == ["batch-train"]:  # takes agents.train's options: parses its own arguments
         return batch_train(args[1:])
     a = _parser().parse_args(args)
-    commands = {"verify": _verify, "check": _check, "validate": _validate, "dfa": _dfa}
-    commands["batch"] = batch
-    from agents.skill_gate import InteropError
     from skillweave.interop_cli import export_skill, import_skill
-
-    commands.update({"import-skill": import_skill, "export-skill": export_skill})
+    from skillweave.paper.commands import demo, reproduce
     from skillweave.train_cli import run as train_or_evaluate
 
-    commands.update({"train": train_or_evaluate, "evaluate-skills": train_or_evaluate})
-    # verify's --out is checked for writability and locked before the verification starts
-    a.run_folder = RunFolder(a.out) if a.command == "verify" and a.out is not None else None
-    try:
+    commands: dict[str, Callable[[argparse.Namespace], int]] = {
+        "verify": _verify,
+        "check": _check,
+        "validate": _validate,
+        "dfa": _dfa,
+        "batch": batch,
+        "import-skill": import_skill,
+        "export-skill": export_skill,
+        "train": train_or_evaluate,
+        "evaluate-skills": train_or_evaluate,
+        "demo": demo,
+        "reproduce": reproduce,
+    }
+    a.result = {}  # the command's fields of its --format json object
+
+    def body() -> int:
+        # verify's --out is checked for writability and locked before the verification starts
+        a.run_folder = RunFolder(a.out) if a.command == "verify" and a.out is not None else None
         if a.max_memory is not None:
             set_limits(max_memory=a.max_memory)
         with a.run_folder.hold() if a.run_folder is not None else contextlib.nullcontext():
             return commands[a.command](a)
-    except (SkillweaveError, OSError, UnicodeDecodeError, OverflowError, InteropError) as e:
-        print(f"error: skillweave {a.command}: {type(e).__name__}: {e}", file=sys.stderr)
-        return 2
+
+    return run_command(a.command, body, output_format(a), a.result)
 
 
 if __name__ == "__main__":

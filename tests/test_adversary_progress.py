@@ -18,7 +18,7 @@ from skillweave import Certificate, validate, verify
 from skillweave._core import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = ROOT / "rust_core" / "scenarios" / "corridor.toml"
 FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
 PHASES = ("adversary: robots planned, per leg", "adversary: robots planned, whole strategy")
 

@@ -27,7 +27,7 @@ from skillweave.cli import main
 from skillweave.verify import Certificate, check, verify
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = ROOT / "rust_core" / "scenarios" / "corridor.toml"
 
 # Two modes x two paddings at M = 2,000 in f32: segment mode verifies at ε = 0.03 and not at
 # ε = 0.3 (the padded set no longer fits its goal); step mode refuses f32 (a failing job).

@@ -21,7 +21,7 @@ from skillweave import (
 from skillweave._core import Scenario
 from skillweave.verify import Document
 
-CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 
 
 @pytest.fixture(scope="module")

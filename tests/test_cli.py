@@ -14,7 +14,7 @@ import pytest
 from skillweave.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = str(ROOT / "rust_core" / "tests" / "data" / "corridor.toml")
+CORRIDOR = str(ROOT / "rust_core" / "scenarios" / "corridor.toml")
 FAST = ["--samples", "3000", "--eps", "0.01", "--horizon", "30", "--skills", "goto", "--quiet"]
 
 
@@ -94,8 +94,13 @@ def test_verify_check_validate(tmp_path: Path, capsys: pytest.CaptureFixture[str
     # The search's own tube: its legs re-run from the recorded search seeds; an unknown tube is
     # refused naming the allowed ones.
     assert main(["validate", str(cert), *args, "--rollouts", "200", "--tube", "search"]) == 0
-    out_text = capsys.readouterr().out
-    assert "search tube" in out_text and '"tube": "search"' in out_text, out_text
+    assert "search tube" in capsys.readouterr().out
+    rc = main(
+        ["validate", str(cert), *args, "--rollouts", "200", "--tube", "search", "--format", "json"]
+    )
+    captured = capsys.readouterr()
+    assert rc == 0 and json.loads(captured.out)["tube"] == "search", captured.out
+    assert "search tube" in captured.err
     with pytest.raises(SystemExit) as e:
         main(["validate", str(cert), *args, "--tube", "audit"])
     assert e.value.code == 2

@@ -23,7 +23,7 @@ from skillweave import (
 from skillweave._core import Scenario
 from skillweave.verify import SKILLS_ROOT
 
-CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
 
 

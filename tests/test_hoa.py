@@ -31,7 +31,7 @@ from tests.test_ltl_oracle import PROPS, compare, gen, need_mona, nnf, props_of,
 from tests.test_ltl_oracle import spot as spot_text
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = str(ROOT / "rust_core" / "tests" / "data" / "corridor.toml")
+CORRIDOR = str(ROOT / "rust_core" / "scenarios" / "corridor.toml")
 SEED = 18
 N = 150
 

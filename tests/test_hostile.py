@@ -15,14 +15,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = ROOT / "rust_core" / "scenarios" / "corridor.toml"
 CERT = ROOT / "rust_core" / "tests" / "data" / "fuzz" / "certificate.json"
 LIMIT_AS = 2 << 30
 
 PRELUDE = f"""
 import resource, sys
 resource.setrlimit(resource.RLIMIT_AS, ({LIMIT_AS}, {LIMIT_AS}))
-sys.path.insert(0, {str(ROOT)!r})
 import skillweave._core as c
 CORRIDOR = {str(CORRIDOR)!r}
 CERT = {str(CERT)!r}
@@ -427,7 +426,6 @@ def test_ctrl_c_stops_training_leaving_no_skill_file(tmp_path: Path) -> None:
     code = (
         "import signal, sys, runpy\n"
         "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
-        f"sys.path.insert(0, {str(ROOT)!r})\n"
         f"sys.argv = ['train', '--scenario', 'paper', '--out', {str(out)!r}, "
         "'--steps', '10000000', '--skills', 'l1']\n"
         "try:\n"

@@ -18,7 +18,7 @@ import pytest
 from skillweave.outputs import MANIFEST, RunFolder, write_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
-CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = ROOT / "rust_core" / "scenarios" / "corridor.toml"
 CERT = ROOT / "rust_core" / "tests" / "data" / "fuzz" / "certificate.json"
 QUICK = ["--scenario", str(CORRIDOR), "--skills", "goto", "--samples", "200", "--quiet"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "RAYON_NUM_THREADS": "2"}

@@ -253,7 +253,7 @@ def test_gymnasium_wrapper_can_terminate_on_fire() -> None:
     assert done == [False, True]
 
 
-CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}
 
 

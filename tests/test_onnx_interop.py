@@ -372,7 +372,7 @@ def test_gate_names_the_worst_state() -> None:
 
 def test_checking_never_imports_onnx(tmp_path: Path) -> None:
     """``verify`` and ``check`` run without the onnx extra's packages being imported."""
-    corridor = str(ROOT / "rust_core" / "tests" / "data" / "corridor.toml")
+    corridor = str(ROOT / "rust_core" / "scenarios" / "corridor.toml")
     code = f"""
 import sys
 from skillweave.cli import main

@@ -1,17 +1,15 @@
-"""Smoke test of ``scripts/reproduce_paper.py --quick`` (about 5 s): every section and figure is
+"""Smoke test of ``skillweave reproduce --quick`` (about 5 s): every section and figure is
 written, the nominal rollouts never fire the monitor, and every slipping rollout that collides
 without the monitor was warned before the collision."""
 
 from __future__ import annotations
 
 import re
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from skillweave.paper.reproduce import main
 
-from scripts.reproduce_paper import main  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_quick_run_writes_the_report(tmp_path: Path) -> None:
@@ -59,10 +57,10 @@ def test_quick_run_writes_the_report(tmp_path: Path) -> None:
 
 
 def test_layout_study_reads_a_candidate_file(tmp_path: Path) -> None:
-    """``scripts/layout_study.py`` on the shipped layout (as a candidate file) and skills: the
-    Sec. V task verifies and every leg reports its clearance from both obstacles, which the
-    certified sets never touch; a larger ε leaves less clearance on the second leg."""
-    from scripts.layout_study import study
+    """:mod:`skillweave.paper.layout_study` on the shipped layout (as a candidate file) and
+    skills: the Sec. V task verifies and every leg reports its clearance from both obstacles,
+    which the certified sets never touch; a larger ε leaves less clearance on the second leg."""
+    from skillweave.paper.layout_study import study
 
     candidate = tmp_path / "candidate.toml"
     candidate.write_text((ROOT / "rust_core" / "scenarios" / "paper.toml").read_text())
@@ -87,7 +85,7 @@ def test_tradeoff_paper_order_fails_on_the_second_transition() -> None:
     ξ1 into ℓ1): at M = 50,000 the padding ε = 0.1 lets the first transition verify and makes the
     second fail because its sets meet ℓ4, both through the composer (the task with the order made
     part of it) and leg by leg; at M = 600,000 with ε = 0.03 both transitions verify."""
-    from scripts.reproduce_paper import PAPER_ORDER, paper_order_chain
+    from skillweave.paper.reproduce import PAPER_ORDER, paper_order_chain
     from skillweave.verify import Certificate, Diagnosis, as_scenario, verify
 
     sc = as_scenario("paper")

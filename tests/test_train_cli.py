@@ -119,7 +119,7 @@ def test_a_recorded_scenario_path_is_never_opened(
 ) -> None:
     """A skills.toml without scenario_toml whose scenario_source names a file of the right
     scenario (and hash) is still refused, naming the missing field: the path is not opened."""
-    from scripts.table1 import main as table1
+    from skillweave.paper.table1 import main as table1
 
     manifest = lab / "skills" / "skills.toml"
     manifest.parent.mkdir()

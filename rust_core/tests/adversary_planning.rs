@@ -1,5 +1,5 @@
 //! The adversary's planning of validation noise (`compose::rollout_adversary::adversary_plans`)
-//! on the hand-made corridor scenario (`tests/data/corridor.toml`): its plans are those of the
+//! on the hand-made corridor scenario (`rust_core/scenarios/corridor.toml`, the built-in `corridor`): its plans are those of the
 //! sequential per-robot search (leg plans, then the whole strategy from them) whatever the thread
 //! count, it reports robots planned per phase in increasing counts, and it stops when told to.
 
@@ -19,7 +19,8 @@ use skillweave_core::scenario::Scenario;
 /// The corridor, its go-to skills, the `a_then_b` certificate's rollout plan (small M) and
 /// `n` initial states drawn in X0.
 fn setup(n: usize) -> (Scenario, Vec<ComposeSkill>, Vec<PlanLeg>, Vec<State>) {
-    let sc = Scenario::from_toml(include_str!("data/corridor.toml"), "corridor.toml").unwrap();
+    let sc =
+        Scenario::from_toml(include_str!("../scenarios/corridor.toml"), "corridor.toml").unwrap();
     let skills: Vec<ComposeSkill> = ["a", "b"]
         .iter()
         .map(|r| ComposeSkill::go_to(&sc, r).unwrap())

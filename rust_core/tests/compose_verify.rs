@@ -1,4 +1,4 @@
-//! The composer end to end on a hand-made scenario (`tests/data/corridor.toml`) with go-to-point
+//! The composer end to end on a hand-made scenario (`rust_core/scenarios/corridor.toml`, the built-in `corridor`) with go-to-point
 //! laws: Remark 1 b.i (paper fails, complete succeeds with a self-loop prefix), `best` no worse
 //! than the others, a task no skill can do, certificate round trip and check, tampering named,
 //! and the time semantics checked against Monte-Carlo rollouts of the certified strategy.
@@ -12,7 +12,7 @@ use skillweave_core::compose::{ComposeSkill, SearchMode, Verifier, VerifyOptions
 use skillweave_core::scenario::Scenario;
 
 fn setup() -> (Scenario, Vec<ComposeSkill>, Verifier) {
-    let text = include_str!("data/corridor.toml");
+    let text = include_str!("../scenarios/corridor.toml");
     let sc = Scenario::from_toml(text, "corridor.toml").unwrap();
     let skills: Vec<ComposeSkill> = ["a", "b"]
         .iter()
@@ -217,7 +217,7 @@ fn the_certificate_carries_its_scenario_and_old_versions_still_check() {
     assert_eq!(run(&doc(&t), None).mismatch.unwrap().field, "scenario.toml");
     // Another scenario given: the first physical difference is named.
     let wider = Scenario::from_toml(
-        &include_str!("data/corridor.toml").replace("xmax = 6.0", "xmax = 6.5"),
+        &include_str!("../scenarios/corridor.toml").replace("xmax = 6.0", "xmax = 6.5"),
         "wider.toml",
     )
     .unwrap();

@@ -16,7 +16,7 @@ const FORMULAS: &str = include_str!("data/fuzz/formulas.txt");
 const CERTIFICATE: &str = include_str!("data/fuzz/certificate.json");
 const SCENARIOS: [&str; 2] = [
     include_str!("../scenarios/paper.toml"),
-    include_str!("data/corridor.toml"),
+    include_str!("../scenarios/corridor.toml"),
 ];
 const SKILL: &[u8] = include_bytes!("../../agents/skills/paper/l1.safetensors");
 

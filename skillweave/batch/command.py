@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import sys
 from collections.abc import Sequence
 from typing import Any
 
@@ -88,6 +87,8 @@ def _list(jobs_file: str, out: str) -> int:
 
 
 def _own_parser() -> argparse.ArgumentParser:
+    from skillweave.cli_support import add_format_option
+
     p = argparse.ArgumentParser(
         prog="skillweave batch-train",
         description="The training recipe of python -m agents.train, one task per goal; every "
@@ -98,6 +99,7 @@ def _own_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="parallel goals (default: all)")
     p.add_argument("--address", default=None, help="Ray cluster address (ray backend)")
     p.add_argument("--max-retries", type=int, default=2, help="reruns of a goal whose worker dies")
+    add_format_option(p)
     return p
 
 
@@ -106,8 +108,8 @@ def batch_train(argv: Sequence[str]) -> int:
     :func:`~skillweave.batch.train.train_parallel` on the chosen backend instead of its
     sequential ``train_all``."""
     import agents.train as recipe
-    from skillweave.batch.errors import BatchError
     from skillweave.batch.train import train_parallel
+    from skillweave.cli_support import output_format, run_command
 
     own = _own_parser()
     if "-h" in argv or "--help" in argv:
@@ -128,8 +130,8 @@ def batch_train(argv: Sequence[str]) -> int:
             **kwargs,
         )
 
-    try:
-        return recipe.main(rest, trainer=parallel, command=command)
-    except BatchError as e:
-        print(f"skillweave batch-train: {type(e).__name__}: {e}", file=sys.stderr)
-        return 2
+    return run_command(
+        "batch-train",
+        lambda: recipe.main(rest, trainer=parallel, command=command),
+        output_format(mine),
+    )

@@ -3,7 +3,10 @@
 use super::{Scenario, ScenarioError};
 
 /// `(name, TOML text)` of every built-in scenario.
-const BUILTIN: &[(&str, &str)] = &[("paper", include_str!("../../scenarios/paper.toml"))];
+const BUILTIN: &[(&str, &str)] = &[
+    ("paper", include_str!("../../scenarios/paper.toml")),
+    ("corridor", include_str!("../../scenarios/corridor.toml")),
+];
 
 /// Names of the built-in scenarios.
 pub fn names() -> Vec<&'static str> {
