@@ -18,15 +18,13 @@ instead of only at the collision.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
 from agents.grid import WorkspaceGrid
 from skillweave._core import Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 class ClearanceField:

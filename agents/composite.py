@@ -27,8 +27,7 @@ from skillweave._core import (
     Scenario,
     certificate_admitted_states,
 )
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 def admitted_states(cert: dict[str, Any]) -> list[frozenset[int]]:

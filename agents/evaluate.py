@@ -17,15 +17,12 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
 from skillweave._core import ReachCore, RewardConfig, Scenario, Skill
-
-F64: TypeAlias = npt.NDArray[np.float64]
-BoolArr: TypeAlias = npt.NDArray[np.bool_]
+from skillweave._types import F64, BoolArr
 
 TEST_SEED = 0x5EED_7E57_0000_0001
 """Seed of the Table 1 test states (training seeds are small integers, far from it)."""

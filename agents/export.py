@@ -31,11 +31,11 @@ from gymnasium import spaces
 from safetensors.numpy import save, save_file
 from torch import nn
 
+from skillweave._types import F32
+
 FORMAT_VERSION = 1
 METADATA_KEY = "skillweave"
 OBSERVATION_DIMS: dict[str, int] = {"goal_relative_v1": 6}
-
-F32 = npt.NDArray[np.float32]
 
 
 class ExportError(ValueError):

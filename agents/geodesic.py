@@ -21,7 +21,6 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Sequence
-from typing import TypeAlias
 
 import numpy as np
 import numpy.typing as npt
@@ -29,8 +28,7 @@ import numpy.typing as npt
 from agents.clearance import ClearanceField
 from agents.grid import WorkspaceGrid
 from skillweave._core import Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 _STEPS = [(di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj]
 

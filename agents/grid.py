@@ -8,14 +8,11 @@ such a grid and read at the robots' positions every step.
 
 from __future__ import annotations
 
-from typing import TypeAlias
-
 import numpy as np
 import numpy.typing as npt
 
 from skillweave._core import Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 class WorkspaceGrid:

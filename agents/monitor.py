@@ -24,8 +24,7 @@ import numpy.typing as npt
 
 from envs.wrappers import CertifiedSets, as_tube
 from skillweave._core import CertifiedTube, Monitor
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 BatchPolicy: TypeAlias = Callable[[int, F64], npt.ArrayLike]
 """``policy(t, states)``: (N, 3) states at step t -> (N, 2) physical inputs."""

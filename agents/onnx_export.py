@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 from safetensors.numpy import load as load_tensors
 
 from agents.onnx_import import ort_run, widen_to_double
@@ -45,8 +44,7 @@ from agents.skill_gate import (
     write_atomic,
 )
 from skillweave._core import Scenario, Skill
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 OPSET = 17
 IR_VERSION = 9

@@ -40,7 +40,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from agents.skill_gate import (
     MIN_STATES,
@@ -53,8 +52,7 @@ from agents.skill_gate import (
     write_atomic,
 )
 from skillweave._core import Scenario, Skill
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 MAX_FILE_BYTES: int = 256 * 2**20
 """Largest ONNX file read (the whole file is parsed in memory)."""

@@ -24,8 +24,7 @@ import numpy.typing as npt
 import envs
 from agents.evaluate import rollout
 from skillweave._core import ObservationTransform, RewardConfig, Scenario, Skill
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 @dataclass

@@ -38,15 +38,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 import torch
 from torch import nn
 
 from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
 from agents.teacher import Teacher, TeacherLaw
 from skillweave._core import Scenario
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 NORMALIZE_CLIP = 10.0
 NORMALIZE_EPS = 1e-8

@@ -15,8 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from skillweave import _core
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 class SkillPolicy:

@@ -17,12 +17,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 
 from skillweave._core import ObservationTransform, Scenario, Skill
+from skillweave._types import F64
 from skillweave.outputs import write_atomic as write_atomic  # the importers and exporters use it
-
-F64 = npt.NDArray[np.float64]
 
 TOLERANCE: float = 1e-6
 """Largest accepted |skillweave − reference| on any action component."""

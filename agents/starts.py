@@ -25,7 +25,7 @@ above 95% (agents/skills/paper/README.md).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any, TypeAlias, cast
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -33,8 +33,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.evaluate import rollout, with_radius
 from skillweave._core import Scenario, Skill
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 POOL_SIZE = 65_536
 """Default number of states in the pool (drawn once per env)."""

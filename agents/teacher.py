@@ -23,13 +23,11 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
-import numpy.typing as npt
 from scipy.ndimage import gaussian_filter
 
 from agents.geodesic import GeodesicField
 from skillweave._core import Scenario
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 class Teacher(Enum):

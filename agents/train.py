@@ -65,8 +65,7 @@ from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import RewardConfig, Scenario, load_skill
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 ALGORITHMS = ("ppo", "sac")
 """Supported algorithms."""

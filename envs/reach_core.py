@@ -12,11 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, TypeAlias
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import numpy.typing as npt
 
 from envs.scenarios import (
     ScenarioLike,
@@ -28,8 +27,7 @@ from envs.scenarios import (
 )
 from envs.spaces import action_space, reach_observation_space
 from skillweave._core import ReachCore, RewardConfig, Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 def resolve_reward(reward_config: RewardConfig | Mapping[str, Any] | None) -> RewardConfig:

@@ -12,19 +12,17 @@ seeds the core at construction.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any, TypeAlias
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import numpy.typing as npt
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvStepReturn
 
 from envs.reach_core import build_reach_core, start_states
 from envs.scenarios import ScenarioLike, as_action, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 def _empty_infos(n: int) -> list[dict[str, Any]]:

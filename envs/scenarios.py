@@ -13,14 +13,13 @@ from pathlib import Path
 from typing import Any, TypeAlias
 
 import numpy as np
-import numpy.typing as npt
 
 from skillweave._core import Scenario, ShapeError
+from skillweave._types import F64
 
 ScenarioLike: TypeAlias = str | PathLike[str] | Scenario
 """What the envs accept as ``scenario``: a built-in name, a path to a TOML file, or a Scenario."""
 
-F64: TypeAlias = npt.NDArray[np.float64]
 
 RESET_OPTION_KEYS: frozenset[str] = frozenset({"state", "init_set"})
 """The ``reset`` options understood by the reach env and the vector envs."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, SupportsFloat, TypeAlias
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -21,8 +21,7 @@ from envs.reach_core import build_reach_core, start_states
 from envs.rendering import RENDER_MODES, ScenarioRenderer
 from envs.scenarios import ScenarioLike, as_action, as_state, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 CORE_NO_TRUNCATION = 2**31 - 1
 """``max_steps`` given to the core so that only Gymnasium's ``TimeLimit`` truncates episodes."""

@@ -9,7 +9,7 @@ hook marked ``LTL-HOOK`` below.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, SupportsFloat, TypeAlias
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -30,8 +30,7 @@ from envs.scenarios import (
 from envs.spaces import action_space, task_observation_space
 from skillweave import ltl
 from skillweave._core import Dfa, Scenario, TaskCore
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 KIND_RULES: dict[str | None, str] = {"target": "reach", "obstacle": "avoid", None: "exact"}
 """How the robot radius enters the label, by region kind (as in ``TaskCore.step``): targets

@@ -11,7 +11,7 @@ vectorization_mode="vector_entry_point")``.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, TypeAlias
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -23,8 +23,7 @@ from envs.pickling import reduce_env, remember
 from envs.reach_core import build_reach_core, start_states
 from envs.scenarios import ScenarioLike, as_action, draw_seed, parse_reset_options
 from skillweave._core import RewardConfig, Scenario
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 class UnicycleReachVectorEnv(VectorEnv[F64, npt.NDArray[Any], npt.NDArray[Any]]):

@@ -20,8 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from skillweave._core import CertifiedTube, Monitor
-
-F64: TypeAlias = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 CertifiedSets: TypeAlias = (
     CertifiedTube | Iterable[tuple[str, npt.ArrayLike, npt.ArrayLike | float]]

@@ -31,8 +31,7 @@ import numpy.typing as npt
 import envs
 from envs.vector import UnicycleReachVectorEnv
 from skillweave._core import Scenario
-
-F64 = npt.NDArray[np.float64]
+from skillweave._types import F64
 
 
 def timed_rate(step_once: Callable[[], None], seconds: float, batch: int) -> float:

@@ -31,8 +31,8 @@ from envs.rendering import save_trajectory_png
 from envs.scenarios import resolve_scenario
 from envs.unicycle_task import UnicycleTaskEnv
 from skillweave._core import Region, Scenario
+from skillweave._types import F64
 
-F64 = npt.NDArray[np.float64]
 Point = tuple[float, float]
 
 TURN_IN_PLACE = 0.5
