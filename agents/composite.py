@@ -137,7 +137,7 @@ class CompositePolicy:
         """The action for one state at the policy's own clock (advanced by one)."""
         a = self.actions(np.asarray(state).reshape(1, 3), self.t)[0]
         self.t += 1
-        return a
+        return np.asarray(a, dtype=np.float64)
 
 
 def run_episode(env: Any, policy: CompositePolicy, seed: int | None = None) -> list[dict[str, Any]]:

@@ -246,8 +246,8 @@ def leg_report(
     cols = [names.index(f) for f in forbidden]
     t_all = horizon + later
     xy = r.states[:, :, :2]
-    flat = in_goal(tight_scenario, skill.goal, xy.reshape(-1, 2))
-    tight = flat.reshape(t_all + 1, len(starts)).all(axis=1)
+    flat = np.asarray(in_goal(tight_scenario, skill.goal, xy.reshape(-1, 2)))
+    tight = np.asarray(flat.reshape(t_all + 1, len(starts)).all(axis=1))
     hits = np.flatnonzero(tight[: horizon + 1])
     common = int(hits[0]) if len(hits) else -1
     end = common if common >= 0 else t_all

@@ -51,9 +51,10 @@ class WorkspaceGrid:
         j = np.minimum(v.astype(np.int64), ny - 2)
         fu, fv = u - i, v - j
         d = values
-        return (
+        return np.asarray(
             d[i, j] * (1 - fu) * (1 - fv)
             + d[i + 1, j] * fu * (1 - fv)
             + d[i, j + 1] * (1 - fu) * fv
-            + d[i + 1, j + 1] * fu * fv
+            + d[i + 1, j + 1] * fu * fv,
+            dtype=np.float64,
         )

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from safetensors.numpy import load as load_tensors
@@ -44,6 +44,9 @@ from agents.skill_gate import (
     write_atomic,
 )
 from skillweave._core import Scenario, Skill
+
+if TYPE_CHECKING:  # a name of the stub only
+    from skillweave._core import Precision
 from skillweave._types import F64
 
 OPSET = 17
@@ -89,7 +92,7 @@ def skill_to_onnx(skill: Skill, include_observation: bool = False, dtype: str = 
         nodes.append(helper.make_node(op, inputs, [out], name=f"{op}_{counter[0]}", **attrs))
         return out
 
-    meta = skill.metadata
+    meta: dict[str, Any] = skill.metadata
     if include_observation:
         gx, gy = meta["observation"]["params"]["goal_x"], meta["observation"]["params"]["goal_y"]
         inp = helper.make_tensor_value_info("state", TensorProto.DOUBLE, ["batch", 3])
@@ -196,7 +199,7 @@ def export_onnx(
     def run(m: Any, dt: Any) -> F64:
         return ort_run(m.SerializeToString(), name, "action", x.astype(dt), None)
 
-    def got(p: str) -> F64:
+    def got(p: Precision) -> F64:
         if include_observation:
             return np.asarray(skill.skill_action(st, (1.0, 1.0), precision=p))
         return skill_actions(skill, obs, p)
@@ -225,7 +228,8 @@ def export_onnx(
     if dtype == "float32":  # measured, not gated: float32 rounding of two implementations
         in_dt = np.float64 if include_observation else np.float32
         want32 = run(model, in_dt)
-        for p in ("f32", "f64"):
+        precisions: tuple[Precision, ...] = ("f32", "f64")
+        for p in precisions:
             err = float(np.abs(got(p) - want32).max())
             props[f"skillweave.float32_max_abs_error_vs_skill_{p}"] = repr(err)
     onnx.helper.set_model_props(model, props)

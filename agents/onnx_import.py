@@ -34,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -76,7 +76,7 @@ _FOLDABLE = {
     "Div": np.divide,
     "Pow": np.power,
 }
-_FOLDABLE_UNARY = {
+_FOLDABLE_UNARY: dict[str, Callable[[Any], Any]] = {
     "Neg": np.negative,
     "Exp": np.exp,
     "Log": np.log,
@@ -449,7 +449,7 @@ class _Converter:
             if op == "Identity":
                 return args[0]
             raise InteropError(f"{where}: operator {op} on a shape is not supported")
-        vals = [None if a is None else np.asarray(a.value) for a in args]
+        vals: list[Any] = [None if a is None else np.asarray(a.value) for a in args]
         try:
             if op in _FOLDABLE:
                 return Const(_FOLDABLE[op](vals[0], vals[1]))
@@ -461,14 +461,16 @@ class _Converter:
             if op == "Shape":
                 return Const(np.array(vals[0].shape, dtype=np.int64))
             if op == "ConstantOfShape":
-                shape = [int(d) for d in vals[0].reshape(-1)]
-                if int(np.prod(shape, dtype=object)) * 8 > MAX_TENSOR_BYTES:
-                    raise InteropError(f"{where}: constant of shape {shape} is too large")
+                sizes = [int(d) for d in vals[0].reshape(-1)]
+                if int(np.prod(sizes, dtype=object)) * 8 > MAX_TENSOR_BYTES:
+                    raise InteropError(f"{where}: constant of shape {sizes} is too large")
                 fill = tensor_value(at["value"], where) if "value" in at else np.zeros(1)
-                return Const(np.full(shape, np.asarray(fill).reshape(-1)[0]))
+                return Const(np.full(sizes, np.asarray(fill).reshape(-1)[0]))
             if op == "Unsqueeze":
                 axes = vals[1] if len(vals) > 1 and vals[1] is not None else at.get("axes")
-                return Const(np.expand_dims(vals[0], tuple(int(a) for a in np.ravel(axes))))
+                return Const(
+                    np.expand_dims(vals[0], tuple(int(a) for a in np.ravel(np.asarray(axes))))
+                )
             if op == "Concat":
                 return Const(np.concatenate(vals, axis=int(at.get("axis", 0))))
             if op == "Reshape":
@@ -783,7 +785,7 @@ def import_onnx(
         meta = skill_metadata(
             actor,
             goal=goal,
-            goal_xy=tuple(region.centroid),
+            goal_xy=(float(region.centroid[0]), float(region.centroid[1])),
             scenario_hash=scenario.hash,
             action_low=net.action_low,
             action_high=net.action_high,

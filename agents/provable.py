@@ -237,7 +237,8 @@ def train_provable_skill(
     start = time.perf_counter()
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
-    g = tuple(scenario.region(goal).centroid)
+    cx, cy = scenario.region(goal).centroid
+    g = (float(cx), float(cy))
     states = training_states(scenario, goal, config)
     obs = observe(states, g)
     mean, var = obs.mean(0), obs.var(0)
@@ -280,7 +281,7 @@ def train_provable_skill(
         term = deepz_relaxation_error(layers, x[:nb], gens).mean()
         loss = mse + config.deepz_weight * term
         opt.zero_grad()
-        loss.backward()
+        loss.backward()  # type: ignore[no-untyped-call]
         opt.step()
         sched.step()
         if b % 100 == 0 or b == config.batches - 1:

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 from skillweave._core import Scenario
 
 if TYPE_CHECKING:  # agents.train imports stable-baselines3: only recipe_config needs it
-    from agents.train import TrainConfig
+    from agents.train import RewardSpec, TrainConfig
 
 RECIPE_STEPS = 3_000_000
 """Env steps per skill."""
@@ -56,8 +56,18 @@ def recipe_config(
         near_fraction=0.3,
         near_margin=0.15,
         hard_fraction=0.15,
-        reward=replace(base.reward, **SHAPING),
-        warmup_reward=replace(base.warmup_reward, **SHAPING),
+        reward=_shaped(base.reward),
+        warmup_reward=_shaped(base.warmup_reward),
+    )
+
+
+def _shaped(spec: RewardSpec) -> RewardSpec:
+    """``spec`` with the recipe's reward terms (:data:`SHAPING`)."""
+    return replace(
+        spec,
+        collision_penalty=SHAPING["collision_penalty"],
+        clearance=SHAPING["clearance"],
+        clearance_margin=SHAPING["clearance_margin"],
     )
 
 

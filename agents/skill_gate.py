@@ -14,11 +14,14 @@ half-written file.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from skillweave._core import ObservationTransform, Scenario, Skill
+
+if TYPE_CHECKING:  # a name of the stub only
+    from skillweave._core import Precision
 from skillweave._types import F64
 from skillweave.outputs import write_atomic as write_atomic  # the importers and exporters use it
 
@@ -124,6 +127,6 @@ def check_parity(
     return report
 
 
-def skill_actions(skill: Skill, obs: F64, precision: str = "f64") -> F64:
+def skill_actions(skill: Skill, obs: F64, precision: Precision = "f64") -> F64:
     """The skill's actions on observations (Rust, GIL released)."""
     return np.asarray(skill.evaluate(obs, precision=precision))

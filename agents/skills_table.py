@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -82,7 +83,8 @@ def _steps(x: float) -> str:
 
 def training_steps(skill: Skill) -> str:
     """The env steps recorded in the skill's training metadata (``—`` when it has none)."""
-    steps = skill.metadata.get("training", {}).get("steps")
+    meta: dict[str, Any] = skill.metadata
+    steps = meta.get("training", {}).get("steps")
     return "—" if steps is None else f"{int(steps):,}"
 
 

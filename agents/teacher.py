@@ -62,7 +62,7 @@ class TeacherLaw:
 
     def target(self, states: F64) -> F64:
         """(N, 2) target vectors ``w`` in the world frame at the (N, >=2) states."""
-        g = np.asarray(self.scenario.region(self.goal).centroid)
+        g = np.asarray(self.scenario.region(self.goal).centroid, dtype=np.float64)
         if self._field is None or self._grad is None:
             return g[None, :] - states[:, :2]
         f = self._field

@@ -138,7 +138,7 @@ def import_sequential(
         meta = skill_metadata(
             actor,
             goal=goal,
-            goal_xy=tuple(region.centroid),
+            goal_xy=(float(region.centroid[0]), float(region.centroid[1])),
             scenario_hash=scenario.hash,
             action_low=[-1.0, -1.0],
             action_high=[1.0, 1.0],

@@ -289,8 +289,9 @@ class LinearDecay(BaseCallback):
         return float(np.clip((self.model.num_timesteps - start) / (end - start), 0.0, 1.0))
 
     def _on_training_start(self) -> None:
+        model: Any = self.model  # PPO or SAC: both have ent_coef
         if self.initial is None:
-            self.initial = (float(self.model.lr_schedule(1.0)), float(self.model.ent_coef))
+            self.initial = (float(model.lr_schedule(1.0)), float(model.ent_coef))
 
     def _on_rollout_end(self) -> None:
         from stable_baselines3.common.utils import ConstantSchedule
@@ -302,7 +303,8 @@ class LinearDecay(BaseCallback):
             lr = self.initial[0] + f * (float(lr_final) - self.initial[0])
             self.model.lr_schedule = ConstantSchedule(lr)
         if ent_final is not None:
-            self.model.ent_coef = self.initial[1] + f * (float(ent_final) - self.initial[1])
+            model: Any = self.model
+            model.ent_coef = self.initial[1] + f * (float(ent_final) - self.initial[1])
 
     def _on_step(self) -> bool:
         return True
@@ -333,15 +335,17 @@ def make_env(
         max_episode_steps=config.max_episode_steps,
         seed=seed,
     )
+    # The wrappers stand in for the core (they delegate what they do not change to it).
+    core: Any = env.core
     if config.near_fraction > 0:
         pool = NearStarts(scenario, goal, config.near_margin, seed, avoid)
-        env.core = StartMix(env.core, pool, config.near_fraction, seed)
+        core = StartMix(core, pool, config.near_fraction, seed)
     if hard is not None and config.hard_fraction > 0:
-        env.core = StartMix(env.core, hard, config.hard_fraction, seed + 1)
+        core = StartMix(core, hard, config.hard_fraction, seed + 1)
     field = GeodesicField(scenario, goal, avoid) if spec.geodesic else None
     clear = ClearanceField(scenario, avoid) if spec.clearance > 0 else None
-    env.core = ShapedCore(
-        env.core,
+    core = ShapedCore(
+        core,
         spec.centre,
         spec.speed,
         field,
@@ -351,6 +355,7 @@ def make_env(
         spec.clearance_margin,
         config.gamma,
     )
+    env.core = core
     return env
 
 
@@ -392,6 +397,7 @@ def _build_model(config: TrainConfig, env: Any, tensorboard: str | None) -> Any:
     from stable_baselines3 import PPO, SAC
 
     arch = {"pi": list(config.net), "vf": list(config.critic_net), "qf": list(config.critic_net)}
+    model: PPO | SAC
     if config.algo == "ppo":
         kwargs = {"net_arch": {"pi": arch["pi"], "vf": arch["vf"]}}
         model = PPO(

@@ -159,7 +159,7 @@ class UnicycleReachEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     @property
     def state(self) -> F64:
         """The current unwrapped state (x1, x2, θ) (a copy)."""
-        return self._state.copy()
+        return np.array(self._state, dtype=np.float64)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -120,6 +120,9 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
+    _init_kwargs: dict[str, Any]
+    """The constructor's arguments (:func:`envs.pickling.remember`), pickled with the task."""
+
     def __init__(
         self,
         scenario: ScenarioLike = "paper",
@@ -186,15 +189,17 @@ class UnicycleTaskEnv(gym.Env[npt.NDArray[Any], npt.NDArray[Any]]):
     @property
     def state(self) -> F64:
         """The current unwrapped state (x1, x2, θ) (a copy)."""
-        return self._state.copy()
+        return np.array(self._state, dtype=np.float64)
 
     def _start_state(self, state: Any, init_set: str | None) -> F64:
         if state is not None:
             return as_state(state)
         name = init_set if init_set is not None else self.init_set
         if name is not None:
-            return self.scenario.initial_sets[name].sample(1, draw_seed(self.np_random))[0]
-        return self.scenario.sample_free(1, draw_seed(self.np_random))[0]
+            starts = self.scenario.initial_sets[name].sample(1, draw_seed(self.np_random))
+        else:
+            starts = self.scenario.sample_free(1, draw_seed(self.np_random))
+        return np.asarray(starts[0], dtype=np.float64)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -271,11 +271,11 @@ def _verify(a: argparse.Namespace) -> int:
         DEFAULT_SAMPLES,
         Certificate,
         Diagnosis,
-        as_scenario,
         load_skills,
         validate,
         verify,
     )
+    from skillweave.world import as_scenario
 
     sc = as_scenario(a.scenario)
     task = a.task if a.task is not None else read_input(Path(a.automaton), "automaton")
@@ -373,7 +373,7 @@ def _validate(a: argparse.Namespace) -> int:
     return _verdict(bool(s["ok"]))
 
 
-def validation_summary(s: dict) -> str:
+def validation_summary(s: dict[str, Any]) -> str:
     """Two lines: the task violations and the departures from the certified sets."""
     parts = []
     for key, what, unit in (
@@ -397,7 +397,7 @@ def validation_summary(s: dict) -> str:
 def _dfa(a: argparse.Namespace) -> int:
     from skillweave import ltl
     from skillweave._core import to_dfa
-    from skillweave.verify import as_scenario
+    from skillweave.world import as_scenario
 
     sc = as_scenario(a.scenario) if a.scenario else None
     if a.format == "hoa":

@@ -33,10 +33,10 @@ from agents.manifest import (
     ManifestError,
     manifest_scenario,
     read_manifest,
-    write_atomic,
 )
 from agents.skills_table import DEFAULT_EPISODES, DEFAULT_HORIZON, EvalSettings
 from skillweave._core import Scenario, SkillweaveError
+from skillweave.outputs import write_atomic
 
 if TYPE_CHECKING:
     from agents.train import TrainConfig
@@ -66,7 +66,7 @@ def _goal_list(values: Sequence[str]) -> list[str]:
     return goals
 
 
-def add_parsers(sub: argparse._SubParsersAction) -> None:
+def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Registers ``train`` and ``evaluate-skills`` on the ``skillweave`` parser."""
     from agents.recipe import RECIPE_STEPS
 

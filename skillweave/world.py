@@ -83,7 +83,7 @@ def certificate_skills(
     try:
         return skills_for(scenario).skills
     except SkillsNotFound as e:
-        names = ", ".join(str(s["name"]) for s in data.get("skills", []))
+        listed = ", ".join(str(s["name"]) for s in data.get("skills", []))
         raise SkillsNotFound(
-            f"the certificate records no skills folder (its skills: {names}); {e}"
+            f"the certificate records no skills folder (its skills: {listed}); {e}"
         ) from None

@@ -19,7 +19,8 @@ from typing import Any
 
 from skillweave.batch.plots import write_plots
 from skillweave.batch.spec import Job
-from skillweave.batch.store import Store, write_atomic
+from skillweave.batch.store import Store
+from skillweave.outputs import write_atomic
 
 COLUMNS = (
     "job_id",

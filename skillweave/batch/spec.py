@@ -34,6 +34,7 @@ import hashlib
 import itertools
 import json
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -45,12 +46,12 @@ from skillweave._core import __version__ as VERSION
 from skillweave.batch.errors import JobsFileError
 from skillweave.batch.payload import Payload, sources
 from skillweave.skills import SKILLS_ROOT, skills_for
-from skillweave.verify import as_scenario
+from skillweave.world import as_scenario
 
-try:
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+else:  # Python 3.10
+    import tomli as tomllib
 
 MODES = ("segment", "step", "trajectory")
 SEARCHES = ("paper", "complete", "best")

@@ -27,7 +27,8 @@ from pathlib import Path
 
 from skillweave import plots
 from skillweave.paper.commands import add_demo_arguments
-from skillweave.verify import Certificate, as_scenario, load_skills, validate, verify
+from skillweave.verify import Certificate, load_skills, validate, verify
+from skillweave.world import as_scenario
 
 CORRIDOR = "corridor"
 """The built-in scenario of the demo's second run."""

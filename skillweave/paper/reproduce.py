@@ -59,15 +59,9 @@ from skillweave.outputs import save_figure, write_atomic
 from skillweave.paper.commands import add_reproduce_arguments
 from skillweave.paper.table1 import table1 as make_table1
 from skillweave.reach import Law, Leg, initial_box, run_chain
-from skillweave.verify import (
-    SKILLS_ROOT,
-    Certificate,
-    Diagnosis,
-    as_scenario,
-    load_skills,
-    validate,
-    verify,
-)
+from skillweave.skills import SKILLS_ROOT
+from skillweave.verify import Certificate, Diagnosis, load_skills, validate, verify
+from skillweave.world import as_scenario
 
 PAPER = {
     "sec5_runtime_s": 66.0,
@@ -259,7 +253,7 @@ def chain_lines(
     """Markdown lines: per leg of a chain (its skill in ``names``), its outcome and its sets'
     closest approach to ``regions`` (steps after the start; a set that meets a region has
     clearance ≤ 0)."""
-    lines = []
+    lines: list[str] = []
     for name_k, r in zip(names, results, strict=False):
         what = Diagnosis.outcome({"verdict": r.verdict})
         gaps = {
