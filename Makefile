@@ -1,6 +1,7 @@
 # skillweave: the two commands of the README.
 #   make demo   - build everything into .venv and run the main demo (writes into out/demo/)
-#   make test   - format, lint, the API reference, Rust tests and the Python test suite
+#   make test   - format, lint, type check (mypy --strict, stubtest), the API reference, Rust tests
+#                 and the Python test suite
 #   make docs   - the API reference from the docstrings (pdoc, warnings are errors) in out/docs/
 # Both start from a fresh clone with only the toolchains present; a second run reuses .venv.
 
@@ -10,7 +11,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.skillweave-deps
 OUT    ?= out
 
-.PHONY: demo test develop system-deps lint rust-test py-test docs bench clean
+.PHONY: demo test develop system-deps lint typecheck rust-test py-test docs bench clean
 
 # System tools used by the tests (MONA for the LTL oracle, Graphviz for DFA drawings).
 # Installed with apt-get when missing and we are root; otherwise the tests that need them say so.
@@ -30,6 +31,8 @@ $(STAMP): pyproject.toml
 	$(BIN)/maturin develop --release --quiet
 	touch $(STAMP)
 
+# Every dependency, extras included (runtime, train, plots, onnx, batch, ray, spot and the dev tools:
+# the dev extra, which names all of them; scripts/install_deps.py reads them from pyproject.toml).
 # Incremental: re-links the extension in place only when the Rust sources changed (the editable
 # install made once above points the venv at this checkout, console script included).
 develop: $(STAMP) system-deps
@@ -37,7 +40,7 @@ develop: $(STAMP) system-deps
 	@$(BIN)/python -c "import skillweave, envs, agents; print('skillweave', skillweave.__version__, 'ready')"
 
 demo: develop
-	$(BIN)/python scripts/demo.py --out $(OUT)/demo
+	$(BIN)/skillweave demo --out $(OUT)/demo
 
 lint: $(STAMP)
 	cargo fmt --all --check
@@ -45,6 +48,12 @@ lint: $(STAMP)
 	cargo clippy --all-targets --features python -- -D warnings
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+
+# mypy --strict over skillweave, envs and agents ([tool.mypy] in pyproject.toml), and the stub of
+# the Rust extension (skillweave/_core.pyi) against the built module.
+typecheck: develop
+	$(BIN)/mypy
+	$(BIN)/python -m mypy.stubtest skillweave._core
 
 rust-test:
 	cargo test --quiet
@@ -57,7 +66,7 @@ py-test: develop
 docs: develop
 	$(BIN)/python scripts/api_docs.py --out $(OUT)/docs
 
-test: develop lint docs rust-test py-test
+test: develop lint typecheck docs rust-test py-test
 
 bench: develop
 	$(BIN)/python scripts/bench_env.py

@@ -1,0 +1,5 @@
+"""``python -m skillweave``: the ``skillweave`` console script (:func:`skillweave.cli.main`)."""
+
+from skillweave.cli import main
+
+raise SystemExit(main())
