@@ -321,3 +321,38 @@ def test_batched_envs_start_alike_from_an_initial_set() -> None:
     assert np.all((vec.states >= box.lower) & (vec.states <= box.upper))
     # Same seed, same protocol (one draw for the core, one for the sample): same starts.
     np.testing.assert_array_equal(obs_vec, obs_sb3)
+
+
+def test_task_env_has_a_vector_entry_point() -> None:
+    """``make_vec("skillweave/UnicycleTask-v0", ...)``: N task envs batched with the single env's
+    semantics (sub-env i seeded with s + i), truncation after ``max_episode_steps`` and the reach
+    env's ``SAME_STEP`` autoreset."""
+    from envs.task_vector import UnicycleTaskVectorEnv
+
+    vec = gymnasium.make_vec(
+        envs.TASK_ID,
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        task="sec5",
+        max_episode_steps=4,
+    )
+    assert isinstance(vec, UnicycleTaskVectorEnv) and vec.num_envs == 3
+    obs, info = vec.reset(seed=7)
+    assert obs.shape == (3, 4) and list(info["dfa_state"]) == [0, 0, 0]
+    single = gymnasium.make(envs.TASK_ID, task="sec5")
+    for i in range(3):
+        one, _ = single.reset(seed=7 + i)
+        np.testing.assert_array_equal(obs[i], one)
+    action = np.zeros((3, 2))
+    action[:, 0] = 1.0
+    for _ in range(3):
+        obs, reward, terminated, truncated, info = vec.step(action)
+        assert not truncated.any()
+        expected, *_ = single.step(action[2])
+    np.testing.assert_allclose(obs[2], expected)
+    obs, reward, terminated, truncated, info = vec.step(action)
+    assert truncated.all() and "final_obs" in info  # SAME_STEP: reset within this step
+    assert not np.allclose(obs, np.stack(info["final_obs"]))
+    vec.close()
+    with pytest.raises(ValueError, match="num_envs"):
+        gymnasium.make_vec(envs.TASK_ID, num_envs=0, vectorization_mode="vector_entry_point")
