@@ -102,3 +102,51 @@ def test_tradeoff_paper_order_fails_on_the_second_transition() -> None:
     assert min(s.clearances["l4"] for s in chain[1].steps[1:]) <= 0.0
     ok = verify(sc, PAPER_ORDER, init="sec5", samples=600_000, eps=0.03, progress=False)
     assert isinstance(ok, Certificate) and [str(s) for s in ok.skills] == ["l3", "l1"]
+
+
+def test_reproduction_figures_have_legends_axis_labels_and_titles() -> None:
+    """The figures of ``skillweave reproduce`` as matplotlib objects: every axis labelled with
+    its unit, a title, and a legend naming X0, each leg (what it is) and the trajectories."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from skillweave.paper.reproduce import (
+        chain_scene,
+        paper_order_chain,
+        scene_figure,
+        sweep_figure,
+    )
+    from skillweave.verify import Certificate, verify
+    from skillweave.world import as_scenario
+
+    sc = as_scenario("paper")
+    doc = verify(sc, "sec5", samples=2000, progress=False)
+    assert isinstance(doc, Certificate)
+    rollouts = [np.array([[3.25, 3.25, 4.25], [3.0, 3.0, 4.25]])] * 2
+    fig = scene_figure(sc, doc, "sec5", rollouts, title="Sec. V task", what="rollouts")
+    (ax,) = fig.axes
+    assert ax.get_xlabel() == "position x₁ (m)" and ax.get_ylabel() == "position x₂ (m)"
+    assert ax.get_title() == "Sec. V task"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == [
+        "X0 (initial set sec5)",
+        "leg 1: l3, edge q0→q2 (certified sets, projected)",
+        "leg 2: l1, edge q2→q3 (certified sets, projected)",
+        "2 rollouts",
+    ]
+    plt.close(fig)
+    chain = paper_order_chain(sc, 2000, 0.1, 0)
+    fig = chain_scene(sc, chain, "the paper's order", ["ξ3", "ξ1"])
+    (ax,) = fig.axes
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[0] == "X0 (initial set sec5)" and labels[1].startswith("leg 1: ξ3 (")
+    assert ax.get_xlabel().endswith("(m)") and ax.get_title() == "the paper's order"
+    plt.close(fig)
+    grid = {(m, e): (m > 1000, m / 1000) for m in (1000, 5000) for e in (0.03, 0.1)}
+    fig = sweep_figure(grid, (1000, 5000), (0.03, 0.1))
+    (ax,) = fig.axes
+    assert ax.get_xlabel().startswith("M, samples per set") and ax.get_ylabel().endswith("(s)")
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["padding ε = 0.03 m", "padding ε = 0.1 m", "verified"]
+    assert ax.get_title()
+    plt.close(fig)

@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -55,6 +55,9 @@ from skillweave._core import (
     load_skill,
 )
 from skillweave._types import F64
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 from skillweave.outputs import save_figure, write_atomic
 from skillweave.paper.commands import add_reproduce_arguments
 from skillweave.paper.table1 import table1 as make_table1
@@ -154,16 +157,97 @@ def bound_text(doc: Certificate) -> str:
     return f"{value} ({b.get('kind')}, F = {b.get('total_horizon')})"
 
 
-def draw_sets(ax: Any, doc: Certificate | Diagnosis) -> None:
-    """The projected certified sets of every leg (polygons of the step summaries)."""
-    legs = doc.data.get("strategy") or []
-    colours = ["tab:orange", "tab:green", "tab:purple", "tab:brown"]
-    for k, leg in enumerate(legs):
+LEG_COLOURS = ("tab:orange", "tab:green", "tab:purple", "tab:brown")
+"""Colour of leg k's sets: ``LEG_COLOURS[k % 4]``."""
+
+POSITION_LABELS = ("position x₁ (m)", "position x₂ (m)")
+"""Axis labels of every scene figure (the workspace plane)."""
+
+
+def leg_caption(k: int, leg: dict[str, Any]) -> str:
+    """What leg ``k`` of a strategy is: an edge leg's skill and DFA edge, or a prefix (a
+    self-loop leg) and the DFA state it stays in."""
+    kind = leg.get("kind") or {}
+    what = kind.get("kind", "edge") if isinstance(kind, dict) else str(kind)
+    skill = leg.get("skill") or "no skill"
+    if what == "edge":
+        return f"leg {k + 1}: {skill}, edge q{leg.get('from_state')}→q{leg.get('to_state')}"
+    return f"leg {k + 1}: {what} with {skill}, staying in q{leg.get('from_state')}"
+
+
+def draw_initial_set(ax: Any, scenario: Scenario, init: str | None) -> list[Any]:
+    """X0 (the initial set ``init`` of the scenario, its position box) hatched; its legend
+    handle (none without ``init``)."""
+    from matplotlib.patches import Rectangle
+
+    if init is None:
+        return []
+    box = scenario.initial_sets[init]
+    (x0, y0), (x1, y1) = box.lower[:2], box.upper[:2]
+    patch = Rectangle(
+        (x0, y0), x1 - x0, y1 - y0, fill=False, hatch="////", edgecolor="black", lw=1.2, zorder=4
+    )
+    patch.set_label(f"X0 (initial set {init})")
+    ax.add_patch(patch)
+    return [patch]
+
+
+def draw_sets(ax: Any, doc: Certificate | Diagnosis) -> list[Any]:
+    """The projected certified sets of every leg (polygons of the step summaries); one legend
+    handle per leg (:func:`leg_caption`)."""
+    from matplotlib.lines import Line2D
+
+    handles = []
+    for k, leg in enumerate(doc.data.get("strategy") or []):
+        colour = LEG_COLOURS[k % len(LEG_COLOURS)]
         for s in leg.get("steps", []):
             poly = np.asarray(s.get("polygon", []), dtype=np.float64)
             if len(poly) >= 2:
                 closed = np.vstack([poly, poly[:1]])
-                ax.plot(closed[:, 0], closed[:, 1], color=colours[k % 4], lw=0.6)
+                ax.plot(closed[:, 0], closed[:, 1], color=colour, lw=0.6)
+        label = f"{leg_caption(k, leg)} (certified sets, projected)"
+        handles.append(Line2D([], [], color=colour, lw=1.2, label=label))
+    return handles
+
+
+def finish_scene(ax: Any, title: str, handles: Sequence[Any]) -> None:
+    """Axis labels with units, the title and the legend (below the scene) of a scene figure."""
+    ax.set_xlabel(POSITION_LABELS[0])
+    ax.set_ylabel(POSITION_LABELS[1])
+    ax.set_title(title)
+    ax.legend(
+        handles=list(handles),
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        fontsize=7,
+        frameon=False,
+    )
+
+
+def scene_figure(
+    scenario: Scenario,
+    doc: Certificate | Diagnosis | None,
+    init: str | None,
+    trajectories: Sequence[F64] = (),
+    title: str = "",
+    colour: str = "tab:blue",
+    what: str = "rollouts",
+) -> Figure:
+    """The scene, X0, the certified sets of every leg and ``trajectories`` (``what`` they are,
+    for the legend)."""
+    from matplotlib.lines import Line2D
+
+    fig, ax = plt.subplots(figsize=(6, 6.8))
+    draw_scene(ax, scenario)
+    handles = draw_initial_set(ax, scenario, init)
+    if doc is not None:
+        handles += draw_sets(ax, doc)
+    for tr in trajectories:
+        ax.plot(tr[:, 0], tr[:, 1], color=colour, lw=0.8)
+    if len(trajectories):
+        handles.append(Line2D([], [], color=colour, lw=0.8, label=f"{len(trajectories)} {what}"))
+    finish_scene(ax, title, handles)
+    return fig
 
 
 def figure(
@@ -173,15 +257,11 @@ def figure(
     trajectories: Sequence[F64] = (),
     title: str = "",
     colour: str = "tab:blue",
+    init: str | None = None,
+    what: str = "rollouts",
 ) -> Path:
-    """The scene, the certified sets and trajectories, saved as PNG."""
-    fig, ax = plt.subplots(figsize=(6, 6))
-    draw_scene(ax, scenario)
-    if doc is not None:
-        draw_sets(ax, doc)
-    for tr in trajectories:
-        ax.plot(tr[:, 0], tr[:, 1], color=colour, lw=0.8)
-    ax.set_title(title)
+    """:func:`scene_figure`, saved as PNG."""
+    fig = scene_figure(scenario, doc, init, trajectories, title, colour, what)
     save_figure(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
@@ -189,7 +269,13 @@ def figure(
 
 def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     doc, rt = timed_verify(sc, "sec5", st.samples, 0.03, st.seed)
-    figure(out / "fig4_sec5.png", sc, doc, title="Sec. V: certified sets")
+    figure(
+        out / "fig4_sec5.png",
+        sc,
+        doc,
+        title="Sec. V task: the certified sets of each leg",
+        init="sec5",
+    )
     lines = [
         f"M = {st.samples}, ε = 0.03 (paper: ξ3 then ξ1, H = 7, 26, bound 0.9869, 66 s)",
         *describe(doc, rt),
@@ -266,25 +352,52 @@ def chain_lines(
     return lines
 
 
-def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title: str) -> Path:
-    """The projected sets of a chain's legs; a failing leg's last set (the one that fails its
-    check) outlined in red over a light fill."""
-    fig, ax = plt.subplots(figsize=(6, 6))
+def chain_scene(
+    sc: Scenario,
+    results: Sequence[ReachResult],
+    title: str,
+    names: Sequence[str] = (),
+    init: str | None = "sec5",
+) -> Figure:
+    """The projected sets of a chain's legs (leg k's skill in ``names``), X0; a failing leg's
+    last set (the one that fails its check) outlined in red over a light fill."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig, ax = plt.subplots(figsize=(6, 6.8))
     draw_scene(ax, sc)
-    colours = ["tab:orange", "tab:green"]
+    handles = draw_initial_set(ax, sc, init)
     for k, r in enumerate(results):
+        colour = LEG_COLOURS[k % len(LEG_COLOURS)]
         for st in r.steps:
             poly = np.asarray(st.polygon, dtype=np.float64)
             if len(poly) >= 2:
                 closed = np.vstack([poly, poly[:1]])
-                ax.plot(closed[:, 0], closed[:, 1], color=colours[k % 2], lw=0.6)
+                ax.plot(closed[:, 0], closed[:, 1], color=colour, lw=0.6)
+        skill = names[k] if k < len(names) else f"skill {k + 1}"
+        outcome = "verified" if r.verified else "fails"
+        handles.append(
+            Line2D([], [], color=colour, lw=1.2, label=f"leg {k + 1}: {skill} ({outcome})")
+        )
         if not r.verified and r.steps:
             poly = np.asarray(r.steps[-1].polygon, dtype=np.float64)
             if len(poly) >= 3:
                 ax.fill(poly[:, 0], poly[:, 1], color="tab:red", alpha=0.15, lw=0)
                 closed = np.vstack([poly, poly[:1]])
                 ax.plot(closed[:, 0], closed[:, 1], color="tab:red", lw=1.6)
-    ax.set_title(title)
+                label = f"leg {k + 1}: the set that fails its check"
+                handles.append(
+                    Patch(facecolor="tab:red", alpha=0.3, edgecolor="tab:red", label=label)
+                )
+    finish_scene(ax, title, handles)
+    return fig
+
+
+def chain_figure(
+    path: Path, sc: Scenario, results: Sequence[ReachResult], title: str, names: Sequence[str] = ()
+) -> Path:
+    """:func:`chain_scene`, saved as PNG."""
+    fig = chain_scene(sc, results, title, names)
     save_figure(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
@@ -308,9 +421,21 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
     m = st.tradeoff_samples
     order_doc, order_rt = timed_verify(sc, PAPER_ORDER, m, 0.1, st.seed, init="sec5")
     chain = paper_order_chain(sc, m, 0.1, st.seed)
-    chain_figure(out / "fig5_tradeoff.png", sc, chain, title=f"M = {m}, ε = 0.1: ξ3, then ξ1")
+    chain_figure(
+        out / "fig5_tradeoff.png",
+        sc,
+        chain,
+        title=f"The paper's order at M = {m}, ε = 0.1 m: ξ3 into ℓ3, then ξ1 into ℓ1",
+        names=["ξ3", "ξ1"],
+    )
     doc, rt = timed_verify(sc, "sec5", m, 0.1, st.seed)
-    figure(out / "fig5b_tradeoff_task.png", sc, doc, title=f"M = {m}, ε = 0.1: the composer")
+    figure(
+        out / "fig5b_tradeoff_task.png",
+        sc,
+        doc,
+        title=f"The composer on the Sec. V task at M = {m}, ε = 0.1 m",
+        init="sec5",
+    )
     second = chain[1] if len(chain) > 1 else None
     if chain[0].verified and second is not None and not second.verified:
         verdict = "as in the paper, the first transition verifies and the second fails"
@@ -375,25 +500,46 @@ def sweep(out: Path, sc: Scenario, st: Settings) -> Section:
             bound = bound_text(doc) if isinstance(doc, Certificate) else "-"
             grid[m, eps] = (doc.verified, rt)
             rows.append(f"| {m} | {eps} | {doc.verified} | {bound} | {rt:.1f} |")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for eps in st.sweep_eps:
-        ms = list(st.sweep_samples)
-        ax.plot(ms, [grid[m, eps][1] for m in ms], marker="o", label=f"ε = {eps}")
-        for m in ms:
-            if grid[m, eps][0]:
-                ax.scatter([m], [grid[m, eps][1]], color="k", zorder=3, s=12)
-    ax.set_xscale("log")
-    ax.set_xlabel("M (samples)")
-    ax.set_ylabel("runtime (s); black dot: verified")
-    ax.legend()
+    fig = sweep_figure(grid, st.sweep_samples, st.sweep_eps)
     save_figure(fig, out / "sweep.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
     return Section("Sweep over M and ε", [*rows, "", "![sweep](sweep.png)"])
 
 
+def sweep_figure(
+    grid: dict[tuple[int, float], tuple[bool, float]],
+    samples: Sequence[int],
+    epsilons: Sequence[float],
+) -> Figure:
+    """Runtime against M, one line per ε; a black dot where the task verified."""
+    from matplotlib.lines import Line2D
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for eps in epsilons:
+        ms = list(samples)
+        ax.plot(ms, [grid[m, eps][1] for m in ms], marker="o", label=f"padding ε = {eps} m")
+        for m in ms:
+            if grid[m, eps][0]:
+                ax.scatter([m], [grid[m, eps][1]], color="k", zorder=3, s=12)
+    ax.set_xscale("log")
+    ax.set_xlabel("M, samples per set (log scale)")
+    ax.set_ylabel("verification runtime (s)")
+    ax.set_title("Sec. V task: runtime and outcome over M and ε")
+    handles, _ = ax.get_legend_handles_labels()
+    verified = Line2D([], [], color="k", marker="o", ls="", markersize=4, label="verified")
+    ax.legend(handles=[*handles, verified], fontsize=8)
+    return fig
+
+
 def appendix_b(out: Path, sc: Scenario, st: Settings) -> Section:
     doc, rt = timed_verify(sc, "appendix_b", st.samples, 0.03, st.seed)
-    figure(out / "appendix_b.png", sc, doc, title="Appendix B")
+    figure(
+        out / "appendix_b.png",
+        sc,
+        doc,
+        title="Appendix B: the three-region sequence task",
+        init="appendix_b",
+    )
     return Section(
         "Appendix B: three-region sequence",
         [*describe(doc, rt), *validation(doc, sc, st), "", "![Appendix B](appendix_b.png)"],
@@ -465,7 +611,9 @@ def hardware(
         sc,
         doc,
         list(run.trajectories),
-        title="Sec. V-C in simulation: 11 rollouts",
+        title="Sec. V-C in simulation: 11 rollouts from X0 over the certified sets",
+        init="hardware",
+        what="rollouts from X0 (noise in V)",
     )
     lines += [
         f"- 11 rollouts from X0: {int((run.alarm_steps >= 0).sum())} left a certified set, "
@@ -538,8 +686,10 @@ def slip(
         sc,
         doc,
         list(free.trajectories[:40]),
-        title="oil on one wheel: 40 slipping rollouts",
+        title="Oil on one wheel: slipping rollouts without the monitor",
         colour="tab:red",
+        init="hardware" if sc.name == "paper" else "start",
+        what="slipping rollouts from x0",
     )
     lines = [
         f"Slip factor s uniform in {st.slip_range} on the right wheel (the wheel delivers (1 − s) "
