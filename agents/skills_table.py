@@ -1,7 +1,7 @@
 """Table 1 of a folder of skills: success, collisions and steps to the goal, per skill.
 
 Owns the Table-1-style evaluation shared by ``skillweave train``, ``skillweave evaluate-skills``
-and ``scripts/table1.py``: loading the skills a manifest lists (each checked against the
+and :mod:`skillweave.paper.table1`: loading the skills a manifest lists (each checked against the
 scenario's hash), evaluating each with :func:`agents.evaluate.success_report` (batched Rust
 rollouts, noise on, from test states uniform over the free workspace outside its goal) and
 rendering the Markdown table.
