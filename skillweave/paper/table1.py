@@ -20,10 +20,11 @@ import sys
 from pathlib import Path
 
 from agents.evaluate import PAPER_FLOWS, flow_reports
-from agents.manifest import MANIFEST_NAME, ManifestError, manifest_scenario, read_manifest
+from agents.manifest import MANIFEST_NAME, manifest_scenario, read_manifest
 from agents.skills_table import EvalSettings, skills_table
 from envs.scenarios import resolve_scenario
 from skillweave._core import Scenario, Skill, load_skill
+from skillweave.cli_support import run_command
 from skillweave.outputs import write_atomic
 
 PAPER_SUCCESS = {"l1": 99.8, "l2": 83.3, "l3": 79.2}
@@ -67,7 +68,7 @@ def legs_table(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
+    """Entry point (the CLI's error reporting and exit statuses: a ManifestError is exit 2)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--skills", default="agents/skills/paper", help="directory with skills.toml")
     p.add_argument("--n-test", type=int, default=1200)
@@ -77,13 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default=None, help="Markdown file (default: SKILLS/table1.md)")
     args = p.parse_args(argv)
     if args.n_test < 1 or args.horizon < 1 or args.n_legs < 1:
-        raise SystemExit("--n-test, --horizon and --n-legs must be positive")
-    try:
-        manifest = read_manifest(args.skills)
-        scenario = manifest_scenario(manifest, Path(args.skills) / MANIFEST_NAME)
-    except ManifestError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        p.error("--n-test, --horizon and --n-legs must be positive")
+    return run_command("table1", lambda: write_table1(args))
+
+
+def write_table1(args: argparse.Namespace) -> int:
+    """Table 1 (and the legs) of ``args.skills``, printed and written to ``args.out``."""
+    manifest = read_manifest(args.skills)
+    scenario = manifest_scenario(manifest, Path(args.skills) / MANIFEST_NAME)
     # The scenario the folder's skills.toml carries (its scenario_toml, else a built-in name):
     # no path it records is opened (a ManifestError above otherwise).
     skills = {
