@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from safetensors.numpy import load as load_tensors
@@ -44,10 +44,7 @@ from agents.skill_gate import (
     write_atomic,
 )
 from skillweave._core import Scenario, Skill
-
-if TYPE_CHECKING:  # a name of the stub only
-    from skillweave._core import Precision
-from skillweave._types import F64
+from skillweave._types import F64, Precision
 
 OPSET = 17
 IR_VERSION = 9

@@ -14,15 +14,12 @@ half-written file.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from skillweave._core import ObservationTransform, Scenario, Skill
-
-if TYPE_CHECKING:  # a name of the stub only
-    from skillweave._core import Precision
-from skillweave._types import F64
+from skillweave._types import F64, Precision
 from skillweave.outputs import write_atomic as write_atomic  # the importers and exporters use it
 
 TOLERANCE: float = 1e-6

@@ -6,7 +6,7 @@ restating ``npt.NDArray[...]`` per module.
 
 from __future__ import annotations
 
-from typing import TypeAlias
+from typing import Literal, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
@@ -23,4 +23,7 @@ I64: TypeAlias = npt.NDArray[np.int64]
 BoolArr: TypeAlias = npt.NDArray[np.bool_]
 """A boolean array (masks)."""
 
-__all__ = ["F64", "F32", "I64", "BoolArr"]
+Precision: TypeAlias = Literal["f64", "f32"]
+"""The arithmetic a skill's network is evaluated in (the core's ``precision`` argument)."""
+
+__all__ = ["F64", "F32", "I64", "BoolArr", "Precision"]

@@ -25,7 +25,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from agents.manifest import (
     MANIFEST_NAME,
@@ -66,7 +66,7 @@ def _goal_list(values: Sequence[str]) -> list[str]:
     return goals
 
 
-def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def add_parsers(sub: Any) -> None:
     """Registers ``train`` and ``evaluate-skills`` on the ``skillweave`` parser."""
     from agents.recipe import RECIPE_STEPS
 
