@@ -54,7 +54,9 @@ def add_parsers(sub: Any) -> None:
     exp.add_argument("--tolerance", type=float, default=TOLERANCE)
 
 
-def _print_report(path: Path, report: Any) -> None:
+def _print_report(a: argparse.Namespace, path: Path, report: Any) -> None:
+    """The parity gate's outcome: a line of prose and the fields of ``--format json``."""
+    a.result.update(path=str(path), parity=report.to_json())
     x, y, th = report.worst_state
     print(
         f"wrote {path}: parity with {report.reference} on {report.states:,} states "
@@ -90,7 +92,7 @@ def import_skill(a: argparse.Namespace) -> int:
         path, report = import_sequential(
             state, sc, a.goal, a.out, activation=a.activation, squash=a.squash, **options
         )
-    _print_report(path, report)
+    _print_report(a, path, report)
     from agents.manifest import merge_manifest
 
     listed = merge_manifest(
@@ -139,5 +141,5 @@ def export_skill(a: argparse.Namespace) -> int:
         seed=a.seed,
         tolerance=a.tolerance,
     )
-    _print_report(path, report)
+    _print_report(a, path, report)
     return 0
