@@ -233,17 +233,23 @@ fn the_certificate_carries_its_scenario_and_old_versions_still_check() {
     t.skills_folder = Some("/somewhere/skills".into());
     assert!(run(&doc(&t), None).checks);
     // Version 2 (no scenario.toml, no skills_folder) still reads and checks with its scenario;
-    // without one it names a scenario that is not built in, and never opens it as a path.
+    // `corridor` is built in, so without one it is the crate's; a name that is not built in is
+    // named, and never opened as a path.
     let mut old = doc(&cert);
     old["version"] = 2.into();
     old["scenario"].as_object_mut().unwrap().remove("toml");
     old.as_object_mut().unwrap().remove("skills_folder");
     let parsed = Certificate::from_value(&old).unwrap();
     assert!(run(&old, Some(&sc)).checks, "{:?}", run(&old, Some(&sc)));
+    assert_eq!(parsed.scenario().unwrap().hash(), sc.hash());
+    assert!(run(&old, None).checks, "{:?}", run(&old, None));
+    let mut other = old.clone();
+    other["scenario"]["name"] = "corridor_copy".into();
+    let parsed = Certificate::from_value(&other).unwrap();
     assert!(
         matches!(parsed.scenario(), Err(CertificateError::Field { field, .. }) if field == "scenario.name")
     );
-    assert_eq!(run(&old, None).mismatch.unwrap().field, "scenario.name");
+    assert_eq!(run(&other, None).mismatch.unwrap().field, "scenario.name");
     // A version-3 document without its scenario is not the regenerated one.
     let mut absent = doc(&cert);
     absent["scenario"].as_object_mut().unwrap().remove("toml");
