@@ -13,9 +13,8 @@ and a robot that left its set gets the fallback, stop (zero action), from then o
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -30,15 +29,18 @@ from skillweave._core import (
 
 F64 = npt.NDArray[np.float64]
 
+if TYPE_CHECKING:
+    from skillweave.certificate import Document
 
-def admitted_states(cert: dict[str, Any]) -> list[frozenset[int]]:
+
+def admitted_states(cert: Document) -> list[frozenset[int]]:
     """The DFA states a certificate admits after reading ``L(x_0..x_t)``, ``t = 0..F``
     (``docs/semantics.md``): an edge leg's source state during its steps ``1..H-1`` (with its
     target too when the edge's rule is ``settling``), exactly its target at ``H``. Computed by the
     Rust core (``Certificate::admitted_states``, the same function the validator uses)."""
     return [
         frozenset({state} if early is None else {state, early})
-        for state, early in certificate_admitted_states(json.dumps(cert))
+        for state, early in certificate_admitted_states(cert.to_dict())
     ]
 
 
@@ -70,26 +72,26 @@ class CompositePolicy:
         skills: Any = None,
         monitor: bool = False,
     ) -> CompositePolicy:
-        """The policy of a :class:`skillweave.verify.Certificate` (or a path to one), in the
+        """The policy of a :class:`skillweave.Certificate` (or a path to one), in the
         scenario it carries (``scenario``: an override with the recorded hash) with the skills of
         its recorded folder (or ``skills``: :mod:`skillweave.world`); with ``monitor`` under
         runtime assurance over the certificate's recorded sets."""
-        from skillweave.verify import Certificate, Document
+        from skillweave.verification import Certificate, Document
         from skillweave.world import certificate_scenario, certificate_skills
 
         c = cert if isinstance(cert, Certificate) else Document.load(cert)
         if not isinstance(c, Certificate):
             raise ValueError("a diagnosis has no strategy to run")
-        sc = certificate_scenario(c.data, c.to_json(), scenario)
-        by_name = {s.name: s for s in certificate_skills(c.data, sc, skills)}
+        sc = certificate_scenario(c, scenario)
+        by_name = {s.name: s for s in certificate_skills(c, sc, skills)}
         legs: list[tuple[ComposeSkill | None, int]] = []
         for k, leg in enumerate(c.strategy):
-            name = leg["skill"]
+            name = leg.skill
             if name is not None and name not in by_name:
                 raise ValueError(f"strategy[{k}].skill {name!r} is not among the skills given")
-            legs.append((by_name[name] if name is not None else None, int(leg["horizon"])))
+            legs.append((by_name[name] if name is not None else None, leg.horizon))
         robot = sc.robot
-        expected = admitted_states(c.data)
+        expected = admitted_states(c)
         tube = CertifiedTube.from_certificate(c.to_json()) if monitor else None
         return cls(legs, (robot.u1_max, robot.u2_max), expected, monitor=tube)
 

@@ -29,7 +29,7 @@ if __package__ in (None, ""):  # run as a file from a checkout: import the packa
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from skillweave import plots
-from skillweave.verify import Certificate, as_scenario, load_skills, validate, verify
+from skillweave.verification import Certificate, as_scenario, load_skills, validate, verify
 
 DEMO_SAMPLES = 20_000
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"

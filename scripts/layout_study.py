@@ -26,7 +26,7 @@ if __package__ in (None, ""):  # run as a script from a checkout
 from agents.evaluate import success_report  # noqa: E402
 from scripts.reproduce_paper import closest_approach, first_failure  # noqa: E402
 from skillweave._core import Scenario, load_skill  # noqa: E402
-from skillweave.verify import Certificate, verify  # noqa: E402
+from skillweave.verification import Certificate, verify  # noqa: E402
 
 SETTINGS = ((600_000, 0.03), (50_000, 0.1), (50_000, 0.15), (50_000, 0.2))
 """(M, ε) pairs of the study: the paper's Sec. V setting, then the small M with growing padding."""

@@ -30,7 +30,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from skillweave.verify import Certificate, validate, verify
+from skillweave.verification import Certificate, validate, verify
 
 NOISES = ("iid", "switching", "adversarial")
 TUBES = ("certified", "search")

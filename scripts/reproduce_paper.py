@@ -60,7 +60,7 @@ from skillweave._core import (  # noqa: E402
 )
 from skillweave.outputs import save_figure, write_atomic  # noqa: E402
 from skillweave.reach import Law, Leg, initial_box, run_chain  # noqa: E402
-from skillweave.verify import (  # noqa: E402
+from skillweave.verification import (  # noqa: E402
     Certificate,
     Diagnosis,
     as_scenario,

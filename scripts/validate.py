@@ -20,7 +20,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a file from a checkout: import the packages beside it
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from skillweave.verify import DEFAULT_SAMPLES, Certificate, Document, validate, verify
+from skillweave.verification import DEFAULT_SAMPLES, Certificate, Document, validate, verify
 
 
 def main() -> int:

@@ -101,7 +101,7 @@ SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder 
 
 
 def _parser() -> argparse.ArgumentParser:
-    from skillweave.verify import DEFAULT_SAMPLES
+    from skillweave.options import add_verify_arguments
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
     p.add_argument(
@@ -117,13 +117,8 @@ def _parser() -> argparse.ArgumentParser:
     task.add_argument("--task", help="a task name of the scenario or LTL text")
     task.add_argument("--automaton", help="a deterministic HOA v1 automaton file instead")
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
-    v.add_argument(
-        "--samples",
-        type=_count(0),  # 0 reaches the core's check (naming num_samples); < 0 is not a u64
-        default=None,
-        help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
-    )
-    v.add_argument("--eps", type=float, default=0.03, help="padding ε")
+    # 0 reaches the core's check (naming num_samples); < 0 is not a u64
+    add_verify_arguments(v, count=_count(0))
     v.add_argument(
         "--mode",
         default="segment",
@@ -226,8 +221,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def _verify(a: argparse.Namespace) -> int:
     from skillweave import plots
-    from skillweave.verify import (
-        DEFAULT_SAMPLES,
+    from skillweave.options import options_from_args
+    from skillweave.verification import (
         Certificate,
         Diagnosis,
         as_scenario,
@@ -238,23 +233,8 @@ def _verify(a: argparse.Namespace) -> int:
 
     sc = as_scenario(a.scenario)
     task = a.task if a.task is not None else read_input(Path(a.automaton), "automaton")
-    doc = verify(
-        sc,
-        task,
-        init=a.init,
-        samples=DEFAULT_SAMPLES if a.samples is None else a.samples,
-        eps=a.eps,
-        mode=a.mode,
-        search=a.search,
-        seed=a.seed,
-        horizon=a.horizon,
-        precision=a.precision,
-        progress=not a.quiet,
-        skills=a.skills,
-        proof_grid=a.proof_grid,
-        proof_max_pieces=a.proof_pieces,
-        proof_max_errors=a.proof_errors,
-    )
+    options = options_from_args(a, proof_max_pieces=a.proof_pieces, proof_max_errors=a.proof_errors)
+    doc = verify(sc, task, init=a.init, options=options, progress=not a.quiet, skills=a.skills)
     print(doc.summary())
     if a.out is not None:
         out = a.run_folder.begin()  # the earlier run's files go; every file written is listed
@@ -268,22 +248,20 @@ def _verify(a: argparse.Namespace) -> int:
             stats = validate(
                 doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=a.skills, keep=a.rollouts
             )
-            trajectories = stats["trajectories"]
+            trajectories = list(stats.trajectories)
         for p in plots.write_all(doc, sc, out, trajectories=trajectories, rollouts=rollouts):
             print(f"wrote {p}")
     return 0 if doc.verified else 1
 
 
 def _check(a: argparse.Namespace) -> int:
-    from skillweave.verify import BOUND_MEANING, check
+    from skillweave.verification import check
 
     r = check(a.cert, scenario=a.scenario, skills=a.skills, seed=a.seed)
     if r.field is not None:
         print(f"field: {r.field}\nfound: {r.found}\nexpected: {r.expected}")
     if r.bound is not None and r.checks:
-        b = r.bound
-        value = "none" if b["value"] is None else f"{b['value']:.6f}"
-        print(f"bound: {value} ({b['kind']}): {BOUND_MEANING.get(b['kind'], b['kind'])}")
+        print(f"bound: {r.bound.describe()}: {r.bound.kind.meaning}")
         print(f"horizons: {r.horizons}")
     if r.reseeded is not None:
         print(f"re-run with the certifying seeds of session seed {a.seed}: {r.reseeded}")
@@ -292,7 +270,7 @@ def _check(a: argparse.Namespace) -> int:
 
 
 def _validate(a: argparse.Namespace) -> int:
-    from skillweave.verify import validate
+    from skillweave.verification import validate
 
     s = validate(
         a.cert,
@@ -303,7 +281,7 @@ def _validate(a: argparse.Namespace) -> int:
         noise=a.noise,
         tube=a.tube,
         progress=True,
-    )
+    ).to_dict()
     s.pop("trajectories", None)
     print(json.dumps(s, indent=2))
     print(validation_summary(s))
@@ -334,7 +312,7 @@ def validation_summary(s: dict) -> str:
 def _dfa(a: argparse.Namespace) -> int:
     from skillweave import ltl
     from skillweave._core import to_dfa
-    from skillweave.verify import as_scenario
+    from skillweave.verification import as_scenario
 
     sc = as_scenario(a.scenario) if a.scenario else None
     if a.format == "hoa":

@@ -1,9 +1,11 @@
-"""The hints of a diagnosis as text: each hint the Rust core derives from the failure data (a
-typed enum there, tagged by ``kind`` in the JSON: :class:`HintKind`) rendered as the command-line
-option to change, the value worth a try, and why."""
+"""The hints of a diagnosis: each hint the Rust core derives from the failure data (a typed enum
+there, tagged by ``kind`` in the document: :class:`HintKind`) as a frozen :class:`Hint`, rendered
+as the command-line option to change, the value worth a try, and why."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
@@ -17,20 +19,41 @@ class HintKind(Enum):
     MODE = "mode"
     MAX_RUNS = "max_runs"
 
-    def option(self, hint: dict[str, Any]) -> str:
+
+@dataclass(frozen=True)
+class Hint:
+    """One hint: its kind, the suggested values (``search``, ``horizon``, ``epsilon`` with
+    ``samples``, ``mode`` or ``max_runs``, by kind) and why (``because``)."""
+
+    kind: HintKind
+    because: str
+    values: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Hint:
+        """From the core's hint."""
+        values = {k: v for k, v in d.items() if k not in ("kind", "because")}
+        return cls(HintKind(d["kind"]), str(d["because"]), values)
+
+    def option(self) -> str:
         """The option(s) with the suggested value, as typed on the command line (``max_runs``
-        is a keyword of :func:`skillweave.verify.verify`)."""
-        if self is HintKind.SEARCH:
-            return f"--search {hint['search']}"
-        if self is HintKind.HORIZON:
-            return f"--horizon {hint['horizon']}"
-        if self is HintKind.RESOLUTION:
-            return f"--eps {hint['epsilon']:g} --samples {hint['samples']}"
-        if self is HintKind.MODE:
-            return f"--mode {hint['mode']}"
-        return f"max_runs={hint['max_runs']}"
+        is a keyword of :func:`skillweave.verify`)."""
+        v = self.values
+        if self.kind is HintKind.SEARCH:
+            return f"--search {v['search']}"
+        if self.kind is HintKind.HORIZON:
+            return f"--horizon {v['horizon']}"
+        if self.kind is HintKind.RESOLUTION:
+            return f"--epsilon {v['epsilon']:g} --samples {v['samples']}"
+        if self.kind is HintKind.MODE:
+            return f"--mode {v['mode']}"
+        return f"max_runs={v['max_runs']}"
+
+    def render(self) -> str:
+        """One line: ``try --search best: <why>``."""
+        return f"try {self.option()}: {self.because}"
 
 
-def render(hint: dict[str, Any]) -> str:
-    """One line: ``try --search best: <why>``."""
-    return f"try {HintKind(hint['kind']).option(hint)}: {hint['because']}"
+def render(hint: Hint) -> str:
+    """One line: ``try --search best: <why>`` (:meth:`Hint.render`)."""
+    return hint.render()

@@ -65,7 +65,7 @@ def _print_report(path: Path, report: Any) -> None:
 
 def import_skill(a: argparse.Namespace) -> int:
     """``skillweave import-skill``."""
-    from skillweave.verify import as_scenario
+    from skillweave.verification import as_scenario
 
     sc = as_scenario(a.scenario)
     model = Path(a.model)
@@ -127,7 +127,7 @@ def _fits_folder(folder: Path, sc: Any) -> None:
 def export_skill(a: argparse.Namespace) -> int:
     """``skillweave export-skill``."""
     from agents.onnx_export import export_onnx
-    from skillweave.verify import as_scenario
+    from skillweave.verification import as_scenario
 
     path, report = export_onnx(
         a.skill,

@@ -3,9 +3,12 @@
 Per DFA transition of the strategy, the projections of the padded sets R̄_t on the position
 plane, coloured as in the paper: **yellow** outside the leg's target, **green** inside it,
 **red** hitting a region to avoid; the regions to reach green, those to avoid red, others grey,
-all labelled; a few rollouts overlaid. A diagnosis gets the figure of its failing leg
-(:func:`failure_plot`). The DFA is drawn through its DOT text (Graphviz), and a
-Markdown report ties everything together.
+all labelled; X0 drawn dashed; a few rollouts overlaid; a legend, axis labels in metres and a
+title saying what the leg is (an edge ``q -> q'`` or a self-loop prefix). A diagnosis gets the
+figure of its failing leg (:func:`failure_figure`). Each figure is built by a ``*_figure``
+function (tested on the matplotlib objects) and written by its ``*_plot`` twin. The DFA is drawn
+through its DOT text (Graphviz) with the certified path highlighted (:func:`highlighted_dot`),
+and a Markdown report ties everything together.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,14 +25,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import numpy.typing as npt  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch, Polygon, Rectangle  # noqa: E402
 
 from skillweave._core import Scenario  # noqa: E402
+from skillweave._types import F64  # noqa: E402
+from skillweave.certificate import BoundKind, MoveKind  # noqa: E402
 from skillweave.outputs import save_figure, write_atomic  # noqa: E402
 
 if TYPE_CHECKING:
-    from skillweave.verify import Certificate, Diagnosis
+    from skillweave.certificate import Certificate, Diagnosis, RolloutStats
 
 STATUS_COLOURS: dict[str, str] = {"inside": "#2ca02c", "outside": "#e6c619", "violates": "#d62728"}
 """Set colours by status: inside the target (green), outside it (yellow), may hit an avoided
@@ -48,7 +56,7 @@ def guard_regions(guard: str | None) -> tuple[set[str], set[str]]:
     return pos, neg
 
 
-def padded_outline(polygon: list[list[float]], padding: float, n: int = 24) -> npt.NDArray[Any]:
+def padded_outline(polygon: F64 | Sequence[Sequence[float]], padding: float, n: int = 24) -> F64:
     """The outline of ``conv(polygon) ⊕ disc(padding)`` (convex hull of offset points)."""
     p = np.asarray(polygon, dtype=float).reshape(-1, 2)
     a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
@@ -57,14 +65,14 @@ def padded_outline(polygon: list[list[float]], padding: float, n: int = 24) -> n
     return _hull(pts)
 
 
-def _hull(pts: npt.NDArray[Any]) -> npt.NDArray[Any]:
+def _hull(pts: F64) -> F64:
     pts = np.unique(pts, axis=0)
     if len(pts) < 3:
         return pts
     pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
 
-    def half(seq: npt.NDArray[Any]) -> list[npt.NDArray[Any]]:
-        out: list[npt.NDArray[Any]] = []
+    def half(seq: F64) -> list[F64]:
+        out: list[F64] = []
         for q in seq:
             while len(out) >= 2:
                 o, a = out[-2], out[-1]
@@ -78,96 +86,167 @@ def _hull(pts: npt.NDArray[Any]) -> npt.NDArray[Any]:
     return np.array(lower[:-1] + upper[:-1])
 
 
+REGION_COLOURS: dict[str, str] = {"reach": "#2ca02c", "avoid": "#d62728", "other": "#999999"}
+"""Region colours by role in the leg: to reach (green), to avoid (red), neither (grey)."""
+
+X0_COLOUR = "#1f3fbf"
+ROLLOUT_COLOUR = "#1f77b4"
+PATH_COLOUR = "#d62728"
+
+
+def _workspace_axes(
+    scenario: Scenario, roles: dict[str, str], x0: tuple[F64, F64] | None
+) -> tuple[Figure, Axes]:
+    """A figure of the workspace: its regions coloured by ``roles`` (name to ``reach``,
+    ``avoid`` or ``other``) and labelled, X0 (``(lower, upper)``) drawn dashed, axis labels with
+    units."""
+    fig, ax = plt.subplots(figsize=(6.4, 6))
+    x_lo, x_hi, y_lo, y_hi = scenario.bounds
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(y_lo, y_hi)
+    ax.set_aspect("equal")
+    for r in scenario.regions:
+        colour = REGION_COLOURS[roles.get(r.name, "other")]
+        ax.add_patch(Polygon(r.vertices, closed=True, fc=colour, ec="k", alpha=0.35, lw=1))
+        cx, cy = r.centroid
+        ax.annotate(r.name, (cx, cy), ha="center", va="center", fontsize=11, weight="bold")
+    if x0 is not None:
+        lo, hi = x0
+        ax.add_patch(
+            Rectangle(
+                (float(lo[0]), float(lo[1])),
+                float(hi[0] - lo[0]),
+                float(hi[1] - lo[1]),
+                fill=False,
+                ec=X0_COLOUR,
+                lw=1.8,
+                ls="--",
+                gid="X0",
+                label="X0 (initial set)",
+            )
+        )
+    ax.set_xlabel("x1 (position) [m]")
+    ax.set_ylabel("x2 (position) [m]")
+    return fig, ax
+
+
+def _legend(ax: Axes, roles: dict[str, str], statuses: set[str], rollouts: bool) -> None:
+    """The legend: the region roles shown, X0, the set statuses drawn, the rollouts."""
+    words = {"reach": "region to reach", "avoid": "region to avoid", "other": "other region"}
+    status_words = {
+        "inside": "R̄_t inside the target",
+        "outside": "R̄_t outside the target",
+        "violates": "R̄_t may hit an avoided region",
+    }
+    handles: list[Any] = [
+        Patch(fc=REGION_COLOURS[k], ec="k", alpha=0.35, label=words[k])
+        for k in ("reach", "avoid", "other")
+        if k in set(roles.values()) or (k == "other" and not roles)
+    ]
+    handles += [h for h in ax.patches if h.get_gid() == "X0"]
+    handles += [
+        Patch(fc=STATUS_COLOURS[k], ec="k", alpha=0.55, label=status_words[k])
+        for k in ("outside", "inside", "violates")
+        if k in statuses
+    ]
+    if rollouts:
+        handles.append(Line2D([], [], color=ROLLOUT_COLOUR, lw=1, label="rollouts (noisy)"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+
+
+def _roles(scenario: Scenario, reach: set[str], avoid: set[str]) -> dict[str, str]:
+    return {
+        r.name: "reach" if r.name in reach else "avoid" if r.name in avoid else "other"
+        for r in scenario.regions
+    }
+
+
+def transition_figure(
+    cert: Certificate,
+    scenario: Scenario,
+    leg_index: int,
+    trajectories: Sequence[F64] | None = None,
+) -> Figure:
+    """The Fig. 4-style figure of one leg (regions by role, X0, the leg's sets R̄_t coloured by
+    status, rollouts, a legend, axis labels in metres, a title saying what the leg is)."""
+    leg = cert.strategy[leg_index]
+    edges = cert.dfa.edges
+    if leg.move.kind is MoveKind.EDGE and leg.move.edge is not None:
+        e = edges[leg.move.edge]
+        reach, _ = guard_regions(e.reach)
+        _, avoid = guard_regions(e.stay)
+    else:
+        stays = [e.stay for e in edges if e.source == leg.from_state and e.stay]
+        reach, avoid = set(), guard_regions(stays[0] if stays else None)[1]
+    roles = _roles(scenario, reach, avoid)
+    fig, ax = _workspace_axes(scenario, roles, (cert.task.init_lower, cert.task.init_upper))
+    for st in leg.steps:
+        outline = padded_outline(st.polygon, st.padding)
+        if len(outline) >= 3:
+            c = STATUS_COLOURS[st.status.value]
+            ax.add_patch(Polygon(outline, closed=True, fc=c, ec="k", alpha=0.55, lw=0.5))
+    if trajectories:
+        start = sum(lg.horizon for lg in cert.strategy[:leg_index])
+        stop = start + leg.horizon
+        for tr in trajectories:
+            seg = np.asarray(tr[start : stop + 1])
+            if len(seg):
+                ax.plot(seg[:, 0], seg[:, 1], "-", color=ROLLOUT_COLOUR, lw=0.6, alpha=0.7)
+    goal = cert.skill_goal(leg.skill)
+    title = f"leg {leg_index}: {leg.title}"
+    if goal and leg.move.kind is MoveKind.EDGE:
+        title += f" (→ {goal})"
+    ax.set_title(f"{title}, H = {leg.horizon}", fontsize=10, wrap=True)
+    _legend(ax, roles, {st.status.value for st in leg.steps}, bool(trajectories))
+    fig.text(0.01, 0.0, bound_caption(cert), fontsize=7, wrap=True, va="top")
+    return fig
+
+
 def transition_plot(
     cert: Certificate,
     scenario: Scenario,
     leg_index: int,
     path: Path,
-    trajectories: list[list[list[float]]] | None = None,
+    trajectories: Sequence[F64] | None = None,
 ) -> Path:
-    """The Fig. 4-style plot of one leg; returns the file written."""
-    leg = cert.strategy[leg_index]
-    edges = cert.data["dfa"]["edges"]
-    kind = leg["kind"]
-    if kind["kind"] == "edge":
-        e = edges[kind["edge"]]
-        reach, _ = guard_regions(e["reach"])
-        _, avoid = guard_regions(e["stay"])
-    else:
-        stays = [e["stay"] for e in edges if e["source"] == leg["from_state"] and e["stay"]]
-        reach, avoid = set(), guard_regions(stays[0] if stays else None)[1]
-    goal = {s["name"]: s["goal"] for s in cert.data["skills"]}.get(leg["skill"] or "")
-    fig, ax = plt.subplots(figsize=(6, 6))
-    x0, x1, y0, y1 = scenario.bounds
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    for r in scenario.regions:
-        colour = "#2ca02c" if r.name in reach else "#d62728" if r.name in avoid else "#999999"
-        ax.add_patch(Polygon(r.vertices, closed=True, fc=colour, ec="k", alpha=0.35, lw=1))
-        cx, cy = r.centroid
-        ax.annotate(r.name, (cx, cy), ha="center", va="center", fontsize=11, weight="bold")
-    for s in leg["steps"]:
-        outline = padded_outline(s["polygon"], s["padding"])
-        if len(outline) >= 3:
-            c = STATUS_COLOURS[s["status"]]
-            ax.add_patch(Polygon(outline, closed=True, fc=c, ec="k", alpha=0.55, lw=0.5))
-    if trajectories:
-        start = sum(int(lg["horizon"]) for lg in cert.strategy[:leg_index])
-        stop = start + int(leg["horizon"])
-        for tr in trajectories:
-            seg = np.asarray(tr[start : stop + 1])
-            if len(seg):
-                ax.plot(seg[:, 0], seg[:, 1], "-", color="#1f77b4", lw=0.6, alpha=0.7)
-    title = f"leg {leg_index}: q{leg['from_state']} → q{leg['to_state']}"
-    if leg["skill"]:
-        title += f" with {leg['skill']}" + (f" (→ {goal})" if goal else "")
-    ax.set_title(f"{title}, H = {leg['horizon']}")
-    fig.text(0.01, 0.0, bound_caption(cert), fontsize=7, wrap=True, va="top")
-    ax.set_xlabel("x1 [m]")
-    ax.set_ylabel("x2 [m]")
+    """Writes :func:`transition_figure`; returns the file written."""
+    fig = transition_figure(cert, scenario, leg_index, trajectories)
     path.parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 
 
-def failure_plot(
-    diag: Diagnosis,
-    scenario: Scenario,
-    path: Path,
-    rollouts: list[npt.NDArray[Any]] | None = None,
-) -> tuple[Path, list[Any]]:
+def failure_figure(
+    diag: Diagnosis, scenario: Scenario, rollouts: Sequence[F64] | None = None
+) -> tuple[Figure, list[Any]]:
     """The figure of a diagnosis' failing leg (:attr:`Diagnosis.failed_leg`): its sets coloured
     by status, the set that failed outlined thick in its status colour, the regions the failure
-    names (those it may touch) red, the others grey, and ``rollouts``
-    (:meth:`Diagnosis.rollouts`) overlaid. Returns the file and the set patches drawn (the
-    failing set last)."""
+    names (those it may touch) red, the others grey, X0, ``rollouts``
+    (:meth:`Diagnosis.rollouts`) overlaid, a legend. Returns the figure and the set patches
+    drawn (the failing set last)."""
     failed = diag.failed_leg
     if failed is None:
         raise ValueError("the diagnosis has no failed leg (nothing was tried)")
-    attempt = diag.attempts[failed["attempt"]]
-    verdict = attempt["verdict"]
-    touched = set(verdict.get("regions", []))
-    fail_step = verdict.get("step", failed["steps"][-1]["step"] if failed["steps"] else None)
-    fig, ax = plt.subplots(figsize=(6, 6))
-    x0, x1, y0, y1 = scenario.bounds
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    for r in scenario.regions:
-        colour = STATUS_COLOURS["violates"] if r.name in touched else "#999999"
-        ax.add_patch(Polygon(r.vertices, closed=True, fc=colour, ec="k", alpha=0.35, lw=1))
-        cx, cy = r.centroid
-        ax.annotate(r.name, (cx, cy), ha="center", va="center", fontsize=11, weight="bold")
+    attempt = diag.attempts[failed.attempt]
+    verdict = attempt.verdict
+    touched = set(verdict.regions)
+    fail_step = (
+        verdict.step
+        if verdict.step is not None
+        else (failed.steps[-1].step if failed.steps else None)
+    )
+    roles = {r.name: "avoid" if r.name in touched else "other" for r in scenario.regions}
+    x0 = (diag.task.init_lower, diag.task.init_upper) if attempt.node == 0 else None
+    fig, ax = _workspace_axes(scenario, roles, x0)
     drawn: list[Any] = []
     last = None
-    for s in failed["steps"]:
-        outline = padded_outline(s["polygon"], s["padding"])
+    for st in failed.steps:
+        outline = padded_outline(st.polygon, st.padding)
         if len(outline) < 3:
             continue
-        c = STATUS_COLOURS[s["status"]]
-        if s["step"] == fail_step:
+        c = STATUS_COLOURS[st.status.value]
+        if st.step == fail_step:
             last = Polygon(outline, closed=True, fc=c, ec=c, alpha=0.9, lw=2.5)
         else:
             patch = Polygon(outline, closed=True, fc=c, ec="k", alpha=0.4, lw=0.5)
@@ -175,10 +254,26 @@ def failure_plot(
     if last is not None:
         drawn.append(ax.add_patch(last))
     for tr in rollouts or []:
-        ax.plot(tr[:, 0], tr[:, 1], "-", color="#1f77b4", lw=0.6, alpha=0.7)
-    ax.set_title(f"{diag.attempt_name(attempt)}\n{diag.outcome(attempt)}", fontsize=9, wrap=True)
-    ax.set_xlabel("x1 [m]")
-    ax.set_ylabel("x2 [m]")
+        ax.plot(tr[:, 0], tr[:, 1], "-", color=ROLLOUT_COLOUR, lw=0.6, alpha=0.7)
+    kind = attempt.move.kind.value
+    ax.set_title(
+        f"failed leg ({kind}): {diag.attempt_name(attempt)}\n{diag.outcome(attempt)}",
+        fontsize=9,
+        wrap=True,
+    )
+    _legend(ax, roles, {st.status.value for st in failed.steps}, bool(rollouts))
+    return fig, drawn
+
+
+def failure_plot(
+    diag: Diagnosis,
+    scenario: Scenario,
+    path: Path,
+    rollouts: Sequence[F64] | None = None,
+) -> tuple[Path, list[Any]]:
+    """Writes :func:`failure_figure`; returns the file and the set patches drawn (the failing
+    set last)."""
+    fig, drawn = failure_figure(diag, scenario, rollouts)
     path.parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -187,22 +282,52 @@ def failure_plot(
 
 def bound_caption(cert: Certificate) -> str:
     """The caption every figure of a certificate carries: what the sets and the bound are."""
-    from skillweave.verify import BOUND_MEANING
-
     b = cert.bound
-    value = "none" if b["value"] is None else f"{b['value']:.4f}"
+    value = "none" if b.value is None else f"{b.value:.4f}"
     sets = (
         "proven enclosures (convex hull of the pieces' interval boxes)"
-        if b["kind"] == "proven"
+        if b.kind is BoundKind.PROVEN
         else "ε-RandUP estimates (certifying re-run)"
     )
-    return f"Sets: {sets}. Bound {value} ({b['kind']}): {BOUND_MEANING.get(b['kind'], b['kind'])}."
+    return f"Sets: {sets}. Bound {value} ({b.kind.value}): {b.kind.meaning}."
+
+
+EDGE = re.compile(r"^(\s*)(q\d+) -> (q\d+)( \[(.*)\])?;\s*$")
+
+
+def highlighted_dot(doc: Certificate | Diagnosis) -> str:
+    """The DOT text of the task's automaton with the certified path highlighted: every edge a
+    leg of the strategy takes (``q -> q'``, a prefix leg's self-loop) and its states drawn thick
+    in red, and a graph label saying so; a diagnosis' DOT text unchanged but for the label."""
+    taken = {(f"q{leg.from_state}", f"q{leg.to_state}") for leg in doc.strategy}
+    states = {q for pair in taken for q in pair}
+    out = []
+    for line in doc.dot().splitlines():
+        m = EDGE.match(line)
+        if m and (m.group(2), m.group(3)) in taken:
+            attrs = m.group(5) or ""
+            extra = f'color="{PATH_COLOUR}", fontcolor="{PATH_COLOUR}", penwidth=2.5'
+            attrs = f"{attrs}, {extra}" if attrs else extra
+            line = f"{m.group(1)}{m.group(2)} -> {m.group(3)} [{attrs}];"
+        else:
+            node = re.match(r"^(\s*)(q\d+) \[(.*)\];\s*$", line)
+            if node and node.group(2) in states:
+                line = (
+                    f'{node.group(1)}{node.group(2)} [{node.group(3)}, color="{PATH_COLOUR}", '
+                    "penwidth=2.5];"
+                )
+        out.append(line)
+    label = "certified path in red" if doc.strategy else "not verified: no certified path"
+    close = max(i for i, line in enumerate(out) if line.strip() == "}")
+    out.insert(close, f'  label="{label}"; labelloc=b; fontsize=10;')
+    return "\n".join(out) + "\n"
 
 
 def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
-    """The DFA via Graphviz ``dot`` (the DOT text itself when Graphviz is missing)."""
+    """The DFA via Graphviz ``dot``, the certified path highlighted (:func:`highlighted_dot`;
+    the DOT text itself when Graphviz is missing)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    dot = doc.dot()
+    dot = highlighted_dot(doc)
     exe = shutil.which("dot")
     if exe is None:
         return write_atomic(path.with_suffix(".dot"), dot)
@@ -213,21 +338,23 @@ def dfa_drawing(doc: Certificate | Diagnosis, path: Path) -> Path:
 
 
 def report(
-    doc: Certificate | Diagnosis, files: list[Path], out: Path, stats: dict[str, Any] | None = None
+    doc: Certificate | Diagnosis, files: list[Path], out: Path, stats: RolloutStats | None = None
 ) -> Path:
     """A short Markdown report."""
-    from skillweave.verify import Certificate
+    from skillweave.certificate import Certificate
 
     t = doc.task
-    scen = doc.data["scenario"]
+    scen = doc.scenario
+    p = doc.parameters
     lines = [
-        f"# skillweave verification: {t['name'] or t['formula']}",
+        f"# skillweave verification: {t.name or t.formula}",
         "",
-        f"- scenario: `{scen['name']}` (hash `{scen['hash'][:12]}`)",
-        f"- formula: `{t['formula']}`, initial set `{t['init']}`",
+        f"- scenario: `{scen.name}` (hash `{scen.hash[:12]}`)",
+        f"- formula: `{t.formula}`, initial set `{t.init}`",
         f"- verified: **{doc.verified}**",
-        "- parameters: "
-        + ", ".join(f"{k} = {v}" for k, v in doc.parameters.items() if k != "prefix_lengths"),
+        f"- parameters: num_samples = {p.num_samples}, epsilon = {p.epsilon}, horizon_bound = "
+        f"{p.horizon_bound}, mode = {p.mode}, search = {p.search}, seed = {p.seed}, "
+        f"precision = {p.precision}, max_runs = {p.max_runs}",
         "",
         "```",
         doc.summary(),
@@ -235,29 +362,18 @@ def report(
         "",
     ]
     if isinstance(doc, Certificate):
-        b = doc.bound
-        lines += [
-            "## What the bound is",
-            "",
-            bound_caption(doc),
-            "",
-            b["note"],
-            "",
-        ]
-    lines += [
-        "Time semantics: " + doc.data["semantics"],
-        "",
-    ]
+        lines += ["## What the bound is", "", bound_caption(doc), "", doc.bound.note, ""]
+    lines += ["Time semantics: " + doc.semantics, ""]
     if stats is not None:
         lines += [
             "## Rollouts",
             "",
-            f"{stats['robots']} rollouts ({stats['noise']} noise): {stats['accepted']} accepted, "
-            f"{stats['violations']} task violations, {stats['collisions']} collisions, "
-            f"{stats['outside_sets']} left a certified set. "
+            f"{stats.robots} rollouts ({stats.noise} noise): {stats.accepted} accepted, "
+            f"{stats.violations} task violations, {stats.collisions} collisions, "
+            f"{stats.outside_sets} left a certified set. "
             + (
                 "The sets are proven for every noise sequence within V; rollouts only illustrate."
-                if isinstance(doc, Certificate) and doc.bound["kind"] == "proven"
+                if isinstance(doc, Certificate) and doc.bound.kind is BoundKind.PROVEN
                 else "i.i.d. noise is what the sets were estimated from; `skillweave validate "
                 "--noise adversarial` measures worst-case noise."
             ),
@@ -271,19 +387,19 @@ def write_all(
     doc: Certificate | Diagnosis,
     scenario: Scenario,
     out: str | Path,
-    trajectories: list[list[list[float]]] | None = None,
-    stats: dict[str, Any] | None = None,
-    rollouts: list[npt.NDArray[Any]] | None = None,
+    trajectories: Sequence[F64] | None = None,
+    stats: RolloutStats | None = None,
+    rollouts: Sequence[F64] | None = None,
 ) -> list[Path]:
     """Every figure (one per moving leg of a certificate, the failing leg's of a diagnosis with
     its ``rollouts``), the DFA drawing and the report; returns the paths."""
-    from skillweave.verify import Certificate
+    from skillweave.certificate import Certificate
 
     out = Path(out)
     files: list[Path] = [dfa_drawing(doc, out / "dfa.svg")]
     if isinstance(doc, Certificate):
         for k, leg in enumerate(doc.strategy):
-            if leg["skill"] is not None:
+            if leg.skill is not None:
                 files.append(transition_plot(doc, scenario, k, out / f"leg{k}.png", trajectories))
     elif doc.failed_leg is not None:
         files.append(failure_plot(doc, scenario, out / "failed_leg.png", rollouts)[0])

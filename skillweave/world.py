@@ -17,11 +17,14 @@ every place looked in, never a stand-in.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from skillweave import _core
 from skillweave._core import CertificateError, ComposeSkill, Scenario
 from skillweave.skills import SkillsLike, SkillsNotFound, from_folder, skills_for
+
+if TYPE_CHECKING:
+    from skillweave.certificate import Document
 
 
 def as_scenario(scenario: Scenario | str | Path) -> Scenario:
@@ -34,15 +37,15 @@ def as_scenario(scenario: Scenario | str | Path) -> Scenario:
     return Scenario.load(text)
 
 
-def hash_mismatch(data: dict[str, Any], text: str, given: Scenario) -> str | None:
+def hash_mismatch(doc: Document, given: Scenario) -> str | None:
     """``None`` when ``given`` has the document's recorded scenario hash; else the error text
     naming the field and what differs from the scenario the document carries."""
-    recorded = str(data["scenario"]["hash"])
+    recorded = doc.scenario.hash
     if recorded == given.hash:
         return None
     what = ""
     try:
-        what = _core.certificate_scenario(text).difference(given) or ""
+        what = _core.certificate_scenario(doc.to_dict()).difference(given) or ""
     except CertificateError:
         pass
     return (
@@ -51,31 +54,29 @@ def hash_mismatch(data: dict[str, Any], text: str, given: Scenario) -> str | Non
     )
 
 
-def certificate_scenario(
-    data: dict[str, Any], text: str, scenario: Scenario | str | Path | None = None
-) -> Scenario:
+def certificate_scenario(doc: Document, scenario: Scenario | str | Path | None = None) -> Scenario:
     """The scenario of a certificate: ``scenario`` (an override, which must have the recorded
     hash) or the one the document carries; ``CertificateError`` naming the field otherwise."""
     if scenario is None:
-        return _core.certificate_scenario(text)
+        return _core.certificate_scenario(doc.to_dict())
     given = as_scenario(scenario)
-    problem = hash_mismatch(data, text, given)
+    problem = hash_mismatch(doc, given)
     if problem is not None:
         raise CertificateError(problem)
     return given
 
 
 def certificate_skills(
-    data: dict[str, Any], scenario: Scenario, skills: SkillsLike = None
+    doc: Document, scenario: Scenario, skills: SkillsLike = None
 ) -> list[ComposeSkill]:
     """The skills to check, validate or run a certificate with: ``skills`` when given, else the
     recorded ``skills_folder``, else :func:`skills_for`'s lookup (an error naming where)."""
     if skills is not None:
         return skills_for(scenario, skills).skills
-    folder = data.get("skills_folder")
-    if isinstance(folder, str):
+    folder = doc.skills_folder
+    if folder is not None:
         try:
-            names = {str(s["name"]) for s in data.get("skills", [])}
+            names = {s.name for s in doc.skills}
             field = "certificate field skills_folder"
             return from_folder(folder, scenario, field=field, names=names).skills
         except SkillsNotFound as e:
@@ -83,7 +84,7 @@ def certificate_skills(
     try:
         return skills_for(scenario).skills
     except SkillsNotFound as e:
-        names = ", ".join(str(s["name"]) for s in data.get("skills", []))
+        names = ", ".join(s.name for s in doc.skills)
         raise SkillsNotFound(
             f"the certificate records no skills folder (its skills: {names}); {e}"
         ) from None

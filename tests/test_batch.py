@@ -24,7 +24,7 @@ from skillweave.batch.execute import HOOK_ENV, canonical
 from skillweave.batch.plots import GREEN, GREY, RED, WHITE, verdict_figure
 from skillweave.batch.progress import JobProgress
 from skillweave.cli import main
-from skillweave.verify import Certificate, check, verify
+from skillweave.verification import Certificate, check, verify
 
 ROOT = Path(__file__).resolve().parents[1]
 CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"

@@ -21,7 +21,7 @@ from skillweave import Certificate, CertificateError, check, validate, verify
 from skillweave._core import Scenario
 from skillweave.cli import main
 from skillweave.skills import SkillsNotFound
-from skillweave.verify import Document
+from skillweave.verification import Document
 
 LAB = """
 name = "lab"

@@ -19,7 +19,7 @@ from skillweave import (
     verify,
 )
 from skillweave._core import Scenario
-from skillweave.verify import Document
+from skillweave.verification import Document
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
 

@@ -21,7 +21,7 @@ from skillweave import Certificate, CertificateFormatError, check, verify
 from skillweave._core import Scenario
 from skillweave.cli import main
 from skillweave.skills import SKILLS_ROOT, SkillsNotFound
-from skillweave.verify import Document
+from skillweave.verification import Document
 
 TASKS = ("sec5", "appendix_b", "hardware")
 M = 1500

@@ -21,7 +21,7 @@ from skillweave import (
     verify,
 )
 from skillweave._core import Scenario
-from skillweave.verify import SKILLS_ROOT
+from skillweave.verification import SKILLS_ROOT
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
 FAST = {"samples": 3000, "eps": 0.01, "horizon": 30, "progress": False}

@@ -17,7 +17,7 @@ from skillweave._core import Scenario
 from skillweave.cli import main
 from skillweave.hints import HintKind, render
 from skillweave.plots import STATUS_COLOURS, failure_plot
-from skillweave.verify import load_skills
+from skillweave.verification import load_skills
 
 SEC5 = "F l2 & F l3 & (!l3 U l2) & (!(l4 | l5 | l6) U l3)"
 M = 5000

@@ -31,7 +31,7 @@ from skillweave._core import (
     SlipSimulator,
     step,
 )
-from skillweave.verify import Certificate, Diagnosis, verify
+from skillweave.verification import Certificate, Diagnosis, verify
 
 CUBE = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], dtype=np.float64)
 PARAMS = RobotParams()

@@ -27,7 +27,7 @@ from skillweave._core import (
     reach,
 )
 from skillweave.cli import main
-from skillweave.verify import Document
+from skillweave.verification import Document
 
 SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 

@@ -88,7 +88,7 @@ def test_tradeoff_paper_order_fails_on_the_second_transition() -> None:
     second fail because its sets meet ℓ4, both through the composer (the task with the order made
     part of it) and leg by leg; at M = 600,000 with ε = 0.03 both transitions verify."""
     from scripts.reproduce_paper import PAPER_ORDER, paper_order_chain
-    from skillweave.verify import Certificate, Diagnosis, as_scenario, verify
+    from skillweave.verification import Certificate, Diagnosis, as_scenario, verify
 
     sc = as_scenario("paper")
     doc = verify(sc, PAPER_ORDER, init="sec5", samples=50_000, eps=0.1, progress=False)

@@ -50,7 +50,7 @@ class Payload:
 
 
 def sources(skills: list[ComposeSkill], candidates: list[Path]) -> tuple[SkillSource, ...]:
-    """The sources of ``skills`` (as :func:`skillweave.verify.load_skills` resolved them): a
+    """The sources of ``skills`` (as :func:`skillweave.verification.load_skills` resolved them): a
     skill whose hash is the SHA-256 of a candidate file ships that file's bytes, a go-to stand-in
     its goal; any other skill raises ``VerificationError`` naming it."""
     by_hash: dict[str, bytes] = {}

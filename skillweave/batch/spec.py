@@ -45,7 +45,7 @@ from skillweave._core import __version__ as VERSION
 from skillweave.batch.errors import JobsFileError
 from skillweave.batch.payload import Payload, sources
 from skillweave.skills import SKILLS_ROOT, skills_for
-from skillweave.verify import as_scenario
+from skillweave.verification import as_scenario
 
 try:
     import tomllib

@@ -89,6 +89,11 @@ impl FeedbackLaw for SkillLaw {
         &self.name
     }
 
+    /// Exact only in `f64`: an `f32` network is a rounded evaluation of the map.
+    fn exact(&self) -> bool {
+        self.precision == NetworkPrecision::F64
+    }
+
     /// The skill must have been set up for this robot and workspace: its input scaling is the
     /// robot's `(u1_max, u2_max)`, its Lipschitz bound was taken over a domain containing the
     /// workspace, its

@@ -1,31 +1,37 @@
 //! Python bindings for [`crate::compose`]: `ComposeSkill` (a trained skill file or a hand-written
 //! go-to law, with its hash), `Verifier` (the session with its cache; `verify` returns the
-//! certificate or diagnosis as JSON text, with the GIL released during the search and reacquired
-//! only for the progress callback) and `rollout_certificate` (batch Monte-Carlo rollouts).
-//! Composer errors raise `VerificationError` (a skill without a relaxation in `proven` mode its
-//! subclass `ProofUnsupportedError`), certificate errors `CertificateError`.
+//! certificate or diagnosis document as a Python object tree, with the GIL released during the
+//! search and reacquired only for the progress callback) and `rollout_certificate` (batch
+//! Monte-Carlo rollouts). Composer errors raise `VerificationError` (a skill without a
+//! relaxation in `proven` mode its subclass `ProofUnsupportedError`, a bad parameter
+//! `ParameterError`, a skill file that does not load `SkillFileError`), certificate errors
+//! `CertificateError`.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use super::errors::{
-    CertificateError as PyCertificateError, CertificateFormatError, ProofUnsupportedError,
-    ShapeError, VerificationError,
+    parameter_error, skill_file_error, CertificateError as PyCertificateError,
+    CertificateFormatError, ProofUnsupportedError, ShapeError, VerificationError,
 };
-use super::policy::precision_of;
+use super::options::{apply_verify, precision_of, PyVerifyOptions};
+use super::progress::Callback;
 use super::scenario::PyScenario;
 use crate::certificate::{Certificate, CertificateError, Tube};
-use crate::compose::proof_runner::ProofParams;
 use crate::compose::rollout::{rollout_reporting, RolloutConfig};
 use crate::compose::rollout_noise::NoiseKind;
-use crate::compose::{
-    ComposeError, ComposeSkill, SearchMode, SearchParams, Verifier, VerifyOptions,
-};
-use crate::policy::NetworkPrecision;
-use crate::reach::{Mode, Progress, ReachParams, Scaling};
+use crate::compose::{ComposeError, ComposeSkill, Verifier};
+use crate::reach::{Progress, ReachError};
 use crate::scenario::InitialSet;
+
+impl From<ComposeError> for PyErr {
+    fn from(e: ComposeError) -> Self {
+        to_py(e)
+    }
+}
 
 /// Maps a composer error to `VerificationError` (a skill the proof engine has no relaxation
 /// for to its subclass `ProofUnsupportedError`).
@@ -33,8 +39,18 @@ pub(crate) fn to_py(e: ComposeError) -> PyErr {
     if let ComposeError::Proof(p @ crate::proof::ProofError::NoRelaxation { .. }) = &e {
         return ProofUnsupportedError::new_err(format!("proven mode: {p}"));
     }
-    Python::attach(|py| super::limits::special(py, &e))
-        .unwrap_or_else(|| VerificationError::new_err(e.to_string()))
+    if let Some(p) = Python::attach(|py| super::limits::special(py, &e)) {
+        return p;
+    }
+    match &e {
+        ComposeError::Param { .. }
+        | ComposeError::Proof(crate::proof::ProofError::Param { .. })
+        | ComposeError::Reach {
+            source: ReachError::InvalidParam { .. },
+            ..
+        } => parameter_error(e.to_string()),
+        _ => VerificationError::new_err(e.to_string()),
+    }
 }
 
 /// Maps a certificate error to `CertificateError` (composer errors inside it to
@@ -68,18 +84,15 @@ impl PyComposeSkill {
     fn from_file(path: PathBuf, scenario: &PyScenario, name: Option<String>) -> PyResult<Self> {
         let bytes =
             crate::limits::read_regular(&path, "skill file", crate::limits::MAX_SKILL_BYTES)
-                .map_err(|e| VerificationError::new_err(e.to_string()))?;
-        let skill =
-            crate::policy::skill_from_bytes(&bytes, Some(&scenario.inner.hash())).map_err(|e| {
-                VerificationError::new_err(format!("skill file {}: {e}", path.display()))
-            })?;
+                .map_err(|e| skill_file_error(e.to_string()))?;
+        let skill = crate::policy::skill_from_bytes(&bytes, Some(&scenario.inner.hash()))
+            .map_err(|e| skill_file_error(format!("skill file {}: {e}", path.display())))?;
         let name = name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "skill".into())
         });
-        let inner = ComposeSkill::from_skill(&name, Arc::new(skill), &bytes, &scenario.inner)
-            .map_err(to_py)?;
+        let inner = ComposeSkill::from_skill(&name, Arc::new(skill), &bytes, &scenario.inner)?;
         Ok(Self { inner })
     }
 
@@ -87,7 +100,7 @@ impl PyComposeSkill {
     #[staticmethod]
     fn go_to(scenario: &PyScenario, region: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: ComposeSkill::go_to(&scenario.inner, region).map_err(to_py)?,
+            inner: ComposeSkill::go_to(&scenario.inner, region)?,
         })
     }
 
@@ -150,18 +163,6 @@ fn skills_of(skills: &[PyRef<'_, PyComposeSkill>]) -> Vec<ComposeSkill> {
     skills.iter().map(|s| s.inner.clone()).collect()
 }
 
-/// Calls the Python progress callback with (leg description, step, H̄); cancels on `False`.
-fn progress_fn(callback: Option<Py<PyAny>>) -> impl FnMut(&str, Progress) -> bool {
-    move |what: &str, p: Progress| match &callback {
-        None => true,
-        Some(cb) => Python::attach(|py| {
-            cb.call1(py, (what, p.step, p.horizon))
-                .map(|r| !r.is_truthy(py).is_ok_and(|t| !t) || r.is_none(py))
-                .unwrap_or(false)
-        }),
-    }
-}
-
 /// A verification session over a scenario and skills, caching leg results across calls. It may
 /// be shared by threads: calls on one session take turns (a lock taken with the GIL released),
 /// so concurrent `verify` calls run one after the other and share the cache.
@@ -182,85 +183,45 @@ impl PyVerifier {
     #[new]
     fn new(scenario: &PyScenario, skills: Vec<PyRef<'_, PyComposeSkill>>) -> PyResult<Self> {
         Ok(Self {
-            inner: Mutex::new(
-                Verifier::new(scenario.inner.clone(), skills_of(&skills)).map_err(to_py)?,
-            ),
+            inner: Mutex::new(Verifier::new(scenario.inner.clone(), skills_of(&skills))?),
         })
     }
 
     /// Verifies `task` (a scenario task name or LTL text); returns the certificate (or the
-    /// diagnosis, `verified = false`) as JSON text.
-    #[pyo3(signature = (task, init=None, samples=600_000, eps=0.03, mode="segment", search="paper",
-        seed=0, horizon=50, prefix_lengths=vec![2, 4, 8, 16], max_runs=2000, record_hulls=true,
-        confidence=0.9996, scaling=(1.0, 1.0), progress=None, precision="f64",
-        proof_grid=(5, 5, 1), proof_max_pieces=20_000, proof_max_errors=24))]
+    /// diagnosis, `verified = false`) document as a Python object tree. The options are
+    /// `options` (a `VerifyOptions`; default: the core's) with the keyword `overrides` (the
+    /// `VerifyOptions` fields), built and checked as `VerifyOptions(...)` does
+    /// (`ParameterError`). `progress(what, step, horizon)`: the one contract of
+    /// `python::progress`. `skills_folder` is recorded in the document (where the skills came
+    /// from).
+    #[pyo3(signature = (task, init=None, *, options=None, progress=None, skills_folder=None, **overrides))]
     #[allow(clippy::too_many_arguments)]
-    fn verify(
+    fn verify<'py>(
         &self,
-        py: Python<'_>,
+        py: Python<'py>,
         task: &str,
         init: Option<&str>,
-        samples: usize,
-        eps: f64,
-        mode: &str,
-        search: &str,
-        seed: u64,
-        horizon: usize,
-        prefix_lengths: Vec<usize>,
-        max_runs: usize,
-        record_hulls: bool,
-        confidence: f64,
-        scaling: (f64, f64),
+        options: Option<PyRef<'_, PyVerifyOptions>>,
         progress: Option<Py<PyAny>>,
-        precision: &str,
-        proof_grid: (usize, usize, usize),
-        proof_max_pieces: usize,
-        proof_max_errors: usize,
-    ) -> PyResult<String> {
-        let mode = Mode::parse(mode).map_err(|e| VerificationError::new_err(e.to_string()))?;
-        let precision = NetworkPrecision::parse(precision)
-            .map_err(|e| VerificationError::new_err(e.to_string()))?;
-        let search = SearchMode::parse(search).map_err(to_py)?;
-        let options = VerifyOptions {
-            reach: ReachParams {
-                num_samples: samples,
-                epsilon: eps,
-                horizon,
-                mode,
-                seed,
-                scaling: Scaling {
-                    position: scaling.0,
-                    heading: scaling.1,
-                },
-                check_initial: false,
-                confidence,
-            },
-            search: SearchParams {
-                mode: search,
-                seed,
-                prefix_lengths,
-                max_runs,
-            },
-            record_hulls,
-            precision,
-            proof: ProofParams {
-                grid: [proof_grid.0, proof_grid.1, proof_grid.2],
-                max_pieces: proof_max_pieces,
-                max_errors: proof_max_errors,
-            },
-        };
-        options.validate().map_err(to_py)?;
+        skills_folder: Option<String>,
+        overrides: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let base = options.map(|o| o.inner.clone()).unwrap_or_default();
+        let options = apply_verify(base, overrides, "Verifier.verify()")?;
         let inner = &self.inner;
-        let text = super::limits::interruptible(py, move || {
+        let callback = Callback::new(progress);
+        let doc = super::limits::interruptible(py, || {
             let mut verifier = inner.lock().unwrap_or_else(|p| p.into_inner());
             let spec = verifier.resolve(task, init)?;
-            let mut cb = progress_fn(progress);
+            let mut cb =
+                |what: &str, p: Progress| callback.call((what.to_string(), p.step, p.horizon));
             let run = verifier.verify(&spec, &options, &mut cb)?;
-            Ok::<_, ComposeError>(
-                Certificate::build(verifier.scenario(), verifier.skills(), &run).to_json(),
-            )
-        })?;
-        text.map_err(to_py)
+            let mut doc = Certificate::build(verifier.scenario(), verifier.skills(), &run);
+            doc.skills_folder = skills_folder;
+            Ok::<_, ComposeError>(doc)
+        });
+        let doc = callback.finish(doc)??;
+        super::convert::to_py(py, &doc)
     }
 
     /// The DOT text of the task's (pruned) automaton.
@@ -303,7 +264,7 @@ impl PyVerifier {
             })
         });
         let formula = spec.map(|s| s.formula).unwrap_or_else(|_| task.into());
-        Ok(verifier.graph(&formula).map_err(to_py)?.dfa.to_dot())
+        Ok(verifier.graph(&formula)?.dfa.to_dot())
     }
 }
 
@@ -313,27 +274,27 @@ fn noise_kind(noise: &Bound<'_, PyAny>) -> PyResult<NoiseKind> {
         return Ok(if b { NoiseKind::Iid } else { NoiseKind::None });
     }
     let name: String = noise.extract().map_err(|_| {
-        VerificationError::new_err(format!(
+        parameter_error(format!(
             "noise must be one of none, iid, corners, switching, adversarial, got {noise}"
         ))
     })?;
-    NoiseKind::parse(&name).map_err(to_py)
+    NoiseKind::parse(&name).map_err(|e| parameter_error(e.to_string()))
 }
 
-/// Monte-Carlo rollouts of a certificate's strategy in the batch simulator, the skills' networks
-/// in the certified precision, under the noise process `noise`, measured against the sets of
-/// `tube` (`certified`, the default, or `search`: the search's own legs re-run from their
-/// recorded seeds, `certificate::tube`); returns the statistics as JSON text (see
-/// `compose::rollout::RolloutStats`, with the key `tube` added). `progress(what, step, horizon)`
-/// is called during the re-run of the search's legs and, under `adversarial` noise, while the
-/// adversary plans (`what` names the phase, `step`/`horizon` are robots planned / robots); an
-/// exception from it stops the run.
+/// Monte-Carlo rollouts of a certificate's strategy (a document dict or JSON text) in the batch
+/// simulator, the skills' networks in the certified precision, under the noise process `noise`,
+/// measured against the sets of `tube` (`certified`, the default, or `search`: the search's own
+/// legs re-run from their recorded seeds, `certificate::tube`); returns the statistics as a dict
+/// (see `compose::rollout::RolloutStats`, with the key `tube` added). `progress(what, step,
+/// horizon)` is called during the re-run of the search's legs and, under `adversarial` noise,
+/// while the adversary plans (`what` names the phase, `step`/`horizon` are robots planned /
+/// robots): the one contract of `python::progress`.
 #[pyfunction]
 #[pyo3(signature = (certificate, scenario, skills, robots=10_000, seed=0, noise=None, keep=0, tube=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
-fn rollout_certificate(
-    py: Python<'_>,
-    certificate: &str,
+fn rollout_certificate<'py>(
+    py: Python<'py>,
+    certificate: &Bound<'py, PyAny>,
     scenario: &PyScenario,
     skills: Vec<PyRef<'_, PyComposeSkill>>,
     robots: usize,
@@ -342,28 +303,26 @@ fn rollout_certificate(
     keep: usize,
     tube: Option<&str>,
     progress: Option<Py<PyAny>>,
-) -> PyResult<String> {
+) -> PyResult<Bound<'py, PyAny>> {
     let noise = noise.map_or(Ok(NoiseKind::Iid), noise_kind)?;
     let tube = tube
         .map_or(Ok(Tube::Certified), Tube::parse)
-        .map_err(to_py)?;
-    let cert = Certificate::from_json(certificate).map_err(cert_to_py)?;
+        .map_err(|e| parameter_error(e.to_string()))?;
+    let cert = super::certificate::document(certificate)?;
     let precision = cert.parameters.precision;
     let skills: Vec<ComposeSkill> = skills_of(&skills)
         .iter()
         .map(|s| s.at_precision(precision))
         .collect();
     let sc = scenario.inner.clone();
-    super::limits::interruptible(py, move || {
+    let callback = Callback::new(progress);
+    let stats = super::limits::interruptible(py, || {
         cert.inputs_match(&sc, &skills)
-            .map_err(cert_to_py_detached)?;
-        let mut cb = |what: &str, p: Progress| match &progress {
-            None => true,
-            Some(f) => Python::attach(|py| f.call1(py, (what, p.step, p.horizon)).is_ok()),
-        };
+            .map_err(Detached::Certificate)?;
+        let mut cb = |what: &str, p: Progress| callback.call((what.to_string(), p.step, p.horizon));
         let plan = cert
             .validation_plan(tube, &sc, &skills, &mut cb)
-            .map_err(cert_to_py_detached)?;
+            .map_err(Detached::Certificate)?;
         let v = Verifier::new(sc.clone(), skills.clone()).map_err(Detached::Compose)?;
         let graph = v.graph(&cert.task.formula).map_err(Detached::Compose)?;
         let init = cert.task.initial_set();
@@ -373,26 +332,22 @@ fn rollout_certificate(
             noise,
             keep,
         };
-        let stats = rollout_reporting(&sc, &skills, &graph.dfa, &plan, &init, &cfg, &mut cb)
-            .map_err(Detached::Compose)?;
-        let mut json = serde_json::to_value(&stats).expect("stats serialise");
-        json["tube"] = serde_json::Value::from(tube.as_str());
-        Ok(json.to_string())
-    })?
-    .map_err(|e: Detached| match e {
+        rollout_reporting(&sc, &skills, &graph.dfa, &plan, &init, &cfg, &mut cb)
+            .map_err(Detached::Compose)
+    });
+    let stats = callback.finish(stats)?.map_err(|e: Detached| match e {
         Detached::Compose(c) => to_py(c),
         Detached::Certificate(c) => cert_to_py(c),
-    })
+    })?;
+    let d = super::convert::to_py(py, &stats)?;
+    d.set_item("tube", tube.as_str())?;
+    Ok(d)
 }
 
 /// Errors carried out of a GIL-free section.
 enum Detached {
     Compose(ComposeError),
     Certificate(CertificateError),
-}
-
-fn cert_to_py_detached(e: CertificateError) -> Detached {
-    Detached::Certificate(e)
 }
 
 /// Adds the composer's classes and functions.

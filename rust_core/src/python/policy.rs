@@ -20,11 +20,13 @@ fn to_py(e: PolicyError) -> PyErr {
     }
 }
 
-/// Parses a `precision` argument (`"f64"` or `"f32"`); another value raises `SkillError`
-/// quoting it.
-pub(crate) fn precision_of(name: &str) -> PyResult<policy::NetworkPrecision> {
-    policy::NetworkPrecision::parse(name).map_err(|e| SkillError::new_err(e.to_string()))
+impl From<PolicyError> for PyErr {
+    fn from(e: PolicyError) -> Self {
+        to_py(e)
+    }
 }
+
+use super::options::precision_of;
 
 /// Reads a 2-D array-like with `cols` columns as a row-major float64 buffer and its row count.
 fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(Vec<f64>, usize)> {
@@ -86,7 +88,9 @@ impl PySkill {
     fn load(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> PyResult<Self> {
         let skill = py
             .detach(|| policy::load_skill(&path, scenario_hash.as_deref()))
-            .map_err(to_py)?;
+            .map_err(|e| {
+                super::errors::skill_file_error(format!("skill file {}: {e}", path.display()))
+            })?;
         Ok(PySkill {
             inner: Arc::new(skill),
         })

@@ -15,14 +15,16 @@ use pyo3::types::{PyDict, PyList};
 
 use super::arrays::{from_rows, matrix, rows, vector};
 use super::compose::PyComposeSkill;
-use super::errors::{ReachError as PyReachError, ShapeError, SkillError};
+use super::errors::{skill_file_error, ReachError as PyReachError, ShapeError, SkillError};
+use super::options::{apply_reach, precision_of, PyReachParams};
 use super::policy::PySkill;
+use super::progress::Callback;
 use super::scenario::PyScenario;
 use crate::policy::feedback::SkillLaw;
 use crate::policy::{NetworkPrecision, PolicyError, PositionBox};
 use crate::reach::{
-    self as core, Dnf, FeedbackLaw, GuardCheck, Mode, ReachError, ReachParams, ReachSet,
-    RegionAnswer, Scaling, Start, System, Transition,
+    self as core, Dnf, FeedbackLaw, GuardCheck, ReachError, ReachSet, RegionAnswer, Scaling, Start,
+    System, Transition,
 };
 
 /// Maps a reach error to its Python exception.
@@ -36,7 +38,14 @@ pub(crate) fn to_py(e: ReachError) -> PyErr {
         }
         ReachError::Dynamics(d) => super::dynamics::to_py(d),
         ReachError::LawMismatch { .. } => SkillError::new_err(e.to_string()),
+        ReachError::InvalidParam { .. } => super::errors::parameter_error(e.to_string()),
         _ => PyReachError::new_err(e.to_string()),
+    }
+}
+
+impl From<ReachError> for PyErr {
+    fn from(e: ReachError) -> Self {
+        to_py(e)
     }
 }
 
@@ -379,9 +388,7 @@ pub struct PyReachResult {
 }
 
 fn json_to_py<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value)
-        .map_err(|e| PyReachError::new_err(format!("internal serialisation error: {e}")))?;
-    py.import("json")?.call_method1("loads", (text,))
+    super::convert::to_py(py, value)
 }
 
 #[pymethods]
@@ -567,7 +574,7 @@ fn law_of(
         let hash = sc.hash();
         let skill = py
             .detach(|| crate::policy::load_skill(&path, Some(&hash)))
-            .map_err(|e| skill_error(&format!("skill file {}", path.display()), e))?;
+            .map_err(|e| skill_file_error(format!("skill file {}: {e}", path.display())))?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -585,15 +592,20 @@ fn law_of(
 /// `law` is a `GoToPoint`, a `ConstantInput`, a loaded `Skill` (driven with the scenario's input
 /// bounds), a `ComposeSkill`, or the path of a skill file (checked against the scenario's hash; a
 /// `Skill` object is taken as loaded: `load_skill(path, scenario_hash)` checks the hash at load,
-/// so a skill may be tried on a variant of its scenario on purpose). A skill that does not fit the scenario's robot or workspace raises `SkillError` before anything
-/// is computed. `start` is a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF
-/// lists of `(positive region names, negative region names)` terms; `stay=None` means no
-/// self-loop. `progress(step, horizon, elapsed)` is called before every step; returning `False`
-/// cancels the run (`ReachError`), an exception it raises is re-raised. `precision` (`"f64"` or
-/// `"f32"`) is the arithmetic of a skill's network (a hand-written law ignores it); `"f32"` is
-/// refused in step mode (its finite-sample theorem needs the exact map's Lipschitz bound).
+/// so a skill may be tried on a variant of its scenario on purpose). A skill that does not fit
+/// the scenario's robot or workspace raises `SkillError` before anything is computed. `start` is
+/// a `ReachSet` or, in trajectory mode, an `(M, 3)` array of particles. Guards are DNF lists of
+/// `(positive region names, negative region names)` terms; `stay=None` means no self-loop.
+/// The parameters are `params` (a `ReachParams`; default: the core's) with the keyword
+/// `overrides` (`num_samples`, `epsilon`, ...: the `ReachParams` fields), built and checked as
+/// `ReachParams(...)` does (`ParameterError`). `progress(step, horizon, elapsed)` is called
+/// before every step (the one contract of `python::progress`: `False` cancels with
+/// `ReachError`, an exception cancels and is re-raised). `precision` (`"f64"` or `"f32"`) is the
+/// arithmetic of a skill's network (a hand-written law ignores it); the engine refuses a network
+/// not evaluated in `f64` in step mode (its finite-sample theorem needs the exact map's
+/// Lipschitz bound).
 #[pyfunction]
-#[pyo3(signature = (scenario, law, start, reach, stay=None, *, num_samples=600_000, epsilon=0.03, horizon=50, mode="segment", seed=0, scaling=(1.0, 1.0), check_initial=false, confidence=0.9996, progress=None, precision="f64"))]
+#[pyo3(signature = (scenario, law, start, reach, stay=None, *, params=None, progress=None, precision="f64", **overrides))]
 #[allow(clippy::too_many_arguments)]
 fn reach(
     py: Python<'_>,
@@ -602,38 +614,15 @@ fn reach(
     start: &Bound<'_, PyAny>,
     reach: GuardSpec,
     stay: Option<GuardSpec>,
-    num_samples: usize,
-    epsilon: f64,
-    horizon: usize,
-    mode: &str,
-    seed: u64,
-    scaling: (f64, f64),
-    check_initial: bool,
-    confidence: f64,
+    params: Option<PyRef<'_, PyReachParams>>,
     progress: Option<Py<PyAny>>,
     precision: &str,
+    overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyReachResult> {
     let sc = &scenario.inner;
-    let mode = Mode::parse(mode).map_err(to_py)?;
-    let precision =
-        NetworkPrecision::parse(precision).map_err(|e| PyReachError::new_err(e.to_string()))?;
-    if mode == Mode::Step && precision != NetworkPrecision::F64 {
-        return Err(PyReachError::new_err(format!(
-            "precision = \"{precision}\" is invalid in step mode: must be \"f64\" (the \
-             finite-sample theorem needs the Lipschitz bound of the exact map)"
-        )));
-    }
-    let params = ReachParams {
-        num_samples,
-        epsilon,
-        horizon,
-        mode,
-        seed,
-        scaling: make_scaling(scaling)?,
-        check_initial,
-        confidence,
-    };
-    params.validate().map_err(to_py)?;
+    let base = params.map(|p| p.inner).unwrap_or_default();
+    let params = apply_reach(base, overrides, "reach()")?;
+    let precision = precision_of(precision)?;
     let law = law_of(py, sc, law, precision)?;
     let start = if let Ok(s) = start.cast::<PyReachSet>() {
         Start::Set(s.get().inner.clone())
@@ -643,7 +632,7 @@ fn reach(
     let reach_g = dnf(sc, reach)?;
     let stay_g = stay.map(|s| dnf(sc, s)).transpose()?;
     let names = sc.layout().region_names();
-    let mut callback_error: Option<PyErr> = None;
+    let callback = Callback::new(progress);
     let result = super::limits::interruptible(py, || {
         let system = System {
             robot: sc.robot(),
@@ -654,26 +643,14 @@ fn reach(
             stay: stay_g.as_ref().map(|g| g as &dyn core::Guard),
             reach: &reach_g,
         };
-        let mut on_step = |p: core::Progress| -> bool {
-            let Some(cb) = &progress else { return true };
-            Python::attach(|py| match cb.call1(py, (p.step, p.horizon, p.elapsed)) {
-                Ok(v) => {
-                    let v = v.bind(py);
-                    v.is_none() || v.is_truthy().unwrap_or(true)
-                }
-                Err(e) => {
-                    callback_error = Some(e);
-                    false
-                }
-            })
-        };
+        let mut on_step = |p: core::Progress| callback.call((p.step, p.horizon, p.elapsed));
         core::run(system, &start, transition, &params, &mut on_step)
-    })?;
-    if let Some(e) = callback_error {
-        return Err(e);
-    }
-    let result = result.map_err(to_py)?;
-    Ok(PyReachResult { result, names })
+    });
+    let result = callback.finish(result)?;
+    Ok(PyReachResult {
+        result: result?,
+        names,
+    })
 }
 
 /// The ε-RandUP sample-size calculator: the smallest M giving δ ≤ `delta` for uniform sampling

@@ -24,6 +24,14 @@ pub trait FeedbackLaw: Sync {
     /// A short name for reports.
     fn name(&self) -> &str;
 
+    /// Whether the law is evaluated as the exact map its Lipschitz bound is about (`f64`
+    /// arithmetic). Step mode's finite-sample theorem needs it: [`super::run`] refuses a law
+    /// that is not exact in step mode, so every entry point gets the rule. Hand-written laws
+    /// are exact (the default).
+    fn exact(&self) -> bool {
+        true
+    }
+
     /// Checks, before any computation, that the law fits the robot and the workspace it is
     /// about to drive; [`super::run`] calls it first. A mismatch is a
     /// [`ReachError::LawMismatch`] naming the law's field. Hand-written laws have nothing to

@@ -215,6 +215,14 @@ pub fn run(
             hint: "proven legs are decided by the proof engine (skillweave verify --mode proven)",
         });
     }
+    if params.mode == Mode::Step && !system.law.exact() {
+        return Err(ReachError::param(
+            "precision",
+            "\"f64\" in step mode (the finite-sample theorem needs the Lipschitz bound of the \
+             exact map; use f32 with segment or trajectory mode)",
+            format!("a law not evaluated in f64 ({})", system.law.name()),
+        ));
+    }
     system.robot.validate()?;
     system.law.check_system(system.robot, system.layout)?;
     let t_run = Instant::now();
