@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
             if a.save is not None:
                 doc.save(a.save / f"{task.replace(' ', '_')[:40]}_{mode}.json")
             b = doc.bound
-            bound = "none" if b["value"] is None else f"{b['value']:.4f}"
+            bound = "none" if b.value is None else f"{b.value:.4f}"
             for tube in a.tubes:
                 cells = [
                     cell(validate(doc, rollouts=a.rollouts, seed=a.seed, noise=nz, tube=tube))
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
                 ]
                 secs = time.monotonic() - t0
                 print(
-                    f"| {task} | {mode} | {tube} | {bound} ({b['kind']}) | "
+                    f"| {task} | {mode} | {tube} | {bound} ({b.kind.value}) | "
                     + " | ".join(cells)
                     + " |",
                     flush=True,

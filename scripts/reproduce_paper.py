@@ -134,7 +134,7 @@ def describe(doc: Certificate | Diagnosis, runtime: float) -> list[str]:
     lines = [f"- runtime: {runtime:.1f} s", f"- verified: **{doc.verified}**"]
     if isinstance(doc, Certificate):
         lines += [
-            f"- strategy (skills): {', '.join(str(s) for s in doc.skills)}",
+            f"- strategy (skills): {', '.join(doc.skill_names)}",
             f"- horizons H_k: {doc.horizons}",
             f"- bound: {bound_text(doc)}",
         ]
@@ -158,13 +158,13 @@ def validation(doc: Certificate | Diagnosis, sc: Scenario, st: Settings) -> list
 def bound_text(doc: Certificate) -> str:
     """The bound's value and kind."""
     b = doc.bound
-    value = "vacuous" if b.get("value") is None else f"{b['value']:.4f}"
-    return f"{value} ({b.get('kind')}, F = {b.get('total_horizon')})"
+    value = "vacuous" if b.value is None else f"{b.value:.4f}"
+    return f"{value} ({b.kind.value}, F = {b.total_horizon})"
 
 
 def draw_sets(ax: Any, doc: Certificate | Diagnosis) -> None:
     """The projected certified sets of every leg (polygons of the step summaries)."""
-    legs = doc.data.get("strategy") or []
+    legs = doc.to_dict().get("strategy") or []
     colours = ["tab:orange", "tab:green", "tab:purple", "tab:brown"]
     for k, leg in enumerate(legs):
         for s in leg.get("steps", []):
@@ -223,7 +223,7 @@ def closest_approach(doc: Certificate | Diagnosis, regions: Sequence[str]) -> li
     """Markdown lines: per leg, :func:`leg_gaps` (a padding ε larger by less than a gap would not
     have touched that region)."""
     lines = []
-    for k, leg in enumerate(doc.data.get("strategy") or []):
+    for k, leg in enumerate(doc.to_dict().get("strategy") or []):
         if gaps := leg_gaps(leg, regions):
             text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
             lines.append(f"  - leg {k + 1} ({leg.get('skill') or 'prefix'}): {text}")
@@ -301,10 +301,10 @@ def chain_figure(path: Path, sc: Scenario, results: Sequence[ReachResult], title
 def first_failure(doc: Certificate | Diagnosis) -> str:
     """``verified`` or the failing leg of a diagnosis (after the legs that verified)."""
     if isinstance(doc, Certificate):
-        return f"verified ({', '.join(str(s) for s in doc.skills)}, F = {sum(doc.horizons)})"
-    d = Diagnosis(doc.data)
-    ok = [d.attempt_name(a) for a in d.attempts if a["verdict"]["kind"] == "verified"]
-    failed = [a for a in d.attempts if a["verdict"]["kind"] != "verified"]
+        return f"verified ({', '.join(doc.skill_names)}, F = {sum(doc.horizons)})"
+    d = doc
+    ok = [d.attempt_name(a) for a in d.attempts if a.verdict.kind.value == "verified"]
+    failed = [a for a in d.attempts if a.verdict.kind.value != "verified"]
     if failed:
         bad = f"{d.attempt_name(failed[0])}: {d.outcome(failed[0])}"
     else:
@@ -353,7 +353,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         "",
         *describe(doc, rt),
         "- legs tried:",
-        *[f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]],
+        *[f"  - {r}" for r in doc.reasons()[:8]],
         "- closest approach of the certified sets to the obstacles:",
         *closest_approach(doc, ("l4", "l5")),
         "",

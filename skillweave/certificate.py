@@ -651,7 +651,7 @@ class CheckReport:
     message: str
     mismatch: Mismatch | None = None
     verified: bool = False
-    horizons: tuple[int, ...] = ()
+    horizons: list[int] = field(default_factory=list)
     bound: Bound | None = None
     set_tolerance: float = 0.0
     ignored: tuple[str, ...] = ()
@@ -684,7 +684,7 @@ class CheckReport:
             message=str(r["message"]),
             mismatch=None if m is None else Mismatch(str(m["field"]), m["found"], m["expected"]),
             verified=bool(r["verified"]),
-            horizons=tuple(int(h) for h in r["horizons"]),
+            horizons=[int(h) for h in r["horizons"]],
             bound=None if b is None else Bound.from_dict(b),
             set_tolerance=float(r["set_tolerance"]),
             ignored=tuple(r["ignored"]),

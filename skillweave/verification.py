@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Literal, TypeAlias
 
@@ -199,18 +199,20 @@ def verify(
     return Document.from_dict(doc)
 
 
-def _document(cert: Document | str | Path) -> tuple[Document, Any]:
+def _document(cert: Document | Mapping[str, Any] | str | Path) -> tuple[Document, Any]:
     """The document (typed, validated by the core's schema: ``CertificateFormatError`` naming
-    the field when it is unreadable) and what the check reads: the text exactly as given (so
-    that unknown keys reach the check), or the document's data."""
+    the field when it is unreadable) and what the check reads: the text or data exactly as
+    given (so that unknown keys and absent fields reach the check), or the document's data."""
     if isinstance(cert, Document):
         return cert, cert.to_dict()
+    if isinstance(cert, Mapping):
+        return Document.from_dict(parse_certificate(cert)), cert
     text = read_input(Path(cert), "certificate")
     return Document.from_dict(parse_certificate(text)), text
 
 
 def check(
-    cert: Certificate | Diagnosis | str | Path,
+    cert: Document | Mapping[str, Any] | str | Path,
     scenario: Scenario | str | Path | None = None,
     skills: SkillsLike = None,
     seed: int | None = None,
@@ -221,7 +223,8 @@ def check(
     differing ``field``). Raises ``CertificateFormatError`` (a ``CertificateError``) naming the
     field when the document is unreadable: not JSON, another format or version, a field missing
     or of the wrong type. ``seed``: also re-run the strategy with that session seed's certifying
-    seeds (``reseeded``; it does not change the verdict)."""
+    seeds (``reseeded``; it does not change the verdict). ``cert``: a document, a file, or a
+    document's plain data (:meth:`Document.to_dict`, e.g. edited), checked as given."""
     doc, given_doc = _document(cert)
     given = as_scenario(scenario) if scenario is not None else None
     if given is not None and hash_mismatch(doc, given) is not None:
@@ -242,7 +245,7 @@ def _report(report: Any) -> CheckReport:
 
 
 def validate(
-    cert: Certificate | str | Path,
+    cert: Document | Mapping[str, Any] | str | Path,
     rollouts: int = 10_000,
     seed: int = 0,
     scenario: Scenario | str | Path | None = None,
@@ -277,7 +280,7 @@ def validate(
         )
     if tube not in TUBES:
         raise ParameterError(f"tube = {tube!r} is invalid: must be one of {', '.join(TUBES)}")
-    c = cert if isinstance(cert, Document) else Document.load(cert)
+    c = _document(cert)[0] if not isinstance(cert, str | Path) else Document.load(cert)
     sc = certificate_scenario(c, scenario)
     stats = rollout_certificate(
         c.to_dict(),

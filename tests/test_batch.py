@@ -24,7 +24,7 @@ from skillweave.batch.execute import HOOK_ENV, canonical
 from skillweave.batch.plots import GREEN, GREY, RED, WHITE, verdict_figure
 from skillweave.batch.progress import JobProgress
 from skillweave.cli import main
-from skillweave.verification import Certificate, check, verify
+from skillweave.verification import check, verify
 
 ROOT = Path(__file__).resolve().parents[1]
 CORRIDOR = ROOT / "rust_core" / "tests" / "data" / "corridor.toml"
@@ -180,8 +180,8 @@ def test_certificates_are_canonical_and_check(mixed: tuple[Path, object]) -> Non
     assert run["search_seconds"] > 0 and len(run["legs"]) == len(doc["strategy"])
     # The same verification in this process (its own thread count) gives the same bytes.
     here = verify("paper", "sec5", samples=2000, eps=0.03, precision="f32", progress=False)
-    assert canonical(json.dumps(here.data))[0] == text
-    report = check(Certificate(doc))
+    assert canonical(json.dumps(here.to_dict()))[0] == text
+    report = check(doc)
     assert report.checks, report.message
 
 

@@ -98,7 +98,7 @@ def made(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, Path, P
     skills = skills_folder(sc, tmp_path / "skills")
     doc = verify("lab.toml", "dock", skills="../skills", **FAST)
     assert isinstance(doc, Certificate), doc.summary()
-    assert doc.data["skills_folder"] == str(skills.resolve())
+    assert doc.to_dict()["skills_folder"] == str(skills.resolve())
     return doc.save(make / "cert" / "certificate.json"), make / "lab.toml", skills
 
 
@@ -195,8 +195,8 @@ def test_bad_input_is_a_typed_error_and_writes_nothing(
     out = tmp_path / "goto"
     assert main([*base, "--scenario", "lab.toml", "--skills", "goto", "--out", str(out)]) in (0, 1)
     doc = Document.load(next(out.glob("*.json")))
-    assert [s["name"] for s in doc.data["skills"]] == ["go_to_dock"]
-    assert doc.data["skills_folder"] is None
+    assert [s["name"] for s in doc.to_dict()["skills"]] == ["go_to_dock"]
+    assert doc.to_dict()["skills_folder"] is None
 
 
 def test_version_2_documents_still_read(made: tuple[Path, Path, Path], tmp_path: Path, capsys):
@@ -218,10 +218,10 @@ def test_version_2_documents_still_read(made: tuple[Path, Path, Path], tmp_path:
     # A paper certificate of version 2 reads with its built-in scenario and shipped skills.
     paper = verify("paper", "sec5", samples=1500, progress=False)
     assert isinstance(paper, Certificate)
-    v2 = copy.deepcopy(paper.data)
+    v2 = copy.deepcopy(paper.to_dict())
     v2["version"] = 2
     del v2["scenario"]["toml"], v2["skills_folder"]
-    assert check(Certificate(v2)).checks
+    assert check(v2).checks
 
 
 def test_skills_of_a_scenario_table_are_found_again_from_the_certificate(
@@ -235,9 +235,9 @@ def test_skills_of_a_scenario_table_are_found_again_from_the_certificate(
     (tmp_path / "lab.toml").write_text(LAB + table)
     doc = verify(tmp_path / "lab.toml", "dock", **FAST)
     assert isinstance(doc, Certificate), doc.summary()
-    assert [s["name"] for s in doc.data["skills"]] == ["reach_dock"]
-    assert doc.data["skills_folder"] == str(skills.resolve())
-    assert "safetensors" not in doc.data["scenario"]["toml"], "no path is carried"
+    assert [s.name for s in doc.skills] == ["reach_dock"]
+    assert doc.skills_folder == str(skills.resolve())
+    assert "safetensors" not in (doc.scenario.toml or ""), "no path is carried"
     cert = doc.save(tmp_path / "cert.json")
     (tmp_path / "lab.toml").unlink()
     monkeypatch.chdir(skills)

@@ -4,13 +4,13 @@ suite over the paper's tasks is tests/test_certificate_mutations.py)."""
 
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 
 import pytest
 
 from skillweave import (
+    BoundKind,
     Certificate,
     CertificateError,
     CertificateFormatError,
@@ -18,7 +18,7 @@ from skillweave import (
     check,
     verify,
 )
-from skillweave._core import Scenario
+from skillweave._core import Scenario, certificate_admitted_states
 from skillweave.verification import Document
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
@@ -48,8 +48,8 @@ def test_round_trip_and_check(
     sc, skills, doc = setup
     path = doc.save(tmp_path / "c.json")
     back = Document.load(path)
-    assert isinstance(back, Certificate) and back.data == doc.data
-    assert back.data["format"] == "skillweave-certificate" and back.data["version"] == 3
+    assert isinstance(back, Certificate) and back.to_dict() == doc.to_dict()
+    assert back.to_dict()["format"] == "skillweave-certificate" and back.to_dict()["version"] == 3
     for key in (
         "scenario",
         "task",
@@ -62,23 +62,23 @@ def test_round_trip_and_check(
         "software",
         "semantics",
     ):
-        assert key in back.data
-    assert all(leg["steps"][0]["hull_vertices"] for leg in back.strategy)
+        assert key in back.to_dict()
+    assert all(len(leg.steps[0].hull_vertices) for leg in back.strategy)
     report = check(back, scenario=sc, skills=skills, seed=9)
     assert report.checks and report.field is None, report.message
     assert report.horizons == doc.horizons
-    assert report.reseeded is not None and report.reseeded["seed"] == 9
-    assert report.bound is not None and report.bound["kind"] == "paper_convention"
-    moving = [leg for leg in back.strategy if leg["skill"] is not None]
-    assert all(leg["search_seed"] != leg["certify_seed"] for leg in moving)
+    assert report.reseeded is not None and report.reseeded.seed == 9
+    assert report.bound is not None and report.bound.kind is BoundKind.PAPER_CONVENTION
+    moving = [leg for leg in back.strategy if leg.skill is not None]
+    assert all(leg.search_seed != leg.certify_seed for leg in moving)
     # The check is a file's: the same verdict from the saved path.
     assert check(path, scenario=sc, skills=skills).checks
 
 
-def tampered(doc: Certificate, edit: object) -> Certificate:
-    data = copy.deepcopy(doc.data)
+def tampered(doc: Certificate, edit: object) -> dict:
+    data = doc.to_dict()
     edit(data)  # type: ignore[operator]
-    return Certificate(data)
+    return data
 
 
 def test_tampering_is_rejected_naming_the_field(
@@ -105,7 +105,7 @@ def test_tampering_is_rejected_naming_the_field(
         assert not r.checks and r.field == field, r.message
         assert field in r.message
     with pytest.raises(CertificateFormatError, match="version"):
-        Document.from_json(json.dumps({**doc.data, "version": 7}))
+        Document.from_json(json.dumps({**doc.to_dict(), "version": 7}))
     with pytest.raises(CertificateError):
         Document.from_json("[1, 2]")
 
@@ -116,17 +116,17 @@ def test_admitted_states_follow_the_legs(
     from agents.composite import admitted_states
 
     _, _, doc = setup
-    states = admitted_states(doc.data)
+    states = admitted_states(doc)
     assert len(states) == sum(doc.horizons) + 1
-    assert states[0] == {doc.data["dfa"]["initial"]}
+    assert states[0] == {doc.dfa.initial}
     t = 0
     for leg in doc.strategy:
-        h = leg["horizon"]
-        assert states[t + h] == {leg["to_state"]}, "exactly the target at H"
+        h = leg.horizon
+        assert states[t + h] == {leg.to_state}, "exactly the target at H"
         for s in states[t + 1 : t + h]:
-            assert leg["from_state"] in s and s <= {leg["from_state"], leg["to_state"]}
+            assert leg.from_state in s and s <= {leg.from_state, leg.to_state}
         t += h
     # The per-step clearances recorded beside each set: positive from the obstacle the legs avoid.
-    assert all(s["clearance"]["o"] > 0 for leg in doc.strategy for s in leg["steps"])
+    assert all(s.clearance["o"] > 0 for leg in doc.strategy for s in leg.steps)
     with pytest.raises(CertificateError):
-        admitted_states({"format": "nonsense"})
+        certificate_admitted_states({"format": "nonsense"})

@@ -48,7 +48,7 @@ def exact(path: str) -> str:
 
 
 def moving(doc: Certificate) -> list[int]:
-    return [k for k, leg in enumerate(doc.strategy) if leg["skill"] is not None]
+    return [k for k, leg in enumerate(doc.strategy) if leg.skill is not None]
 
 
 def scaled_hull(k: int, j: int, factor: float, shift: float = 0.0) -> Edit:
@@ -94,9 +94,9 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
     """(name, edit, regex the reported field must match) for one certificate."""
     legs = moving(doc)
     k, last = legs[0], legs[-1]
-    n_steps = len(doc.strategy[k]["steps"])
+    n_steps = len(doc.strategy[k].steps)
     j = n_steps // 2
-    region = sorted(doc.strategy[k]["steps"][j]["clearance"])[0]
+    region = sorted(doc.strategy[k].steps[j].clearance)[0]
     derived = (
         r"(strategy\[\d+\]|attempts\[\d+\]|attempts|bound|dfa|no_candidates|initial_failure"
         r"|verified|certify_failure|timings).*"
@@ -137,7 +137,7 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
         (["scenario", "hash"], "0" * 64, None),
         (["scenario", "name"], "elsewhere", None),
         (["skills", 0, "hash"], "f" * 64, None),
-        (["skills", 1, "goal"], doc.data["skills"][0]["goal"], None),
+        (["skills", 1, "goal"], doc.skills[0].goal, None),
         (["strategy", k, "skill_hash"], "e" * 64, None),
         (["dfa", "edges", 0, "reach"], "l2", None),
         (["dfa", "edges", 0, "checked_reach"], "true", None),
@@ -154,14 +154,20 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
         (["parameters", "search"], "best", derived),
         (["parameters", "precision"], "f32", derived),
         # The world the document carries (version 3).
-        (["scenario", "toml"], moved_region(doc.data["scenario"]["toml"]), exact("scenario.toml")),
+        (
+            ["scenario", "toml"],
+            moved_region(doc.to_dict()["scenario"]["toml"]),
+            exact("scenario.toml"),
+        ),
         (["scenario", "toml"], "[workspace\n", exact("scenario.toml")),
         (["scenario", "toml"], None, exact("scenario.toml")),
-        (["scenario", "toml"], "# " + doc.data["scenario"]["toml"], exact("scenario.toml")),
+        (["scenario", "toml"], "# " + (doc.scenario.toml or ""), exact("scenario.toml")),
     ]
-    other = next(s["name"] for s in doc.data["skills"] if s["name"] != doc.strategy[k]["skill"])
+    other = next(
+        s["name"] for s in doc.to_dict()["skills"] if s["name"] != doc.strategy[k]["skill"]
+    )
     swaps.append((["strategy", k, "skill"], other, exact(f"strategy[{k}].skill")))
-    rule = doc.data["dfa"]["edges"][0]["rule"]
+    rule = doc.dfa.edges[0].rule
     swaps.append(
         (["dfa", "edges", 0, "rule"], "strict" if rule == "settling" else "settling", None)
     )
@@ -240,14 +246,14 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
         ),
     ]
     # A jump inserted at every position.
-    edge = doc.strategy[k]["kind"].get("edge", 0)
+    edge = doc.strategy[k].move.edge or 0
     for pos in range(len(doc.strategy) + 1):
-        state = doc.data["dfa"]["initial"] if pos == 0 else doc.strategy[pos - 1]["to_state"]
+        state = doc.dfa.initial if pos == 0 else doc.strategy[pos - 1].to_state
         jump = {
-            **doc.strategy[k],
+            **doc.to_dict()["strategy"][k],
             "kind": {"kind": "jump", "edge": edge},
             "from_state": state,
-            "to_state": doc.strategy[k]["to_state"],
+            "to_state": doc.strategy[k].to_state,
             "skill": None,
             "skill_hash": None,
             "horizon": 0,
@@ -281,9 +287,9 @@ SAMPLE = (
 
 
 def rejected(doc: Certificate, edit: Edit, paper: Scenario) -> tuple[Any, dict[str, Any]]:
-    data = copy.deepcopy(doc.data)
+    data = copy.deepcopy(doc.to_dict())
     edit(data)
-    return check(Certificate(data), scenario=paper), data
+    return check(data, scenario=paper), data
 
 
 def test_every_mutation_is_rejected_naming_the_field(
@@ -298,7 +304,7 @@ def test_every_mutation_is_rejected_naming_the_field(
             if label != "sec5" and not name.startswith(SAMPLE):
                 continue
             r, data = rejected(doc, edit, paper)
-            assert data != doc.data, f"{label}: {name} changed nothing"
+            assert data != doc.to_dict(), f"{label}: {name} changed nothing"
             seen.add((label, name))
             if r.checks or r.field is None or not re.fullmatch(pattern, r.field):
                 failures.append(f"{label}: {name}: {r.checks} {r.field!r} ({r.message[:160]})")
@@ -313,7 +319,7 @@ def test_input_edits_that_change_nothing_regenerate_a_genuine_document(
     # The run budget and the prefix lengths do not enter the paper search: the edited document
     # is exactly what `verify` writes with those parameters, so it checks (it is no forgery).
     doc = certs["sec5"]
-    assert doc.parameters["search"] == "paper"
+    assert doc.parameters.search == "paper"
     for edit in (
         setter(["parameters", "max_runs"], lambda r: r + 1),
         setter(["parameters", "prefix_lengths"], lambda p: p[1:]),
@@ -328,7 +334,7 @@ def forged(
     """A document for `formula` from `box`, built on `base` with the formula's real automaton (from
     the diagnosis `verify` writes for it)."""
     diag = verify(paper, formula, init="sec5", samples=M, progress=False)
-    d = copy.deepcopy(base.data)
+    d = copy.deepcopy(base.to_dict())
     d["task"] = {
         "name": None,
         "formula": formula,
@@ -336,7 +342,7 @@ def forged(
         "init_lower": box[0],
         "init_upper": box[1],
     }
-    d["dfa"] = diag.data["dfa"]
+    d["dfa"] = diag.to_dict()["dfa"]
     d["attempts"], d["initial_failure"] = [], None
     return d
 
@@ -345,7 +351,7 @@ def test_the_two_forgeries_of_the_issue_are_rejected(
     certs: dict[str, Certificate], paper: Scenario, tmp_path: Path
 ) -> None:
     base = certs["sec5"]
-    l1_leg = next(leg for leg in base.strategy if leg["skill"] == "l1")
+    l1_leg = next(leg for leg in base.to_dict()["strategy"] if leg["skill"] == "l1")
     # (a) `l3 & F l1` from a box 0.1 m east of the eroded l3 (which verify refuses): a jump as
     # leg 0, then the l1 leg with the horizon and seeds a failed check would print.
     east = ([2.95, 1.75, 0.0], [3.0, 1.85, 0.1])
@@ -388,7 +394,7 @@ def test_the_two_forgeries_of_the_issue_are_rejected(
         },
     ]
     assert verify(paper, "l3 & F l1", init="sec5", samples=M, progress=False).verified is False
-    r = check(Certificate(d), scenario=paper)
+    r = check(d, scenario=paper)
     assert not r.checks and r.field == "strategy[0].kind", r.message
     assert "not inside the edge's guard" in (r.expected or ""), r.expected
     # (b) `X l3` from a box inside l3, with a strategy of two jumps and bound 1.0.
@@ -420,7 +426,7 @@ def test_the_two_forgeries_of_the_issue_are_rejected(
     ]
     d["strategy"] = jumps
     d["bound"] = {**d["bound"], "value": 1.0, "sets": 0, "total_horizon": 0}
-    r = check(Certificate(d), scenario=paper)
+    r = check(d, scenario=paper)
     assert not r.checks and r.field == "strategy[1].kind", r.message
     assert "only possible as leg 0" in (r.expected or "")
     # The CLI: exit 1, the field named; the rollouts of the forgery are refused too.
@@ -433,7 +439,7 @@ def test_malformed_documents_are_unreadable_naming_the_field(
     certs: dict[str, Certificate], paper: Scenario, tmp_path: Path
 ) -> None:
     doc = certs["sec5"]
-    good = doc.data
+    good = doc.to_dict()
     text = json.dumps(good)
     bad_type = copy.deepcopy(good)
     bad_type["strategy"][1]["horizon"] = "seven"
@@ -463,7 +469,7 @@ def test_malformed_documents_are_unreadable_naming_the_field(
     # An optional field left out reads as null: well-formed, but not the regenerated document.
     absent = copy.deepcopy(good)
     del absent["strategy"][0]["certify_seed"]
-    r = check(Certificate(absent), scenario=paper)
+    r = check(absent, scenario=paper)
     assert not r.checks and r.field == "strategy[0].certify_seed" and r.found == "(absent)"
 
 
@@ -471,24 +477,24 @@ def test_the_recorded_skills_folder_is_named_when_it_does_not_fit(
     certs: dict[str, Certificate], paper: Scenario, tmp_path: Path, capsys
 ) -> None:
     doc = certs["sec5"]
-    assert doc.data["skills_folder"] == str(SKILLS_ROOT / "paper")
+    assert doc.skills_folder == str(SKILLS_ROOT / "paper")
     assert check(doc).checks, "no --scenario, no --skills: the document's own world"
     for folder, needle in (
         (str(tmp_path / "gone"), "no such folder"),
         (str(tmp_path), "not a skills folder: no skills.toml"),
     ):
-        data = copy.deepcopy(doc.data)
+        data = copy.deepcopy(doc.to_dict())
         data["skills_folder"] = folder
         with pytest.raises(SkillsNotFound, match=f"certificate field skills_folder: .*{needle}"):
-            check(Certificate(data))
+            check(data)
         f = tmp_path / "moved.json"
         f.write_text(json.dumps(data))
         assert main(["check", str(f)]) == 2
         assert "skills_folder" in capsys.readouterr().err
         # A locator, not a certified fact: the skills given instead are matched by hash.
-        assert check(Certificate(data), skills=SKILLS_ROOT / "paper").checks
+        assert check(data, skills=SKILLS_ROOT / "paper").checks
     # Pointed at the skills of another set (the provable l1 only): the skill is named.
-    data = copy.deepcopy(doc.data)
+    data = copy.deepcopy(doc.to_dict())
     data["skills_folder"] = str(SKILLS_ROOT / "provable")
-    r = check(Certificate(data))
+    r = check(data)
     assert not r.checks and r.field is not None and r.field.startswith("skills["), r.message

@@ -21,6 +21,7 @@ from skillweave import (
     verify,
 )
 from skillweave._core import Scenario
+from skillweave.certificate import Move, MoveKind
 from skillweave.verification import SKILLS_ROOT
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
@@ -51,11 +52,12 @@ def test_paper_fails_complete_succeeds_best_no_worse(corridor: Scenario, session
     assert any("may be in o" in r for r in paper.reasons()), paper.reasons()
     complete = verify(corridor, "detour", search="complete", verifier=session, **FAST)
     assert isinstance(complete, Certificate)
-    assert any(leg["kind"]["kind"] == "prefix" for leg in complete.strategy)
+    assert any(leg.is_prefix for leg in complete.strategy)
     best = verify(corridor, "detour", search="best", verifier=session, **FAST)
     assert isinstance(best, Certificate)
-    assert best.bound["value"] >= complete.bound["value"]
-    assert complete.data["timings"]["cache_hits"] > 0
+    assert best.bound.value is not None and complete.bound.value is not None
+    assert best.bound.value >= complete.bound.value
+    assert complete.timings.cache_hits > 0
     assert "detour" in complete.summary() or "q0" in complete.summary()
 
 
@@ -76,16 +78,16 @@ def test_typed_errors(corridor: Scenario, session: Verifier) -> None:
 
 def test_rollouts_have_no_violations(corridor: Scenario, best: Certificate) -> None:
     stats = validate(best, rollouts=2000, seed=3, scenario=corridor, skills="goto", keep=4)
-    assert stats["violations"] == 0 and stats["departures"] == 0
-    assert stats["accepted"] == 2000 and stats["outside_sets"] == 0
-    assert len(stats["trajectories"]) == 4
-    assert len(stats["trajectories"][0]) == sum(best.horizons) + 1
+    assert stats.violations == 0 and stats.departures == 0 and stats.ok
+    assert stats.accepted == 2000 and stats.outside_sets == 0
+    assert len(stats.trajectories) == 4
+    assert stats.trajectories[0].shape == (sum(best.horizons) + 1, 3)
     # Against the search's own tube (its legs re-run from the recorded seeds): the same strategy
     # and its steps, measured against other sets; unknown tubes name the allowed ones.
     search = validate(best, rollouts=500, seed=3, scenario=corridor, skills="goto", tube="search")
-    assert search["tube"] == "search" and stats["tube"] == "certified"
-    horizons = [leg["search_horizon"] or leg["horizon"] for leg in best.data["strategy"]]
-    assert search["steps"] == sum(horizons) and search["violations"] == 0
+    assert search.tube == "search" and stats.tube == "certified"
+    horizons = [leg.search_horizon or leg.horizon for leg in best.strategy]
+    assert search.steps == sum(horizons) and search.violations == 0
     with pytest.raises(VerificationError, match="certified, search"):
         validate(best, rollouts=10, scenario=corridor, skills="goto", tube="audit")
 
@@ -128,21 +130,21 @@ def test_paper_tasks_with_shipped_skills(task: str, sequence: list[str]) -> None
         docs[search] = doc
     paper = docs["paper"]
     # The paper's task order is one verified order; the DFA allows others for sec5/hardware.
-    assert sorted(goals[s] for s in paper.skills) == sorted(sequence)
+    assert sorted(goals[s] for s in paper.skill_names) == sorted(sequence)
     # `best`'s DFA transitions are the paper's; it may wait in q0 first with a self-loop prefix
     # (Remark 1 b.i) when that lowers F (sec5: 4 steps of l2's skill, F 32 against 33).
     best = docs["best"].strategy
-    edges = [leg for leg in best if leg["kind"]["kind"] == "edge"]
-    assert [goals[leg["skill"]] for leg in edges] == sequence
+    edges = [leg for leg in best if leg.move.kind is MoveKind.EDGE]
+    assert [goals[leg.skill or ""] for leg in edges] == sequence
     assert all(
-        leg["kind"] == {"kind": "prefix", "state": 0, "steps": leg["horizon"]}
+        leg.move == Move(MoveKind.PREFIX, state=0, steps=leg.horizon)
         for leg in best[: len(best) - len(edges)]
     )
-    assert best[len(best) - len(edges) :] == edges
+    assert list(best[len(best) - len(edges) :]) == edges
     for other in ("paper", "complete"):
-        assert docs["best"].bound["value"] >= docs[other].bound["value"] - 1e-12
+        assert (docs["best"].bound.value or 0.0) >= (docs[other].bound.value or 0.0) - 1e-12
     # Every edge into a state with a self-loop is checked by the settling rule.
-    assert all(e["rule"] == "settling" for e in paper.data["dfa"]["edges"])
+    assert all(e.rule == "settling" for e in paper.dfa.edges)
     stats = validate(paper, rollouts=2000, seed=1, scenario=sc, skills=session.skills())
-    assert stats["violations"] == 0 and stats["departures"] == 0, stats
-    assert stats["accepted"] == 2000 and stats["collisions"] == 0
+    assert stats.violations == 0 and stats.departures == 0, stats
+    assert stats.accepted == 2000 and stats.collisions == 0

@@ -14,8 +14,9 @@ from matplotlib.colors import to_rgb
 
 from skillweave import Diagnosis, verify
 from skillweave._core import Scenario
+from skillweave.certificate import SetStatus, VerdictKind
 from skillweave.cli import main
-from skillweave.hints import HintKind, render
+from skillweave.hints import Hint, HintKind, render
 from skillweave.plots import STATUS_COLOURS, failure_plot
 from skillweave.verification import load_skills
 
@@ -36,31 +37,33 @@ def failed(paper: Scenario) -> Diagnosis:
 
 
 def test_paper_search_failure_hints_best_search_which_verifies(paper, failed):
-    kinds = [HintKind(h["kind"]) for h in failed.hints]
+    kinds = [h.kind for h in failed.hints]
     assert HintKind.SEARCH in kinds
     hint = failed.hints[kinds.index(HintKind.SEARCH)]
-    assert hint["search"] == "best"
-    assert f"{len(failed.attempts)} legs" in hint["because"]
+    assert hint.values["search"] == "best"
+    assert f"{len(failed.attempts)} legs" in hint.because
     assert render(hint).startswith("try --search best: ")
     assert "try --search best" in failed.summary()
-    followed = verify(paper, SEC5, init="sec5", samples=M, search=hint["search"], progress=False)
-    assert followed.verified and not followed.data.get("hints")
+    search = hint.values["search"]
+    followed = verify(paper, SEC5, init="sec5", num_samples=M, search=search, progress=False)
+    assert followed.verified and not followed.hints
 
 
 def test_failing_leg_figure_shows_the_failing_set_and_region(paper, failed, tmp_path):
     leg = failed.failed_leg
-    attempt = failed.attempts[leg["attempt"]]
-    verdict = attempt["verdict"]
-    assert verdict["kind"] == "failed" and verdict["regions"] == ["l3"]
-    assert leg["steps"][-1]["step"] == verdict["step"] == 6
-    assert leg["steps"][-1]["status"] == "violates"
+    assert leg is not None
+    attempt = failed.attempts[leg.attempt]
+    verdict = attempt.verdict
+    assert verdict.kind is VerdictKind.FAILED and verdict.regions == ("l3",)
+    assert leg.steps[-1].step == verdict.step == 6
+    assert leg.steps[-1].status is SetStatus.VIOLATES
     rollouts = failed.rollouts(paper, load_skills(paper), n=8, seed=1)
-    assert len(rollouts) == 8 and rollouts[0].shape == (verdict["step"] + 1, 3)
+    assert len(rollouts) == 8 and rollouts[0].shape == (verdict.step + 1, 3)
     init = paper.initial_sets["sec5"]
     starts = np.stack([r[0] for r in rollouts])
     assert np.all(starts >= init.lower) and np.all(starts <= init.upper)
     path, patches = failure_plot(failed, paper, tmp_path / "f.png", rollouts)
-    assert len(patches) == len(leg["steps"])
+    assert len(patches) == len(leg.steps)
     assert patches[-1].get_facecolor()[:3] == pytest.approx(to_rgb(STATUS_COLOURS["violates"]))
     assert patches[0].get_facecolor()[:3] == pytest.approx(to_rgb(STATUS_COLOURS["outside"]))
     img = mpimg.imread(path)[..., :3]
@@ -87,9 +90,10 @@ def test_cli_failure_writes_figure_and_hints(tmp_path, capsys):
 def test_horizon_hint_from_legs_that_ran_out_and_it_verifies(paper):
     d = verify(paper, "F l3", init="sec5", samples=M, horizon=4, progress=False)
     assert not d.verified
-    hints = {h["kind"]: h for h in d.hints}
-    assert hints["horizon"]["horizon"] == 8 and "H̄ = 4" in hints["horizon"]["because"]
-    assert render(hints["horizon"]).startswith("try --horizon 8: ")
+    hints = {h.kind: h for h in d.hints}
+    h = hints[HintKind.HORIZON]
+    assert h.values["horizon"] == 8 and "H̄ = 4" in h.because
+    assert render(h).startswith("try --horizon 8: ")
     followed = verify(paper, "F l3", init="sec5", samples=M, horizon=8, progress=False)
     assert followed.verified
 
@@ -98,10 +102,11 @@ def test_every_hint_kind_renders_its_option():
     cases = {
         "search": ({"search": "best"}, "--search best"),
         "horizon": ({"horizon": 80}, "--horizon 80"),
-        "resolution": ({"epsilon": 0.015, "samples": 20000}, "--eps 0.015 --samples 20000"),
+        "resolution": ({"epsilon": 0.015, "samples": 20000}, "--epsilon 0.015 --samples 20000"),
         "mode": ({"mode": "trajectory"}, "--mode trajectory"),
         "max_runs": ({"max_runs": 4000}, "max_runs=4000"),
     }
     assert set(cases) == {k.value for k in HintKind}
     for kind, (fields, option) in cases.items():
-        assert render({"kind": kind, "because": "x", **fields}) == f"try {option}: x"
+        hint = Hint.from_dict({"kind": kind, "because": "x", **fields})
+        assert render(hint) == f"try {option}: x"

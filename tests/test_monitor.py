@@ -273,7 +273,7 @@ def test_tube_of_a_certificate_and_the_composite_policy_monitor(
     f = sum(doc.horizons)
     assert (len(tube), tube.first_step, tube.last_step) == (f + 1, 0, f)
     assert tube.kind(0) == "box" and tube.kind(1) == "hull" and tube.kind(f + 1) is None
-    assert tube.scaling == tuple(doc.data["parameters"]["scaling"].values())
+    assert tube.scaling == doc.parameters.scaling
     # The certificate's own rollouts leave no set (the composer's check); neither does ours.
     policy = CompositePolicy.from_certificate(doc, sc, skills="goto")
     u_max = np.asarray(policy.u_max)

@@ -138,18 +138,18 @@ def test_certificate_records_and_check_reuses_the_precision(
 ) -> None:
     doc = verify(paper, "sec5", samples=2000, progress=False, precision="f32")
     assert isinstance(doc, Certificate)
-    assert doc.parameters["precision"] == "f32"
+    assert doc.parameters.precision == "f32"
     rep = check(doc, scenario=paper)
     assert rep.checks, rep.message
     d64 = verify(paper, "sec5", samples=2000, progress=False)
     assert isinstance(d64, Certificate)
-    assert d64.parameters["precision"] == "f64"
+    assert d64.parameters.precision == "f64"
     # A document without the field reads as f64, but does not check: every field is compared.
     data = json.loads(d64.to_json())
     del data["parameters"]["precision"]
     old = tmp_path / "old.json"
     old.write_text(json.dumps(data))
-    assert Document.load(old).parameters["precision"] == "f64"
+    assert Document.load(old).parameters.precision == "f64"
     r = check(old, scenario=paper)
     assert not r.checks and r.field == "parameters.precision"
     # The CLI writes the precision and checks the certificate again in it.

@@ -14,7 +14,16 @@ from typing import Any
 
 import pytest
 
-from skillweave import Certificate, Diagnosis, ProofUnsupportedError, check, validate, verify
+from skillweave import (
+    BoundKind,
+    Certificate,
+    Diagnosis,
+    ProofUnsupportedError,
+    VerdictKind,
+    check,
+    validate,
+    verify,
+)
 from skillweave._core import CertifiedTube, Scenario
 from skillweave.cli import main
 
@@ -35,21 +44,21 @@ def leg0(paper: Scenario) -> Certificate:
 
 def test_the_sec5_first_leg_is_proven_with_its_sets_and_pieces_recorded(leg0: Certificate) -> None:
     p = leg0.parameters
-    assert p["mode"] == "proven"
-    assert p["proof"] == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 24}
+    assert p.mode == "proven"
+    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 24}
     b = leg0.bound
-    assert (b["kind"], b["value"]) == ("proven", 1.0)
-    assert "probability 1 under the model" in b["note"] and "not about the robot" in b["note"]
+    assert (b.kind, b.value) == (BoundKind.PROVEN, 1.0)
+    assert "probability 1 under the model" in b.note and "not about the robot" in b.note
     (leg,) = leg0.strategy
     # The horizon comes from the proof: the first step where every piece is inside l3.
-    assert leg["skill"] == "l3" and leg["horizon"] == 7
-    assert leg["search_seed"] is None and leg["certify_seed"] is None
-    assert leg["probability"]["kind"] == "proven"
-    steps = leg["steps"]
-    assert [s["step"] for s in steps] == list(range(1, 8))
-    assert all(s["pieces"] == 25 for s in steps)
-    assert [s["status"] for s in steps] == ["outside"] * 6 + ["inside"]
-    assert all(len(s["hull_vertices"]) >= 4 for s in steps)
+    assert leg.skill == "l3" and leg.horizon == 7
+    assert leg.search_seed is None and leg.certify_seed is None
+    assert leg.probability["kind"] == "proven"
+    steps = leg.steps
+    assert [s.step for s in steps] == list(range(1, 8))
+    assert all(s.pieces == 25 for s in steps)
+    assert [s.status.value for s in steps] == ["outside"] * 6 + ["inside"]
+    assert all(len(s.hull_vertices) >= 4 for s in steps)
     assert "proven" in leg0.summary() and "probability 1 under the model" in leg0.summary()
 
 
@@ -58,7 +67,7 @@ def test_a_proven_certificate_checks_and_no_adversarial_robot_leaves_its_sets(
 ) -> None:
     r = check(leg0)
     assert r.checks, r.message
-    assert r.bound is not None and r.bound["kind"] == "proven"
+    assert r.bound is not None and r.bound.kind is BoundKind.PROVEN
     assert "probability 1 under the model" in r.message
     s = validate(leg0, rollouts=60, seed=3, noise="adversarial")
     assert s["outside_sets"] == 0 and s["violations"] == 0, s
@@ -73,8 +82,8 @@ def test_a_proven_certificate_checks_and_no_adversarial_robot_leaves_its_sets(
     # point beyond the hull is outside it.
     tube = CertifiedTube.from_certificate(leg0.to_json())
     assert tube.last_step == 7
-    v = leg0.strategy[0]["steps"][6]["hull_vertices"]
-    assert tube.contains(7, [v[0]]).all()
+    v = leg0.strategy[0].steps[6].hull_vertices
+    assert tube.contains(7, v[:1]).all()
     far = [[v[0][0] + 1.0, v[0][1], v[0][2]]]
     assert not tube.contains(7, far).any()
 
@@ -84,17 +93,17 @@ def test_the_full_sec5_task_is_not_proven_and_the_diagnosis_names_leg_1_and_its_
 ) -> None:
     doc = verify(paper, "sec5", mode="proven", progress=False, proof_max_pieces=60)
     assert isinstance(doc, Diagnosis)
-    failed = [a for a in doc.attempts if a["verdict"]["kind"] == "failed"]
-    leg1 = [a for a in failed if "at leg 1 step" in a["verdict"]["reason"]]
+    failed = [a for a in doc.attempts if a.verdict.kind is VerdictKind.FAILED]
+    leg1 = [a for a in failed if "at leg 1 step" in (a.verdict.reason or "")]
     assert leg1, doc.summary()
-    v = leg1[0]["verdict"]
-    assert v["condition"] in ("proof_budget", "proof_reach") and v["step"] >= 1
-    assert f"step {v['step']}" in v["reason"]
+    v = leg1[0].verdict
+    assert v.condition in ("proof_budget", "proof_reach") and (v.step or 0) >= 1
+    assert f"step {v.step}" in (v.reason or "")
     assert "NOT VERIFIED" in doc.summary() and "not proven" in doc.summary()
 
 
 def _tampered(doc: Certificate, edit: Any) -> dict[str, Any]:
-    d = copy.deepcopy(doc.data)
+    d = copy.deepcopy(doc.to_dict())
     edit(d)
     return d
 
@@ -129,7 +138,7 @@ def test_a_tampered_proven_certificate_does_not_check(
     leg0: Certificate, edit: Any, field: str, tmp_path: Path
 ) -> None:
     d = _tampered(leg0, edit)
-    r = check(Certificate(d))
+    r = check(d)
     assert not r.checks and r.field is not None and r.field.startswith(field), (r.field, field)
     path = tmp_path / "forged.json"
     path.write_text(json.dumps(d))
@@ -176,10 +185,10 @@ def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -
         paper, LEG0, init="sec5", mode="proven", search=search, progress=False, proof_max_pieces=200
     )
     assert isinstance(doc, Certificate), doc.summary()
-    assert doc.parameters["search"] == search and doc.bound["kind"] == "proven"
-    assert all(leg["probability"]["kind"] == "proven" for leg in doc.strategy)
+    assert doc.parameters.search == search and doc.bound.kind is BoundKind.PROVEN
+    assert all(leg.probability["kind"] == "proven" for leg in doc.strategy)
     # Each leg's recorded sets end inside its guard: the last step is the horizon.
-    assert all(leg["steps"][-1]["step"] == leg["horizon"] for leg in doc.strategy)
+    assert all(leg.steps[-1].step == leg.horizon for leg in doc.strategy)
     assert check(doc).checks
 
 
@@ -193,11 +202,11 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
         paper, "sec5", mode="proven", skills=str(skills), proof_max_errors=64, progress=False
     )
     assert isinstance(doc, Certificate), doc.summary()
-    assert (doc.bound["kind"], doc.bound["value"]) == ("proven", 1.0)
-    legs = [(leg["skill"], leg["horizon"]) for leg in doc.strategy]
+    assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
+    legs = [(leg.skill, leg.horizon) for leg in doc.strategy]
     assert [s for s, _ in legs] == ["l3", "l1"], legs
     assert all(h > 0 for _, h in legs)
-    assert doc.parameters["proof"]["max_errors"] == 64
+    assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 64
     r = check(doc)
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=2, noise="adversarial")

@@ -93,14 +93,14 @@ def test_tradeoff_paper_order_fails_on_the_second_transition() -> None:
     sc = as_scenario("paper")
     doc = verify(sc, PAPER_ORDER, init="sec5", samples=50_000, eps=0.1, progress=False)
     assert isinstance(doc, Diagnosis)
-    outcomes = [(d["skill"], d["verdict"]) for d in doc.attempts]
-    names = [s["name"] for s in doc.data["skills"]]
+    outcomes = [(d.skill, d.verdict) for d in doc.attempts]
+    names = [s.name for s in doc.skills]
     assert [names[k] for k, _ in outcomes] == ["l3", "l1"], outcomes
-    assert outcomes[0][1]["kind"] == "verified"
-    assert outcomes[1][1]["kind"] == "failed" and outcomes[1][1]["regions"] == ["l4"]
+    assert outcomes[0][1].kind.value == "verified"
+    assert outcomes[1][1].kind.value == "failed" and outcomes[1][1].regions == ("l4",)
     chain = paper_order_chain(sc, 50_000, 0.1, 0)
     assert [r.verified for r in chain] == [True, False]
     assert chain[1].verdict["kind"] == "failed" and "l4" in chain[1].verdict["regions"]
     assert min(s.clearances["l4"] for s in chain[1].steps[1:]) <= 0.0
     ok = verify(sc, PAPER_ORDER, init="sec5", samples=600_000, eps=0.03, progress=False)
-    assert isinstance(ok, Certificate) and [str(s) for s in ok.skills] == ["l3", "l1"]
+    assert isinstance(ok, Certificate) and ok.skill_names == ["l3", "l1"]

@@ -26,7 +26,7 @@ import traceback
 from pathlib import Path
 from typing import Any
 
-from skillweave._core import Verifier
+from skillweave._core import Verifier, certificate_to_json
 from skillweave.batch.payload import Payload, materialise
 from skillweave.batch.spec import Job
 
@@ -84,7 +84,7 @@ def execute(job: Job, payload: Payload) -> dict[str, Any]:
     try:
         _hook(job.id)
         sc, skills = materialise(payload)
-        text = Verifier(sc, skills).verify(job.task, progress=None, **job.verify_kwargs())
+        text = certificate_to_json(Verifier(sc, skills).verify(job.task, **job.verify_kwargs()))
         result["document"], timings = canonical(text, payload.folder)
         verified = json.loads(result["document"])["verified"]
         result["status"] = "verified" if verified else "not_verified"
