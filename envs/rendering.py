@@ -169,7 +169,9 @@ class ScenarioRenderer:
         canvas = self.figure.canvas
         canvas.draw()
         if self.render_mode == "rgb_array":
-            return np.asarray(canvas.buffer_rgba())[..., :3].copy()  # type: ignore[attr-defined]
+            rgba = np.asarray(canvas.buffer_rgba(), dtype=np.uint8)  # type: ignore[attr-defined]
+            frame: npt.NDArray[np.uint8] = rgba[..., :3].copy()
+            return frame
         self._show()
         return None
 
@@ -194,9 +196,14 @@ def _interactive_backend() -> bool:
 
     backend = str(matplotlib.get_backend()).lower()
     try:
-        from matplotlib.backends import BackendFilter, backend_registry
+        from matplotlib.backends import (  # type: ignore[attr-defined]
+            BackendFilter,
+            backend_registry,
+        )
 
-        non_interactive = backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
+        non_interactive = backend_registry.list_builtin(  # type: ignore[no-untyped-call]
+            BackendFilter.NON_INTERACTIVE
+        )
     except ImportError:  # matplotlib < 3.9
         non_interactive = ["agg", "cairo", "pdf", "pgf", "ps", "svg", "template"]
     return backend not in non_interactive

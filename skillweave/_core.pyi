@@ -8,14 +8,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from os import PathLike
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self
+
+from skillweave._types import F64
 
 __version__: str
 
-F64 = npt.NDArray[np.float64]
 Precision = Literal["f64", "f32"]
 """The arithmetic of a skill's network: "f64" (default) or "f32" (as torch evaluates it)."""
 
@@ -53,6 +55,7 @@ def read_input(path: str | PathLike[str], what: str) -> str:
 
 # ---------------------------------------------------------------------------------------------
 # dynamics (src/python/dynamics.rs)
+@final
 class RobotParams:
     """Unicycle parameters: input bounds, sampling time, noise bound V, robot radius."""
 
@@ -61,15 +64,15 @@ class RobotParams:
     tau: float
     noise_bound: float
     radius: float
-    def __init__(
-        self,
+    def __new__(
+        cls,
         u1_max: float = 0.22,
         u2_max: float = 0.15,
         tau: float = 1.0,
         noise_bound: float = 0.002,
         radius: float = 0.0,
-    ) -> None: ...
-    def __eq__(self, other: object) -> bool: ...
+    ) -> Self: ...
+    def __eq__(self, other: object, /) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]  # compared by value, unhashable
 
 def sinc(z: float) -> float: ...
@@ -83,10 +86,11 @@ def step(states: F64, inputs: F64, noise: F64 | None, params: RobotParams) -> F6
     The position increment is ``u1*tau*sinc(u2*tau/2)*(cos, sin)(theta + u2*tau/2)``: the paper's
     equation for tau = 1 (the default), exact for any tau."""
 
+@final
 class Simulator:
     """N robots with their own seeded noise stream (ChaCha), stepped in one call."""
 
-    def __init__(self, params: RobotParams, num_robots: int, seed: int = 0) -> None: ...
+    def __new__(cls, params: RobotParams, num_robots: int, seed: int = 0) -> Self: ...
     @property
     def num_robots(self) -> int: ...
     @property
@@ -98,6 +102,7 @@ class Simulator:
 
 # ---------------------------------------------------------------------------------------------
 # geometry / scenario (src/python/geometry.rs, src/python/scenario.rs)
+@final
 class Region:
     name: str
     kind: str | None  # "target", "obstacle" or None
@@ -113,6 +118,7 @@ class Region:
     def signed_distances(self, positions: F64) -> F64:
         """(N, 2) positions -> (N,) signed distances; ShapeError for another shape or NaN."""
 
+@final
 class InitialSet:
     name: str
     @property
@@ -122,12 +128,14 @@ class InitialSet:
     def sample(self, n: int, seed: int) -> F64:
         """(n, 3) states uniform in the box."""
 
+@final
 class Task:
     name: str
     formula: str
     init: str
     description: str
 
+@final
 class Scenario:
     """A validated scenario: workspace, regions, robot, initial sets, tasks, skills."""
 
@@ -195,6 +203,7 @@ class Scenario:
 
 # ---------------------------------------------------------------------------------------------
 # observation (src/python/observation.rs)
+@final
 class ObservationTransform:
     """The skill observation, computed identically for training, inference and verification.
 
@@ -203,7 +212,7 @@ class ObservationTransform:
 
     id: str
     dim: int
-    def __init__(self, scenario: Scenario, goal: str, id: str = "goal_relative_v1") -> None: ...
+    def __new__(cls, scenario: Scenario, goal: str, id: str = "goal_relative_v1") -> Self: ...
     @property
     def goal(self) -> str: ...
     @property
@@ -213,6 +222,7 @@ class ObservationTransform:
 
 # ---------------------------------------------------------------------------------------------
 # envcore (src/python/envcore.rs)
+@final
 class RewardConfig:
     """Shaped reward of the reach env, per step:
     progress * (d_prev - d) + reach_bonus on reaching, - collision_penalty on collision,
@@ -228,24 +238,25 @@ class RewardConfig:
     time_penalty: float
     stay_bonus: float
     terminate_on_goal: bool
-    def __init__(
-        self,
+    def __new__(
+        cls,
         progress: float = 10.0,
         reach_bonus: float = 10.0,
         collision_penalty: float = 10.0,
         time_penalty: float = 0.01,
         stay_bonus: float = 0.0,
         terminate_on_goal: bool = True,
-    ) -> None: ...
+    ) -> Self: ...
 
+@final
 class ReachCore:
     """N reach-a-goal episodes stepped together in Rust (same-step autoreset).
 
     Actions are in [-1, 1]^2 (clipped) and scaled to the input bounds: u = a * (u1_max, u2_max).
     Start states: uniform over the free workspace outside the goal, or from ``init_set``."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scenario: Scenario,
         goal: str,
         num_envs: int,
@@ -255,7 +266,7 @@ class ReachCore:
         reward: RewardConfig | None = None,
         noise: bool = True,
         init_set: str | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def num_envs(self) -> int: ...
     @property
@@ -286,6 +297,7 @@ class ReachCore:
         collided). Finished episodes are reset in the same call: ``obs`` holds their new first
         observation and ``final_obs`` (N, obs_dim) their last one (zeros elsewhere)."""
 
+@final
 class TaskCore:
     """One robot in the scenario with no built-in goal: the Task env's stepping and labelling.
 
@@ -294,7 +306,7 @@ class TaskCore:
     "target" shrunk, "obstacle" inflated, kind-less exact; ``collided`` = inside an obstacle
     inflated by the radius, or outside the shrunk workspace when that counts."""
 
-    def __init__(self, scenario: Scenario, seed: int = 0, noise: bool = True) -> None: ...
+    def __new__(cls, scenario: Scenario, seed: int = 0, noise: bool = True) -> Self: ...
     @property
     def state(self) -> F64: ...
     def seed(self, seed: int) -> None: ...
@@ -304,6 +316,7 @@ class TaskCore:
 # ---- policy (src/python/policy.rs)
 class SkillError(SkillweaveError): ...
 
+@final
 class Skill:
     """A validated skill file (safetensors weights + metadata), evaluated in Rust in float64.
 
@@ -370,9 +383,12 @@ def load_skill(path: str | PathLike[str], scenario_hash: str | None = None) -> S
 # ---------------------------------------------------------------------------------------------
 # ---- ltl / dfa (src/python/ltl.rs, src/python/dfa.rs)
 # Formula errors raise FormulaError with a ``span`` attribute: the (start, end) byte range.
+@final
 class Formula:
     """A parsed LTL formula (Spot syntax; the paper's Unicode ¬ ∧ ∨ → ↔ ◇ □ ○ also accepted)."""
 
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: object, /) -> Self: ...
     @property
     def is_cosafe(self) -> bool: ...
     @property
@@ -382,7 +398,7 @@ class Formula:
         """Sorted; letter bit i of the DFA is propositions[i]."""
     def nnf(self) -> str: ...
     def to_dfa(self, realisable: Sequence[Iterable[str]] | None = None) -> Dfa: ...
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
 def parse(text: str, propositions: Sequence[str] | None = None) -> Formula: ...
@@ -395,6 +411,7 @@ def dfa_from_hoa(text: str, propositions: Sequence[str] | None = None) -> Dfa:
     """A deterministic HOA v1 automaton (explicit labels, terminal state-based acceptance;
     completed with a sink) as its minimal DFA; ``AutomatonError`` names the offending line."""
 
+@final
 class Guard:
     """A propositional guard printed as a small DNF ("l1 & !l4 | l2")."""
 
@@ -413,6 +430,7 @@ class Guard:
     @property
     def is_false(self) -> bool: ...
 
+@final
 class ReachAvoidEdge:
     """Sub-task q -> q': stay in X_{q->q} (None: no self-loop, H = 1) until X_{q->q'}."""
 
@@ -429,6 +447,7 @@ class ReachAvoidEdge:
     @property
     def has_self_loop(self) -> bool: ...
 
+@final
 class Unrolled:
     """D' unrolled along simple paths: a tree, node 0 replicates q0."""
 
@@ -443,9 +462,12 @@ class Unrolled:
     def children(self, node: int) -> list[int]: ...
     def path(self, node: int) -> list[int]: ...
 
+@final
 class Dfa:
     """Minimal DFA of the good prefixes; complete unless pruned, accepting state absorbing."""
 
+    def __copy__(self) -> Self: ...
+    def __deepcopy__(self, memo: object, /) -> Self: ...
     @property
     def states(self) -> list[int]: ...
     @property
@@ -484,13 +506,14 @@ GuardSpec = Sequence[tuple[Sequence[str], Sequence[str]]]
 
 class ReachError(SkillweaveError): ...
 
+@final
 class GoToPoint:
     """Go to a point with saturation: e = goal offset (radially clipped to max_distance) in the
     robot frame, u1 = k_lin * clip(e_x - cone*|e_y|, 0 or -c_lin, c_lin),
     u2 = k_ang * clip(e_y, -c_ang, c_ang). Has an analytic Lipschitz bound."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         goal: tuple[float, float] | F64,
         max_distance: float = 7.5,
         k_lin: float = 1.0,
@@ -499,19 +522,21 @@ class GoToPoint:
         c_ang: float = 0.15,
         forward_only: bool = True,
         cone: float = 0.0,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def lipschitz_bound(self) -> float: ...
     def __call__(self, states: F64) -> F64:
         """(N, 3) states -> (N, 2) physical inputs (before Proj_U)."""
 
+@final
 class ConstantInput:
     """A constant input (u1, u2); Lipschitz constant 0."""
 
-    def __init__(self, u1: float, u2: float) -> None: ...
+    def __new__(cls, u1: float, u2: float) -> Self: ...
     @property
     def lipschitz_bound(self) -> float: ...
 
+@final
 class ReachSet:
     """A box of states or an epsilon-padded convex hull (in scaled coordinates)."""
 
@@ -545,6 +570,7 @@ class ReachSet:
     def contains(self, states: F64) -> npt.NDArray[np.bool_]: ...
     def sample(self, n: int, seed: int = 0) -> F64: ...
 
+@final
 class ReachStep:
     @property
     def step(self) -> int: ...
@@ -572,6 +598,7 @@ class ReachStep:
     @property
     def acceptance(self) -> float | None: ...
 
+@final
 class ReachResult:
     @property
     def mode(self) -> str: ...
@@ -606,26 +633,23 @@ def reach(
     reach: GuardSpec,
     stay: GuardSpec | None = None,
     *,
-    num_samples: int = 600_000,
-    epsilon: float = 0.03,
-    horizon: int = 50,
-    mode: str = "segment",
-    seed: int = 0,
-    scaling: tuple[float, float] = (1.0, 1.0),
-    check_initial: bool = False,
-    confidence: float = 0.9996,
+    params: ReachParams | None = None,
     progress: Callable[[int, int, float], bool | None] | None = None,
     precision: Precision = "f64",
+    **overrides: Any,
 ) -> ReachResult:
     """Decides one DFA transition (GIL released). ``law``: a hand-written law, a loaded Skill
     (driven with the scenario's input bounds; its scenario hash is checked by
     ``load_skill(path, scenario_hash)`` at load, not here, so a skill may be tried on a variant of
-    its scenario), a ComposeSkill, or a skill file path (checked against the scenario's hash); a
-    skill that does not fit the robot or workspace raises
-    SkillError before anything is computed. ``start``: a ReachSet, or (M, 3) particles in
-    trajectory mode. ``progress(step, horizon, elapsed)`` returning False cancels.
-    ``precision``: the arithmetic of a skill's network ("f64", or "f32" as torch runs it; a
-    hand-written law ignores it); "f32" in step mode, or another value, raises ReachError."""
+    its scenario), a ComposeSkill, or a skill file path (checked against the scenario's hash:
+    SkillFileError); a skill that does not fit the robot or workspace raises SkillError before
+    anything is computed. ``start``: a ReachSet, or (M, 3) particles in trajectory mode. The
+    parameters are ``params`` (default: the core's) with the keyword ``overrides`` (the
+    ReachParams fields: ``num_samples``, ``epsilon``, ...), checked as ``ReachParams(...)``
+    checks them (ParameterError). ``progress(step, horizon, elapsed)``: False cancels
+    (ReachError), an exception cancels and is re-raised. ``precision``: the arithmetic of a
+    skill's network ("f64", or "f32" as torch runs it; a hand-written law ignores it); "f32" in
+    step mode, or another value, raises ParameterError."""
 
 def reach_sample_size(
     set: ReachSet,
@@ -646,18 +670,19 @@ TURTLEBOT3_WHEEL_RADIUS: float
 TURTLEBOT3_TRACK: float
 """TurtleBot3 Waffle Pi track (wheel separation) b = 0.287 m."""
 
+@final
 class SlipModel:
     """A differential drive (v = r(ω_R + ω_L)/2, ω = r(ω_R − ω_L)/b) whose ``wheel`` ("left" or
     "right") delivers ``(1 - slip)`` of its commanded speed, ``slip`` in [0, 1]. Bad values raise
     :class:`SkillweaveError` naming the field. ``slip == 0`` is the nominal dynamics bit for bit."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         slip: float = 0.0,
         wheel: str = "right",
         wheel_radius: float = 0.033,
         track: float = 0.287,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def slip(self) -> float: ...
     @property
@@ -682,19 +707,20 @@ class SlipModel:
         """Like :func:`step`: commands projected by Proj_U, passed through the slipping wheel, then
         the nominal exact discretisation plus the (N, 3) noise (or none)."""
 
+@final
 class SlipSimulator:
     """N slipping robots (one slip factor each, shape (N,)) with the nominal
     :class:`Simulator`'s seeded noise streams: all slips 0 reproduce it bit for bit."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         params: RobotParams,
         slips: npt.ArrayLike,
         wheel: str = "right",
         seed: int = 0,
         wheel_radius: float = 0.033,
         track: float = 0.287,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def num_robots(self) -> int: ...
     @property
@@ -711,6 +737,7 @@ class SlipSimulator:
 
 # ---------------------------------------------------------------------------------------------
 # monitor: runtime assurance over certified sets (src/python/monitor.rs)
+@final
 class CertifiedTube:
     """The certified sets of a strategy in step order: ``sets[k]`` certifies the state after
     ``first_step + k`` steps. Each set is ``("box", lower(3), upper(3))`` (physical) or
@@ -719,13 +746,13 @@ class CertifiedTube:
     scaled coordinates. Malformed sets raise :class:`GeometryError` (or :class:`ShapeError`)
     naming the set's index."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         sets: Iterable[tuple[str, npt.ArrayLike, npt.ArrayLike | float]],
         first_step: int = 0,
         scaling_position: float = 1.0,
         scaling_heading: float = 1.0,
-    ) -> None: ...
+    ) -> Self: ...
     @staticmethod
     def from_certificate(json: str) -> CertifiedTube:
         """The tube of a verified certificate (JSON text, recorded with ``record_hulls``): the
@@ -755,12 +782,13 @@ class CertifiedTube:
     def first_departures(self, trajectories: npt.ArrayLike) -> tuple[npt.NDArray[np.int64], F64]:
         """(steps, distances) of each robot's first departure; -1 and NaN when it never leaves."""
 
+@final
 class Monitor:
     """Online runtime-assurance monitor of N robots: ``observe(t, states)`` records each robot's
     first departure from R̄_t; ``fallback(inputs)`` stops (zero inputs) every fired robot.
     Uncertified steps (beyond the horizon) are not checked."""
 
-    def __init__(self, tube: CertifiedTube, num_robots: int) -> None: ...
+    def __new__(cls, tube: CertifiedTube, num_robots: int) -> Self: ...
     @property
     def num_robots(self) -> int: ...
     def observe(self, t: int, states: npt.ArrayLike) -> int:
@@ -781,6 +809,115 @@ class Monitor:
 # BEGIN compose / certificate (src/python/compose.rs, src/python/certificate.rs)
 class VerificationError(SkillweaveError): ...
 
+class ParameterError(ReachError, VerificationError, SkillError):
+    """A parameter value out of its range or unknown (epsilon, num_samples, horizon, mode,
+    search, precision, ...), the same from every entry point; the message names it."""
+
+class SkillFileError(SkillError, VerificationError):
+    """A skill file that does not load or fit the scenario, the same from every entry point."""
+
+Document = dict[str, Any]
+"""A certificate/diagnosis document, check report or rollout statistics as plain data (the
+typed classes are in :mod:`skillweave.certificate`)."""
+
+@final
+class ReachParams:
+    """The parameters of one transition; unset fields are the core's defaults. ``samples`` and
+    ``eps`` are read as aliases of ``num_samples`` and ``epsilon``. A bad value raises
+    ParameterError."""
+
+    def __new__(
+        cls,
+        *,
+        num_samples: int | None = ...,
+        epsilon: float | None = ...,
+        horizon: int | None = ...,
+        mode: str | None = ...,
+        seed: int | None = ...,
+        scaling: tuple[float, float] | None = ...,
+        check_initial: bool | None = ...,
+        confidence: float | None = ...,
+        **aliases: Any,
+    ) -> Self: ...
+    def replace(self, **changes: Any) -> ReachParams: ...
+    @property
+    def num_samples(self) -> int: ...
+    @property
+    def epsilon(self) -> float: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def scaling(self) -> tuple[float, float]: ...
+    @property
+    def check_initial(self) -> bool: ...
+    @property
+    def confidence(self) -> float: ...
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class VerifyOptions:
+    """Every option of a verification; unset fields are the core's defaults (``samples`` and
+    ``eps`` are read as aliases). A bad value raises ParameterError."""
+
+    def __new__(
+        cls,
+        *,
+        num_samples: int | None = ...,
+        epsilon: float | None = ...,
+        horizon: int | None = ...,
+        mode: str | None = ...,
+        seed: int | None = ...,
+        scaling: tuple[float, float] | None = ...,
+        confidence: float | None = ...,
+        search: str | None = ...,
+        prefix_lengths: Sequence[int] | None = ...,
+        max_runs: int | None = ...,
+        record_hulls: bool | None = ...,
+        precision: Precision | None = ...,
+        proof_grid: tuple[int, int, int] | None = ...,
+        proof_max_pieces: int | None = ...,
+        proof_max_errors: int | None = ...,
+        **aliases: Any,
+    ) -> Self: ...
+    def replace(self, **changes: Any) -> VerifyOptions: ...
+    @property
+    def reach(self) -> ReachParams: ...
+    @property
+    def num_samples(self) -> int: ...
+    @property
+    def epsilon(self) -> float: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def scaling(self) -> tuple[float, float]: ...
+    @property
+    def confidence(self) -> float: ...
+    @property
+    def search(self) -> str: ...
+    @property
+    def prefix_lengths(self) -> list[int]: ...
+    @property
+    def max_runs(self) -> int: ...
+    @property
+    def record_hulls(self) -> bool: ...
+    @property
+    def precision(self) -> Precision: ...
+    @property
+    def proof_grid(self) -> tuple[int, int, int]: ...
+    @property
+    def proof_max_pieces(self) -> int: ...
+    @property
+    def proof_max_errors(self) -> int: ...
+    def __eq__(self, other: object, /) -> bool: ...
+
 class ProofUnsupportedError(VerificationError):
     """Proven mode: a skill uses a map the proof engine has no sound relaxation for; the
     message names the skill and the map."""
@@ -788,6 +925,7 @@ class ProofUnsupportedError(VerificationError):
 class CertificateError(SkillweaveError): ...
 class CertificateFormatError(CertificateError): ...
 
+@final
 class ComposeSkill:
     """A skill as the composer uses it: name, goal region, content hash, closed-loop law."""
 
@@ -810,45 +948,34 @@ class ComposeSkill:
         """(N, 3) states -> (N, 2) physical inputs (before Proj_U), the network in
         ``precision`` (a hand-written law is the same in both)."""
 
+@final
 class Verifier:
     """A verification session (scenario, skills, cache of leg results)."""
 
-    def __init__(self, scenario: Scenario, skills: Sequence[ComposeSkill]) -> None: ...
+    def __new__(cls, scenario: Scenario, skills: Sequence[ComposeSkill]) -> Self: ...
     def verify(
         self,
         task: str,
         init: str | None = None,
-        samples: int = 600000,
-        eps: float = 0.03,
-        mode: str = "segment",
-        search: str = "paper",
-        seed: int = 0,
-        horizon: int = 50,
-        prefix_lengths: Sequence[int] = (2, 4, 8, 16),
-        max_runs: int = 2000,
-        record_hulls: bool = True,
-        confidence: float = 0.9996,
-        scaling: tuple[float, float] = (1.0, 1.0),
+        *,
+        options: VerifyOptions | None = None,
         progress: Callable[[str, int, int], object] | None = None,
-        precision: Precision = "f64",
-        proof_grid: tuple[int, int, int] = (5, 5, 1),
-        proof_max_pieces: int = 20000,
-        proof_max_errors: int = 24,
-    ) -> str:
-        """The certificate (or diagnosis) as JSON text. ``precision``: the arithmetic of the
-        skills' networks, recorded as ``parameters.precision`` ("f32" is refused in step and
-        proven modes; a bad value raises VerificationError). ``mode="proven"``: every leg is
-        proven by the proof engine on pieces of X0 (``proof_grid``: the initial split,
-        ``proof_max_pieces``: the bisection budget per leg, ``proof_max_errors``: error
-        generators kept per piece; recorded as ``parameters.proof``); a skill without a
-        relaxation raises ProofUnsupportedError."""
+        skills_folder: str | None = None,
+        **overrides: Any,
+    ) -> Document:
+        """The certificate (or diagnosis) document. The options are ``options`` (default: the
+        core's) with the keyword ``overrides`` (the VerifyOptions fields), checked as
+        ``VerifyOptions(...)`` checks them (ParameterError). ``progress(what, step, horizon)``:
+        False cancels, an exception cancels and is re-raised. ``mode="proven"``: every leg is
+        proven by the proof engine on pieces of X0; a skill without a relaxation raises
+        ProofUnsupportedError."""
     def dot(self, task: str) -> str: ...
     def cache_len(self) -> int: ...
     def clear_cache(self) -> None: ...
     def skills(self) -> list[ComposeSkill]: ...
 
 def rollout_certificate(
-    certificate: str,
+    certificate: Document | str,
     scenario: Scenario,
     skills: Sequence[ComposeSkill],
     robots: int = 10000,
@@ -857,36 +984,43 @@ def rollout_certificate(
     keep: int = 0,
     tube: str | None = None,
     progress: Callable[[str, int, int], object] | None = None,
-) -> str:
-    """Rollout statistics as JSON text (with ``tube``); ``noise`` is one of ``none``, ``iid`` (the
+) -> Document:
+    """Rollout statistics (with ``tube``); ``noise`` is one of ``none``, ``iid`` (the
     default), ``corners``, ``switching``, ``adversarial`` (or a bool: ``iid``/``none``); ``tube``
     one of ``certified`` (the default: the recorded sets) or ``search`` (the search's own legs
     re-run from their recorded seeds; ``progress(what, step, horizon)`` is called meanwhile);
-    VerificationError naming the allowed values otherwise, CertificateError when the
+    ParameterError naming the allowed values otherwise, CertificateError when the
     certificate's scenario hash, noise bound, radius or skill hashes differ from those given or
     the search's legs do not re-run (naming ``strategy[k].search_seed`` / ``search_horizon``)."""
 
 def check_certificate(
-    certificate: str,
+    certificate: Document | str,
     scenario: Scenario | None,
     skills: Sequence[ComposeSkill],
     seed: int | None = None,
     progress: Callable[[str, int, int], object] | None = None,
-) -> str:
-    """The check report as JSON text (``checks``, the first ``mismatch`` with ``field``,
+) -> Document:
+    """The check report (``checks``, the first ``mismatch`` with ``field``,
     ``found``, ``expected``): the document regenerated from its recorded inputs and compared
     field by field; ``seed`` also re-runs the strategy with that session seed's certifying
     seeds. Raises CertificateFormatError naming the field for a malformed document."""
 
-def certificate_scenario(text: str) -> Scenario:
+def certificate_scenario(certificate: Document | str) -> Scenario:
     """The scenario a certificate carries (``scenario.toml``, checked against the recorded hash),
     or for a version-2 document the built-in scenario it names; CertificateError naming the
     field otherwise (a name is never opened as a path)."""
 
-def parse_certificate(text: str) -> str:
-    """The document re-serialised; CertificateFormatError naming the field when malformed."""
+def parse_certificate(certificate: Document | str) -> Document:
+    """The document as the core reads it; CertificateFormatError naming the field when
+    malformed."""
 
-def certificate_admitted_states(text: str) -> list[tuple[int, int | None]]:
+def certificate_from_json(text: str) -> Document:
+    """A document from JSON text (what ``load`` uses); CertificateFormatError naming the field."""
+
+def certificate_to_json(certificate: Document | str) -> str:
+    """A document as the core writes it (pretty JSON text: what ``save`` uses)."""
+
+def certificate_admitted_states(certificate: Document | str) -> list[tuple[int, int | None]]:
     """Per step t = 0..F the admitted DFA state and the settling leg's target it may enter early
     (``docs/semantics.md``); CertificateError for a malformed document."""
 

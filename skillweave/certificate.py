@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from skillweave._core import (
 )
 from skillweave._types import F64
 from skillweave.hints import Hint
+
+if TYPE_CHECKING:
+    from skillweave._core import Precision
 
 _Doc = Mapping[str, Any]
 
@@ -326,7 +329,7 @@ class Parameters:
     prefix_lengths: tuple[int, ...]
     max_runs: int
     record_hulls: bool
-    precision: str
+    precision: Precision
     proof: Mapping[str, Any] | None
 
     @classmethod
@@ -346,7 +349,7 @@ class Parameters:
             prefix_lengths=tuple(int(p) for p in d["prefix_lengths"]),
             max_runs=int(d["max_runs"]),
             record_hulls=bool(d["record_hulls"]),
-            precision=str(d.get("precision", "f64")),
+            precision="f32" if d.get("precision") == "f32" else "f64",
             proof=d.get("proof"),
         )
 
@@ -514,7 +517,7 @@ class Document:
 
     def to_json(self) -> str:
         """The document as JSON text (written by the core)."""
-        return certificate_to_json(self._doc)
+        return certificate_to_json(dict(self._doc))
 
     def to_dict(self) -> dict[str, Any]:
         """The document as plain data (a fresh deep copy: editing it changes nothing here)."""

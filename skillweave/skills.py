@@ -22,16 +22,18 @@ them).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from skillweave._core import ComposeSkill, Scenario, SkillError, VerificationError
 
-try:
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+else:  # Python 3.10
+    import tomli as tomllib  # type: ignore[import-not-found, unused-ignore]
 
 SKILLS_ROOT: Path = Path(__file__).resolve().parent.parent / "agents" / "skills"
 """Where shipped skills live: one folder per scenario name."""
@@ -63,7 +65,7 @@ def goto_skills(scenario: Scenario) -> list[ComposeSkill]:
     return [ComposeSkill.go_to(scenario, r.name) for r in scenario.regions if r.kind == "target"]
 
 
-def _training_scenario(doc: dict, name: str, digest: str) -> Scenario | None:
+def _training_scenario(doc: dict[str, Any], name: str, digest: str) -> Scenario | None:
     """The scenario a manifest's skills were trained for, when the manifest carries its TOML
     (``scenario_toml``) or names a built-in scenario with that hash; never a path."""
     text = doc.get("scenario_toml")

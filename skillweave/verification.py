@@ -129,13 +129,13 @@ def rollouts(
 
 
 def _printer() -> Callable[[str, int, int], bool]:
-    last = {"what": "", "t": 0.0}
+    last_what, last_t = [""], [0.0]
 
     def show(what: str, step: int, horizon: int) -> bool:
         now = time.monotonic()
-        if what != last["what"] or now - last["t"] > 0.5:
+        if what != last_what[0] or now - last_t[0] > 0.5:
             print(f"  {what}: step {step}/{horizon}", file=sys.stderr, flush=True)
-            last["what"], last["t"] = what, now
+            last_what[0], last_t[0] = what, now
         return True
 
     return show
@@ -206,7 +206,7 @@ def _document(cert: Document | Mapping[str, Any] | str | Path) -> tuple[Document
     if isinstance(cert, Document):
         return cert, cert.to_dict()
     if isinstance(cert, Mapping):
-        return Document.from_dict(parse_certificate(cert)), cert
+        return Document.from_dict(parse_certificate(dict(cert))), cert
     text = read_input(Path(cert), "certificate")
     return Document.from_dict(parse_certificate(text)), text
 

@@ -76,9 +76,9 @@ def certificate_skills(
     folder = doc.skills_folder
     if folder is not None:
         try:
-            names = {s.name for s in doc.skills}
+            wanted = {s.name for s in doc.skills}
             field = "certificate field skills_folder"
-            return from_folder(folder, scenario, field=field, names=names).skills
+            return from_folder(folder, scenario, field=field, names=wanted).skills
         except SkillsNotFound as e:
             raise SkillsNotFound(f"{e}; give the skills' folder with --skills DIR") from None
     try:
