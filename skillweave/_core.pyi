@@ -174,6 +174,9 @@ class Scenario:
     def regions(self) -> list[Region]: ...
     @property
     def region_names(self) -> list[str]: ...
+    @property
+    def params(self) -> ReachParams:
+        """The parameters the run used (the defaults filled in)."""
     def region(self, name: str) -> Region: ...
     @property
     def initial_sets(self) -> dict[str, InitialSet]: ...
@@ -625,6 +628,9 @@ class ReachResult:
         """Seconds: sampling, network, dynamics, hull, checks, total."""
     @property
     def region_names(self) -> list[str]: ...
+    @property
+    def params(self) -> ReachParams:
+        """The parameters the run used (the defaults filled in)."""
 
 def reach(
     scenario: Scenario,

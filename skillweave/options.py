@@ -50,12 +50,11 @@ DEFAULTS: VerifyOptions = VerifyOptions()
 def add_verify_arguments(
     parser: argparse.ArgumentParser, count: Callable[[str], int] = int
 ) -> None:
-    """``--samples`` (M, alias ``--num-samples``; parsed by ``count``) and ``--epsilon`` (ε,
+    """``--samples`` (M; parsed by ``count``) and ``--epsilon`` (ε,
     alias ``--eps``), defaults shown from the core; unset, they take the core's default
     (:func:`options_from_args`)."""
     parser.add_argument(
         "--samples",
-        "--num-samples",
         dest="num_samples",
         type=count,
         default=None,

@@ -161,7 +161,7 @@ def test_failing_jobs_record_their_error_and_the_others_go_on(mixed: tuple[Path,
     ]
     assert sorted(r.failed) == sorted(t["job_id"] for t in table if t["status"] == "failed")
     err = json.loads((out / "jobs" / r.failed[0] / "error.json").read_text())
-    assert err["type"] == "VerificationError" and "f32" in err["message"]
+    assert err["type"] == "ParameterError" and "f32" in err["message"]
     ok = table[0]
     assert ok["bound_kind"] == "paper_convention" and 0.9 < float(ok["bound"]) < 1.0
     assert ok["strategy"] == "l3 l1" and int(ok["F"]) == sum(map(int, ok["horizons"].split()))
@@ -180,7 +180,7 @@ def test_certificates_are_canonical_and_check(mixed: tuple[Path, object]) -> Non
     assert run["search_seconds"] > 0 and len(run["legs"]) == len(doc["strategy"])
     # The same verification in this process (its own thread count) gives the same bytes.
     here = verify("paper", "sec5", samples=2000, eps=0.03, precision="f32", progress=False)
-    assert canonical(json.dumps(here.to_dict()))[0] == text
+    assert canonical(here.to_json())[0] == text
     report = check(doc)
     assert report.checks, report.message
 
@@ -197,7 +197,7 @@ def test_results_table_parquet_and_summary(mixed: tuple[Path, object]) -> None:
     assert "# Batch: mixed" in text
     assert "4 (1 verified, 1 not verified, 2 failed, 0 missing)" in text
     assert "| 2,000 | 1/1 (0.9" in text and "1 failed | 0/1, 1 failed |" in text
-    assert "## Failed jobs" in text and "VerificationError" in text
+    assert "## Failed jobs" in text and "ParameterError" in text
     assert "results.parquet" in text and "![verdict_00_paper_sec5](plots/" in text
 
 

@@ -281,7 +281,7 @@ def work():
 ts = [threading.Thread(target=work) for _ in range(4)]
 [t.start() for t in ts]
 [t.join() for t in ts]
-docs = [json.loads(o) for o in out]
+docs = out
 legs = {
     json.dumps([{k: x for k, x in leg.items() if k != "timings"} for leg in d["strategy"]])
     for d in docs

@@ -385,6 +385,7 @@ impl PyReachStep {
 pub struct PyReachResult {
     result: core::ReachResult,
     names: Vec<String>,
+    params: core::ReachParams,
 }
 
 fn json_to_py<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
@@ -474,6 +475,11 @@ impl PyReachResult {
     #[getter]
     fn region_names(&self) -> Vec<String> {
         self.names.clone()
+    }
+    /// The parameters the run used (the defaults filled in).
+    #[getter]
+    fn params(&self) -> PyReachParams {
+        PyReachParams { inner: self.params }
     }
     fn __repr__(&self) -> String {
         format!(
@@ -650,6 +656,7 @@ fn reach(
     Ok(PyReachResult {
         result: result?,
         names,
+        params,
     })
 }
 
