@@ -200,3 +200,37 @@ fn first_leg_renamed(sc: &Scenario, law: &SkillLaw) -> (Result<Verdict, ReachErr
     };
     run_from_sec5(sc, law, None, &reach, params)
 }
+
+#[test]
+fn the_engine_refuses_an_f32_network_in_step_mode_before_computing() {
+    let sc = Scenario::builtin("paper").unwrap();
+    let Some(skill) = shipped("l3") else {
+        eprintln!("shipped skills not in this checkout: skipped");
+        return;
+    };
+    let r = sc.robot();
+    let law = SkillLaw::new("l3", skill, [r.u1_max, r.u2_max], &workspace_box(&sc))
+        .unwrap()
+        .with_precision(skillweave_core::policy::NetworkPrecision::F32);
+    let n = sc.regions().len();
+    let reach = Dnf::new(
+        vec![(vec![sc.layout().region_index("l3").unwrap()], vec![])],
+        n,
+    )
+    .unwrap();
+    let params = |mode| ReachParams {
+        num_samples: 500,
+        horizon: 3,
+        mode,
+        ..Default::default()
+    };
+    let (res, calls) = run_from_sec5(&sc, &law, None, &reach, params(Mode::Step));
+    match res {
+        Err(ReachError::InvalidParam { field, .. }) => assert_eq!(field, "precision"),
+        other => panic!("expected the precision refusal, got {other:?}"),
+    }
+    assert_eq!(calls, 0, "computed before the check");
+    // Segment mode takes the f32 network.
+    let (res, _) = run_from_sec5(&sc, &law, None, &reach, params(Mode::Segment));
+    assert!(res.is_ok(), "{res:?}");
+}
