@@ -94,7 +94,7 @@ def run(
     trajectories = None
     if isinstance(doc, Certificate):
         stats = validate(doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=skills, keep=20)
-        trajectories = stats.pop("trajectories")
+        trajectories = list(stats.trajectories)
         print(
             f"validation: {stats['robots']} rollouts, {stats['accepted']} accepted, "
             f"{stats['violations']} violations, {stats['outside_sets']} outside a certified set"

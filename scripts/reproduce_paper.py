@@ -58,6 +58,7 @@ from skillweave._core import (  # noqa: E402
     SlipSimulator,
     load_skill,
 )
+from skillweave.certificate import Verdict  # noqa: E402
 from skillweave.outputs import save_figure, write_atomic  # noqa: E402
 from skillweave.reach import Law, Leg, initial_box, run_chain  # noqa: E402
 from skillweave.verification import (  # noqa: E402
@@ -263,7 +264,7 @@ def chain_lines(
     clearance ≤ 0)."""
     lines = []
     for name_k, r in zip(names, results, strict=False):
-        what = Diagnosis.outcome({"verdict": r.verdict})
+        what = Verdict.from_dict(r.verdict).describe()
         gaps = {
             name: min(st.clearances[name] for st in r.steps[1:] if name in st.clearances)
             for name in regions

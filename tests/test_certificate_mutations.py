@@ -163,9 +163,7 @@ def mutations(doc: Certificate, label: str) -> list[tuple[str, Edit, str]]:
         (["scenario", "toml"], None, exact("scenario.toml")),
         (["scenario", "toml"], "# " + (doc.scenario.toml or ""), exact("scenario.toml")),
     ]
-    other = next(
-        s["name"] for s in doc.to_dict()["skills"] if s["name"] != doc.strategy[k]["skill"]
-    )
+    other = next(s.name for s in doc.skills if s.name != doc.strategy[k].skill)
     swaps.append((["strategy", k, "skill"], other, exact(f"strategy[{k}].skill")))
     rule = doc.dfa.edges[0].rule
     swaps.append(

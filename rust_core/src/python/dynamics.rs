@@ -19,6 +19,12 @@ pub(crate) fn to_py(e: DynamicsError) -> PyErr {
     }
 }
 
+impl From<DynamicsError> for PyErr {
+    fn from(e: DynamicsError) -> Self {
+        to_py(e)
+    }
+}
+
 /// Unicycle parameters: input bounds, sampling time, noise bound V, robot radius.
 #[pyclass(name = "RobotParams", module = "skillweave._core", from_py_object)]
 #[derive(Clone)]
@@ -30,7 +36,7 @@ impl PyRobotParams {
     fn set(&mut self, f: impl FnOnce(&mut core::RobotParams)) -> PyResult<()> {
         let mut p = self.inner;
         f(&mut p);
-        p.validate().map_err(to_py)?;
+        p.validate()?;
         self.inner = p;
         Ok(())
     }
@@ -48,7 +54,7 @@ impl PyRobotParams {
             noise_bound,
             radius,
         };
-        inner.validate().map_err(to_py)?;
+        inner.validate()?;
         Ok(Self { inner })
     }
 
@@ -172,8 +178,7 @@ fn step<'py>(
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let (mut x, u, nu) = step_args(states, inputs, noise)?;
     let p = params.inner;
-    py.detach(|| core::step_batch(&mut x, &u, nu.as_deref(), &p))
-        .map_err(to_py)?;
+    py.detach(|| core::step_batch(&mut x, &u, nu.as_deref(), &p))?;
     from_rows(py, &x)
 }
 
@@ -202,8 +207,7 @@ pub(crate) fn batch_step<'py>(
     noise: bool,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let u = rows_n::<2>(inputs, "inputs", sim.num_robots())?;
-    py.detach(|| sim.step(&u, noise).map(|_| ()))
-        .map_err(to_py)?;
+    py.detach(|| sim.step(&u, noise).map(|_| ()))?;
     batch_states(py, sim)
 }
 
@@ -219,7 +223,7 @@ impl PySimulator {
     #[pyo3(signature = (params, num_robots, seed=0))]
     fn new(params: &PyRobotParams, num_robots: usize, seed: u64) -> PyResult<Self> {
         Ok(Self {
-            inner: core::Simulator::new(params.inner, num_robots, seed).map_err(to_py)?,
+            inner: core::Simulator::new(params.inner, num_robots, seed)?,
         })
     }
 

@@ -26,6 +26,12 @@ pub(crate) fn to_py(e: EnvError) -> PyErr {
     }
 }
 
+impl From<EnvError> for PyErr {
+    fn from(e: EnvError) -> Self {
+        to_py(e)
+    }
+}
+
 /// The shaped reward of the reach env.
 #[pyclass(name = "RewardConfig", module = "skillweave._core", from_py_object)]
 #[derive(Clone)]
@@ -53,7 +59,7 @@ impl PyRewardConfig {
             stay_bonus,
             terminate_on_goal,
         };
-        inner.validate().map_err(to_py)?;
+        inner.validate()?;
         Ok(Self { inner })
     }
 
@@ -135,7 +141,7 @@ impl PyReachCore {
             noise,
             init_set,
         };
-        let inner = ReachCore::new(&scenario.inner, goal, &opts).map_err(to_py)?;
+        let inner = ReachCore::new(&scenario.inner, goal, &opts)?;
         Ok(Self {
             actions: Vec::with_capacity(num_envs),
             inner,
@@ -186,7 +192,7 @@ impl PyReachCore {
             .map(|s| rows_n::<3>(s, "states", self.inner.num_envs()))
             .transpose()?;
         let core = &mut self.inner;
-        let obs = py.detach(|| core.reset(xs.as_deref())).map_err(to_py)?;
+        let obs = py.detach(|| core.reset(xs.as_deref()))?;
         matrix(py, obs, ObservationTransform::DIM)
     }
 
@@ -198,7 +204,7 @@ impl PyReachCore {
         state: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x = state.map(|s| vector::<3>(s, "state")).transpose()?;
-        let obs = self.inner.reset_one(index, x).map_err(to_py)?;
+        let obs = self.inner.reset_one(index, x)?;
         Ok(from_vector(py, obs))
     }
 
@@ -240,9 +246,9 @@ impl PyReachCore {
             };
             let (core, a) = (&mut self.inner, &self.actions);
             if n >= ENV_PAR_THRESHOLD {
-                py.detach(|| core.step_columns(a, columns)).map_err(to_py)?;
+                py.detach(|| core.step_columns(a, columns))?;
             } else {
-                core.step_columns(a, columns).map_err(to_py)?;
+                core.step_columns(a, columns)?;
             }
         }
         Ok(out)
@@ -269,7 +275,7 @@ impl PyTaskCore {
     #[pyo3(signature = (scenario, seed=0, noise=true))]
     fn new(scenario: &PyScenario, seed: u64, noise: bool) -> PyResult<Self> {
         Ok(Self {
-            inner: TaskCore::new(&scenario.inner, seed, noise).map_err(to_py)?,
+            inner: TaskCore::new(&scenario.inner, seed, noise)?,
         })
     }
 

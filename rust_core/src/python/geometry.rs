@@ -14,6 +14,12 @@ pub(crate) fn to_py(e: GeometryError) -> PyErr {
     }
 }
 
+impl From<GeometryError> for PyErr {
+    fn from(e: GeometryError) -> Self {
+        to_py(e)
+    }
+}
+
 pub(crate) fn finite(what: &str, v: f64) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)

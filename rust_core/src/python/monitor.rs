@@ -26,6 +26,12 @@ pub(crate) fn to_py(e: MonitorError) -> PyErr {
     }
 }
 
+impl From<MonitorError> for PyErr {
+    fn from(e: MonitorError) -> Self {
+        to_py(e)
+    }
+}
+
 fn reach_to_py(index: usize, e: ReachError) -> PyErr {
     let msg = format!("certified set {index}: {e}");
     match e {
@@ -143,7 +149,7 @@ impl PyCertifiedTube {
         for (index, item) in sets.try_iter()?.enumerate() {
             parsed.push(parse_set(index, &item?, scaling)?);
         }
-        let tube = CertifiedTube::new(parsed, first_step, scaling).map_err(to_py)?;
+        let tube = CertifiedTube::new(parsed, first_step, scaling)?;
         Ok(Self::from_core(tube))
     }
 
@@ -153,9 +159,7 @@ impl PyCertifiedTube {
     fn from_certificate(json: &str) -> PyResult<Self> {
         let cert =
             crate::certificate::Certificate::from_json(json).map_err(super::compose::cert_to_py)?;
-        Ok(Self::from_core(
-            core::tube_from_certificate(&cert).map_err(to_py)?,
-        ))
+        Ok(Self::from_core(core::tube_from_certificate(&cert)?))
     }
 
     fn __len__(&self) -> usize {
@@ -215,9 +219,7 @@ impl PyCertifiedTube {
         let x = rows::<3>(states, "states")?;
         let tube = &*self.inner;
         let n = x.len();
-        let d = py
-            .detach(|| core::distances_outside_at(tube, t, &x))
-            .map_err(to_py)?;
+        let d = py.detach(|| core::distances_outside_at(tube, t, &x))?;
         debug_assert_eq!(d.len(), n);
         Ok(floats(py, d))
     }
@@ -247,9 +249,7 @@ impl PyCertifiedTube {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (xs, n, s) = self::trajectories(trajectories)?;
         let tube = &*self.inner;
-        let d = py
-            .detach(|| core::distances_outside(tube, &xs, n))
-            .map_err(to_py)?;
+        let d = py.detach(|| core::distances_outside(tube, &xs, n))?;
         matrix(py, d, s.max(1))
     }
 
@@ -263,9 +263,7 @@ impl PyCertifiedTube {
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<f64>>)> {
         let (xs, n, _) = self::trajectories(trajectories)?;
         let tube = &*self.inner;
-        let alarms = py
-            .detach(|| core::first_departures(tube, &xs, n))
-            .map_err(to_py)?;
+        let alarms = py.detach(|| core::first_departures(tube, &xs, n))?;
         let (steps, dist) = alarm_arrays(&alarms);
         Ok((steps.into_pyarray(py), floats(py, dist)))
     }
@@ -318,7 +316,7 @@ impl PyMonitor {
         inputs: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let mut u = rows_n::<2>(inputs, "inputs", self.inner.num_robots())?;
-        self.inner.apply_fallback(&mut u).map_err(to_py)?;
+        self.inner.apply_fallback(&mut u)?;
         from_rows(py, &u)
     }
 

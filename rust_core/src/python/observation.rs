@@ -18,6 +18,12 @@ pub(crate) fn to_py(e: ObservationError) -> PyErr {
     }
 }
 
+impl From<ObservationError> for PyErr {
+    fn from(e: ObservationError) -> Self {
+        to_py(e)
+    }
+}
+
 /// The skill observation (id "goal_relative_v1").
 #[pyclass(name = "ObservationTransform", module = "skillweave._core")]
 #[derive(Clone)]
@@ -31,7 +37,7 @@ impl PyObservationTransform {
     #[pyo3(signature = (scenario, goal, id="goal_relative_v1"))]
     fn new(scenario: &PyScenario, goal: &str, id: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: ObservationTransform::new(&scenario.inner, goal, id).map_err(to_py)?,
+            inner: ObservationTransform::new(&scenario.inner, goal, id)?,
         })
     }
 
@@ -63,12 +69,10 @@ impl PyObservationTransform {
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let xs = rows::<3>(states, "states")?;
         let t = &self.inner;
-        let out = py
-            .detach(|| {
-                let mut out = vec![0.0; xs.len() * t.dim()];
-                t.apply_batch(&xs, &mut out).map(|_| out)
-            })
-            .map_err(to_py)?;
+        let out = py.detach(|| {
+            let mut out = vec![0.0; xs.len() * t.dim()];
+            t.apply_batch(&xs, &mut out).map(|_| out)
+        })?;
         matrix(py, out, self.inner.dim())
     }
 

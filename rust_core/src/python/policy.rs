@@ -100,9 +100,7 @@ impl PySkill {
     #[staticmethod]
     #[pyo3(signature = (data, scenario_hash=None))]
     fn from_bytes(py: Python<'_>, data: Vec<u8>, scenario_hash: Option<String>) -> PyResult<Self> {
-        let skill = py
-            .detach(|| policy::skill_from_bytes(&data, scenario_hash.as_deref()))
-            .map_err(to_py)?;
+        let skill = py.detach(|| policy::skill_from_bytes(&data, scenario_hash.as_deref()))?;
         Ok(PySkill {
             inner: Arc::new(skill),
         })
@@ -190,9 +188,7 @@ impl PySkill {
     ) -> PyResult<Bound<'py, PyAny>> {
         let precision = precision_of(precision)?;
         let (data, rows) = matrix(observations, "observations", self.inner.obs_dim())?;
-        let out = py
-            .detach(|| self.inner.evaluate_in(&data, precision))
-            .map_err(to_py)?;
+        let out = py.detach(|| self.inner.evaluate_in(&data, precision))?;
         rows_to_array(py, out, rows, self.inner.action_dim())
     }
 
@@ -208,12 +204,10 @@ impl PySkill {
     ) -> PyResult<Bound<'py, PyAny>> {
         let precision = precision_of(precision)?;
         let (data, rows) = matrix(states, "states", 3)?;
-        let out = py
-            .detach(|| {
-                self.inner
-                    .skill_action_in(&data, [u_max.0, u_max.1], precision)
-            })
-            .map_err(to_py)?;
+        let out = py.detach(|| {
+            self.inner
+                .skill_action_in(&data, [u_max.0, u_max.1], precision)
+        })?;
         rows_to_array(py, out, rows, 2)
     }
 
@@ -274,10 +268,7 @@ impl PySkill {
                 .lipschitz_state_to_input(&position_box(b)?, u)
                 .map_err(to_py),
             None => {
-                let network = self
-                    .inner
-                    .lipschitz_observation_to_input(u)
-                    .map_err(to_py)?;
+                let network = self.inner.lipschitz_observation_to_input(u)?;
                 Ok(policy::SkillLipschitz {
                     observation: 1.0,
                     total: network.product,

@@ -21,6 +21,12 @@ fn to_py(e: ProofError) -> PyErr {
     }
 }
 
+impl From<ProofError> for PyErr {
+    fn from(e: ProofError) -> Self {
+        to_py(e)
+    }
+}
+
 type Guard = Vec<(Vec<String>, Vec<String>)>;
 
 fn times<'py>(py: Python<'py>, t: &StageTimes) -> PyResult<Bound<'py, PyDict>> {
@@ -97,12 +103,10 @@ fn prove_strategy<'py>(
         max_errors,
         record,
     };
-    let rep = py
-        .detach(move || {
-            let refs: Vec<&crate::policy::Skill> = arcs.iter().map(|a| a.as_ref()).collect();
-            proof::prove_strategy(&sc, &refs, &x0, &named, &opts)
-        })
-        .map_err(to_py)?;
+    let rep = py.detach(move || {
+        let refs: Vec<&crate::policy::Skill> = arcs.iter().map(|a| a.as_ref()).collect();
+        proof::prove_strategy(&sc, &refs, &x0, &named, &opts)
+    })?;
     let out = PyDict::new(py);
     match &rep.verdict {
         ProofVerdict::Proven => {
@@ -175,7 +179,7 @@ fn proof_step<'py>(
     upper: [f64; 3],
     noise: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let prov = ProvableSkill::new(skill.inner(), scenario.inner.robot()).map_err(to_py)?;
+    let prov = ProvableSkill::new(skill.inner(), scenario.inner.robot())?;
     let mut t = StageTimes::default();
     let next = Piece::from_box(lower, upper).step(&prov, noise, 1, usize::MAX, &mut t);
     let d = piece(py, &next)?;

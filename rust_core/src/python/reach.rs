@@ -167,7 +167,7 @@ impl PyReachSet {
         let lo = vector::<3>(lower, "lower")?;
         let hi = vector::<3>(upper, "upper")?;
         Ok(Self {
-            inner: ReachSet::Box(core::BoxSet::new(lo, hi).map_err(to_py)?),
+            inner: ReachSet::Box(core::BoxSet::new(lo, hi)?),
         })
     }
 
@@ -179,9 +179,9 @@ impl PyReachSet {
         let x = rows::<3>(points, "points")?;
         let s = make_scaling(scaling)?;
         let z: Vec<[f64; 3]> = x.iter().map(|x| s.to_scaled(*x)).collect();
-        let hull = core::Hull::of_points(&z).map_err(to_py)?;
+        let hull = core::Hull::of_points(&z)?;
         Ok(Self {
-            inner: ReachSet::Padded(core::PaddedHull::new(hull, epsilon, s).map_err(to_py)?),
+            inner: ReachSet::Padded(core::PaddedHull::new(hull, epsilon, s)?),
         })
     }
 
@@ -495,7 +495,7 @@ fn make_scaling(s: (f64, f64)) -> PyResult<Scaling> {
         position: s.0,
         heading: s.1,
     };
-    s.validate().map_err(to_py)?;
+    s.validate()?;
     Ok(s)
 }
 
@@ -703,7 +703,7 @@ fn convex_hull_3d<'py>(
     points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let x = rows::<3>(points, "points")?;
-    let h = py.detach(|| core::Hull::of_points(&x)).map_err(to_py)?;
+    let h = py.detach(|| core::Hull::of_points(&x))?;
     matrix(py, h.vertices().iter().flatten().copied().collect(), 3)
 }
 

@@ -18,6 +18,12 @@ pub(crate) fn to_py(e: ScenarioError) -> PyErr {
     PyScenarioError::new_err(e.to_string())
 }
 
+impl From<ScenarioError> for PyErr {
+    fn from(e: ScenarioError) -> Self {
+        to_py(e)
+    }
+}
+
 fn rule(text: &str) -> PyResult<LabelRule> {
     LabelRule::parse(text).ok_or_else(|| {
         SkillweaveError::new_err(format!(
@@ -132,7 +138,7 @@ impl PyScenario {
     #[staticmethod]
     fn builtin(name: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::builtin(name).map_err(to_py)?,
+            inner: Scenario::builtin(name)?,
         })
     }
 
@@ -144,7 +150,7 @@ impl PyScenario {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::load(&path).map_err(to_py)?,
+            inner: Scenario::load(&path)?,
         })
     }
 
@@ -152,7 +158,7 @@ impl PyScenario {
     #[pyo3(signature = (text, source="<string>"))]
     fn from_toml(text: &str, source: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: Scenario::from_toml(text, source).map_err(to_py)?,
+            inner: Scenario::from_toml(text, source)?,
         })
     }
 
@@ -221,7 +227,7 @@ impl PyScenario {
 
     fn region(&self, name: &str) -> PyResult<PyRegion> {
         Ok(PyRegion {
-            inner: self.inner.region(name).map_err(to_py)?.clone(),
+            inner: self.inner.region(name)?.clone(),
         })
     }
 
@@ -316,7 +322,7 @@ impl PyScenario {
         exclude: Vec<String>,
     ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
         let mask = self.mask(avoid)?;
-        let ex = self.inner.mask_of(&exclude).map_err(to_py)?;
+        let ex = self.inner.mask_of(&exclude)?;
         let s = &self.inner;
         let r = s.robot().radius;
         let xs = py

@@ -47,7 +47,7 @@ impl PySlipModel {
             track,
         };
         Ok(Self {
-            inner: SlipModel::new(geometry, parse_wheel(wheel)?, slip).map_err(to_py)?,
+            inner: SlipModel::new(geometry, parse_wheel(wheel)?, slip)?,
         })
     }
 
@@ -121,8 +121,7 @@ impl PySlipModel {
         let (mut x, u, nu) = step_args(states, inputs, noise)?;
         let models = vec![self.inner; x.len()];
         let p = params.inner;
-        py.detach(|| step_batch_slip(&mut x, &u, nu.as_deref(), &models, &p))
-            .map_err(to_py)?;
+        py.detach(|| step_batch_slip(&mut x, &u, nu.as_deref(), &models, &p))?;
         from_rows(py, &x)
     }
 
@@ -161,8 +160,7 @@ impl PySlipSimulator {
             wheel_radius,
             track,
         };
-        let inner = SlipSimulator::new(params.inner, geometry, parse_wheel(wheel)?, &s, seed)
-            .map_err(to_py)?;
+        let inner = SlipSimulator::new(params.inner, geometry, parse_wheel(wheel)?, &s, seed)?;
         Ok(Self { inner })
     }
 
