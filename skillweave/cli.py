@@ -1,6 +1,6 @@
 """The ``skillweave`` console script.
 
-* ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
+* ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --epsilon E
   --mode segment|step|trajectory|proven --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
   certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
@@ -101,7 +101,7 @@ SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder 
 
 
 def _parser() -> argparse.ArgumentParser:
-    from skillweave.options import add_verify_arguments
+    from skillweave.options import DEFAULTS, add_verify_arguments
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
     p.add_argument(
@@ -121,36 +121,50 @@ def _parser() -> argparse.ArgumentParser:
     add_verify_arguments(v, count=_count(0))
     v.add_argument(
         "--mode",
-        default="segment",
+        default=None,
         choices=["segment", "step", "trajectory", "proven"],
         help="segment/trajectory/step: sets estimated from samples; proven: every leg proven "
         "on pieces of X0 for every start and every noise sequence within V (bound kind proven: "
-        "probability 1 under the model; --samples and --eps are then not used)",
+        f"probability 1 under the model; --samples and --epsilon are then not used; default "
+        f"{DEFAULTS.mode})",
     )
     v.add_argument(
         "--proof-grid",
         type=_grid,
-        default=(5, 5, 1),
-        help="proven mode: the initial split of X0 as NX,NY,NTHETA (default 5,5,1)",
+        default=None,
+        help="proven mode: the initial split of X0 as NX,NY,NTHETA (default "
+        + ",".join(map(str, DEFAULTS.proof_grid))
+        + ")",
     )
     v.add_argument(
         "--proof-pieces",
         type=_count(1),
-        default=20_000,
-        help="proven mode: the most pieces alive in a leg (bisection budget, default 20000)",
+        default=None,
+        help="proven mode: the most pieces alive in a leg (bisection budget, default "
+        f"{DEFAULTS.proof_max_pieces})",
     )
     v.add_argument(
         "--proof-errors",
         type=_count(0),
-        default=24,
-        help="proven mode: error generators kept per piece (default 24)",
+        default=None,
+        help=f"proven mode: error generators kept per piece (default {DEFAULTS.proof_max_errors})",
     )
-    v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
+    v.add_argument(
+        "--search",
+        default=None,
+        choices=["paper", "complete", "best"],
+        help=f"default {DEFAULTS.search}",
+    )
     v.add_argument("--seed", type=_seed, default=0)
-    v.add_argument("--horizon", type=_count(0), default=50, help="H̄, the horizon bound per leg")
+    v.add_argument(
+        "--horizon",
+        type=_count(0),
+        default=None,
+        help=f"H̄, the horizon bound per leg (default {DEFAULTS.horizon})",
+    )
     v.add_argument(
         "--precision",
-        default="f64",
+        default=None,
         choices=["f64", "f32"],
         help="arithmetic of the skills' networks: f64 (default), or f32 as torch evaluates them "
         "(faster; segment and trajectory modes only: step mode's finite-sample bound needs the "

@@ -93,6 +93,15 @@ def test_the_old_spellings_are_aliases_of_the_one_name(corridor: Scenario) -> No
     assert _reach(corridor, samples=500, eps=0.05).params.num_samples == 500
     with pytest.raises(TypeError, match="unexpected keyword argument"):
         VerifyOptions(epsilonn=0.1)
+    # The CLI: --epsilon, with --eps kept as its alias; unset flags are the core's defaults.
+    from skillweave.cli import _parser
+    from skillweave.options import options_from_args
+
+    for flag in ("--epsilon", "--eps"):
+        a = _parser().parse_args(["verify", "--task", "a_then_b", flag, "0.05", "--samples", "10"])
+        assert options_from_args(a) == VerifyOptions(epsilon=0.05, num_samples=10)
+    a = _parser().parse_args(["verify", "--task", "a_then_b"])
+    assert options_from_args(a) == VerifyOptions()
 
 
 def _entry_points(sc: Scenario) -> dict[str, Callable[..., Any]]:
@@ -228,3 +237,12 @@ def test_documents_are_typed_and_json_only_at_load_and_save(
     assert skillweave.Document.load(path) == doc
     stats = skillweave.validate(doc, rollouts=20, skills=goto, scenario=corridor)
     assert isinstance(stats, skillweave.RolloutStats) and stats.ok and stats.robots == 20
+
+
+def test_skillweave_verify_is_the_function_and_the_module_is_verification() -> None:
+    import importlib
+
+    module = importlib.import_module("skillweave.verification")
+    assert skillweave.verify is module.verify and callable(skillweave.verify)
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("skillweave.verify")
