@@ -92,7 +92,7 @@ class CompositePolicy:
             legs.append((by_name[name] if name is not None else None, leg.horizon))
         robot = sc.robot
         expected = admitted_states(c)
-        tube = CertifiedTube.from_certificate(c.to_json()) if monitor else None
+        tube = CertifiedTube.from_certificate(c.to_dict()) if monitor else None
         return cls(legs, (robot.u1_max, robot.u2_max), expected, monitor=tube)
 
     @property

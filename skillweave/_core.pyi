@@ -174,9 +174,6 @@ class Scenario:
     def regions(self) -> list[Region]: ...
     @property
     def region_names(self) -> list[str]: ...
-    @property
-    def params(self) -> ReachParams:
-        """The parameters the run used (the defaults filled in)."""
     def region(self, name: str) -> Region: ...
     @property
     def initial_sets(self) -> dict[str, InitialSet]: ...
@@ -760,11 +757,11 @@ class CertifiedTube:
         scaling_heading: float = 1.0,
     ) -> Self: ...
     @staticmethod
-    def from_certificate(json: str) -> CertifiedTube:
-        """The tube of a verified certificate (JSON text, recorded with ``record_hulls``): the
-        initial box X0 at step 0, then every leg's padded hulls in order (global step = Σ of the
-        previous horizons + the step in the leg). A diagnosis, missing hulls or missing steps
-        raise :class:`GeometryError` naming the field."""
+    def from_certificate(certificate: Document | str) -> CertifiedTube:
+        """The tube of a verified certificate (a document dict or JSON text, recorded with
+        ``record_hulls``): the initial box X0 at step 0, then every leg's padded hulls in order
+        (global step = Σ of the previous horizons + the step in the leg). A diagnosis, missing
+        hulls or missing steps raise :class:`GeometryError` naming the field."""
     def __len__(self) -> int: ...
     @property
     def first_step(self) -> int: ...

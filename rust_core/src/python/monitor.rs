@@ -153,12 +153,11 @@ impl PyCertifiedTube {
         Ok(Self::from_core(tube))
     }
 
-    /// The tube of a verified certificate (JSON text) recorded with its hulls: the initial box
-    /// at step 0, then every leg's padded hulls in order.
+    /// The tube of a verified certificate (a document dict, or JSON text) recorded with its
+    /// hulls: the initial box at step 0, then every leg's padded hulls in order.
     #[staticmethod]
-    fn from_certificate(json: &str) -> PyResult<Self> {
-        let cert =
-            crate::certificate::Certificate::from_json(json).map_err(super::compose::cert_to_py)?;
+    fn from_certificate(certificate: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let cert = super::certificate::document(certificate)?;
         Ok(Self::from_core(core::tube_from_certificate(&cert)?))
     }
 
