@@ -536,6 +536,34 @@ class Document:
         """The DOT text of the task's automaton."""
         return self.dfa.dot
 
+    def attempt_name(self, attempt: Attempt) -> str:
+        """The DFA move an attempted leg made (``q0->q2`` or a self-loop prefix) and its skill."""
+        what = (
+            f"q{attempt.from_state}->q{attempt.to_state}"
+            if attempt.move.kind is MoveKind.EDGE
+            else f"self-loop of q{attempt.from_state} for {attempt.move.steps} steps"
+        )
+        return f"{what} with {self.skills[attempt.skill].name}"
+
+    @staticmethod
+    def outcome(attempt: Attempt) -> str:
+        """What happened to an attempted leg, in words."""
+        return attempt.verdict.describe()
+
+    def reasons(self) -> list[str]:
+        """One line per edge tried (and per initial-set or budget problem); a certificate's
+        attempts too (the search's whole record)."""
+        out = []
+        if self.initial_failure:
+            out.append(f"initial set: {self.initial_failure}")
+        if self.certify_failure:
+            out.append(f"certifying re-run: {self.certify_failure}")
+        out.extend(self.no_candidates)
+        out.extend(f"{self.attempt_name(a)}: {self.outcome(a)}" for a in self.attempts)
+        if self.budget_exhausted:
+            out.append("the search stopped on its run budget (max_runs)")
+        return out
+
     def skill_goal(self, name: str | None) -> str | None:
         """The goal region of the skill ``name``."""
         return next((s.goal for s in self.skills if s.name == name), None)
@@ -578,33 +606,6 @@ class Certificate(Document):
 @dataclass(frozen=True, eq=False)
 class Diagnosis(Document):
     """Why nothing verified: every leg tried with skill, horizon reached and failing condition."""
-
-    def attempt_name(self, attempt: Attempt) -> str:
-        """The DFA move an attempted leg made (``q0->q2`` or a self-loop prefix) and its skill."""
-        what = (
-            f"q{attempt.from_state}->q{attempt.to_state}"
-            if attempt.move.kind is MoveKind.EDGE
-            else f"self-loop of q{attempt.from_state} for {attempt.move.steps} steps"
-        )
-        return f"{what} with {self.skills[attempt.skill].name}"
-
-    @staticmethod
-    def outcome(attempt: Attempt) -> str:
-        """What happened to an attempted leg, in words."""
-        return attempt.verdict.describe()
-
-    def reasons(self) -> list[str]:
-        """One line per edge tried (and per initial-set or budget problem)."""
-        out = []
-        if self.initial_failure:
-            out.append(f"initial set: {self.initial_failure}")
-        if self.certify_failure:
-            out.append(f"certifying re-run: {self.certify_failure}")
-        out.extend(self.no_candidates)
-        out.extend(f"{self.attempt_name(a)}: {self.outcome(a)}" for a in self.attempts)
-        if self.budget_exhausted:
-            out.append("the search stopped on its run budget (max_runs)")
-        return out
 
     def rollouts(self, scenario: Scenario, skills: list[ComposeSkill], n: int = 20,
                  seed: int = 0) -> list[F64]:  # fmt: skip
