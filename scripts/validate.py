@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from skillweave.cli_support import run_command
-from skillweave.verify import DEFAULT_SAMPLES, Certificate, Document, validate, verify
+from skillweave.verification import DEFAULT_SAMPLES, Certificate, Document, validate, verify
 
 
 def main() -> int:

@@ -1,6 +1,6 @@
 """The ``skillweave`` console script.
 
-* ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --eps E
+* ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --epsilon E
   --mode segment|step|trajectory|proven --search paper|complete|best --seed S --horizon H
   --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
   certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
@@ -115,7 +115,7 @@ SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder 
 
 def _parser() -> argparse.ArgumentParser:
     from skillweave import __version__
-    from skillweave.verify import DEFAULT_SAMPLES
+    from skillweave.options import DEFAULTS, add_verify_arguments
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
     p.add_argument("--version", action="version", version=f"skillweave {__version__}")
@@ -132,45 +132,54 @@ def _parser() -> argparse.ArgumentParser:
     task.add_argument("--task", help="a task name of the scenario or LTL text")
     task.add_argument("--automaton", help="a deterministic HOA v1 automaton file instead")
     v.add_argument("--init", default=None, help="initial set name (default: the task's)")
-    v.add_argument(
-        "--samples",
-        type=_count(0),  # 0 reaches the core's check (naming num_samples); < 0 is not a u64
-        default=None,
-        help=f"M, samples per set (default {DEFAULT_SAMPLES:,})",
-    )
-    v.add_argument("--eps", type=float, default=0.03, help="padding ε")
+    # 0 reaches the core's check (naming num_samples); < 0 is not a u64
+    add_verify_arguments(v, count=_count(0))
     v.add_argument(
         "--mode",
-        default="segment",
+        default=None,
         choices=["segment", "step", "trajectory", "proven"],
         help="segment/trajectory/step: sets estimated from samples; proven: every leg proven "
         "on pieces of X0 for every start and every noise sequence within V (bound kind proven: "
-        "probability 1 under the model; --samples and --eps are then not used)",
+        f"probability 1 under the model; --samples and --epsilon are then not used; default "
+        f"{DEFAULTS.mode})",
     )
     v.add_argument(
         "--proof-grid",
         type=_grid,
-        default=(5, 5, 1),
-        help="proven mode: the initial split of X0 as NX,NY,NTHETA (default 5,5,1)",
+        default=None,
+        help="proven mode: the initial split of X0 as NX,NY,NTHETA (default "
+        + ",".join(map(str, DEFAULTS.proof_grid))
+        + ")",
     )
     v.add_argument(
         "--proof-pieces",
         type=_count(1),
-        default=20_000,
-        help="proven mode: the most pieces alive in a leg (bisection budget, default 20000)",
+        default=None,
+        help="proven mode: the most pieces alive in a leg (bisection budget, default "
+        f"{DEFAULTS.proof_max_pieces})",
     )
     v.add_argument(
         "--proof-errors",
         type=_count(0),
-        default=24,
-        help="proven mode: error generators kept per piece (default 24)",
+        default=None,
+        help=f"proven mode: error generators kept per piece (default {DEFAULTS.proof_max_errors})",
     )
-    v.add_argument("--search", default="paper", choices=["paper", "complete", "best"])
+    v.add_argument(
+        "--search",
+        default=None,
+        choices=["paper", "complete", "best"],
+        help=f"default {DEFAULTS.search}",
+    )
     v.add_argument("--seed", type=_seed, default=0)
-    v.add_argument("--horizon", type=_count(0), default=50, help="H̄, the horizon bound per leg")
+    v.add_argument(
+        "--horizon",
+        type=_count(0),
+        default=None,
+        help=f"H̄, the horizon bound per leg (default {DEFAULTS.horizon})",
+    )
     v.add_argument(
         "--precision",
-        default="f64",
+        default=None,
         choices=["f64", "f32"],
         help="arithmetic of the skills' networks: f64 (default), or f32 as torch evaluates them "
         "(faster; segment and trajectory modes only: step mode's finite-sample bound needs the "
@@ -267,8 +276,8 @@ def _plots() -> Any:
 
 
 def _verify(a: argparse.Namespace) -> int:
-    from skillweave.verify import (
-        DEFAULT_SAMPLES,
+    from skillweave.options import options_from_args
+    from skillweave.verification import (
         Certificate,
         Diagnosis,
         load_skills,
@@ -279,23 +288,8 @@ def _verify(a: argparse.Namespace) -> int:
 
     sc = as_scenario(a.scenario)
     task = a.task if a.task is not None else read_input(Path(a.automaton), "automaton")
-    doc = verify(
-        sc,
-        task,
-        init=a.init,
-        samples=DEFAULT_SAMPLES if a.samples is None else a.samples,
-        eps=a.eps,
-        mode=a.mode,
-        search=a.search,
-        seed=a.seed,
-        horizon=a.horizon,
-        precision=a.precision,
-        progress=not a.quiet,
-        skills=a.skills,
-        proof_grid=a.proof_grid,
-        proof_max_pieces=a.proof_pieces,
-        proof_max_errors=a.proof_errors,
-    )
+    options = options_from_args(a, proof_max_pieces=a.proof_pieces, proof_max_errors=a.proof_errors)
+    doc = verify(sc, task, init=a.init, options=options, progress=not a.quiet, skills=a.skills)
     print(doc.summary())
     files: list[str] = []
     a.result.update(verified=bool(doc.verified), summary=doc.summary(), files=files)
@@ -315,7 +309,7 @@ def _verify(a: argparse.Namespace) -> int:
             stats = validate(
                 doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=a.skills, keep=a.rollouts
             )
-            trajectories = stats["trajectories"]
+            trajectories = list(stats.trajectories)
         for p in plots.write_all(doc, sc, out, trajectories=trajectories, rollouts=rollouts):
             print(f"wrote {p}")
             files.append(str(p))
@@ -328,15 +322,13 @@ def _verdict(positive: bool) -> int:
 
 
 def _check(a: argparse.Namespace) -> int:
-    from skillweave.verify import BOUND_MEANING, check
+    from skillweave.verification import check
 
     r = check(a.cert, scenario=a.scenario, skills=a.skills, seed=a.seed)
     if r.field is not None:
         print(f"field: {r.field}\nfound: {r.found}\nexpected: {r.expected}")
     if r.bound is not None and r.checks:
-        b = r.bound
-        value = "none" if b["value"] is None else f"{b['value']:.6f}"
-        print(f"bound: {value} ({b['kind']}): {BOUND_MEANING.get(b['kind'], b['kind'])}")
+        print(f"bound: {r.bound.describe()}: {r.bound.kind.meaning}")
         print(f"horizons: {r.horizons}")
     if r.reseeded is not None:
         print(f"re-run with the certifying seeds of session seed {a.seed}: {r.reseeded}")
@@ -355,7 +347,7 @@ def _check(a: argparse.Namespace) -> int:
 
 
 def _validate(a: argparse.Namespace) -> int:
-    from skillweave.verify import validate
+    from skillweave.verification import validate
 
     s = validate(
         a.cert,
@@ -366,7 +358,7 @@ def _validate(a: argparse.Namespace) -> int:
         noise=a.noise,
         tube=a.tube,
         progress=True,
-    )
+    ).to_dict()
     s.pop("trajectories", None)
     a.result.update(s)
     print(validation_summary(s))

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from skillweave import plots
 from skillweave.paper.commands import add_demo_arguments
-from skillweave.verify import Certificate, load_skills, validate, verify
+from skillweave.verification import Certificate, load_skills, validate, verify
 from skillweave.world import as_scenario
 
 CORRIDOR = "corridor"
@@ -89,16 +89,16 @@ def run(
     trajectories = None
     if isinstance(doc, Certificate):
         stats = validate(doc, rollouts=a.rollouts, seed=a.seed, scenario=sc, skills=skills, keep=20)
-        trajectories = stats.pop("trajectories")
+        trajectories = list(stats.trajectories)
         print(
-            f"validation: {stats['robots']} rollouts, {stats['accepted']} accepted, "
-            f"{stats['violations']} violations, {stats['outside_sets']} outside a certified set"
+            f"validation: {stats.robots} rollouts, {stats.accepted} accepted, "
+            f"{stats.violations} violations, {stats.outside_sets} outside a certified set"
         )
     files = plots.write_all(doc, sc, out, trajectories=trajectories, stats=stats)
     print(f"wrote {path}")
     for f in files:
         print(f"wrote {f}")
-    return 0 if stats is None or stats["ok"] else 1
+    return 0 if stats is None or stats.ok else 1
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from pathlib import Path
 from agents.evaluate import success_report
 from skillweave._core import Scenario, load_skill
 from skillweave.paper.reproduce import closest_approach, first_failure
-from skillweave.verify import Certificate, verify
+from skillweave.verification import Certificate, verify
 
 SETTINGS = ((600_000, 0.03), (50_000, 0.1), (50_000, 0.15), (50_000, 0.2))
 """(M, ε) pairs of the study: the paper's Sec. V setting, then the small M with growing padding."""

@@ -58,12 +58,14 @@ from skillweave._types import F64
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+from skillweave.certificate import Leg as StrategyLeg
+from skillweave.certificate import MoveKind, Verdict
 from skillweave.outputs import save_figure, write_atomic
 from skillweave.paper.commands import add_reproduce_arguments
 from skillweave.paper.table1 import table1 as make_table1
 from skillweave.reach import Law, Leg, initial_box, run_chain
 from skillweave.skills import SKILLS_ROOT
-from skillweave.verify import Certificate, Diagnosis, load_skills, validate, verify
+from skillweave.verification import Certificate, Diagnosis, load_skills, validate, verify
 from skillweave.world import as_scenario
 
 PAPER = {
@@ -129,7 +131,7 @@ def describe(doc: Certificate | Diagnosis, runtime: float) -> list[str]:
     lines = [f"- runtime: {runtime:.1f} s", f"- verified: **{doc.verified}**"]
     if isinstance(doc, Certificate):
         lines += [
-            f"- strategy (skills): {', '.join(str(s) for s in doc.skills)}",
+            f"- strategy (skills): {', '.join(doc.skill_names)}",
             f"- horizons H_k: {doc.horizons}",
             f"- bound: {bound_text(doc)}",
         ]
@@ -153,8 +155,8 @@ def validation(doc: Certificate | Diagnosis, sc: Scenario, st: Settings) -> list
 def bound_text(doc: Certificate) -> str:
     """The bound's value and kind."""
     b = doc.bound
-    value = "vacuous" if b.get("value") is None else f"{b['value']:.4f}"
-    return f"{value} ({b.get('kind')}, F = {b.get('total_horizon')})"
+    value = "vacuous" if b.value is None else f"{b.value:.4f}"
+    return f"{value} ({b.kind.value}, F = {b.total_horizon})"
 
 
 LEG_COLOURS = ("tab:orange", "tab:green", "tab:purple", "tab:brown")
@@ -164,15 +166,13 @@ POSITION_LABELS = ("position x₁ (m)", "position x₂ (m)")
 """Axis labels of every scene figure (the workspace plane)."""
 
 
-def leg_caption(k: int, leg: dict[str, Any]) -> str:
+def leg_caption(k: int, leg: StrategyLeg) -> str:
     """What leg ``k`` of a strategy is: an edge leg's skill and DFA edge, or a prefix (a
     self-loop leg) and the DFA state it stays in."""
-    kind = leg.get("kind") or {}
-    what = kind.get("kind", "edge") if isinstance(kind, dict) else str(kind)
-    skill = leg.get("skill") or "no skill"
-    if what == "edge":
-        return f"leg {k + 1}: {skill}, edge q{leg.get('from_state')}→q{leg.get('to_state')}"
-    return f"leg {k + 1}: {what} with {skill}, staying in q{leg.get('from_state')}"
+    skill = leg.skill or "no skill"
+    if leg.move.kind is MoveKind.EDGE:
+        return f"leg {k + 1}: {skill}, edge q{leg.from_state}→q{leg.to_state}"
+    return f"leg {k + 1}: {leg.move.kind.value} with {skill}, staying in q{leg.from_state}"
 
 
 def draw_initial_set(ax: Any, scenario: Scenario, init: str | None) -> list[Any]:
@@ -198,10 +198,10 @@ def draw_sets(ax: Any, doc: Certificate | Diagnosis) -> list[Any]:
     from matplotlib.lines import Line2D
 
     handles = []
-    for k, leg in enumerate(doc.data.get("strategy") or []):
+    for k, leg in enumerate(doc.strategy):
         colour = LEG_COLOURS[k % len(LEG_COLOURS)]
-        for s in leg.get("steps", []):
-            poly = np.asarray(s.get("polygon", []), dtype=np.float64)
+        for s in leg.steps:
+            poly = s.polygon
             if len(poly) >= 2:
                 closed = np.vstack([poly, poly[:1]])
                 ax.plot(closed[:, 0], closed[:, 1], color=colour, lw=0.6)
@@ -286,14 +286,14 @@ def sec5(out: Path, sc: Scenario, st: Settings) -> Section:
     return Section("Section V: the task", lines)
 
 
-def leg_gaps(leg: dict[str, Any], regions: Sequence[str]) -> dict[str, float]:
+def leg_gaps(leg: StrategyLeg, regions: Sequence[str]) -> dict[str, float]:
     """The smallest clearance of a leg's sets from each of ``regions`` that every set records (the
     distance by which a padded set misses the region inflated by the robot radius)."""
-    steps = leg.get("steps") or []
+    steps = leg.steps
     return {
-        name: min(s["clearance"][name] for s in steps)
+        name: min(s.clearance[name] for s in steps)
         for name in regions
-        if steps and all(name in s.get("clearance", {}) for s in steps)
+        if steps and all(name in s.clearance for s in steps)
     }
 
 
@@ -301,10 +301,10 @@ def closest_approach(doc: Certificate | Diagnosis, regions: Sequence[str]) -> li
     """Markdown lines: per leg, :func:`leg_gaps` (a padding ε larger by less than a gap would not
     have touched that region)."""
     lines = []
-    for k, leg in enumerate(doc.data.get("strategy") or []):
+    for k, leg in enumerate(doc.strategy):
         if gaps := leg_gaps(leg, regions):
             text = ", ".join(f"{name} {gap:.3f} m" for name, gap in gaps.items())
-            lines.append(f"  - leg {k + 1} ({leg.get('skill') or 'prefix'}): {text}")
+            lines.append(f"  - leg {k + 1} ({leg.skill or 'prefix'}): {text}")
     return lines
 
 
@@ -341,7 +341,7 @@ def chain_lines(
     clearance ≤ 0)."""
     lines: list[str] = []
     for name_k, r in zip(names, results, strict=False):
-        what = Diagnosis.outcome({"verdict": r.verdict})
+        what = Verdict.from_dict(r.verdict).describe()
         gaps = {
             name: min(st.clearances[name] for st in r.steps[1:] if name in st.clearances)
             for name in regions
@@ -406,10 +406,10 @@ def chain_figure(
 def first_failure(doc: Certificate | Diagnosis) -> str:
     """``verified`` or the failing leg of a diagnosis (after the legs that verified)."""
     if isinstance(doc, Certificate):
-        return f"verified ({', '.join(str(s) for s in doc.skills)}, F = {sum(doc.horizons)})"
-    d = Diagnosis(doc.data)
-    ok = [d.attempt_name(a) for a in d.attempts if a["verdict"]["kind"] == "verified"]
-    failed = [a for a in d.attempts if a["verdict"]["kind"] != "verified"]
+        return f"verified ({', '.join(doc.skill_names)}, F = {sum(doc.horizons)})"
+    d = doc
+    ok = [d.attempt_name(a) for a in d.attempts if a.verdict.kind.value == "verified"]
+    failed = [a for a in d.attempts if a.verdict.kind.value != "verified"]
     if failed:
         bad = f"{d.attempt_name(failed[0])}: {d.outcome(failed[0])}"
     else:
@@ -470,7 +470,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         "",
         *describe(doc, rt),
         "- legs tried:",
-        *[f"  - {r}" for r in Diagnosis(doc.data).reasons()[:8]],
+        *[f"  - {r}" for r in doc.reasons()[:8]],
         "- closest approach of the certified sets to the obstacles:",
         *closest_approach(doc, ("l4", "l5")),
         "",

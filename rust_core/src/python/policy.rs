@@ -20,11 +20,13 @@ fn to_py(e: PolicyError) -> PyErr {
     }
 }
 
-/// Parses a `precision` argument (`"f64"` or `"f32"`); another value raises `SkillError`
-/// quoting it.
-pub(crate) fn precision_of(name: &str) -> PyResult<policy::NetworkPrecision> {
-    policy::NetworkPrecision::parse(name).map_err(|e| SkillError::new_err(e.to_string()))
+impl From<PolicyError> for PyErr {
+    fn from(e: PolicyError) -> Self {
+        to_py(e)
+    }
 }
+
+use super::options::precision_of;
 
 /// Reads a 2-D array-like with `cols` columns as a row-major float64 buffer and its row count.
 fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(Vec<f64>, usize)> {
@@ -86,7 +88,9 @@ impl PySkill {
     fn load(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> PyResult<Self> {
         let skill = py
             .detach(|| policy::load_skill(&path, scenario_hash.as_deref()))
-            .map_err(to_py)?;
+            .map_err(|e| {
+                super::errors::skill_file_error(format!("skill file {}: {e}", path.display()))
+            })?;
         Ok(PySkill {
             inner: Arc::new(skill),
         })
@@ -96,9 +100,7 @@ impl PySkill {
     #[staticmethod]
     #[pyo3(signature = (data, scenario_hash=None))]
     fn from_bytes(py: Python<'_>, data: Vec<u8>, scenario_hash: Option<String>) -> PyResult<Self> {
-        let skill = py
-            .detach(|| policy::skill_from_bytes(&data, scenario_hash.as_deref()))
-            .map_err(to_py)?;
+        let skill = py.detach(|| policy::skill_from_bytes(&data, scenario_hash.as_deref()))?;
         Ok(PySkill {
             inner: Arc::new(skill),
         })
@@ -186,9 +188,7 @@ impl PySkill {
     ) -> PyResult<Bound<'py, PyAny>> {
         let precision = precision_of(precision)?;
         let (data, rows) = matrix(observations, "observations", self.inner.obs_dim())?;
-        let out = py
-            .detach(|| self.inner.evaluate_in(&data, precision))
-            .map_err(to_py)?;
+        let out = py.detach(|| self.inner.evaluate_in(&data, precision))?;
         rows_to_array(py, out, rows, self.inner.action_dim())
     }
 
@@ -204,12 +204,10 @@ impl PySkill {
     ) -> PyResult<Bound<'py, PyAny>> {
         let precision = precision_of(precision)?;
         let (data, rows) = matrix(states, "states", 3)?;
-        let out = py
-            .detach(|| {
-                self.inner
-                    .skill_action_in(&data, [u_max.0, u_max.1], precision)
-            })
-            .map_err(to_py)?;
+        let out = py.detach(|| {
+            self.inner
+                .skill_action_in(&data, [u_max.0, u_max.1], precision)
+        })?;
         rows_to_array(py, out, rows, 2)
     }
 
@@ -270,10 +268,7 @@ impl PySkill {
                 .lipschitz_state_to_input(&position_box(b)?, u)
                 .map_err(to_py),
             None => {
-                let network = self
-                    .inner
-                    .lipschitz_observation_to_input(u)
-                    .map_err(to_py)?;
+                let network = self.inner.lipschitz_observation_to_input(u)?;
                 Ok(policy::SkillLipschitz {
                     observation: 1.0,
                     total: network.product,
