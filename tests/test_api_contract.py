@@ -33,7 +33,7 @@ from skillweave._core import GoToPoint, Scenario, check_certificate, load_skill,
 from skillweave.cli import main
 from skillweave.reach import initial_box
 
-CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 SHARED = ("num_samples", "epsilon", "horizon", "mode", "seed", "scaling", "confidence")
 
 

@@ -18,7 +18,7 @@ from skillweave._core import Scenario
 from skillweave.certificate import MoveKind
 from skillweave.plots import failure_figure, highlighted_dot, transition_figure, write_all
 
-CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "tests" / "data" / "corridor.toml"
+CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 FAST = {"num_samples": 1500, "epsilon": 0.03, "horizon": 30, "progress": False}
 
 
