@@ -27,23 +27,24 @@ import sys
 import time
 from pathlib import Path
 
+from skillweave.certificate import Departures, RolloutStats
 from skillweave.verification import Certificate, validate, verify
 
 NOISES = ("iid", "switching", "adversarial")
 TUBES = ("certified", "search")
 
 
-def cell(s: dict) -> str:
+def cell(s: RolloutStats) -> str:
     """``outside / violations`` with the first step and the largest departures."""
 
-    def largest(d: dict) -> str:
-        return f"{d['max_distance']:.4f}" if d["robots"] else "-"
+    def largest(d: Departures) -> str:
+        return f"{d.max_distance:.4f}" if d.robots else "-"
 
-    d = s["set_departures"]
-    first = "" if d["first_step"] is None else f"t ≥ {d['first_step']}, "
+    d = s.set_departures
+    first = "" if d.first_step is None else f"t ≥ {d.first_step}, "
     return (
-        f"{s['outside_sets']} / {s['violations']} ({first}d {largest(d)}, "
-        f"θ {largest(s['heading_departures'])}, p {largest(s['position_departures'])})"
+        f"{s.outside_sets} / {s.violations} ({first}d {largest(d)}, "
+        f"θ {largest(s.heading_departures)}, p {largest(s.position_departures)})"
     )
 
 

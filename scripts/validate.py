@@ -77,15 +77,15 @@ def validate_main() -> int:
         noise=a.noise,
         tube=a.tube,
     )
-    stats.pop("trajectories", None)
-    stats["seconds"] = round(time.monotonic() - t0, 3)
-    print(json.dumps(stats, indent=2))
-    ok = stats["ok"]
+    record = stats.to_dict()
+    record.pop("trajectories", None)
+    record["seconds"] = round(time.monotonic() - t0, 3)
+    print(json.dumps(record, indent=2))
     print(
-        f"{stats['robots']} rollouts: {stats['violations']} violations, {stats['outside_sets']} "
-        f"outside a certified set -> {'OK' if ok else 'FAILED'}"
+        f"{stats.robots} rollouts: {stats.violations} violations, {stats.outside_sets} "
+        f"outside a certified set -> {'OK' if stats.ok else 'FAILED'}"
     )
-    return 0 if ok else 1
+    return 0 if stats.ok else 1
 
 
 if __name__ == "__main__":

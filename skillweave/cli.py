@@ -54,7 +54,7 @@ import contextlib
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from skillweave._core import SkillweaveError, read_input, set_limits
 from skillweave.cli_support import (
@@ -64,6 +64,9 @@ from skillweave.cli_support import (
     run_command,
 )
 from skillweave.outputs import RunFolder, write_atomic
+
+if TYPE_CHECKING:
+    from skillweave.certificate import RolloutStats
 
 
 def _grid(text: str) -> tuple[int, int, int]:
@@ -349,7 +352,7 @@ def _check(a: argparse.Namespace) -> int:
 def _validate(a: argparse.Namespace) -> int:
     from skillweave.verification import validate
 
-    s = validate(
+    stats = validate(
         a.cert,
         rollouts=a.rollouts,
         seed=a.seed,
@@ -358,30 +361,30 @@ def _validate(a: argparse.Namespace) -> int:
         noise=a.noise,
         tube=a.tube,
         progress=True,
-    ).to_dict()
-    s.pop("trajectories", None)
-    a.result.update(s)
-    print(validation_summary(s))
-    return _verdict(bool(s["ok"]))
+    )
+    record = stats.to_dict()
+    record.pop("trajectories", None)
+    a.result.update(record)
+    print(validation_summary(stats))
+    return _verdict(stats.ok)
 
 
-def validation_summary(s: dict[str, Any]) -> str:
+def validation_summary(s: RolloutStats) -> str:
     """Two lines: the task violations and the departures from the certified sets."""
     parts = []
-    for key, what, unit in (
-        ("set_departures", "3-D set", "scaled"),
-        ("position_departures", "position", "m"),
-        ("heading_departures", "heading", "rad"),
+    for d, what, unit in (
+        (s.set_departures, "3-D set", "scaled"),
+        (s.position_departures, "position", "m"),
+        (s.heading_departures, "heading", "rad"),
     ):
-        d = s[key]
         parts.append(
-            f"{what}: {d['robots']} robots (first at step {d['first_step']}, largest "
-            f"{d['max_distance']:.4g} {unit} outside)"
+            f"{what}: {d.robots} robots (first at step {d.first_step}, largest "
+            f"{d.max_distance:.4g} {unit} outside)"
         )
     return (
-        f"{s['robots']} rollouts, noise {s['noise']}, {s['tube']} tube: "
-        f"{s['violations']} task violations, {s['outside_sets']} left a {s['tube']} set "
-        f"-> {'OK' if s['ok'] else 'FAILED'}\n"
+        f"{s.robots} rollouts, noise {s.noise}, {s.tube} tube: "
+        f"{s.violations} task violations, {s.outside_sets} left a {s.tube} set "
+        f"-> {'OK' if s.ok else 'FAILED'}\n"
         "  " + "; ".join(parts)
     )
 

@@ -20,6 +20,7 @@ from typing import Any
 from skillweave.batch.plots import write_plots
 from skillweave.batch.spec import Job
 from skillweave.batch.store import Store
+from skillweave.certificate import Document
 from skillweave.outputs import write_atomic
 
 COLUMNS = (
@@ -60,14 +61,14 @@ def row(job: Job, stored: dict[str, Any]) -> dict[str, Any]:
     out["status"] = stored["status"]
     out["verified"] = stored["status"] == "verified" if doc is not None else None
     if doc is not None:
-        b = doc["bound"]
-        out["bound"] = b.get("value")
-        out["bound_kind"] = b.get("kind")
-        out["F"] = b.get("total_horizon")
-        legs = doc.get("strategy") or []
-        out["strategy"] = " ".join(leg["skill"] or "(jump)" for leg in legs) or None
-        out["horizons"] = " ".join(str(leg["horizon"]) for leg in legs) or None
-        out["leg_runs"] = doc["timings"]["runs"]
+        typed = Document.from_dict(doc)
+        out["bound"] = typed.bound.value
+        out["bound_kind"] = typed.bound.kind.value
+        out["F"] = typed.bound.total_horizon
+        legs = typed.strategy
+        out["strategy"] = " ".join(leg.skill or "(jump)" for leg in legs) or None
+        out["horizons"] = " ".join(str(leg.horizon) for leg in legs) or None
+        out["leg_runs"] = typed.timings.runs
     if stored["status"] != "missing":
         out["search_seconds"] = run.get("search_seconds")
         out["job_seconds"] = run.get("wall_seconds")
