@@ -27,8 +27,8 @@ from safetensors.numpy import load as load_tensors
 from scipy.spatial import ConvexHull
 
 from skillweave._core import Scenario, Skill, load_skill
+from skillweave.chain import Leg, initial_box, run_chain
 from skillweave.paper.reproduce import paper_order_legs
-from skillweave.reach import Leg, initial_box, run_chain
 
 F64 = np.ndarray
 

@@ -30,8 +30,8 @@ from skillweave import (
     verify,
 )
 from skillweave._core import GoToPoint, Scenario, check_certificate, load_skill, reach
+from skillweave.chain import initial_box
 from skillweave.cli import main
-from skillweave.reach import initial_box
 
 CORRIDOR = Path(__file__).resolve().parents[1] / "rust_core" / "scenarios" / "corridor.toml"
 SHARED = ("num_samples", "epsilon", "horizon", "mode", "seed", "scaling", "confidence")

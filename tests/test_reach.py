@@ -18,7 +18,7 @@ from skillweave._core import (
     reach,
     reach_sample_size,
 )
-from skillweave.reach import Leg, initial_box, run_chain
+from skillweave.chain import Leg, initial_box, run_chain
 
 STAY0 = [([], ["l1", "l4", "l5"])]
 REACH0 = [(["l3"], ["l1", "l4", "l5"])]

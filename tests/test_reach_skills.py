@@ -18,7 +18,7 @@ from skillweave._core import (
     reach,
     step,
 )
-from skillweave.reach import initial_box
+from skillweave.chain import initial_box
 
 SKILLS = Path(__file__).resolve().parents[1] / "agents" / "skills" / "paper"
 L3 = SKILLS / "l3.safetensors"

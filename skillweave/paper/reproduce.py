@@ -9,7 +9,7 @@ Writes ``report.md`` (tables, parameters, software version) and PNG figures into
   runtime; Fig. 4 analogue);
 * ``tradeoff``: M = 50,000 with ε = 0.1 (the paper: the first transition verifies, the second
   fails on obstacles): the paper's order (the composer on the task with ``!l1 U l3`` added, and
-  the two legs through ``skillweave.reach.run_chain``, Fig. 5 analogue), then the task as stated
+  the two legs through ``skillweave.chain.run_chain``, Fig. 5 analogue), then the task as stated
   (either order), an ε escalation and ``step`` mode;
 * ``sweep``: M ∈ {10k, 50k, 150k, 600k} × ε ∈ {0.01, 0.03, 0.1} (table and plot);
 * ``appendix_b``: the three-region sequence task;
@@ -60,10 +60,10 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 from skillweave.certificate import Leg as StrategyLeg
 from skillweave.certificate import MoveKind, Verdict
+from skillweave.chain import Law, Leg, initial_box, run_chain
 from skillweave.outputs import save_figure, write_atomic
 from skillweave.paper.commands import add_reproduce_arguments
 from skillweave.paper.table1 import table1 as make_table1
-from skillweave.reach import Law, Leg, initial_box, run_chain
 from skillweave.skills import SKILLS_ROOT
 from skillweave.verification import Certificate, Diagnosis, load_skills, validate, verify
 from skillweave.world import as_scenario
@@ -458,7 +458,7 @@ def tradeoff(out: Path, sc: Scenario, st: Settings) -> Section:
         f"with `!l1 U l3` added (`{PAPER_ORDER}`):",
         "",
         *describe(order_doc, order_rt),
-        "- the same two legs run one after the other (`skillweave.reach.run_chain`, drawn below; "
+        "- the same two legs run one after the other (`skillweave.chain.run_chain`, drawn below; "
         "closest approach: how far the padded sets miss each obstacle inflated by the robot "
         f"radius): {verdict}",
         *chain_lines(chain, ("ξ3", "ξ1"), ("l4", "l5")),

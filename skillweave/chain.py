@@ -1,4 +1,4 @@
-"""Friendlier helpers over the ε-RandUP engine of :mod:`skillweave._core`.
+"""Chaining reach-avoid transitions, and the initial box of a scenario, over the ε-RandUP engine.
 
 The engine itself is :func:`skillweave._core.reach` (one DFA transition); this module adds the
 initial box of a scenario and the chaining of transitions as the paper does it (the next
