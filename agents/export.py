@@ -18,7 +18,6 @@ Observation normalisation from a ``VecNormalize`` (``obs_rms.mean``, ``obs_rms.v
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,14 +27,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
-from safetensors.numpy import save, save_file
 from torch import nn
 
+from skillweave._core import OBSERVATION_DIMS, SKILL_FORMAT_VERSION, Skill
 from skillweave._types import F32
 
-FORMAT_VERSION = 1
-METADATA_KEY = "skillweave"
-OBSERVATION_DIMS: dict[str, int] = {"goal_relative_v1": 6}
+FORMAT_VERSION = SKILL_FORMAT_VERSION
+"""The skill format's version (the core's; restated nowhere)."""
 
 
 class ExportError(ValueError):
@@ -199,14 +197,14 @@ def skill_metadata(
     }
 
 
-def _tensors(
-    weights: Sequence[npt.ArrayLike], biases: Sequence[npt.ArrayLike]
-) -> dict[str, np.ndarray]:
-    tensors: dict[str, np.ndarray] = {}
-    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-        tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
-        tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
-    return tensors
+def skill_from_layers(
+    weights: Sequence[npt.ArrayLike],
+    biases: Sequence[npt.ArrayLike],
+    metadata: Mapping[str, Any],
+) -> Skill:
+    """The validated core skill of layers and a metadata document (the core writes the format:
+    float32 tensors, the document under its metadata key)."""
+    return Skill.from_arrays(list(weights), list(biases), dict(metadata))
 
 
 def skill_bytes(
@@ -215,7 +213,7 @@ def skill_bytes(
     metadata: Mapping[str, Any],
 ) -> bytes:
     """The bytes of a skill file holding layers and a metadata document (float32 tensors)."""
-    return save(_tensors(weights, biases), metadata={METADATA_KEY: json.dumps(dict(metadata))})
+    return skill_from_layers(weights, biases, metadata).to_bytes()
 
 
 def write_skill(
@@ -224,13 +222,9 @@ def write_skill(
     biases: Sequence[npt.ArrayLike],
     metadata: Mapping[str, Any],
 ) -> Path:
-    """Writes layers and a metadata document as a skill file (float32 tensors)."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    save_file(
-        _tensors(weights, biases), str(out), metadata={METADATA_KEY: json.dumps(dict(metadata))}
-    )
-    return out
+    """Writes layers and a metadata document as a skill file (float32 tensors), whole or not at
+    all; the document is validated by the core first."""
+    return Path(skill_from_layers(weights, biases, metadata).save(Path(path)))
 
 
 def export_skill(

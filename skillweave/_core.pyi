@@ -6,8 +6,9 @@ a non-finite value raises :class:`ShapeError` naming the argument and the shape 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from os import PathLike
+from pathlib import Path
 from typing import Any, ClassVar, Literal, final
 
 import numpy as np
@@ -328,6 +329,17 @@ class Skill:
     def load(path: str | PathLike[str], scenario_hash: str | None = None) -> Skill: ...
     @staticmethod
     def from_bytes(data: bytes, scenario_hash: str | None = None) -> Skill: ...
+    @staticmethod
+    def from_arrays(
+        weights: Sequence[npt.ArrayLike],
+        biases: Sequence[npt.ArrayLike],
+        metadata: Mapping[str, object],
+        scenario_hash: str | None = None,
+    ) -> Skill:
+        """A validated skill from its layers ((out, in) weights, (out,) biases; stored as float32)
+        and its metadata document: the skill format's only writer (``save``, ``to_bytes``)."""
+    def save(self, path: str | PathLike[str]) -> Path:
+        """Writes the skill file whole or not at all (creating parent folders); the path."""
     def to_bytes(self) -> bytes:
         """The skill re-encoded as a .safetensors file (float32 weights)."""
     def __reduce__(self) -> tuple[object, tuple[bytes]]:
@@ -376,6 +388,13 @@ class Skill:
         u_max: tuple[float, float] | None = None,
     ) -> dict[str, float | list[float]]:
         """The factors: observation, layers (per-layer norm bounds), network, total."""
+
+SKILL_FORMAT_VERSION: int
+"""The skill file format version the core reads and writes."""
+SKILL_METADATA_KEY: str
+"""The ``__metadata__`` key holding a skill's JSON document."""
+OBSERVATION_DIMS: dict[str, int]
+"""The observation transforms the core knows, with their dimensions."""
 
 def load_skill(path: str | PathLike[str], scenario_hash: str | None = None) -> Skill:
     """``Skill.load``."""

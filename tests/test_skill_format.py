@@ -495,3 +495,52 @@ def test_evaluate_releases_the_gil(relu_skill: Any) -> None:
     # The input conversion (GIL held) is a small part; the Rust work itself is GIL-free.
     print(f"longest pause {max(gaps) * 1e3:.1f} ms, evaluate {duration * 1e3:.1f} ms")
     assert max(gaps) < 0.5 * duration, (max(gaps), duration)
+
+
+def test_the_core_writes_the_format_from_arrays(tmp_path: Path) -> None:
+    """``Skill.from_arrays(...).save(...)`` is the format's writer: what it writes loads back to
+    the same network (float32-rounded), ``agents.export`` restates no format constant, and the
+    constants come from the core."""
+    import agents.export as export
+    from skillweave import _core
+
+    sizes = [6, 5, 2]
+    rng = np.random.default_rng(3)
+    weights = [rng.standard_normal((o, i)) for i, o in zip(sizes[:-1], sizes[1:], strict=True)]
+    biases = [rng.standard_normal(o) for o in sizes[1:]]
+    skill = skillweave.Skill.from_arrays(weights, biases, base_meta(sizes))
+    out = skill.save(tmp_path / "deep" / "s.safetensors")
+    assert out == tmp_path / "deep" / "s.safetensors" and sorted(
+        p.name for p in out.parent.iterdir()
+    ) == ["s.safetensors"]
+    again = skillweave.load_skill(out)
+    obs = rng.standard_normal((7, 6))
+    np.testing.assert_array_equal(again.evaluate(obs), skill.evaluate(obs))
+    assert again.to_bytes() == skill.to_bytes() == out.read_bytes()
+    w32 = [w.astype(np.float32) for w in weights]
+    b32 = [b.astype(np.float32) for b in biases]
+    assert export.skill_bytes(w32, b32, base_meta(sizes)) == skill.to_bytes()
+    assert export.FORMAT_VERSION == _core.SKILL_FORMAT_VERSION == base_meta(sizes)["format_version"]
+    assert export.OBSERVATION_DIMS is _core.OBSERVATION_DIMS or export.OBSERVATION_DIMS == {
+        "goal_relative_v1": 6
+    }
+    assert not hasattr(export, "METADATA_KEY") and _core.SKILL_METADATA_KEY == "skillweave"
+
+
+def test_from_arrays_refuses_bad_layers_and_documents(tmp_path: Path) -> None:
+    """A layer of the wrong rank is a ``ShapeError`` naming the tensor; a document the format
+    refuses is a ``SkillFileError`` (a ``SkillError``) naming the field; nothing is written."""
+    sizes = [6, 5, 2]
+    w = [np.zeros((5, 6)), np.zeros((2, 5))]
+    b = [np.zeros(5), np.zeros(2)]
+    with pytest.raises(ShapeError, match=r"layers\.1\.bias"):
+        skillweave.Skill.from_arrays(w, [b[0], np.zeros((2, 1))], base_meta(sizes))
+    with pytest.raises(ShapeError, match="2 weight matrices but 1 bias"):
+        skillweave.Skill.from_arrays(w, b[:1], base_meta(sizes))
+    meta = base_meta(sizes)
+    meta["activation"] = "gelu"
+    with pytest.raises(skillweave.SkillFileError, match="gelu"):
+        skillweave.Skill.from_arrays(w, b, meta)
+    with pytest.raises(SkillError, match="layer_sizes|shape"):
+        skillweave.Skill.from_arrays(w, b, base_meta([6, 4, 2]))
+    assert list(tmp_path.iterdir()) == []

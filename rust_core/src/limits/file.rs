@@ -1,9 +1,9 @@
 //! Reading input files: only regular files are read (a device, FIFO, socket or directory — also
 //! behind a symlink — is refused before it is opened for reading), and only up to a size cap,
 //! checked on the open handle and again while reading (a file that grows is cut off and
-//! refused).
+//! refused). Output files are written whole or not at all ([`write_atomic`]).
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::Path;
 
 use thiserror::Error;
@@ -133,6 +133,27 @@ pub fn read_regular_text(path: &Path, what: &str, limit: u64) -> Result<String, 
         path: path.display().to_string(),
         offset: e.utf8_error().valid_up_to(),
     })
+}
+
+/// Writes `data` to `path` through a temporary file in the same folder, synced, then renamed.
+pub fn write_atomic(path: &Path, data: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::other("not a file name"))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(data)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ pub mod work;
 
 use thiserror::Error;
 
-pub use file::{read_regular, read_regular_text, FileError};
+pub use file::{read_regular, read_regular_text, write_atomic, FileError};
 pub use interrupt::{check_interrupt, Interrupted};
 pub use memory::{check_memory, max_memory, set_max_memory};
 pub use work::{max_dfa_work, set_max_dfa_work};

@@ -52,6 +52,41 @@ fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(Vec<f64>
     Ok((data, shape[0]))
 }
 
+/// A float array-like of rank `ndim` as a float32 tensor (values rounded to binary32, as the file
+/// stores them); `ShapeError` naming `name` otherwise.
+fn f32_tensor(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    ndim: usize,
+) -> PyResult<policy::container::RawTensor> {
+    let py = obj.py();
+    let kwargs = [("dtype", "float64")].into_py_dict(py)?;
+    let arr = py
+        .import("numpy")?
+        .getattr("ascontiguousarray")?
+        .call((obj,), Some(&kwargs))
+        .map_err(|e| ShapeError::new_err(format!("`{name}` is not a numeric array: {e}")))?;
+    let arr = arr.cast::<PyArrayDyn<f64>>()?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != ndim {
+        return Err(ShapeError::new_err(format!(
+            "`{name}` has shape {shape:?}, expected {ndim} dimension(s)"
+        )));
+    }
+    let ro = arr.readonly();
+    let values = ro
+        .as_slice()
+        .map_err(|e| ShapeError::new_err(format!("`{name}`: {e}")))?
+        .iter()
+        .map(|&v| v as f32 as f64)
+        .collect();
+    Ok(policy::container::RawTensor {
+        dtype: policy::container::Dtype::F32,
+        shape,
+        values,
+    })
+}
+
 fn rows_to_array<'py>(
     py: Python<'py>,
     data: Vec<f64>,
@@ -104,6 +139,65 @@ impl PySkill {
         Ok(PySkill {
             inner: Arc::new(skill),
         })
+    }
+
+    /// Builds and validates a skill from its affine layers (`weights[i]` of shape `(out, in)`,
+    /// `biases[i]` of shape `(out,)`, any float dtype, stored as float32) and its metadata document
+    /// (a dict; schema `rust_core/src/policy/format.rs`). The format's only writer: `save` and
+    /// `to_bytes` write what this validated. A layer of the wrong rank is a `ShapeError` naming it;
+    /// a document or layer the format refuses is the loader's error (`SkillFileError`).
+    #[staticmethod]
+    #[pyo3(signature = (weights, biases, metadata, scenario_hash=None))]
+    fn from_arrays(
+        py: Python<'_>,
+        weights: Vec<Bound<'_, PyAny>>,
+        biases: Vec<Bound<'_, PyAny>>,
+        metadata: &Bound<'_, PyAny>,
+        scenario_hash: Option<String>,
+    ) -> PyResult<Self> {
+        if weights.len() != biases.len() {
+            return Err(ShapeError::new_err(format!(
+                "{} weight matrices but {} bias vectors",
+                weights.len(),
+                biases.len()
+            )));
+        }
+        let mut c = policy::container::Container::default();
+        for (i, (w, b)) in weights.iter().zip(&biases).enumerate() {
+            let (name_w, name_b) = (
+                policy::SkillMetadata::weight_name(i),
+                policy::SkillMetadata::bias_name(i),
+            );
+            c.tensors.insert(name_w.clone(), f32_tensor(w, &name_w, 2)?);
+            c.tensors.insert(name_b.clone(), f32_tensor(b, &name_b, 1)?);
+        }
+        let doc = super::convert::from_py(metadata, "metadata")?;
+        c.metadata
+            .insert(policy::METADATA_KEY.into(), doc.to_string());
+        let skill = py
+            .detach(|| policy::skill_from_container(c, scenario_hash.as_deref()))
+            .map_err(|e| super::errors::skill_file_error(format!("skill from arrays: {e}")))?;
+        Ok(PySkill {
+            inner: Arc::new(skill),
+        })
+    }
+
+    /// Writes the skill as a `.safetensors` file (whole or not at all: a temporary file in the
+    /// same folder, renamed); creates missing parent folders. Returns the path.
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<PathBuf> {
+        py.detach(|| -> std::io::Result<()> {
+            if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent)?;
+            }
+            crate::limits::write_atomic(&path, &self.inner.to_bytes())
+        })
+        .map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!(
+                "cannot write skill file {}: {e}",
+                path.display()
+            ))
+        })?;
+        Ok(path)
     }
 
     /// The skill re-encoded as a `.safetensors` file.
@@ -290,5 +384,13 @@ fn load_skill(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> P
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySkill>()?;
     m.add_function(wrap_pyfunction!(load_skill, m)?)?;
+    m.add("SKILL_FORMAT_VERSION", policy::FORMAT_VERSION)?;
+    m.add("SKILL_METADATA_KEY", policy::METADATA_KEY)?;
+    let dims = PyDict::new(m.py());
+    dims.set_item(
+        crate::observation::GOAL_RELATIVE_V1,
+        crate::observation::ObservationTransform::DIM,
+    )?;
+    m.add("OBSERVATION_DIMS", dims)?;
     Ok(())
 }
