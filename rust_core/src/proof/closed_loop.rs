@@ -43,19 +43,38 @@ impl StageTimes {
 }
 
 #[derive(Debug, Clone)]
-struct Norm {
-    mean: Vec<f64>,
+pub(super) struct Norm {
+    pub(super) mean: Vec<f64>,
     /// Bounds of `1 / sqrt(var + ε)`.
-    scale: Vec<(f64, f64)>,
-    clip: f64,
+    pub(super) scale: Vec<(f64, f64)>,
+    pub(super) clip: f64,
 }
 
 #[derive(Debug, Clone)]
-struct DenseLayer {
-    weight: Vec<f64>,
-    bias: Vec<f64>,
-    rows: usize,
-    cols: usize,
+pub(super) struct DenseLayer {
+    pub(super) weight: Vec<f64>,
+    pub(super) bias: Vec<f64>,
+    pub(super) rows: usize,
+    pub(super) cols: usize,
+}
+
+/// Enclosures of the closed loop's intermediate values over a piece, recorded by
+/// [`ProvableSkill::ranges`] from the same affine forms as [`ProvableSkill::image`] (what the
+/// local Lipschitz bounds of [`super::lipschitz`] read the slopes of the non-linear maps from).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoopRanges {
+    /// The rotated goal offset `(b_x, b_y)` of the observation.
+    pub offset: Vec<(f64, f64)>,
+    /// The normalised observation before its clip (empty without normalisation).
+    pub normalised: Vec<(f64, f64)>,
+    /// Every layer's pre-activation (the last one: the network's output before the action map).
+    pub pre: Vec<Vec<(f64, f64)>>,
+    /// The physical inputs before `Proj_U`.
+    pub scaled: Vec<(f64, f64)>,
+    /// The physical inputs after `Proj_U`.
+    pub inputs: Vec<(f64, f64)>,
+    /// Hidden neurons whose pre-activation range straddles the kink (ReLU) or 0 (tanh).
+    pub straddling: usize,
 }
 
 /// A skill prepared for sound bounds: its weights, normaliser, action map, goal point, and the
@@ -63,15 +82,15 @@ struct DenseLayer {
 #[derive(Debug, Clone)]
 pub struct ProvableSkill {
     name: String,
-    layers: Vec<DenseLayer>,
-    activation: Activation,
-    norm: Option<Norm>,
-    action: ActionKind,
-    low: Vec<f64>,
-    high: Vec<f64>,
-    goal: [f64; 2],
-    u_max: [f64; 2],
-    tau: f64,
+    pub(super) layers: Vec<DenseLayer>,
+    pub(super) activation: Activation,
+    pub(super) norm: Option<Norm>,
+    pub(super) action: ActionKind,
+    pub(super) low: Vec<f64>,
+    pub(super) high: Vec<f64>,
+    pub(super) goal: [f64; 2],
+    pub(super) u_max: [f64; 2],
+    pub(super) tau: f64,
 }
 
 impl ProvableSkill {
@@ -163,6 +182,26 @@ impl ProvableSkill {
         dom: &Domain,
         times: &mut StageTimes,
     ) -> ([Aff; 3], usize, usize) {
+        self.image_recorded(centre, dom, times, None)
+    }
+
+    /// The enclosures of the intermediate values over the domain `dom` of `δ = x − centre`
+    /// (see [`LoopRanges`]).
+    pub fn ranges(&self, centre: [f64; 3], dom: &Domain) -> LoopRanges {
+        let mut rec = LoopRanges::default();
+        let (_, _, straddling) =
+            self.image_recorded(centre, dom, &mut StageTimes::default(), Some(&mut rec));
+        rec.straddling = straddling;
+        rec
+    }
+
+    fn image_recorded(
+        &self,
+        centre: [f64; 3],
+        dom: &Domain,
+        times: &mut StageTimes,
+        mut rec: Option<&mut LoopRanges>,
+    ) -> ([Aff; 3], usize, usize) {
         let t0 = Instant::now();
         let mut fresh = 0usize;
         let x = [0, 1, 2].map(|i| Aff::state(i, centre[i]));
@@ -175,6 +214,9 @@ impl ProvableSkill {
         let cdy = mul(&c, &dy, dom, &mut fresh);
         let bx = add(&cdx, &sdy, dom);
         let by = lincomb(&[-1.0, 1.0], &[&sdx, &cdy], 0.0, dom);
+        if let Some(r) = rec.as_deref_mut() {
+            r.offset = vec![bx.range(dom), by.range(dom)];
+        }
         let mut h: Vec<Aff> = vec![x[0].clone(), x[1].clone(), c, s, bx, by];
         if let Some(n) = &self.norm {
             h = h
@@ -184,6 +226,9 @@ impl ProvableSkill {
                     let centred = affine(o, 1.0, -n.mean[i], dom);
                     let (k_lo, k_hi) = n.scale[i];
                     let z = scale_interval(&centred, k_lo, k_hi, dom);
+                    if let Some(r) = rec.as_deref_mut() {
+                        r.normalised.push(z.range(dom));
+                    }
                     clip(&z, -n.clip, n.clip, dom, &mut fresh)
                 })
                 .collect();
@@ -198,6 +243,9 @@ impl ProvableSkill {
                     lincomb(w, &refs, layer.bias[i], dom)
                 })
                 .collect();
+            if let Some(r) = rec.as_deref_mut() {
+                r.pre.push(next.iter().map(|a| a.range(dom)).collect());
+            }
             if li + 1 < self.layers.len() {
                 next = next
                     .iter()
@@ -232,7 +280,12 @@ impl ProvableSkill {
                     }
                 };
                 let scaled = affine(&a, self.u_max[i], 0.0, dom);
-                clip(&scaled, -self.u_max[i], self.u_max[i], dom, &mut fresh)
+                let u = clip(&scaled, -self.u_max[i], self.u_max[i], dom, &mut fresh);
+                if let Some(r) = rec.as_deref_mut() {
+                    r.scaled.push(scaled.range(dom));
+                    r.inputs.push(u.range(dom));
+                }
+                u
             })
             .collect();
         let u2 = u.pop().expect("two inputs");

@@ -18,6 +18,9 @@
 //! - [`relax`]: ReLU (DeepZ, Singh et al., NeurIPS 2018), `tanh`, `clip`.
 //! - [`trig`]: `cos`, `sin`, `sinc` with Lagrange remainders.
 //! - [`closed_loop`]: one skill's closed loop on affine forms ([`ProvableSkill`]).
+//! - [`interval`]: interval scalars and matrices with outward rounding.
+//! - [`lipschitz`]: local Lipschitz bounds of the closed-loop step over boxes and sets (step
+//!   mode's Theorem 2).
 //! - [`piece`]: pieces, substitution of a trajectory's own start and noise, projection.
 //! - [`tube`]: chains of legs on pieces with bisection within a budget ([`prove_chain`]).
 //! - [`strategy`]: a scenario's strategy by region names ([`prove_strategy`]).
@@ -63,6 +66,8 @@
 pub mod affine;
 pub mod closed_loop;
 pub mod error;
+pub mod interval;
+pub mod lipschitz;
 pub mod piece;
 pub mod relax;
 pub mod round;
@@ -70,8 +75,9 @@ pub mod strategy;
 pub mod trig;
 pub mod tube;
 
-pub use closed_loop::{ProvableSkill, StageTimes};
+pub use closed_loop::{LoopRanges, ProvableSkill, StageTimes};
 pub use error::{ProofError, Unsupported};
+pub use lipschitz::{LocalBound, LocalGrid};
 pub use piece::{Piece, Symbol};
 pub use strategy::{prove_strategy, NamedGuard, NamedLeg};
 pub use tube::{
