@@ -161,7 +161,14 @@ fn local_bounds_dominate_sampled_ratios_and_stay_below_the_global_bound_on_rando
                     for _ in 0..3 {
                         let (lo, hi) = random_box(&mut rng);
                         let set = ReachSet::Box(BoxSet::new(lo, hi).unwrap());
-                        let local = case.prov.local_lipschitz_set(&set, LocalGrid([2, 2, 2]), s);
+                        let local = case.prov.local_lipschitz_set(
+                            &set,
+                            LocalGrid {
+                                cells: [2, 2, 2],
+                                refine: 0,
+                            },
+                            s,
+                        );
                         let (seen, seen_d) = case.ratios(&box_pairs(&mut rng, lo, hi, 2_000), s);
                         let what = format!("{act}/{kind}/{normalize} {s:?} box {lo:?}..{hi:?}");
                         assert!(seen <= local.lipschitz, "{what}: ratio {seen} > {local:?}");
@@ -252,6 +259,14 @@ fn shipped_skills_local_bounds_on_boxes_and_padded_hulls() {
         let local = case
             .prov
             .local_lipschitz_set(&set, LocalGrid::default(), &s);
+        let grid_only = case.prov.local_lipschitz_set(
+            &set,
+            LocalGrid {
+                cells: [6, 6, 6],
+                refine: 0,
+            },
+            &s,
+        );
         let (xs, _) = sample_set(&set, 4_000, 5, 0);
         let mut pairs: Vec<_> = xs.chunks_exact(2).map(|p| (p[0], p[1])).collect();
         // Close pairs inside the set too.
@@ -270,14 +285,24 @@ fn shipped_skills_local_bounds_on_boxes_and_padded_hulls() {
             case.global
         );
         // Pieces of the bounding box that cannot meet the thin set are skipped.
-        assert!(local.pieces < 216, "{goal}: {local:?}");
+        assert!(grid_only.pieces < 216, "{goal}: {grid_only:?}");
+        // Refining the worst pieces tightens the bound further than a finer fixed grid.
+        assert!(
+            seen <= grid_only.lipschitz && local.lipschitz <= grid_only.lipschitz,
+            "{goal}: {local:?} vs {grid_only:?}"
+        );
         // Boxes.
         for _ in 0..3 {
             let (lo, hi) = random_box(&mut rng);
             let set = ReachSet::Box(BoxSet::new(lo, hi).unwrap());
-            let local = case
-                .prov
-                .local_lipschitz_set(&set, LocalGrid([3, 3, 3]), &s);
+            let local = case.prov.local_lipschitz_set(
+                &set,
+                LocalGrid {
+                    cells: [3, 3, 3],
+                    refine: 40,
+                },
+                &s,
+            );
             let (seen, _) = case.ratios(&box_pairs(&mut rng, lo, hi, 2_000), &s);
             assert!(
                 seen <= local.lipschitz && local.lipschitz <= case.global,

@@ -11,7 +11,8 @@ use super::observation::PositionBox;
 use super::{NetworkPrecision, PolicyError, Skill};
 use crate::dynamics::{Input, RobotParams, State};
 use crate::geometry::Layout;
-use crate::reach::{FeedbackLaw, ReachError};
+use crate::proof::{LocalBound, LocalGrid, ProvableSkill};
+use crate::reach::{FeedbackLaw, ReachError, ReachSet, Scaling};
 
 /// A skill driving the closed loop.
 #[derive(Debug, Clone)]
@@ -83,6 +84,23 @@ impl FeedbackLaw for SkillLaw {
     fn lipschitz_bound(&self) -> Option<f64> {
         (self.precision == NetworkPrecision::F64 && self.lipschitz.is_finite())
             .then_some(self.lipschitz)
+    }
+
+    /// The proof engine's local bound (`crate::proof::lipschitz`) in `f64`; `None` in `f32`
+    /// (as for the global bound) or when the engine has no relaxation for the skill.
+    fn local_lipschitz(
+        &self,
+        robot: &RobotParams,
+        scaling: &Scaling,
+        set: &ReachSet,
+        grid: LocalGrid,
+    ) -> Option<LocalBound> {
+        if self.precision != NetworkPrecision::F64 {
+            return None;
+        }
+        let prov = ProvableSkill::new(&self.skill, robot).ok()?;
+        let b = prov.local_lipschitz_set(set, grid, scaling);
+        b.lipschitz.is_finite().then_some(b)
     }
 
     fn name(&self) -> &str {

@@ -39,16 +39,33 @@ pub struct LocalBound {
     pub straddling: usize,
 }
 
-/// How the bounding box of a set is split into pieces: `grid[i]` equal parts along state
-/// coordinate `i` (each ≥ 1).
+/// How the bounding box of a set is covered by pieces: first `cells[i]` equal parts along state
+/// coordinate `i` (each ≥ 1), then up to `refine` further evaluations, each halving the piece
+/// with the largest bound along its widest side (in scaled coordinates). The bound is the
+/// largest over the leaves at any time, so the refinement only tightens it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct LocalGrid(pub [usize; 3]);
+pub struct LocalGrid {
+    /// The initial grid.
+    pub cells: [usize; 3],
+    /// Evaluations spent refining the worst pieces (two per split).
+    pub refine: usize,
+}
 
 impl Default for LocalGrid {
-    /// 6 × 6 × 6 pieces.
+    /// 4 × 4 × 4 pieces, then 2,000 refining evaluations.
     fn default() -> Self {
-        LocalGrid([6, 6, 6])
+        LocalGrid {
+            cells: [4, 4, 4],
+            refine: 2_000,
+        }
     }
+}
+
+/// A piece of the covering with its bound.
+struct Leaf {
+    lower: State,
+    upper: State,
+    bound: LocalBound,
 }
 
 /// The slope range of a component-wise clip to `[lo, hi]` over an input range `r`: 1 inside,
@@ -199,9 +216,10 @@ impl ProvableSkill {
         }
     }
 
-    /// The local bound over a convex set: its bounding box split by `grid`, the pieces that
-    /// cannot meet the set skipped, the largest bound of the rest. Sound for every pair in a
-    /// *convex* set (the segment between them crosses the pieces; see `docs/lipschitz.md`).
+    /// The local bound over a convex set: its bounding box covered by pieces (`grid`), the
+    /// pieces that cannot meet the set skipped, the largest bound of the rest. Sound for every
+    /// pair in a *convex* set (the segment between them crosses the pieces; see
+    /// `docs/lipschitz.md`).
     pub fn local_lipschitz_set(
         &self,
         set: &ReachSet,
@@ -221,55 +239,106 @@ impl ProvableSkill {
                 )
             }
         };
-        let g = grid.0.map(|n| n.max(1));
-        let mut best = LocalBound {
-            lipschitz: 0.0,
-            delta_lipschitz: 0.0,
-            pieces: 0,
-            straddling: 0,
+        // Whether a piece may meet the set: the hull's largest face violation at the piece's
+        // centre is at most the padding plus the piece's half-diagonal (faces have unit
+        // normals, so the violation is 1-Lipschitz in scaled coordinates).
+        let may_meet = |pl: State, pu: State| match padded {
+            None => true,
+            Some(p) => {
+                let sc = p.scaling().diag();
+                let cz = [0, 1, 2].map(|d| 0.5 * (pl[d] + pu[d]) * sc[d]);
+                let hd = [0, 1, 2]
+                    .map(|d| 0.5 * (pu[d] - pl[d]) * sc[d])
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<f64>()
+                    .sqrt();
+                p.hull().max_violation(cz) <= (p.radius() + hd) * (1.0 + 1e-9) + 1e-12
+            }
         };
+        let eval = |pl: State, pu: State| {
+            let mut b = self.local_lipschitz_box(pl, pu, scaling);
+            // A NaN (non-finite input) must not be swallowed by `max`.
+            if b.lipschitz.is_nan() || b.delta_lipschitz.is_nan() {
+                b.lipschitz = f64::INFINITY;
+                b.delta_lipschitz = f64::INFINITY;
+            }
+            Leaf {
+                lower: pl,
+                upper: pu,
+                bound: b,
+            }
+        };
+        let g = grid.cells.map(|n| n.max(1));
+        let mut leaves: Vec<Leaf> = Vec::new();
+        let mut evaluated = 0usize;
         for i in 0..g[0] {
             for j in 0..g[1] {
                 for k in 0..g[2] {
                     let idx = [i, j, k];
                     let pl: State = [0, 1, 2].map(|d| cut(lo[d], hi[d], g[d], idx[d]));
                     let pu: State = [0, 1, 2].map(|d| cut(lo[d], hi[d], g[d], idx[d] + 1));
-                    if let Some(p) = padded {
-                        // Skip a piece no point of the set can be in: the hull's largest face
-                        // violation at the piece's centre exceeds the padding plus the piece's
-                        // half-diagonal (faces have unit normals, so the violation is
-                        // 1-Lipschitz in scaled coordinates).
-                        let sc = p.scaling().diag();
-                        let cz = [0, 1, 2].map(|d| 0.5 * (pl[d] + pu[d]) * sc[d]);
-                        let hd = [0, 1, 2]
-                            .map(|d| 0.5 * (pu[d] - pl[d]) * sc[d])
-                            .iter()
-                            .map(|v| v * v)
-                            .sum::<f64>()
-                            .sqrt();
-                        if p.hull().max_violation(cz) > (p.radius() + hd) * (1.0 + 1e-9) + 1e-12 {
-                            continue;
-                        }
+                    if may_meet(pl, pu) {
+                        leaves.push(eval(pl, pu));
+                        evaluated += 1;
                     }
-                    let mut b = self.local_lipschitz_box(pl, pu, scaling);
-                    // A NaN (non-finite input) must not be swallowed by `max`.
-                    if b.lipschitz.is_nan() || b.delta_lipschitz.is_nan() {
-                        b.lipschitz = f64::INFINITY;
-                        b.delta_lipschitz = f64::INFINITY;
-                    }
-                    best.lipschitz = best.lipschitz.max(b.lipschitz);
-                    best.delta_lipschitz = best.delta_lipschitz.max(b.delta_lipschitz);
-                    best.straddling = best.straddling.max(b.straddling);
-                    best.pieces += 1;
                 }
             }
         }
-        if best.pieces == 0 {
-            // Nothing evaluated (a degenerate set): no bound.
-            best.lipschitz = f64::INFINITY;
-            best.delta_lipschitz = f64::INFINITY;
+        let sc = scaling.diag();
+        let mut budget = grid.refine;
+        while budget >= 2 && !leaves.is_empty() {
+            let worst = (0..leaves.len())
+                .max_by(|&a, &b| {
+                    leaves[a]
+                        .bound
+                        .lipschitz
+                        .total_cmp(&leaves[b].bound.lipschitz)
+                })
+                .expect("non-empty");
+            let leaf = leaves.swap_remove(worst);
+            let d = (0..3)
+                .max_by(|&a, &b| {
+                    ((leaf.upper[a] - leaf.lower[a]) * sc[a])
+                        .total_cmp(&((leaf.upper[b] - leaf.lower[b]) * sc[b]))
+                })
+                .expect("three sides");
+            let mid = 0.5 * (leaf.lower[d] + leaf.upper[d]);
+            if !(leaf.lower[d] < mid && mid < leaf.upper[d]) {
+                // Too thin to split in floating point: keep it, stop refining.
+                leaves.push(leaf);
+                break;
+            }
+            let mut left_upper = leaf.upper;
+            left_upper[d] = mid;
+            let mut right_lower = leaf.lower;
+            right_lower[d] = mid;
+            for (pl, pu) in [(leaf.lower, left_upper), (right_lower, leaf.upper)] {
+                if may_meet(pl, pu) {
+                    leaves.push(eval(pl, pu));
+                    evaluated += 1;
+                }
+            }
+            budget -= 2;
         }
-        best
+        if leaves.is_empty() {
+            // Nothing evaluated (a degenerate set): no bound.
+            return LocalBound {
+                lipschitz: f64::INFINITY,
+                delta_lipschitz: f64::INFINITY,
+                pieces: evaluated,
+                straddling: 0,
+            };
+        }
+        LocalBound {
+            lipschitz: leaves.iter().map(|l| l.bound.lipschitz).fold(0.0, f64::max),
+            delta_lipschitz: leaves
+                .iter()
+                .map(|l| l.bound.delta_lipschitz)
+                .fold(0.0, f64::max),
+            pieces: leaves.len(),
+            straddling: leaves.iter().map(|l| l.bound.straddling).max().unwrap_or(0),
+        }
     }
 }
 

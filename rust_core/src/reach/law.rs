@@ -4,8 +4,11 @@
 //! skills exist.
 
 use super::error::ReachError;
+use super::scaling::Scaling;
+use super::set::ReachSet;
 use crate::dynamics::{Input, RobotParams, State};
 use crate::geometry::Layout;
+use crate::proof::{LocalBound, LocalGrid};
 
 /// A state-feedback law `u = ξ(x)`.
 ///
@@ -20,6 +23,21 @@ pub trait FeedbackLaw: Sync {
     /// coordinates, before `Proj_U`), or `None` when none is known (then no finite-sample bound
     /// is reported).
     fn lipschitz_bound(&self) -> Option<f64>;
+
+    /// A sound upper bound of the Lipschitz constant of the whole noise-free closed-loop step
+    /// `g(x) = f(x, Proj_U(ξ(x)))` over the convex set `set` (scaled coordinates, Euclidean
+    /// norm; its bounding box split by `grid`), or `None` when the law has none (the default;
+    /// step mode with [`super::LipschitzSource::Local`] then refuses the law).
+    fn local_lipschitz(
+        &self,
+        robot: &RobotParams,
+        scaling: &Scaling,
+        set: &ReachSet,
+        grid: LocalGrid,
+    ) -> Option<LocalBound> {
+        let _ = (robot, scaling, set, grid);
+        None
+    }
 
     /// A short name for reports.
     fn name(&self) -> &str;

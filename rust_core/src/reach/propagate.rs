@@ -29,6 +29,7 @@ use super::error::{check_finite, ReachError};
 use super::guard::Guard;
 use super::hull::Hull;
 use super::law::FeedbackLaw;
+use super::lipschitz_source::{LipschitzOptions, LipschitzSource, LocalConstants, LocalStep};
 use super::probability::{
     closed_loop_lipschitz, combine, delta_lipschitz, set_constants, PaperConvention, StepBound,
     PAPER_CONFIDENCE,
@@ -207,7 +208,35 @@ pub fn run(
     params: &ReachParams,
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<ReachResult, ReachError> {
+    run_with(
+        system,
+        start,
+        transition,
+        params,
+        &LipschitzOptions::default(),
+        progress,
+    )
+}
+
+/// [`run`] with the choice of step mode's Lipschitz constant ([`LipschitzOptions`]; other modes
+/// ignore it). With [`LipschitzSource::Local`] a law without a local bound is
+/// [`ReachError::InvalidParam`] naming `lipschitz.source`.
+pub fn run_with(
+    system: System<'_>,
+    start: &Start,
+    transition: Transition<'_>,
+    params: &ReachParams,
+    lipschitz: &LipschitzOptions,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<ReachResult, ReachError> {
     params.validate()?;
+    if lipschitz.grid.cells.contains(&0) {
+        return Err(ReachError::param(
+            "lipschitz.grid.cells",
+            "three counts >= 1",
+            format!("{:?}", lipschitz.grid.cells),
+        ));
+    }
     if params.mode == Mode::Proven {
         return Err(ReachError::ModeMismatch {
             mode: "proven",
@@ -308,6 +337,9 @@ pub fn run(
     let law_l = system.law.lipschitz_bound();
     let big_l = law_l.map(|l| closed_loop_lipschitz(system.robot, &s, l));
     let mut bounds: Vec<StepBound> = Vec::new();
+    let local_wanted = params.mode == Mode::Step && lipschitz.source == LipschitzSource::Local;
+    let mut local_bounds: Vec<StepBound> = Vec::new();
+    let mut local_steps: Vec<LocalStep> = Vec::new();
     // Segment/trajectory: indices of the particles that were the last hull's candidates (its
     // vertices and the points near them); their images seed the next hull's pre-filter (the
     // particle array keeps its order).
@@ -356,6 +388,29 @@ pub fn run(
                 if let Some(l) = big_l {
                     bounds.push(step_bound(&current, &s, params, l, t));
                 }
+                if local_wanted {
+                    let t1 = Instant::now();
+                    let b = system
+                        .law
+                        .local_lipschitz(system.robot, &s, &current, lipschitz.grid)
+                        .ok_or_else(|| {
+                            ReachError::param(
+                                "lipschitz.source",
+                                "\"global\" for a law without a local bound (local needs a \
+                                 skill evaluated in f64)",
+                                system.law.name(),
+                            )
+                        })?;
+                    local_bounds.push(step_bound(&current, &s, params, b.lipschitz, t));
+                    local_steps.push(LocalStep {
+                        step: t,
+                        lipschitz: b.lipschitz,
+                        delta_lipschitz: b.delta_lipschitz,
+                        pieces: b.pieces,
+                        straddling: b.straddling,
+                    });
+                    tm.checks += t1.elapsed().as_secs_f64();
+                }
                 advance(&mut x, &mut inputs, system, None, t, &mut tm)?;
                 let t1 = Instant::now();
                 let h = Hull::of_points(&s.scaled_points(&x))?.minkowski_box(noise_half)?;
@@ -398,12 +453,28 @@ pub fn run(
     let probability = match (params.mode, big_l, law_l) {
         (Mode::Step, Some(l), Some(ll)) => {
             let dl = delta_lipschitz(system.robot, &s, ll);
-            ProbabilityReport::Theorem {
-                combined: combine(&bounds),
-                per_step: bounds,
-                lipschitz: l,
-                delta_lipschitz: dl,
-                boundary_condition: dl < 1.0,
+            if local_wanted {
+                ProbabilityReport::Theorem {
+                    combined: combine(&local_bounds),
+                    per_step: local_bounds,
+                    lipschitz: l,
+                    delta_lipschitz: dl,
+                    boundary_condition: local_steps.iter().all(|b| b.delta_lipschitz < 1.0),
+                    local: Some(LocalConstants {
+                        per_step: local_steps,
+                        global_combined: combine(&bounds),
+                        global_per_step: bounds,
+                    }),
+                }
+            } else {
+                ProbabilityReport::Theorem {
+                    combined: combine(&bounds),
+                    per_step: bounds,
+                    lipschitz: l,
+                    delta_lipschitz: dl,
+                    boundary_condition: dl < 1.0,
+                    local: None,
+                }
             }
         }
         (Mode::Step, _, _) => ProbabilityReport::NoLipschitzBound,

@@ -168,8 +168,14 @@ pub enum ProbabilityReport {
         lipschitz: f64,
         /// The bound on `Lip(g − id)`.
         delta_lipschitz: f64,
-        /// Whether `Lip(g − id) < 1` (sufficient for `∂Y ⊆ f(∂X)`, which the theorem needs).
+        /// Whether `Lip(g − id) < 1` (sufficient for `∂Y ⊆ f(∂X)`, which the theorem needs),
+        /// with the constant `per_step` uses (local: on every sampled set).
         boundary_condition: bool,
+        /// With [`super::LipschitzSource::Local`]: `per_step` and `combined` use the local
+        /// constant of each set, listed here with the global constant's δ_t beside them;
+        /// absent (and not serialised) with the global constant.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        local: Option<super::LocalConstants>,
     },
     /// `step` mode, but the law has no Lipschitz bound: no finite-sample statement.
     NoLipschitzBound,
