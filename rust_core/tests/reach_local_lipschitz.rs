@@ -140,6 +140,15 @@ fn a_law_without_local_bounds_and_an_empty_grid_are_refused_by_name() {
     };
     let err = sec5_first_leg(&xi3(), Some(bad)).unwrap_err();
     assert!(err.to_string().contains("lipschitz.grid.cells"), "{err}");
+    assert_eq!(
+        LipschitzSource::parse("local"),
+        Some(LipschitzSource::Local)
+    );
+    assert_eq!(
+        LipschitzSource::parse("global"),
+        Some(LipschitzSource::Global)
+    );
+    assert_eq!(LipschitzSource::parse("Local"), None);
     // The global source accepts the hand-written law as before.
     let ok = sec5_first_leg(
         &law,
