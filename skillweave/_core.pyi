@@ -658,6 +658,7 @@ def reach(
     params: ReachParams | None = None,
     progress: Callable[[int, int, float], bool | None] | None = None,
     precision: Precision = "f64",
+    lipschitz: Literal["global", "local"] = "global",
     **overrides: Any,
 ) -> ReachResult:
     """Decides one DFA transition (GIL released). ``law``: a hand-written law, a loaded Skill

@@ -151,3 +151,40 @@ def test_a_skill_that_does_not_match_the_scenario_is_a_typed_error(paper: Scenar
     with pytest.raises(SkillError, match="cannot|No such|not found|read"):
         attempt(paper, str(SKILLS / "missing.safetensors"))
     assert calls == [], "the engine computed before rejecting the skill"
+
+
+def test_step_mode_with_local_lipschitz_constants(paper: Scenario) -> None:
+    """``lipschitz="local"``: δ_t of each set from a sound local constant over that set, listed
+    beside the global one; each local constant is at most the global bound (and at least what a
+    pair of nearby rollouts shows), and the verdict and sets are those of the global run (same
+    seed: only the probability differs). A bad source is a ``ParameterError`` naming it."""
+    from skillweave import ParameterError
+
+    skill = load_skill(L3)
+    kw = dict(mode="step", num_samples=3000, horizon=3, seed=5)
+    box = initial_box(paper, "sec5")
+    loc = reach(paper, skill, box, REACH0, STAY0, lipschitz="local", **kw)
+    glob = reach(paper, skill, box, REACH0, STAY0, **kw)
+    assert "local" not in glob.probability
+    local = loc.probability["local"]
+    steps = local["per_step"]
+    assert [s["step"] for s in steps] == [s["step"] for s in glob.probability["per_step"]]
+    assert local["global_per_step"] == glob.probability["per_step"]
+    g = glob.probability["lipschitz"]
+    for s in steps:
+        assert 0.0 < s["lipschitz"] <= g and s["pieces"] >= 1
+    assert max(s["lipschitz"] for s in steps) < g / 5, "local constants far below the global one"
+    for a, b in zip(loc.steps, glob.steps, strict=True):
+        np.testing.assert_array_equal(a.set.vertices, b.set.vertices)
+    # Nearby starts in X0 (the set step 1 samples): their one-step images are no further apart
+    # than the local constant allows.
+    robot = paper.robot
+    init = paper.initial_sets["sec5"]
+    x0 = np.random.default_rng(11).uniform(init.lower, init.upper, size=(20, 3))
+    x1 = x0[:10] + 1e-3 * (x0[10:] - x0[:10])
+    y0 = step(x0[:10], skill.skill_action(x0[:10], (robot.u1_max, robot.u2_max)), None, robot)
+    y1 = step(x1, skill.skill_action(x1, (robot.u1_max, robot.u2_max)), None, robot)
+    ratios = np.linalg.norm(y0 - y1, axis=1) / np.linalg.norm(x0[:10] - x1, axis=1)
+    assert (ratios <= steps[0]["lipschitz"] * (1 + 1e-9)).all() and ratios.max() > 0.5
+    with pytest.raises(ParameterError, match="lipschitz"):
+        reach(paper, skill, box, REACH0, STAY0, lipschitz="tight", **kw)

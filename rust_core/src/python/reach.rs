@@ -609,9 +609,11 @@ fn law_of(
 /// `ReachError`, an exception cancels and is re-raised). `precision` (`"f64"` or `"f32"`) is the
 /// arithmetic of a skill's network (a hand-written law ignores it); the engine refuses a network
 /// not evaluated in `f64` in step mode (its finite-sample theorem needs the exact map's
-/// Lipschitz bound).
+/// Lipschitz bound). `lipschitz` (`"global"` or `"local"`) is the constant step mode's δ_t uses:
+/// the skill's global bound, or a sound local bound over each sampled set (`docs/lipschitz.md`;
+/// the result's `probability["local"]` then lists both side by side).
 #[pyfunction]
-#[pyo3(signature = (scenario, law, start, reach, stay=None, *, params=None, progress=None, precision="f64", **overrides))]
+#[pyo3(signature = (scenario, law, start, reach, stay=None, *, params=None, progress=None, precision="f64", lipschitz="global", **overrides))]
 #[allow(clippy::too_many_arguments)]
 fn reach(
     py: Python<'_>,
@@ -623,11 +625,23 @@ fn reach(
     params: Option<PyRef<'_, PyReachParams>>,
     progress: Option<Py<PyAny>>,
     precision: &str,
+    lipschitz: &str,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyReachResult> {
     let sc = &scenario.inner;
     let base = params.map(|p| p.inner).unwrap_or_default();
     let params = apply_reach(base, overrides, "reach()")?;
+    let source = core::LipschitzSource::parse(lipschitz).ok_or_else(|| {
+        to_py(core::ReachError::param(
+            "lipschitz",
+            "\"global\" or \"local\"",
+            lipschitz,
+        ))
+    })?;
+    let lipschitz = core::LipschitzOptions {
+        source,
+        ..Default::default()
+    };
     let precision = precision_of(precision)?;
     let law = law_of(py, sc, law, precision)?;
     let start = if let Ok(s) = start.cast::<PyReachSet>() {
@@ -650,7 +664,14 @@ fn reach(
             reach: &reach_g,
         };
         let mut on_step = |p: core::Progress| callback.call((p.step, p.horizon, p.elapsed));
-        core::run(system, &start, transition, &params, &mut on_step)
+        core::run_with(
+            system,
+            &start,
+            transition,
+            &params,
+            &lipschitz,
+            &mut on_step,
+        )
     });
     let result = callback.finish(result)?;
     Ok(PyReachResult {
