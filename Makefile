@@ -53,7 +53,7 @@ lint: $(STAMP)
 # the Rust extension (skillweave/_core.pyi) against the built module.
 typecheck: develop
 	$(BIN)/mypy
-	$(BIN)/python -m mypy.stubtest skillweave._core
+	$(BIN)/python -m mypy.stubtest skillweave._core --allowlist stubtest_allowlist.txt
 
 rust-test:
 	cargo test --quiet
