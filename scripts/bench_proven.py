@@ -2,7 +2,7 @@
 into ℓ1, proven on pieces (``rust_core/src/proof/``) with the shipped skills and with the
 provable set, side by side with the sampled extents (i.i.d. uniform noise) per step.
 
-    python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--max-errors 24]
+    python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--max-errors 64]
         [--skills-l1 PATH]
 
 Prints the CPU, per leg and step the proven and sampled widths (x, y, θ), pieces and straddling
@@ -118,7 +118,7 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=20_000)
     p.add_argument("--max-pieces", type=int, default=20_000)
     p.add_argument(
-        "--max-errors", type=int, default=24, help="error symbols kept per piece (the rest boxed)"
+        "--max-errors", type=int, default=64, help="error symbols kept per piece (the rest boxed)"
     )
     p.add_argument("--h1", type=int, default=40, help="step bound of the second leg")
     p.add_argument("--skills-l1", default=str(ROOT / "agents/skills/provable/l1.safetensors"))

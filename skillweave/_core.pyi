@@ -1063,7 +1063,7 @@ def prove_strategy(
     noise: float | None = None,
     grid: tuple[int, int, int] = (5, 5, 1),
     max_pieces: int = 20000,
-    max_errors: int = 24,
+    max_errors: int = 64,
     record: bool = False,
 ) -> dict[str, Any]:
     """Proves a chain of legs ``(skill index, reach guard, stay guard, max_steps)`` from the box

@@ -171,7 +171,7 @@ def test_the_factored_deepz_term_equals_the_materialised_one(sizes):
 
 def test_the_shipped_provable_l1_proves_the_sec5_strategy(paper):
     """ξ3 then the shipped provable l1 skill: proven at the real V with 64 error symbols per
-    piece, and not with the default 24 within a small budget (docs/proven.md)."""
+    piece, and not with 24 within a small budget (docs/proven.md)."""
     root = Path(__file__).resolve().parents[1] / "agents/skills"
     skills = [
         skillweave.load_skill(root / "paper/l3.safetensors", paper.hash),

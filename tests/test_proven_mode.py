@@ -45,7 +45,7 @@ def leg0(paper: Scenario) -> Certificate:
 def test_the_sec5_first_leg_is_proven_with_its_sets_and_pieces_recorded(leg0: Certificate) -> None:
     p = leg0.parameters
     assert p.mode == "proven"
-    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 24}
+    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 64}
     b = leg0.bound
     assert (b.kind, b.value) == (BoundKind.PROVEN, 1.0)
     assert "probability 1 under the model" in b.note and "not about the robot" in b.note
@@ -194,13 +194,11 @@ def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -
 
 def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenario) -> None:
     """The provable set (agents/skills/provable: the provable l1, the paper's l2 and l3) proves
-    the whole Sec. V task with 64 error symbols per piece: ξ3 into ℓ3, then the provable l1 into
-    ℓ1, each leg ending where every piece is inside its goal; the certificate checks and no
-    adversarial robot leaves its sets or violates the task."""
+    the whole Sec. V task with the default 64 error symbols per piece: ξ3 into ℓ3, then the
+    provable l1 into ℓ1, each leg ending where every piece is inside its goal; the certificate
+    checks and no adversarial robot leaves its sets or violates the task."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
-    doc = verify(
-        paper, "sec5", mode="proven", skills=str(skills), proof_max_errors=64, progress=False
-    )
+    doc = verify(paper, "sec5", mode="proven", skills=str(skills), progress=False)
     assert isinstance(doc, Certificate), doc.summary()
     assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
     legs = [(leg.skill, leg.horizon) for leg in doc.strategy]
@@ -211,8 +209,14 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=2, noise="adversarial")
     assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
-    # With the default 24 error symbols the same skills do not prove it: a diagnosis, not a pass.
+    # With 24 error symbols the same skills do not prove it: a diagnosis, not a pass.
     weaker = verify(
-        paper, "sec5", mode="proven", skills=str(skills), proof_max_pieces=200, progress=False
+        paper,
+        "sec5",
+        mode="proven",
+        skills=str(skills),
+        proof_max_pieces=200,
+        proof_max_errors=24,
+        progress=False,
     )
     assert isinstance(weaker, Diagnosis), weaker.summary()

@@ -54,7 +54,7 @@ impl Default for ProofOptions {
             noise: 0.002,
             grid: [5, 5, 1],
             max_pieces: 20_000,
-            max_errors: 24,
+            max_errors: 64,
             record: false,
         }
     }

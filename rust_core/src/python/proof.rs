@@ -69,7 +69,7 @@ fn piece<'py>(py: Python<'py>, p: &Piece) -> PyResult<Bound<'py, PyDict>> {
 /// `times`, `steps` with `pieces`, `lower`, `upper`, `max_piece_width`, `straddling`,
 /// `reached`), `seconds`, and with `record` the pieces per leg and step (`tubes`).
 #[pyfunction]
-#[pyo3(signature = (scenario, skills, initial, legs, *, noise=None, grid=(5, 5, 1), max_pieces=20_000, max_errors=24, record=false))]
+#[pyo3(signature = (scenario, skills, initial, legs, *, noise=None, grid=(5, 5, 1), max_pieces=20_000, max_errors=64, record=false))]
 #[allow(clippy::too_many_arguments)]
 fn prove_strategy<'py>(
     py: Python<'py>,
