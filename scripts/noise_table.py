@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from skillweave.certificate import Departures, RolloutStats
-from skillweave.verification import Certificate, validate, verify
+from skillweave.verification import MODES, Certificate, validate, verify
 
 NOISES = ("iid", "switching", "adversarial")
 TUBES = ("certified", "search")
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rollouts", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tasks", nargs="+", default=["sec5", "appendix_b", "hardware"])
-    ap.add_argument("--modes", nargs="+", default=["segment", "trajectory", "step"])
+    ap.add_argument("--modes", nargs="+", default=["segment", "trajectory", "step"], choices=MODES)
     ap.add_argument("--tubes", nargs="+", default=["certified"], choices=TUBES)
     ap.add_argument("--noises", nargs="+", default=list(NOISES), choices=NOISES)
     ap.add_argument("--init", default=None, help="initial set for tasks given as LTL text")

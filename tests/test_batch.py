@@ -479,3 +479,22 @@ def test_dry_run_lists_the_jobs_and_runs_none(
         main(["batch", str(tmp_path / "m.toml"), "--out", str(tmp_path / "new"), "--dry-run"]) == 0
     )
     assert "4 jobs, 0 finished" in capsys.readouterr().out and not (tmp_path / "new").exists()
+
+
+def test_a_proven_mode_job_runs_and_its_certificate_checks(tmp_path: Path) -> None:
+    """`modes = ["proven"]` parses and runs: the Sec. V first leg proven (bound kind proven,
+    probability 1 under the model), its certificate checks."""
+    text = (
+        'scenarios = ["paper"]\n'
+        'tasks = [{formula = "F l3 & (!(l4 | l5) U l3)", init = "sec5"}]\n'
+        'modes = ["proven"]\nsamples = [200]\neps = [0.03]\n'
+    )
+    s = spec(text)
+    assert [j.mode for j in s.jobs()[0]] == ["proven"]
+    run_batch(s, tmp_path, workers=1, progress=False)
+    (row,) = list(csv.DictReader((tmp_path / "results.csv").open()))
+    assert (row["mode"], row["status"], row["bound_kind"]) == ("proven", "verified", "proven")
+    assert float(row["bound"]) == 1.0 and row["strategy"] == "l3" and row["horizons"] == "7"
+    cert = next((tmp_path / "jobs").glob("*/certificate.json"))
+    report = check(json.loads(cert.read_text()))
+    assert report.checks, report.message

@@ -6,7 +6,7 @@ Keys (lists are grid dimensions; the product of all of them is the job list)::
     tasks     = ["sec5", "F l2 & (!l4 U l2)", {formula = "F l1", init = "hardware"}]
     inits     = ["task", "sec5", {name = "corner", lower = [..], upper = [..]}]
     skills    = ["default"]               # "default", "goto" or a skills folder (skills.toml)
-    modes     = ["segment"]               # segment | step | trajectory
+    modes     = ["segment"]               # segment | step | trajectory | proven
     searches  = ["paper"]                 # paper | complete | best
     samples   = [2000, 10000]             # M
     eps       = [0.03, 0.1]               # ε
@@ -53,7 +53,7 @@ if sys.version_info >= (3, 11):
 else:  # Python 3.10
     import tomli as tomllib
 
-MODES = ("segment", "step", "trajectory")
+MODES = ("segment", "step", "trajectory", "proven")
 SEARCHES = ("paper", "complete", "best")
 PRECISIONS = ("f64", "f32")
 GRID_KEYS = (
