@@ -17,13 +17,15 @@ class HintKind(Enum):
     HORIZON = "horizon"
     RESOLUTION = "resolution"
     MODE = "mode"
+    PROOF = "proof"
     MAX_RUNS = "max_runs"
 
 
 @dataclass(frozen=True)
 class Hint:
     """One hint: its kind, the suggested values (``search``, ``horizon``, ``epsilon`` with
-    ``samples``, ``mode`` or ``max_runs``, by kind) and why (``because``)."""
+    ``samples``, ``mode``, ``max_pieces`` with ``max_errors`` and ``grid`` in proven mode, or
+    ``max_runs``, by kind) and why (``because``)."""
 
     kind: HintKind
     because: str
@@ -47,6 +49,12 @@ class Hint:
             return f"--epsilon {v['epsilon']:g} --samples {v['samples']}"
         if self.kind is HintKind.MODE:
             return f"--mode {v['mode']}"
+        if self.kind is HintKind.PROOF:
+            grid = ",".join(str(g) for g in v["grid"])
+            return (
+                f"--proof-pieces {v['max_pieces']} --proof-errors {v['max_errors']} "
+                f"--proof-grid {grid}"
+            )
         return f"max_runs={v['max_runs']}"
 
     def render(self) -> str:

@@ -104,6 +104,10 @@ def test_every_hint_kind_renders_its_option():
         "horizon": ({"horizon": 80}, "--horizon 80"),
         "resolution": ({"epsilon": 0.015, "samples": 20000}, "--epsilon 0.015 --samples 20000"),
         "mode": ({"mode": "trajectory"}, "--mode trajectory"),
+        "proof": (
+            {"max_pieces": 400, "max_errors": 128, "grid": [10, 10, 1]},
+            "--proof-pieces 400 --proof-errors 128 --proof-grid 10,10,1",
+        ),
         "max_runs": ({"max_runs": 4000}, "max_runs=4000"),
     }
     assert set(cases) == {k.value for k in HintKind}

@@ -26,6 +26,7 @@ from skillweave import (
 )
 from skillweave._core import CertifiedTube, Scenario
 from skillweave.cli import main
+from skillweave.hints import HintKind, render
 
 LEG0 = "F l3 & (!(l4 | l5) U l3)"
 
@@ -100,6 +101,14 @@ def test_the_full_sec5_task_is_not_proven_and_the_diagnosis_names_leg_1_and_its_
     assert v.condition in ("proof_budget", "proof_reach") and (v.step or 0) >= 1
     assert f"step {v.step}" in (v.reason or "")
     assert "NOT VERIFIED" in doc.summary() and "not proven" in doc.summary()
+    # The hints name the proof's budgets, never samples or ε (they do not enter a proof).
+    kinds = {h.kind: h for h in doc.hints}
+    assert HintKind.PROOF in kinds and HintKind.RESOLUTION not in kinds, doc.hints
+    proof = kinds[HintKind.PROOF]
+    assert proof.values == {"max_pieces": 120, "max_errors": 128, "grid": [10, 10, 1]}
+    assert "at leg 1 step" in proof.because or "at leg 0 step" in proof.because
+    assert render(proof).startswith("try --proof-pieces 120 --proof-errors 128 --proof-grid 10,")
+    assert not any("most probable" in h.because or "--samples" in render(h) for h in doc.hints)
 
 
 def _tampered(doc: Certificate, edit: Any) -> dict[str, Any]:

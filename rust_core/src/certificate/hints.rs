@@ -1,6 +1,7 @@
 //! What to try after a failed verification: the diagnosis' `hints`, each derived from the
 //! failure data (the search mode against the legs it left untried, legs that ran out of
-//! horizon, a failing set that meets a region by less than its padding, the run budget), as a
+//! horizon, a failing set that meets a region by less than its padding, the run budget; in
+//! `proven` mode the proof's budgets instead of samples and ε, which do not enter a proof), as a
 //! typed [`Hint`] naming the parameter and the value worth a try, with the reason.
 
 use serde::{Deserialize, Serialize};
@@ -45,6 +46,18 @@ pub enum Hint {
         /// Why.
         because: String,
     },
+    /// Larger proof budgets in `proven` mode (`--proof-pieces`, `--proof-errors`,
+    /// `--proof-grid`).
+    Proof {
+        /// The piece budget worth a try.
+        max_pieces: usize,
+        /// The error generators per piece worth a try.
+        max_errors: usize,
+        /// The initial grid of X0 worth a try.
+        grid: [usize; 3],
+        /// Why: the leg and step the proof failed at.
+        because: String,
+    },
     /// A larger run budget (`max_runs`).
     MaxRuns {
         /// The budget worth a try.
@@ -66,17 +79,23 @@ pub fn hints(
         return vec![];
     }
     let mut out = vec![];
+    let proven = params.mode == Mode::Proven;
     let failures = attempts
         .iter()
         .filter(|a| a.verdict.horizon().is_none())
         .count();
     if params.search == SearchMode::Paper && failures > 0 {
+        let order = if proven {
+            "each one proven"
+        } else {
+            "most probable first"
+        };
         out.push(Hint::Search {
             search: SearchMode::Best,
             because: format!(
                 "the paper search keeps the first verifying skill of each edge and follows one \
                  random successor; {failures} of its {} legs failed, and best-first search \
-                 tries every candidate skill and self-loop prefix, most probable first",
+                 tries every candidate skill and self-loop prefix, {order}",
                 attempts.len()
             ),
         });
@@ -95,7 +114,9 @@ pub fn hints(
             ),
         });
     }
-    if let Some(h) = failed.and_then(|f| resolution(params, attempts, f)) {
+    if proven {
+        out.extend(proof(params, attempts));
+    } else if let Some(h) = failed.and_then(|f| resolution(params, attempts, f)) {
         out.push(h);
     }
     let far = attempts.iter().any(|a| {
@@ -129,6 +150,33 @@ pub fn hints(
         });
     }
     out
+}
+
+/// The proof-budget hint of `proven` mode when a proof failed (its budget exhausted, or the reach
+/// guard not on every piece by H̄): twice the pieces, twice the error generators and a grid
+/// twice as fine in x and y, naming the first failure's leg and step.
+fn proof(params: &ParamsDoc, attempts: &[Attempt]) -> Option<Hint> {
+    let (count, first) = attempts
+        .iter()
+        .filter_map(|a| match &a.verdict {
+            LegVerdict::Failed {
+                condition, reason, ..
+            } if condition == "proof_budget" || condition == "proof_reach" => Some(reason),
+            _ => None,
+        })
+        .fold((0usize, None), |(n, f), r| (n + 1, f.or(Some(r))));
+    let first = first?;
+    let p = params.proof.unwrap_or_default();
+    Some(Hint::Proof {
+        max_pieces: 2 * p.max_pieces,
+        max_errors: 2 * p.max_errors,
+        grid: [2 * p.grid[0], 2 * p.grid[1], p.grid[2]],
+        because: format!(
+            "{count} legs were not proven (first: {first}); in proven mode samples and ε do not \
+             enter the proof: more pieces, error generators per piece (keeping the correlations \
+             the last approach needs) or a finer grid of X0 tighten it"
+        ),
+    })
 }
 
 /// A resolution hint when the failing set meets a region named by the failure by less than its
@@ -200,6 +248,29 @@ mod tests {
         // The hull itself inside the region (depth = padding): no resolution hint.
         assert!(hints(false, &p, &a, Some(&leg(-0.03)), false).is_empty());
         assert!(hints(true, &p, &a, Some(&leg(-0.01)), false).is_empty());
+    }
+
+    #[test]
+    fn a_failed_proof_suggests_the_proof_budgets_not_samples() {
+        let mut p = params("paper", "proven");
+        p.proof = Some(crate::compose::proof_runner::ProofParams::default());
+        let mut a = failed_attempt(0);
+        a.verdict = LegVerdict::Failed {
+            step: 27,
+            condition: "proof_budget".into(),
+            regions: vec![],
+            leaves_workspace: false,
+            reason: "not proven: piece budget of 20000 exhausted at leg 1 step 27".into(),
+        };
+        let h = hints(false, &p, &[a], Some(&leg(-0.01)), false);
+        let text = serde_json::to_string(&h).unwrap();
+        assert!(
+            !text.contains("most probable") && !text.contains("resolution"),
+            "{text}"
+        );
+        assert!(matches!(&h[..], [Hint::Search { .. }, Hint::Proof {
+            max_pieces: 40_000, max_errors: 128, grid: [10, 10, 1], because }]
+            if because.contains("leg 1 step 27")));
     }
 
     #[test]
