@@ -229,3 +229,26 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
         progress=False,
     )
     assert isinstance(weaker, Diagnosis), weaker.summary()
+
+
+def test_probes_refute_a_candidate_before_its_proof_and_only_proven_legs_are_certified(
+    paper: Scenario,
+) -> None:
+    """`complete` on Sec. V with the provable set: the provable l1 straight from X0 is refuted by
+    a sampled real trajectory (it enters l4 at step 7) without running its proof, which used to
+    exhaust the piece budget; the search goes on and certifies ξ3 then l1, both proven, and the
+    certificate checks (the probes are deterministic)."""
+    skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
+    doc = verify(
+        paper, "sec5", mode="proven", search="complete", skills=str(skills), progress=False
+    )
+    assert isinstance(doc, Certificate), doc.summary()
+    refuted = [a for a in doc.attempts if a.verdict.condition == "proof_refuted"]
+    assert refuted, [a.verdict for a in doc.attempts]
+    assert all("refuted by probe" in (a.verdict.reason or "") for a in refuted)
+    assert all(a.verdict.step and a.verdict.step >= 1 for a in refuted)
+    assert [leg.skill for leg in doc.strategy] == ["l3", "l1"]
+    assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
+    assert "refuted" not in json.dumps([leg.probability for leg in doc.strategy])
+    r = check(doc)
+    assert r.checks, r.message

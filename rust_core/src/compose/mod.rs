@@ -26,6 +26,7 @@ pub mod graph;
 pub mod labels;
 pub mod leg;
 pub mod outcome;
+pub mod proof_probe;
 pub mod proof_runner;
 pub mod reach_runner;
 pub mod rollout;

@@ -21,17 +21,18 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::cache::{CacheKey, KeyBuilder, LegCache};
+use super::cache::{key_u64, CacheKey, KeyBuilder, LegCache};
 use super::graph::TaskGraph;
 use super::labels::verification_layout;
 use super::leg::{
     GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict, RunAnswer,
     SetStatus, StepSummary,
 };
+use super::proof_probe::{initial_probes, run_probes, ProbeOutcome};
 use super::reach_runner::{leg_guards, LegGuards};
 use super::verifier::ComposeSkill;
 use super::ComposeError;
-use crate::dynamics::RobotParams;
+use crate::dynamics::{RobotParams, State};
 use crate::geometry::relation::convex_hull;
 use crate::geometry::Layout;
 use crate::proof::{
@@ -103,6 +104,9 @@ pub struct ProvenStart {
     pub depth: usize,
     /// The digest of the start's derivation (X0 and the legs that led to it).
     pub key: CacheKey,
+    /// Sampled real trajectories' states here ([`super::proof_probe`]): they refute a leg
+    /// before its proof is run.
+    pub probes: Vec<State>,
 }
 
 /// A start shared between legs and the cache.
@@ -185,6 +189,7 @@ impl<'a> ProofRunner<'a> {
             offset: 0,
             depth: 0,
             key,
+            probes: initial_probes(&x0, key_u64(&key)),
         });
         Ok(Self {
             scenario,
@@ -348,6 +353,44 @@ impl ProofRunner<'_> {
                 return Err(ComposeError::param("leg", "an edge or a prefix", "a jump"))
             }
         };
+        let net = skill.network.clone().ok_or_else(|| ComposeError::Skill {
+            skill: skill.name.clone(),
+            reason: "proven mode needs a skill file".into(),
+        })?;
+        let probed = run_probes(
+            &self.layout,
+            &skill.name,
+            &net,
+            self.scenario.robot(),
+            &start.probes,
+            &stay,
+            &reach,
+            min_steps,
+            max_steps,
+            key_u64(&self.key(start, spec)?),
+        )?;
+        let probe_states = match probed {
+            ProbeOutcome::Passed { states } => states,
+            ProbeOutcome::Refuted { step, reason } => {
+                let record = LegRecord {
+                    spec: *spec,
+                    seed: 0,
+                    sets: 0,
+                    verdict: LegVerdict::Failed {
+                        step,
+                        condition: "proof_refuted".into(),
+                        regions: vec![],
+                        leaves_workspace: false,
+                        reason: format!("not proven: {reason}"),
+                    },
+                    risk: 0.0,
+                    probability: serde_json::json!({"kind": "proven", "refuted": true}),
+                    steps: vec![],
+                    timings: serde_json::json!({"total": 0.0}),
+                };
+                return Ok(LegOutcome { record, end: None });
+            }
+        };
         let leg = ProofLeg {
             skill: spec.skill,
             stay,
@@ -437,6 +480,10 @@ impl ProofRunner<'_> {
                     .part("after", &start.key)
                     .part("leg", &self.key(start, spec).unwrap_or_default())
                     .finish(),
+                probes: probe_states
+                    .get(h.saturating_sub(1))
+                    .cloned()
+                    .unwrap_or_else(|| start.probes.clone()),
             })
         });
         let record = LegRecord {
