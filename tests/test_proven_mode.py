@@ -26,6 +26,7 @@ from skillweave import (
 )
 from skillweave._core import CertifiedTube, Scenario
 from skillweave.cli import main
+from skillweave.hints import HintKind, render
 
 LEG0 = "F l3 & (!(l4 | l5) U l3)"
 
@@ -45,7 +46,7 @@ def leg0(paper: Scenario) -> Certificate:
 def test_the_sec5_first_leg_is_proven_with_its_sets_and_pieces_recorded(leg0: Certificate) -> None:
     p = leg0.parameters
     assert p.mode == "proven"
-    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 24}
+    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 64}
     b = leg0.bound
     assert (b.kind, b.value) == (BoundKind.PROVEN, 1.0)
     assert "probability 1 under the model" in b.note and "not about the robot" in b.note
@@ -100,6 +101,14 @@ def test_the_full_sec5_task_is_not_proven_and_the_diagnosis_names_leg_1_and_its_
     assert v.condition in ("proof_budget", "proof_reach") and (v.step or 0) >= 1
     assert f"step {v.step}" in (v.reason or "")
     assert "NOT VERIFIED" in doc.summary() and "not proven" in doc.summary()
+    # The hints name the proof's budgets, never samples or ε (they do not enter a proof).
+    kinds = {h.kind: h for h in doc.hints}
+    assert HintKind.PROOF in kinds and HintKind.RESOLUTION not in kinds, doc.hints
+    proof = kinds[HintKind.PROOF]
+    assert proof.values == {"max_pieces": 120, "max_errors": 128, "grid": [10, 10, 1]}
+    assert "at leg 1 step" in proof.because or "at leg 0 step" in proof.because
+    assert render(proof).startswith("try --proof-pieces 120 --proof-errors 128 --proof-grid 10,")
+    assert not any("most probable" in h.because or "--samples" in render(h) for h in doc.hints)
 
 
 def _tampered(doc: Certificate, edit: Any) -> dict[str, Any]:
@@ -194,13 +203,11 @@ def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -
 
 def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenario) -> None:
     """The provable set (agents/skills/provable: the provable l1, the paper's l2 and l3) proves
-    the whole Sec. V task with 64 error symbols per piece: ξ3 into ℓ3, then the provable l1 into
-    ℓ1, each leg ending where every piece is inside its goal; the certificate checks and no
-    adversarial robot leaves its sets or violates the task."""
+    the whole Sec. V task with the default 64 error symbols per piece: ξ3 into ℓ3, then the
+    provable l1 into ℓ1, each leg ending where every piece is inside its goal; the certificate
+    checks and no adversarial robot leaves its sets or violates the task."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
-    doc = verify(
-        paper, "sec5", mode="proven", skills=str(skills), proof_max_errors=64, progress=False
-    )
+    doc = verify(paper, "sec5", mode="proven", skills=str(skills), progress=False)
     assert isinstance(doc, Certificate), doc.summary()
     assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
     legs = [(leg.skill, leg.horizon) for leg in doc.strategy]
@@ -211,8 +218,37 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=2, noise="adversarial")
     assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
-    # With the default 24 error symbols the same skills do not prove it: a diagnosis, not a pass.
+    # With 24 error symbols the same skills do not prove it: a diagnosis, not a pass.
     weaker = verify(
-        paper, "sec5", mode="proven", skills=str(skills), proof_max_pieces=200, progress=False
+        paper,
+        "sec5",
+        mode="proven",
+        skills=str(skills),
+        proof_max_pieces=200,
+        proof_max_errors=24,
+        progress=False,
     )
     assert isinstance(weaker, Diagnosis), weaker.summary()
+
+
+def test_probes_refute_a_candidate_before_its_proof_and_only_proven_legs_are_certified(
+    paper: Scenario,
+) -> None:
+    """`complete` on Sec. V with the provable set: the provable l1 straight from X0 is refuted by
+    a sampled real trajectory (it enters l4 at step 7) without running its proof, which used to
+    exhaust the piece budget; the search goes on and certifies ξ3 then l1, both proven, and the
+    certificate checks (the probes are deterministic)."""
+    skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
+    doc = verify(
+        paper, "sec5", mode="proven", search="complete", skills=str(skills), progress=False
+    )
+    assert isinstance(doc, Certificate), doc.summary()
+    refuted = [a for a in doc.attempts if a.verdict.condition == "proof_refuted"]
+    assert refuted, [a.verdict for a in doc.attempts]
+    assert all("refuted by probe" in (a.verdict.reason or "") for a in refuted)
+    assert all(a.verdict.step and a.verdict.step >= 1 for a in refuted)
+    assert [leg.skill for leg in doc.strategy] == ["l3", "l1"]
+    assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
+    assert "refuted" not in json.dumps([leg.probability for leg in doc.strategy])
+    r = check(doc)
+    assert r.checks, r.message
