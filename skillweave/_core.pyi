@@ -399,6 +399,16 @@ OBSERVATION_DIMS: dict[str, int]
 def load_skill(path: str | PathLike[str], scenario_hash: str | None = None) -> Skill:
     """``Skill.load``."""
 
+SIMD_ENV: str
+
+def simd_path() -> str:
+    """The network kernel's SIMD path: ``"scalar"``, ``"avx2"`` or ``"avx512"`` (the one
+    ``SKILLWEAVE_SIMD`` names, else the widest the CPU has); ``ParameterError`` where the setting
+    is not a path name or names one the CPU lacks."""
+
+def simd_paths() -> list[str]:
+    """The SIMD paths this CPU has, narrowest first."""
+
 # ---------------------------------------------------------------------------------------------
 # ---- ltl / dfa (src/python/ltl.rs, src/python/dfa.rs)
 # Formula errors raise FormulaError with a ``span`` attribute: the (start, end) byte range.

@@ -198,6 +198,16 @@ pub enum PolicyError {
         /// What was expected.
         expected: String,
     },
+    /// The network kernel was asked to run on an instruction set this CPU lacks.
+    #[error("SIMD path `{path}` needs CPU features {features}, which this CPU lacks (it has: {supported})")]
+    UnsupportedSimd {
+        /// The path asked for (`avx2`, `avx512`).
+        path: String,
+        /// The features it needs.
+        features: String,
+        /// The paths this CPU has.
+        supported: String,
+    },
 }
 
 impl PolicyError {

@@ -7,12 +7,19 @@
 
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use super::observation::PositionBox;
+use super::simd::{active_kernel, Kernel};
 use super::{NetworkPrecision, PolicyError, Skill};
 use crate::dynamics::{Input, RobotParams, State};
 use crate::geometry::Layout;
 use crate::proof::{LocalBound, LocalGrid, ProvableSkill};
 use crate::reach::{FeedbackLaw, ReachError, ReachSet, Scaling};
+
+/// States per call evaluated on the calling thread (the engine's chunks are this size); longer
+/// batches are split over the rayon pool.
+pub const PARALLEL_ABOVE: usize = 8192;
 
 /// A skill driving the closed loop.
 #[derive(Debug, Clone)]
@@ -23,11 +30,13 @@ pub struct SkillLaw {
     lipschitz: f64,
     name: String,
     precision: NetworkPrecision,
+    kernel: Kernel,
 }
 
 impl SkillLaw {
-    /// The law of `skill` with input bounds `u_max` (the robot's), its Lipschitz bound taken over
-    /// states whose position lies in `domain` (the workspace); the network in `f64`.
+    /// The law of `skill` with input bounds `u_max` (the robot's, checked here), its Lipschitz
+    /// bound taken over states whose position lies in `domain` (the workspace); the network in
+    /// `f64` on the configured SIMD path ([`super::SimdPath::active`], whose error this returns).
     pub fn new(
         name: &str,
         skill: Arc<Skill>,
@@ -35,6 +44,7 @@ impl SkillLaw {
         domain: &PositionBox,
     ) -> Result<Self, PolicyError> {
         let lipschitz = skill.lipschitz_state_to_input(domain, u_max)?.total;
+        let kernel = active_kernel()?;
         Ok(Self {
             skill,
             u_max,
@@ -42,6 +52,7 @@ impl SkillLaw {
             lipschitz,
             name: name.to_string(),
             precision: NetworkPrecision::F64,
+            kernel,
         })
     }
 
@@ -63,19 +74,27 @@ impl SkillLaw {
 
 impl FeedbackLaw for SkillLaw {
     /// Non-finite states (which the engine never passes) yield NaN inputs, which the engine
-    /// reports as an error instead of panicking.
+    /// reports as an error instead of panicking. The states are read in place, with no
+    /// allocation per call ([`Skill::inputs_into`]).
+    /// A batch longer than [`PARALLEL_ABOVE`] (a caller that does not split the work) is cut
+    /// into chunks of that size on the rayon pool.
     fn inputs(&self, states: &[State], out: &mut [Input]) {
-        let flat: Vec<f64> = states.iter().flatten().copied().collect();
-        match self
-            .skill
-            .skill_action_in(&flat, self.u_max, self.precision)
-        {
-            Ok(u) => {
-                for (o, row) in out.iter_mut().zip(u.chunks_exact(2)) {
-                    *o = [row[0], row[1]];
-                }
+        let run = |xs: &[State], us: &mut [Input]| {
+            if self
+                .skill
+                .inputs_into(self.kernel, xs, self.u_max, self.precision, us)
+                .is_err()
+            {
+                us.fill([f64::NAN; 2]);
             }
-            Err(_) => out.fill([f64::NAN; 2]),
+        };
+        if states.len() <= PARALLEL_ABOVE {
+            run(states, out);
+        } else {
+            states
+                .par_chunks(PARALLEL_ABOVE)
+                .zip(out.par_chunks_mut(PARALLEL_ABOVE))
+                .for_each(|(xs, us)| run(xs, us));
         }
     }
 

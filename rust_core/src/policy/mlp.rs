@@ -7,13 +7,14 @@
 //! [`BLOCK_ROWS`] rows; each block goes through the layers with the SIMD kernel of
 //! `tile.rs` (`Y = X Wᵀ + 1 bᵀ` per layer, the activation after every layer but the last).
 //! Blocks run in parallel on the rayon pool when there is more than one. A row's result depends
-//! only on the row (and on whether the CPU has fused multiply–adds), never on the batch or the
+//! only on the row, never on the SIMD path, the batch or the
 //! thread count, so results are bit-identical between runs.
 
 use rayon::prelude::*;
 
 use super::error::PolicyError;
 use super::format::{Activation, SkillMetadata};
+use super::simd::{active_kernel, Kernel, SimdPath};
 use super::tile::Element;
 
 /// Rows per block of the batched forward pass (the unit of parallel work).
@@ -172,19 +173,35 @@ impl Mlp {
     }
 
     /// Forward pass of a batch in `f64`: `inputs` row-major `(M, input_dim)` → row-major
-    /// `(M, output_dim)`.
+    /// `(M, output_dim)`, on the configured SIMD path ([`SimdPath::active`], whose error this
+    /// returns where `SKILLWEAVE_SIMD` is bad).
     pub fn forward(&self, inputs: &[f64]) -> Result<Vec<f64>, PolicyError> {
-        self.forward_checked(inputs)
+        self.forward_checked(active_kernel()?, inputs)
     }
 
     /// Forward pass of a batch in `f32` (the `f32` weights, `f32` arithmetic with fused
     /// multiply–adds; bit-identical on every CPU, see `tile.rs`): `inputs` row-major
     /// `(M, input_dim)` → row-major `(M, output_dim)`.
     pub fn forward_f32(&self, inputs: &[f32]) -> Result<Vec<f32>, PolicyError> {
-        self.forward_checked(inputs)
+        self.forward_checked(active_kernel()?, inputs)
     }
 
-    fn forward_checked<E: Element>(&self, inputs: &[E]) -> Result<Vec<E>, PolicyError> {
+    /// As [`Mlp::forward`] on the SIMD path `path` ([`PolicyError::UnsupportedSimd`] where the
+    /// CPU lacks it): every path gives the same bits.
+    pub fn forward_on(&self, path: SimdPath, inputs: &[f64]) -> Result<Vec<f64>, PolicyError> {
+        self.forward_checked(path.supported_kernel()?, inputs)
+    }
+
+    /// As [`Mlp::forward_f32`] on the SIMD path `path`.
+    pub fn forward_f32_on(&self, path: SimdPath, inputs: &[f32]) -> Result<Vec<f32>, PolicyError> {
+        self.forward_checked(path.supported_kernel()?, inputs)
+    }
+
+    fn forward_checked<E: Element>(
+        &self,
+        kernel: Kernel,
+        inputs: &[E],
+    ) -> Result<Vec<E>, PolicyError> {
         let d = self.input_dim();
         if !inputs.len().is_multiple_of(d) {
             return Err(PolicyError::InputShape {
@@ -195,28 +212,39 @@ impl Mlp {
         }
         let m = inputs.len() / d;
         let mut out = vec![E::ZERO; m * self.output_dim()];
-        self.forward_into(inputs, &mut out);
+        self.forward_into(kernel, inputs, &mut out);
         Ok(out)
     }
 
-    /// Forward pass into a preallocated output, in the element type `E`; `inputs.len() /
-    /// input_dim` rows (the lengths must agree: `out.len() == rows * output_dim`).
-    pub(crate) fn forward_into<E: Element>(&self, inputs: &[E], out: &mut [E]) {
+    /// Forward pass into a preallocated output, in the element type `E`, on `kernel`'s path;
+    /// `inputs.len() / input_dim` rows (the lengths must agree: `out.len() == rows * output_dim`).
+    pub(crate) fn forward_into<E: Element>(&self, kernel: Kernel, inputs: &[E], out: &mut [E]) {
         let (d, o) = (self.input_dim(), self.output_dim());
         let m = inputs.len() / d;
         assert_eq!(out.len(), m * o, "forward_into: output length");
         if m <= BLOCK_ROWS {
-            self.forward_block(inputs, out, m);
+            self.forward_block(kernel, inputs, out, m);
         } else {
             inputs
                 .par_chunks(BLOCK_ROWS * d)
                 .zip(out.par_chunks_mut(BLOCK_ROWS * o))
-                .for_each(|(x, y)| self.forward_block(x, y, x.len() / d));
+                .for_each(|(x, y)| self.forward_block(kernel, x, y, x.len() / d));
         }
     }
 
-    fn forward_block<E: Element>(&self, x: &[E], y: &mut [E], rows: usize) {
-        super::tile::forward(&self.layers, self.activation, x, y, rows);
+    /// As [`Mlp::forward_into`] on the calling thread only (for callers that split the work).
+    pub(crate) fn forward_seq<E: Element>(&self, kernel: Kernel, inputs: &[E], out: &mut [E]) {
+        let m = inputs.len() / self.input_dim();
+        assert_eq!(
+            out.len(),
+            m * self.output_dim(),
+            "forward_seq: output length"
+        );
+        self.forward_block(kernel, inputs, out, m);
+    }
+
+    fn forward_block<E: Element>(&self, kernel: Kernel, x: &[E], y: &mut [E], rows: usize) {
+        super::tile::forward(kernel, &self.layers, self.activation, x, y, rows);
     }
 }
 

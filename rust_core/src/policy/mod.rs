@@ -13,6 +13,8 @@
 //! - [`lipschitz`]: spectral-norm bounds.
 //! - [`precision`]: [`NetworkPrecision`], the arithmetic the network is evaluated in (`f64` or
 //!   `f32`).
+//! - [`simd`]: [`SimdPath`], the instruction set the kernel runs on (and the `SKILLWEAVE_SIMD`
+//!   setting that forces one).
 //! - [`skill`]: the loaded skill and its evaluation pipeline.
 //! - [`feedback`]: a skill as the reachability engine's feedback law (glue).
 
@@ -27,6 +29,7 @@ pub mod mlp;
 pub mod normalize;
 pub mod observation;
 pub mod precision;
+pub mod simd;
 pub mod skill;
 mod tile;
 
@@ -38,4 +41,5 @@ pub use format::{
 pub use load::{load_skill, skill_from_bytes, skill_from_container, ACTION_DIM};
 pub use observation::{goal_relative_v1, ObservationFn, PositionBox};
 pub use precision::NetworkPrecision;
+pub use simd::{SimdPath, SIMD_ENV};
 pub use skill::{Skill, SkillLipschitz};

@@ -12,6 +12,14 @@ use super::mlp::{Mlp, BLOCK_ROWS};
 use super::normalize::Normalizer;
 use super::observation::{ObservationFn, PositionBox};
 use super::precision::NetworkPrecision;
+use super::simd::{active_kernel, Kernel};
+
+thread_local! {
+    /// [`Skill::inputs_into`]'s per-thread scratch: observations, their `f32` rounding and the
+    /// `f32` outputs.
+    static SCRATCH: std::cell::RefCell<(Vec<f64>, Vec<f32>, Vec<f32>)> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+}
 
 /// A validated skill: metadata, network, normaliser, action map and observation transform.
 pub struct Skill {
@@ -111,9 +119,12 @@ impl Skill {
             });
         }
         check_finite_input("observations", observations, d)?;
-        Ok(self.run(observations, d, None, precision, |x, obs| {
-            obs.copy_from_slice(x)
-        }))
+        let kernel = active_kernel()?;
+        Ok(
+            self.run(kernel, observations, d, None, precision, |x, obs| {
+                obs.copy_from_slice(x)
+            }),
+        )
     }
 
     /// Physical inputs `u = a ⊙ (u1_max, u2_max)` for row-major `(M, 3)` states, through the
@@ -161,12 +172,14 @@ impl Skill {
             });
         }
         check_finite_input("states", states, 3)?;
-        let d = self.obs_dim();
-        Ok(self.run(states, 3, Some(u_max), precision, |x, obs| {
-            for (s, o) in x.chunks_exact(3).zip(obs.chunks_exact_mut(d)) {
-                obs_fn.observe([s[0], s[1], s[2]], o);
-            }
-        }))
+        let (d, kernel) = (self.obs_dim(), active_kernel()?);
+        Ok(
+            self.run(kernel, states, 3, Some(u_max), precision, |x, obs| {
+                for (s, o) in x.chunks_exact(3).zip(obs.chunks_exact_mut(d)) {
+                    obs_fn.observe([s[0], s[1], s[2]], o);
+                }
+            }),
+        )
     }
 
     fn check_transform(&self, obs_fn: &dyn ObservationFn) -> Result<(), PolicyError> {
@@ -193,6 +206,7 @@ impl Skill {
     /// observations are rounded to `f32` and the network's outputs widened (exactly) to `f64`.
     fn run<F>(
         &self,
+        kernel: Kernel,
         inputs: &[f64],
         width: usize,
         u_max: Option<[f64; 2]>,
@@ -213,11 +227,11 @@ impl Skill {
                 obs.chunks_exact_mut(d).for_each(|r| n.apply(r));
             }
             match precision {
-                NetworkPrecision::F64 => self.mlp.forward_into(&obs, y),
+                NetworkPrecision::F64 => self.mlp.forward_into(kernel, &obs, y),
                 NetworkPrecision::F32 => {
                     let obs32: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
                     let mut y32 = vec![0.0f32; y.len()];
-                    self.mlp.forward_into(&obs32, &mut y32);
+                    self.mlp.forward_into(kernel, &obs32, &mut y32);
                     for (a, b) in y.iter_mut().zip(&y32) {
                         *a = f64::from(*b);
                     }
@@ -237,6 +251,57 @@ impl Skill {
                 .for_each(|(x, y)| block(x, y));
         }
         out
+    }
+
+    /// Physical inputs for `states` into `out` (one per state) through the built-in observation
+    /// transform, on the calling thread, for a caller that already splits the work (the
+    /// reachability engine's chunks): the states are read in place and their finiteness checked
+    /// while they are observed (no copy, no separate pass), the scratch buffers are the
+    /// thread's own and reused, and `u_max` must have been checked (as [`SkillLaw`]'s
+    /// constructor does). The same bits as [`Skill::skill_action_in`].
+    ///
+    /// [`SkillLaw`]: super::feedback::SkillLaw
+    pub(crate) fn inputs_into(
+        &self,
+        kernel: Kernel,
+        states: &[[f64; 3]],
+        u_max: [f64; 2],
+        precision: NetworkPrecision,
+        out: &mut [[f64; 2]],
+    ) -> Result<(), PolicyError> {
+        assert_eq!(states.len(), out.len(), "inputs_into: one input per state");
+        let d = self.obs_dim();
+        let y = out.as_flattened_mut();
+        SCRATCH.with_borrow_mut(|(obs, obs32, y32)| {
+            obs.resize(states.len() * d, 0.0);
+            let mut finite = true;
+            for (s, o) in states.iter().zip(obs.chunks_exact_mut(d)) {
+                finite &= s.iter().all(|v| v.is_finite());
+                self.observation.observe(*s, o);
+            }
+            if !finite {
+                return check_finite_input("states", states.as_flattened(), 3);
+            }
+            if let Some(n) = &self.normalizer {
+                obs.chunks_exact_mut(d).for_each(|r| n.apply(r));
+            }
+            match precision {
+                NetworkPrecision::F64 => self.mlp.forward_seq(kernel, obs, y),
+                NetworkPrecision::F32 => {
+                    obs32.clear();
+                    obs32.extend(obs.iter().map(|&v| v as f32));
+                    y32.resize(y.len(), 0.0);
+                    self.mlp.forward_seq(kernel, obs32, y32);
+                    for (a, b) in y.iter_mut().zip(y32.iter()) {
+                        *a = f64::from(*b);
+                    }
+                }
+            }
+            Ok(())
+        })?;
+        y.chunks_exact_mut(2).for_each(|r| self.action.apply(r));
+        scale_to_inputs(y, u_max);
+        Ok(())
     }
 
     /// Lipschitz bound of `raw observation ↦ action` (normalisation, MLP, post-processing).

@@ -9,21 +9,26 @@
 //! type. In `f64`: AVX-512F (24-row tiles, eight outputs per pass: 24 of the 32 vector registers
 //! hold accumulators), AVX2 + FMA (8-row tiles, four outputs per pass: 8 of 16) and a scalar
 //! fallback. In `f32` (twice the lanes per register): AVX-512F (48-row tiles, eight outputs per
-//! pass), AVX2 + FMA (16-row tiles, four outputs per pass) and a scalar fallback. The widest one
-//! the CPU has is chosen at run time. (Tile shapes measured on the 6–40–40–2 skills: AVX-512
-//! ≈ 61 ns per row on one core in `f64`, 1.6× AVX2's ≈ 98 ns.)
+//! pass), AVX2 + FMA (16-row tiles, four outputs per pass) and a scalar fallback. The path is a
+//! [`Kernel`] (see `simd.rs`): the widest the CPU has unless `SKILLWEAVE_SIMD` forces another.
+//! (Tile shapes measured on the 6–40–40–2 skills: AVX-512 ≈ 61 ns per row on one core in
+//! `f64`, 1.6× AVX2's ≈ 98 ns.)
 //!
 //! Output `j` of a row is `(…((b_j + w_j0 x_0) + w_j1 x_1) + …) + w_j,n−1 x_n−1`, summed in
-//! input order from the bias, in every instantiation; the hidden ReLU is `v` when `v > 0` and
-//! `+0` otherwise. In `f64` the SIMD paths fuse each multiply–add and the scalar fallback does
-//! not, so `f64` results are bit-identical between AVX2 and AVX-512 machines and within the
-//! rounding of the fusion on others. In `f32` the scalar fallback fuses too (`f32::mul_add`, a
-//! correctly rounded fused multiply–add on every target, in software where the CPU lacks one),
-//! so `f32` results are bit-identical on every CPU. Nothing depends on the batch size, the tile
-//! position or the thread count.
+//! input order from the bias with a fused multiply–add at each term, in every instantiation (the
+//! scalar fallback through `f64::mul_add` / `f32::mul_add`, correctly rounded on every target, in
+//! software where the CPU lacks an FMA); the hidden ReLU is `v` when `v > 0` and `+0` otherwise.
+//! So results are bit-identical between the paths and between CPUs, in both types. Nothing
+//! depends on the batch size, the tile position or the thread count.
+//!
+//! `unsafe` here is what the intrinsics need: the lane operations are `unsafe` because they are
+//! only sound on a CPU with the path's features (which a [`Kernel`] proves), loads and stores go
+//! through raw pointers, and the inner loop reads the weights unchecked (the sizes are asserted
+//! once per layer).
 
 use super::format::Activation;
 use super::mlp::Layer;
+use super::simd::{Kernel, SimdPath};
 
 /// A floating-point type the kernel runs in: where a layer keeps its weights in this type, and
 /// the hidden `tanh`.
@@ -36,9 +41,15 @@ pub(crate) trait Element: Copy + Send + Sync + 'static {
     fn biases(l: &Layer) -> &[Self];
     /// The hidden `tanh`.
     fn tanh(self) -> Self;
-    /// `out = act(x Wᵀ + b)` through every layer with the widest kernel the CPU has (see
-    /// [`forward`]).
-    fn forward(layers: &[Layer], act: Activation, x: &[Self], out: &mut [Self], n: usize);
+    /// `out = act(x Wᵀ + b)` through every layer on `kernel`'s path (see [`forward`]).
+    fn forward(
+        kernel: Kernel,
+        layers: &[Layer],
+        act: Activation,
+        x: &[Self],
+        out: &mut [Self],
+        n: usize,
+    );
 }
 
 impl Element for f64 {
@@ -52,24 +63,24 @@ impl Element for f64 {
     fn tanh(self) -> Self {
         f64::tanh(self)
     }
-    fn forward(layers: &[Layer], act: Activation, x: &[f64], out: &mut [f64], n: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports the feature the function is compiled for (checked
-                // just above).
-                return unsafe { x86::forward_avx512(layers, act, x, out, n) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports the features the function is compiled for (checked
-                // just above).
-                return unsafe { x86::forward_avx2(layers, act, x, out, n) };
-            }
+    fn forward(
+        kernel: Kernel,
+        layers: &[Layer],
+        act: Activation,
+        x: &[f64],
+        out: &mut [f64],
+        n: usize,
+    ) {
+        match kernel.path() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Kernel` is only made for a path the CPU supports (`simd.rs`).
+            SimdPath::Avx512 => unsafe { x86::forward_avx512(layers, act, x, out, n) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            SimdPath::Avx2 => unsafe { x86::forward_avx2(layers, act, x, out, n) },
+            // SAFETY: the scalar lanes need no CPU feature (and no other path exists here).
+            _ => unsafe { forward_impl::<Scalar, 8, 4>(layers, act, x, out, n) },
         }
-        // SAFETY: the scalar lanes need no CPU feature.
-        unsafe { forward_impl::<Scalar, 8, 4>(layers, act, x, out, n) }
     }
 }
 
@@ -86,37 +97,39 @@ impl Element for f32 {
     fn tanh(self) -> Self {
         f64::from(self).tanh() as f32
     }
-    fn forward(layers: &[Layer], act: Activation, x: &[f32], out: &mut [f32], n: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports the feature the function is compiled for (checked
-                // just above).
-                return unsafe { x86::forward_avx512_f32(layers, act, x, out, n) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports the features the function is compiled for (checked
-                // just above).
-                return unsafe { x86::forward_avx2_f32(layers, act, x, out, n) };
-            }
+    fn forward(
+        kernel: Kernel,
+        layers: &[Layer],
+        act: Activation,
+        x: &[f32],
+        out: &mut [f32],
+        n: usize,
+    ) {
+        match kernel.path() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a `Kernel` is only made for a path the CPU supports (`simd.rs`).
+            SimdPath::Avx512 => unsafe { x86::forward_avx512_f32(layers, act, x, out, n) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            SimdPath::Avx2 => unsafe { x86::forward_avx2_f32(layers, act, x, out, n) },
+            // SAFETY: the scalar lanes need no CPU feature (and no other path exists here).
+            _ => unsafe { forward_impl::<ScalarF32, 8, 4>(layers, act, x, out, n) },
         }
-        // SAFETY: the scalar lanes need no CPU feature.
-        unsafe { forward_impl::<ScalarF32, 8, 4>(layers, act, x, out, n) }
     }
 }
 
 /// `out = act(x Wᵀ + b)` for `n` rows through every layer: `x` row-major `(n, in)`, `out`
-/// row-major `(n, out)`; `act` after every layer but the last; in the element type `E`.
+/// row-major `(n, out)`; `act` after every layer but the last; in the element type `E`, on
+/// `kernel`'s path.
 pub(crate) fn forward<E: Element>(
+    kernel: Kernel,
     layers: &[Layer],
     act: Activation,
     x: &[E],
     out: &mut [E],
     n: usize,
 ) {
-    E::forward(layers, act, x, out, n)
+    E::forward(kernel, layers, act, x, out, n)
 }
 
 /// A SIMD register of `N` elements of type `E` (the operations the kernel needs).
@@ -137,7 +150,8 @@ trait Lanes: Copy {
     unsafe fn relu(self) -> Self;
 }
 
-/// One lane, no fused multiply–add: the portable fallback.
+/// One `f64` lane with a correctly rounded fused multiply–add (`f64::mul_add`): the portable
+/// fallback, bit-identical to the SIMD instantiations.
 #[derive(Clone, Copy)]
 struct Scalar(f64);
 
@@ -158,7 +172,7 @@ impl Lanes for Scalar {
     }
     #[inline(always)]
     unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
-        Scalar(w.0 * a.0 + acc.0)
+        Scalar(w.0.mul_add(a.0, acc.0))
     }
     #[inline(always)]
     unsafe fn relu(self) -> Self {
@@ -412,9 +426,10 @@ unsafe fn layer<V: Lanes, const C: usize, const G: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::policy::simd::active_kernel;
 
-    /// The instantiations agree with the textbook sum in input order (exactly without
-    /// FMA; within the FMA rounding otherwise), for tile remainders and output remainders.
+    /// The `f64` instantiations equal the ordered sum with `f64::mul_add` bit for bit (scalar,
+    /// AVX2 and AVX-512 alike), for tile remainders and output remainders.
     #[test]
     fn every_variant_matches_the_ordered_sum() {
         let sizes = [5usize, 9, 6, 3];
@@ -447,7 +462,7 @@ mod tests {
                                     let mut v = l.bias()[j];
                                     let row = &l.weight()[j * l.in_dim()..(j + 1) * l.in_dim()];
                                     for (w, hk) in row.iter().zip(&h) {
-                                        v += w * hk;
+                                        v = w.mul_add(*hk, v);
                                     }
                                     match (li + 1 < layers.len(), act) {
                                         (false, _) => v,
@@ -466,10 +481,15 @@ mod tests {
                 unsafe { forward_impl::<Scalar, 8, 4>(&layers, act, &x, &mut plain, n) };
                 assert_eq!(plain, want, "baseline, n = {n}");
                 let mut dispatched = vec![0.0; n * o];
-                forward(&layers, act, &x, &mut dispatched, n);
-                for (c, b) in dispatched.iter().zip(&want) {
-                    assert!((c - b).abs() <= 1e-13 * (1.0 + b.abs()), "{c} vs {b}");
-                }
+                forward(
+                    active_kernel().unwrap(),
+                    &layers,
+                    act,
+                    &x,
+                    &mut dispatched,
+                    n,
+                );
+                assert_eq!(dispatched, want, "dispatched, n = {n}");
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2")
                     && std::arch::is_x86_feature_detected!("fma")
@@ -477,9 +497,7 @@ mod tests {
                     let mut avx2 = vec![0.0; n * o];
                     // SAFETY: the features were detected.
                     unsafe { x86::forward_avx2(&layers, act, &x, &mut avx2, n) };
-                    for (c, b) in avx2.iter().zip(&want) {
-                        assert!((c - b).abs() <= 1e-13 * (1.0 + b.abs()), "{c} vs {b}");
-                    }
+                    assert_eq!(avx2, want, "AVX2, n = {n}");
                     if std::arch::is_x86_feature_detected!("avx512f") {
                         let mut avx512 = vec![0.0; n * o];
                         // SAFETY: the feature was detected.
@@ -552,7 +570,14 @@ mod tests {
                 unsafe { forward_impl::<ScalarF32, 8, 4>(&layers, act, &x, &mut plain, n) };
                 assert_eq!(bits(&plain), bits(&want), "scalar f32, n = {n}");
                 let mut dispatched = vec![0.0f32; n * o];
-                forward(&layers, act, &x, &mut dispatched, n);
+                forward(
+                    active_kernel().unwrap(),
+                    &layers,
+                    act,
+                    &x,
+                    &mut dispatched,
+                    n,
+                );
                 assert_eq!(bits(&dispatched), bits(&want), "dispatched f32, n = {n}");
                 #[cfg(target_arch = "x86_64")]
                 if std::arch::is_x86_feature_detected!("avx2")
@@ -598,8 +623,9 @@ mod tests {
         let x: Vec<f64> = (0..n * 6).map(|_| (2.0 * next()) as f32 as f64).collect();
         let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
         let (mut y64, mut y32) = (vec![0.0; n * 2], vec![0.0f32; n * 2]);
-        forward(&layers, Activation::Relu, &x, &mut y64, n);
-        forward(&layers, Activation::Relu, &x32, &mut y32, n);
+        let k = active_kernel().unwrap();
+        forward(k, &layers, Activation::Relu, &x, &mut y64, n);
+        forward(k, &layers, Activation::Relu, &x32, &mut y32, n);
         let scale = y64.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let worst = y64
             .iter()

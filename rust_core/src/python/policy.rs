@@ -9,11 +9,18 @@ use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{IntoPyDict, PyBytes, PyDict};
 
-use super::errors::{ShapeError, SkillError};
+use super::errors::{parameter_error, ShapeError, SkillError};
 use crate::policy::{self, PolicyError, PositionBox};
 
 fn to_py(e: PolicyError) -> PyErr {
-    if e.is_input_error() {
+    let simd_setting = match &e {
+        PolicyError::UnsupportedSimd { .. } => true,
+        PolicyError::BadArgument { argument, .. } => argument == policy::SIMD_ENV,
+        _ => false,
+    };
+    if simd_setting {
+        parameter_error(e.to_string())
+    } else if e.is_input_error() {
         ShapeError::new_err(e.to_string())
     } else {
         SkillError::new_err(e.to_string())
@@ -380,8 +387,30 @@ fn load_skill(py: Python<'_>, path: PathBuf, scenario_hash: Option<String>) -> P
     PySkill::load(py, path, scenario_hash)
 }
 
+/// The SIMD path the network kernel runs on (`"scalar"`, `"avx2"` or `"avx512"`: the one
+/// `SKILLWEAVE_SIMD` names, else the widest the CPU has); `ParameterError` where the setting is
+/// not a path name or names one the CPU lacks.
+#[pyfunction]
+fn simd_path() -> PyResult<&'static str> {
+    policy::SimdPath::active()
+        .map(policy::SimdPath::as_str)
+        .map_err(|e| parameter_error(e.to_string()))
+}
+
+/// The SIMD paths this CPU has, narrowest first.
+#[pyfunction]
+fn simd_paths() -> Vec<&'static str> {
+    policy::SimdPath::supported()
+        .into_iter()
+        .map(policy::SimdPath::as_str)
+        .collect()
+}
+
 /// Adds this module's classes and functions to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simd_path, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_paths, m)?)?;
+    m.add("SIMD_ENV", policy::SIMD_ENV)?;
     m.add_class::<PySkill>()?;
     m.add_function(wrap_pyfunction!(load_skill, m)?)?;
     m.add("SKILL_FORMAT_VERSION", policy::FORMAT_VERSION)?;
