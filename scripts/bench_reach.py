@@ -3,21 +3,26 @@
 Runs the task's two DFA transitions (start -> l3 with the shipped skill
 ``agents/skills/paper/l3.safetensors``, then l3 -> l1 with ``l1.safetensors``, the second from the
 first's final set; the first from the scenario's ``sec5`` initial set), M = 600,000 and eps = 0.03,
-in ``segment`` and ``step`` modes, and prints the time per stage, sample-steps per second, and the
-same computation by a straightforward NumPy/SciPy implementation (the same network with NumPy
-matmuls, ``scipy.spatial.ConvexHull``, exact rejection sampling with a vectorised
-point-to-triangle distance) measured in the same run, with the ratio. Then times segment mode
-against M in {50k, 150k, 600k} (2.4M with ``--big``). ``--precision f64 f32`` runs every Rust
-measurement once per network precision, in the same run (step mode is f64 only: f32 is skipped
-there).
+in ``segment`` and ``step`` modes, and prints the CPU model, the load, the SIMD path the network
+kernel took (``skillweave._core.simd_path``; ``SKILLWEAVE_SIMD`` forces one), the time per stage,
+sample-steps per second, and the same computation by a fair NumPy/SciPy implementation measured
+in the same run, with the ratio per step against it: the network in float32 through BLAS
+matmuls (as torch runs it), box sampling where the engine samples a box, the padded hull sampled
+exactly by bounding-box rejection with a vectorised test (only the facets a candidate violates
+can hold its nearest point), ``scipy.spatial.ConvexHull`` per step. ``--numpy-exact`` adds the
+older reference as a second line (float64 matmuls, a Python loop over the triangles in the
+rejection test), for comparison only. Then times segment mode against M in {50k, 150k, 600k}
+(2.4M with ``--big``). ``--precision f64 f32`` runs every Rust measurement once per network
+precision, in the same run (step mode is f64 only: f32 is skipped there).
 
 Usage: ``python scripts/bench_reach.py [--modes segment step] [--precision f64 f32] [--big]
-[--skip-numpy]``
+[--skip-numpy] [--numpy-exact]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +31,7 @@ import numpy as np
 from safetensors.numpy import load as load_tensors
 from scipy.spatial import ConvexHull
 
-from skillweave._core import Scenario, Skill, load_skill
+from skillweave._core import Scenario, Skill, load_skill, simd_path, simd_paths
 from skillweave.chain import Leg, initial_box, run_chain
 from skillweave.paper.reproduce import paper_order_legs
 
@@ -40,6 +45,7 @@ class NpSkill:
     """A skill for the NumPy baseline: the same weights, normalisation and action map."""
 
     layers: list[tuple[F64, F64]]
+    layers32: list[tuple[np.ndarray, np.ndarray]]
     activation: str
     goal: F64
     mean: F64 | None
@@ -65,6 +71,13 @@ class NpSkill:
                 )
                 for i in range(n)
             ],
+            layers32=[
+                (
+                    np.ascontiguousarray(t[f"layers.{i}.weight"].astype(np.float32).T),
+                    t[f"layers.{i}.bias"].astype(np.float32),
+                )
+                for i in range(n)
+            ],
             activation=str(m["activation"]),
             goal=np.array([obs["params"]["goal_x"], obs["params"]["goal_y"]]),
             mean=None if norm is None else np.asarray(norm["mean"]),
@@ -76,8 +89,9 @@ class NpSkill:
             u_max=np.array([sc.robot.u1_max, sc.robot.u2_max]),
         )
 
-    def __call__(self, x: F64) -> F64:
-        """Physical inputs (N, 2) for states (N, 3): goal_relative_v1, VecNormalize, MLP, clip."""
+    def __call__(self, x: F64, f32: bool = False) -> F64:
+        """Physical inputs (N, 2) for states (N, 3): goal_relative_v1, VecNormalize, MLP, clip.
+        ``f32``: the network in float32 (the file's weights, BLAS sgemm), as torch runs it."""
         c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
         d = self.goal - x[:, :2]
         obs = np.column_stack(
@@ -85,11 +99,19 @@ class NpSkill:
         )
         if self.mean is not None and self.std is not None:
             obs = np.clip((obs - self.mean) / self.std, -self.clip, self.clip)
-        h = obs
-        for i, (w, b) in enumerate(self.layers):
-            h = h @ w.T + b
-            if i + 1 < len(self.layers):
-                h = np.maximum(h, 0.0) if self.activation == "relu" else np.tanh(h)
+        if f32:
+            h32 = obs.astype(np.float32)
+            for i, (w32, b32) in enumerate(self.layers32):
+                h32 = h32 @ w32 + b32
+                if i + 1 < len(self.layers32):
+                    h32 = np.maximum(h32, 0.0) if self.activation == "relu" else np.tanh(h32)
+            h = h32.astype(np.float64)
+        else:
+            h = obs
+            for i, (w, b) in enumerate(self.layers):
+                h = h @ w.T + b
+                if i + 1 < len(self.layers):
+                    h = np.maximum(h, 0.0) if self.activation == "relu" else np.tanh(h)
         if self.kind == "clip":
             a = np.clip(h, self.low, self.high)
         else:
@@ -178,6 +200,68 @@ def np_sample_padded(
     return np.vstack(out)[:n], tries
 
 
+def pair_distances(p: F64, a: F64, b: F64, c: F64) -> F64:
+    """Exact distances (K,) from points p[k] to triangles (a[k], b[k], c[k]), all (K, 3)."""
+
+    def dot(u: F64, v: F64) -> F64:
+        return np.einsum("ij,ij->i", u, v)
+
+    ab, ac = b - a, c - a
+    n = np.cross(ab, ac)
+    ap = p - a
+    inside = (
+        (dot(np.cross(ab, ap), n) >= 0)
+        & (dot(np.cross(c - b, p - b), n) >= 0)
+        & (dot(np.cross(a - c, p - c), n) >= 0)
+    )
+    d = np.where(inside, np.abs(dot(ap, n)) / np.sqrt(dot(n, n)), np.inf)
+    for s, t in ((a, b), (b, c), (c, a)):
+        st = t - s
+        w = np.clip(dot(p - s, st) / dot(st, st), 0, 1)
+        d = np.minimum(d, np.linalg.norm(p - (s + w[:, None] * st), axis=1))
+    return d
+
+
+def np_sample_padded_fast(
+    hull: ConvexHull, eps: float, n: int, rng: np.random.Generator
+) -> tuple[F64, int]:
+    """``n`` points uniform in the hull padded by ``eps``: bounding-box rejection with an exact,
+    vectorised test. A candidate outside the hull but within ``eps`` of every facet plane is kept
+    iff its distance to the hull is at most ``eps``; its nearest point lies on a facet whose plane
+    it violates, so only those (candidate, facet) pairs are measured (after the most violated
+    facet alone, which settles most candidates)."""
+    pts = hull.points[hull.vertices]
+    lo, hi = pts.min(0) - eps, pts.max(0) + eps
+    eq = hull.equations
+    tri = hull.points[hull.simplices]
+    out: list[F64] = []
+    got, tries = 0, 0
+    while got < n:
+        batch = int(min(max(1.2 * (n - got), 10_000), 5e6 / max(len(eq), 1)))
+        cand = rng.uniform(lo, hi, size=(batch, 3))
+        tries += batch
+        viol = cand @ eq[:, :3].T + eq[:, 3]
+        vmax = viol.max(1)
+        keep = vmax <= 0
+        shell = np.flatnonzero((vmax > 0) & (vmax <= eps))
+        if len(shell):
+            # First the most violated facet alone (a distance to one facet bounds the distance
+            # to the hull from above), then every violated facet for the points it leaves.
+            f0 = viol[shell].argmax(1)
+            near = pair_distances(cand[shell], tri[f0, 0], tri[f0, 1], tri[f0, 2]) <= eps
+            keep[shell[near]] = True
+            shell = shell[~near]
+        if len(shell):
+            pi, fi = np.nonzero(viol[shell] > 0)
+            d = pair_distances(cand[shell[pi]], tri[fi, 0], tri[fi, 1], tri[fi, 2])
+            starts = np.flatnonzero(np.r_[True, pi[1:] != pi[:-1]])
+            keep[shell[np.minimum.reduceat(d, starts) <= eps]] = True
+        acc = cand[keep]
+        out.append(acc)
+        got += len(acc)
+    return np.vstack(out)[:n], tries
+
+
 def np_regions(sc: Scenario) -> list[F64]:
     return [r.vertices for r in sc.regions]
 
@@ -237,9 +321,19 @@ class NpTimes:
 
 
 def np_run(
-    sc: Scenario, mode: str, m: int, eps: float, horizon: int, seed: int, max_steps: int
+    sc: Scenario,
+    mode: str,
+    m: int,
+    eps: float,
+    horizon: int,
+    seed: int,
+    max_steps: int,
+    fast: bool = True,
 ) -> NpTimes:
-    """The NumPy/SciPy version; stops after ``max_steps`` steps in all (per-step comparison)."""
+    """The NumPy/SciPy version; stops after ``max_steps`` steps in all (per-step comparison).
+    ``fast``: the fair baseline (float32 network, vectorised exact sampler); otherwise the older
+    reference (float64 network, per-triangle loop in the sampler)."""
+    sample = np_sample_padded_fast if fast else np_sample_padded
     rng = np.random.default_rng(seed)
     tm = NpTimes()
     init = sc.initial_sets["sec5"]
@@ -256,17 +350,17 @@ def np_run(
         spec_stay = [(list(a), list(b)) for a, b in leg.stay or []]
         if current is not None:
             t = time.perf_counter()
-            x, _ = np_sample_padded(current, eps, m, rng)
+            x, _ = sample(current, eps, m, rng)
             tm.sampling += time.perf_counter() - t
         done = 0
         for step in range(1, horizon + 1):
             if mode == "step" and step > 1:
                 assert current is not None
                 t = time.perf_counter()
-                x, _ = np_sample_padded(current, eps, m, rng)
+                x, _ = sample(current, eps, m, rng)
                 tm.sampling += time.perf_counter() - t
             t = time.perf_counter()
-            u = net(x)
+            u = net(x, f32=fast)
             tm.network += time.perf_counter() - t
             t = time.perf_counter()
             noise = rng.uniform(-v, v, size=(m, 3)) if mode == "segment" else None
@@ -352,6 +446,22 @@ def report(mode: str, label: str, m: int, tot: dict[str, float], steps: list[int
     print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
 
 
+def cpu_model() -> str:
+    """The CPU model from ``/proc/cpuinfo`` (``unknown`` where it is not readable)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def load() -> str:
+    """The 1/5/15-minute load averages."""
+    return "load {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -371,17 +481,23 @@ def main() -> None:
     ap.add_argument("--big", action="store_true", help="also time M = 2.4M in the scaling run")
     ap.add_argument("--skip-numpy", action="store_true")
     ap.add_argument(
+        "--numpy-exact",
+        action="store_true",
+        help="also run the older NumPy reference (float64 network, per-triangle loop in the "
+        "padded-hull sampler) as a second line",
+    )
+    ap.add_argument(
         "--numpy-step-samples",
         type=int,
         default=50_000,
-        help="M of the step-mode comparison (NumPy and Rust rerun at this M); the NumPy exact "
-        "sampler is too slow for 600,000",
+        help="M of the step-mode comparison (NumPy and Rust rerun at this M), to keep the "
+        "NumPy run short",
     )
     ap.add_argument(
         "--numpy-step-steps",
         type=int,
         default=3,
-        help="steps of the (slow) NumPy step-mode run; the ratio is per step",
+        help="steps of the NumPy step-mode run; the ratio is per step",
     )
     args = ap.parse_args()
     sc = Scenario.builtin("paper")
@@ -390,15 +506,21 @@ def main() -> None:
         f"paper scenario, Section V task, M = {m:,}, eps = {eps}, shipped skills l3 then l1 "
         f"({SKILLS})"
     )
+    print(
+        f"CPU: {cpu_model()}, {os.cpu_count()} logical cores; {load()}; network kernel SIMD "
+        f"path (f64 and f32): {simd_path()} (this CPU has: {', '.join(simd_paths())})"
+    )
     for mode in args.modes:
         precisions = [p for p in args.precision if mode != "step" or p == "f64"]
         if not precisions:
             print(f"\n[{mode}] skipped: step mode runs the networks in f64 only")
             continue
+        runs: dict[str, tuple[dict[str, float], list[int]]] = {}
         for prec in precisions:
             tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0, precision=prec)
             print()
             report(mode, f" [{prec}]", m, tot, steps)
+            runs[prec] = (tot, steps)
             for v in verdicts:
                 print(f"    verdict: {v}")
             if len(verdicts) < 2 or any("verified" not in v for v in verdicts):
@@ -414,33 +536,42 @@ def main() -> None:
                 )
                 for v in verdicts:
                     print(f"    verdict: {v}")
-        n_steps = sum(steps)
-        if not args.skip_numpy:
-            if mode == "step" and args.numpy_step_samples != m:
-                ms = args.numpy_step_samples
-                tot, steps, _ = rust_run(sc, mode, ms, eps, args.horizon, seed=0)
-                n_steps = sum(steps)
+        if args.skip_numpy:
+            continue
+        if mode == "step" and args.numpy_step_samples != m:
+            ms = args.numpy_step_samples
+            runs = {}
+            for prec in precisions:
+                tot, steps, _ = rust_run(sc, mode, ms, eps, args.horizon, seed=0, precision=prec)
+                runs[prec] = (tot, steps)
                 print(
-                    f"[{mode}] Rust engine at M = {ms:,} (for the comparison): {n_steps} steps, "
-                    f"total {tot['total']:.3f} s"
+                    f"[{mode}] Rust engine [{prec}] at M = {ms:,} (for the comparison): "
+                    f"{sum(steps)} steps, total {tot['total']:.3f} s"
                 )
-            else:
-                ms = m
+        else:
+            ms = m
+        cap = args.numpy_step_steps if mode == "step" else 10**9
+        variants = [(True, "NumPy/SciPy fast baseline (float32 BLAS network)")]
+        if args.numpy_exact:
+            variants.append((False, "NumPy/SciPy exact-rejection reference (float64 network)"))
+        for fast, name in variants:
             t = time.perf_counter()
-            cap = args.numpy_step_steps if mode == "step" else 10**9
-            npt = np_run(sc, mode, ms, eps, args.horizon, seed=0, max_steps=cap)
+            npt = np_run(sc, mode, ms, eps, args.horizon, seed=0, max_steps=cap, fast=fast)
             total = time.perf_counter() - t
             print(
-                f"[{mode}] NumPy/SciPy: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
+                f"[{mode}] {name}: {sum(npt.steps)} steps {npt.steps}, total {total:.3f} s "
                 f"(sampling {npt.sampling:.3f}, network {npt.network:.3f}, "
-                f"dynamics {npt.dynamics:.3f}, hull {npt.hull:.3f}, checks {npt.checks:.3f})"
+                f"dynamics {npt.dynamics:.3f}, hull {npt.hull:.3f}, checks {npt.checks:.3f}); "
+                f"{load()}"
             )
-            per_rust = tot["total"] / max(n_steps, 1)
             per_np = total / max(sum(npt.steps), 1)
-            print(
-                f"[{mode}] speed-up of [{precisions[-1]}] (per step) {per_np / per_rust:.1f}x; "
-                f"(whole run) {total / tot['total']:.1f}x"
-            )
+            for prec, (tot, steps) in runs.items():
+                per_rust = tot["total"] / max(sum(steps), 1)
+                print(
+                    f"[{mode}] speed-up of Rust [{prec}] against the "
+                    f"{'fast baseline' if fast else 'exact-rejection reference'}: "
+                    f"(per step) {per_np / per_rust:.1f}x; (whole run) {total / tot['total']:.1f}x"
+                )
     sizes = [50_000, 150_000, 600_000] + ([2_400_000] if args.big else [])
     print("\n[segment] scaling in M (Rust, both transitions):")
     for mm in sizes:
