@@ -234,3 +234,50 @@ fn the_engine_refuses_an_f32_network_in_step_mode_before_computing() {
     let (res, _) = run_from_sec5(&sc, &law, None, &reach, params(Mode::Segment));
     assert!(res.is_ok(), "{res:?}");
 }
+
+/// The law's in-place path (`FeedbackLaw::inputs`) gives the bits of `Skill::skill_action_in`
+/// in both precisions, below and above its parallel threshold, and NaN inputs for a non-finite
+/// state (which the engine reports).
+#[test]
+fn the_law_gives_the_skills_inputs_bit_for_bit_and_nan_for_a_bad_state() {
+    use skillweave_core::policy::feedback::PARALLEL_ABOVE;
+    use skillweave_core::policy::NetworkPrecision;
+    use skillweave_core::reach::FeedbackLaw;
+    let sc = Scenario::builtin("paper").unwrap();
+    let Some(skill) = shipped("l3") else {
+        panic!("the shipped skill l3 is part of the repository");
+    };
+    let r = sc.robot();
+    let u_max = [r.u1_max, r.u2_max];
+    for precision in [NetworkPrecision::F64, NetworkPrecision::F32] {
+        let law = SkillLaw::new("l3", skill.clone(), u_max, &workspace_box(&sc))
+            .unwrap()
+            .with_precision(precision);
+        for m in [5usize, PARALLEL_ABOVE + 37] {
+            let states: Vec<[f64; 3]> = (0..m)
+                .map(|i| {
+                    let t = i as f64;
+                    [
+                        0.3 + (t * 0.37) % 2.5,
+                        0.2 + (t * 0.61) % 2.5,
+                        (t * 0.13) % 6.0 - 3.0,
+                    ]
+                })
+                .collect();
+            let mut u = vec![[0.0; 2]; m];
+            law.inputs(&states, &mut u);
+            let want = skill
+                .skill_action_in(states.as_flattened(), u_max, precision)
+                .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(u.as_flattened()), bits(&want), "{precision}, M = {m}");
+            let mut bad = states.clone();
+            bad[m / 2][2] = f64::NAN;
+            law.inputs(&bad, &mut u);
+            assert!(
+                u.iter().any(|v| v[0].is_nan() && v[1].is_nan()),
+                "{precision}"
+            );
+        }
+    }
+}
