@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -33,11 +33,8 @@ from skillweave._core import (
     certificate_to_json,
     read_input,
 )
-from skillweave._types import F64
+from skillweave._types import F64, Precision
 from skillweave.hints import Hint
-
-if TYPE_CHECKING:
-    from skillweave._core import Precision
 
 _Doc = Mapping[str, Any]
 
