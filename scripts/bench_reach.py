@@ -151,21 +151,8 @@ def dist_to_triangles(p: F64, a: F64, b: F64, c: F64) -> F64:
     """Exact distances (P,) from points (P, 3) to the nearest of triangles (T, 3) x 3."""
     best = np.full(len(p), np.inf)
     for i in range(len(a)):
-        ab, ac = b[i] - a[i], c[i] - a[i]
-        n = np.cross(ab, ac)
-        n2 = n @ n
-        ap = p - a[i]
-        inside = (
-            (np.cross(ab, ap) @ n >= 0)
-            & (np.cross(c[i] - b[i], p - b[i]) @ n >= 0)
-            & (np.cross(a[i] - c[i], p - c[i]) @ n >= 0)
-        )
-        d = np.where(inside, np.abs(ap @ n) / np.sqrt(n2), np.inf)
-        for s, t in ((a[i], b[i]), (b[i], c[i]), (c[i], a[i])):
-            st = t - s
-            w = np.clip(((p - s) @ st) / (st @ st), 0, 1)
-            d = np.minimum(d, np.linalg.norm(p - (s + w[:, None] * st), axis=1))
-        best = np.minimum(best, d)
+        tri = (np.broadcast_to(v[i], p.shape) for v in (a, b, c))
+        best = np.minimum(best, pair_distances(p, *tri))
     return best
 
 
@@ -189,7 +176,6 @@ def np_sample_padded(
         shell = (vmax > 0) & (vmax <= eps)
         if shell.any():
             ps = cand[shell]
-            d = np.full(len(ps), np.inf)
             # Only facets violated by some shell point can be nearest (see hull.rs).
             vis = np.nonzero((viol[shell] > 0).any(0))[0]
             d = dist_to_triangles(ps, tri[vis, 0], tri[vis, 1], tri[vis, 2])
