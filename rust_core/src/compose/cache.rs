@@ -80,6 +80,11 @@ impl<S> LegCache<S> {
         v
     }
 
+    /// Whether `key` is stored (not counted as a lookup).
+    pub fn contains(&self, key: &CacheKey) -> bool {
+        self.map.contains_key(key)
+    }
+
     /// Stores an outcome.
     pub fn insert(&mut self, key: CacheKey, value: Arc<LegOutcome<S>>) {
         self.map.insert(key, value);

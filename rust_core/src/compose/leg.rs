@@ -190,6 +190,26 @@ pub struct LegOutcome<S> {
 /// A runner's answer: the shared outcome and whether it came from a cache.
 pub type RunAnswer<S> = Result<(Arc<LegOutcome<S>>, bool), ComposeError>;
 
+/// What a runner says about a leg before (or instead of) deciding it: the lazy expansion of
+/// `best` ([`super::search_best`]).
+#[derive(Debug, Clone)]
+pub enum Estimate<S> {
+    /// Decided: the outcome [`LegRunner::run`] gives, and whether it came from a cache.
+    Decided(Arc<LegOutcome<S>>, bool),
+    /// Not decided yet: if [`LegRunner::run`] verifies the leg, its horizon is at least this.
+    AtLeast(usize),
+}
+
+/// The answer of [`LegRunner::run_staged`], a first, cheaper try at deciding a leg.
+#[derive(Debug, Clone)]
+pub enum Staged<S> {
+    /// Decided: the outcome [`LegRunner::run`] gives (and whether it came from a cache).
+    Decided(Arc<LegOutcome<S>>, bool),
+    /// Not decided within the stage's budget: the stage's failed outcome (for the log) and
+    /// whether it came from a cache; only [`LegRunner::run`] decides the leg.
+    Deferred(Arc<LegOutcome<S>>, bool),
+}
+
 /// Decides legs. Implementations must be deterministic functions of `(start, spec)` so that
 /// every search sees the same answers (the searches' comparisons rely on it).
 pub trait LegRunner {
@@ -208,6 +228,30 @@ pub trait LegRunner {
 
     /// H̄.
     fn horizon_bound(&self) -> usize;
+
+    /// The leg decided, or a lower bound on the horizon [`LegRunner::run`] would verify it with
+    /// when deciding is costly. The default decides (`run`); a runner that answers
+    /// [`Estimate::AtLeast`] must never answer more than the horizon `run` gives.
+    fn estimate(
+        &mut self,
+        start: &Self::Start,
+        spec: &LegSpec,
+    ) -> Result<Estimate<Self::Start>, ComposeError> {
+        let (out, cached) = self.run(start, spec)?;
+        Ok(Estimate::Decided(out, cached))
+    }
+
+    /// A first try at deciding a leg with a smaller budget than [`LegRunner::run`]'s. The
+    /// default decides (`run`); a runner that answers [`Staged::Decided`] must answer exactly
+    /// what `run` would.
+    fn run_staged(
+        &mut self,
+        start: &Self::Start,
+        spec: &LegSpec,
+    ) -> Result<Staged<Self::Start>, ComposeError> {
+        let (out, cached) = self.run(start, spec)?;
+        Ok(Staged::Decided(out, cached))
+    }
 
     /// A lower bound on the sets still to compute from `start` in DFA state `q` before
     /// acceptance (the heuristic of `best`; `0`, the default, is always admissible).

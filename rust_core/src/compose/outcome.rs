@@ -55,6 +55,9 @@ pub struct SearchResult {
     pub attempts: Vec<Attempt>,
     /// Leg runs requested (cache hits included).
     pub runs: usize,
+    /// Legs only bounded, not decided, when first met ([`super::leg::Estimate::AtLeast`], the
+    /// lazy expansion of `best`); each is a run later only if the search needs it.
+    pub estimates: usize,
     /// Whether the search stopped on [`super::SearchParams::max_runs`].
     pub budget_exhausted: bool,
     /// Edges met during the search that no skill targets (Ξ_{q→q'} empty), by index.

@@ -14,6 +14,16 @@
 //! (its projection padded only by the rounding disc), so the one loss is a probe within that
 //! rounding of a boundary: the search then skips a candidate the proof might barely have
 //! proven — completeness, never soundness.
+//!
+//! The probes also give a lower bound on the horizon the proof would establish
+//! ([`ProbeOutcome::Passed::horizon`], the ordering of `best`'s lazy search): the proof ends at the
+//! first step `t ≥ min_steps` where the reach guard holds on every piece; a probe lies in one of
+//! them, so at that step the guard holds at the probe's (exact) state. The bound is the first
+//! step `≥ min_steps` at which the reach guard *may* hold at every probe: tested on the probe's
+//! position padded by [`BOUND_SLACK`] (far above the rounding of a float trajectory against the
+//! exact one), a region left undetermined by that disc taking either value, the workspace
+//! ignored. Any test that can only say "may hold" more often keeps the bound below the proof's
+//! horizon; the bound never decides a leg, only when its proof is run.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -23,10 +33,14 @@ use crate::dynamics::{step_projected, RobotParams, State};
 use crate::geometry::Layout;
 use crate::policy::Skill;
 use crate::proof::Piece;
-use crate::reach::{check_answers, guard_on_set, BoxSet, Dnf};
+use crate::reach::{check_answers, guard_on_set, BoxSet, Dnf, Guard, Projection, RegionAnswer};
 
 /// Probes carried along a strategy (X0's 8 corners, its centre and seeded uniform starts).
 pub const PROBES: usize = 64;
+
+/// The slack (metres) of the "may hold" test behind the horizon bound: a probe within it of a
+/// region's boundary counts as possibly on either side.
+pub const BOUND_SLACK: f64 = 1e-6;
 
 /// The probes from X0: its corners and centre first, then seeded uniform starts.
 pub fn initial_probes(x0: &BoxSet, seed: u64) -> Vec<State> {
@@ -50,6 +64,10 @@ pub enum ProbeOutcome {
     Passed {
         /// Per step, the probes' states.
         states: Vec<Vec<State>>,
+        /// A lower bound on the horizon the proof can establish (see the module docs): the first
+        /// step `≥ min_steps` where the reach guard may hold at every probe (`max_steps` when
+        /// there is none: the proof then cannot end either).
+        horizon: usize,
     },
     /// A probe refutes the leg: the proof cannot establish it.
     Refuted {
@@ -64,6 +82,30 @@ pub enum ProbeOutcome {
 fn holds(layout: &Layout, guard: &Dnf, x: State) -> bool {
     let checks = check_answers(layout, 0.0, &Piece::from_box(x, x).project());
     guard_on_set(guard, &checks).holds()
+}
+
+/// Whether `guard` may hold at `x`: some label assignment consistent with the regions' answers
+/// on `x`'s position padded by [`BOUND_SLACK`] satisfies it (too many undetermined regions to
+/// enumerate: it may).
+fn may_hold(layout: &Layout, guard: &Dnf, x: State) -> bool {
+    let disc = Projection {
+        polygon: vec![[x[0], x[1]]],
+        padding: BOUND_SLACK,
+    };
+    let answers = check_answers(layout, 0.0, &disc).answers;
+    let free: Vec<usize> = (0..answers.len())
+        .filter(|&j| answers[j] == RegionAnswer::Undetermined)
+        .collect();
+    if free.len() > crate::reach::guard::MAX_UNDETERMINED {
+        return true;
+    }
+    let mut label: Vec<bool> = answers.iter().map(|a| *a == RegionAnswer::Inside).collect();
+    (0u32..(1u32 << free.len())).any(|bits| {
+        for (k, &j) in free.iter().enumerate() {
+            label[j] = bits >> k & 1 == 1;
+        }
+        guard.eval(&label)
+    })
 }
 
 /// Runs the probes `start` through one leg (`stay`, `reach`, `min_steps..=max_steps` as in
@@ -92,6 +134,7 @@ pub fn run_probes(
     let mut x: Vec<State> = start.to_vec();
     let mut reached = vec![false; x.len()];
     let mut states = Vec::with_capacity(max_steps);
+    let mut horizon = None;
     for t in 1..=max_steps {
         let flat: Vec<f64> = x.iter().flatten().copied().collect();
         let u = skill
@@ -126,6 +169,9 @@ pub fn run_probes(
                 });
             }
         }
+        if horizon.is_none() && t >= min_steps && x.iter().all(|s| may_hold(layout, reach, *s)) {
+            horizon = Some(t);
+        }
         states.push(x.clone());
     }
     if let Some(k) = reached.iter().position(|r| !r) {
@@ -134,5 +180,8 @@ pub fn run_probes(
             reason: format!("refuted by probe {k} (a sampled trajectory): not in the reach guard by step {max_steps}"),
         });
     }
-    Ok(ProbeOutcome::Passed { states })
+    Ok(ProbeOutcome::Passed {
+        states,
+        horizon: horizon.unwrap_or(max_steps),
+    })
 }

@@ -25,8 +25,8 @@ use super::cache::{key_u64, CacheKey, KeyBuilder, LegCache};
 use super::graph::TaskGraph;
 use super::labels::verification_layout;
 use super::leg::{
-    GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict, RunAnswer,
-    SetStatus, StepSummary,
+    Estimate, GuardRef, GuardTest, LegKind, LegOutcome, LegRecord, LegRunner, LegSpec, LegVerdict,
+    RunAnswer, SetStatus, Staged, StepSummary,
 };
 use super::proof_probe::{initial_probes, run_probes, ProbeOutcome};
 use super::reach_runner::{leg_guards, LegGuards};
@@ -85,6 +85,11 @@ impl ProofParams {
         Ok(self.options(0.0).validate()?)
     }
 }
+
+/// The piece budget of `best`'s first try at a leg (see [`LegRunner::run_staged`] and
+/// `docs/proven.md`): a leg proven within it is proven identically with the full budget (the
+/// budget only caps the bisection), so only a leg that exhausts it needs the full run.
+pub const STAGE_PIECES: usize = 200;
 
 /// The padding (scaled coordinates) of a proven set when it is rebuilt from its recorded hull
 /// vertices (`Certificate::rollout_plan`): the hull of the recorded vertices is the set, and the
@@ -209,6 +214,26 @@ impl<'a> ProofRunner<'a> {
     }
 
     fn key(&self, start: &ProvenStart, spec: &LegSpec) -> Result<CacheKey, ComposeError> {
+        self.key_with(start, spec, &self.params)
+    }
+
+    /// The piece budget of `best`'s first try at a leg ([`LegRunner::run_staged`]):
+    /// [`STAGE_PIECES`], at least twice the start's pieces; `None` when that is not below the
+    /// full budget (no stage).
+    fn stage_params(&self, start: &ProvenStart) -> Option<ProofParams> {
+        let pieces = STAGE_PIECES.max(2 * start.pieces.len());
+        (pieces < self.params.max_pieces).then_some(ProofParams {
+            max_pieces: pieces,
+            ..self.params
+        })
+    }
+
+    fn key_with(
+        &self,
+        start: &ProvenStart,
+        spec: &LegSpec,
+        params: &ProofParams,
+    ) -> Result<CacheKey, ComposeError> {
         let skill = self.skill(spec.skill)?;
         let what = match spec.kind {
             LegKind::Edge { edge } => {
@@ -238,7 +263,7 @@ impl<'a> ProofRunner<'a> {
             .part("start", &start.key)
             .part("skill", skill.hash.as_bytes())
             .part("leg", what.as_bytes())
-            .part("proof", format!("{:?}", self.params).as_bytes())
+            .part("proof", format!("{params:?}").as_bytes())
             .floats("noise", [self.scenario.robot().noise_bound])
             .part("robot", format!("{:?}", self.scenario.robot()).as_bytes())
             .part("layout", self.scenario.hash().as_bytes())
@@ -309,26 +334,30 @@ fn summary(
     }
 }
 
+/// What a leg asks of the proof: the stay and reach guards, the step range and a description.
+struct LegShape {
+    stay: Dnf,
+    reach: Dnf,
+    max_steps: usize,
+    min_steps: usize,
+    what: String,
+}
+
 impl ProofRunner<'_> {
-    fn compute(
-        &mut self,
-        start: &ProvenStart,
-        spec: &LegSpec,
-    ) -> Result<LegOutcome<SharedProven>, ComposeError> {
-        let skill = self.skill(spec.skill)?.clone();
-        let (stay, reach, max_steps, min_steps, what) = match spec.kind {
+    fn shape(&self, spec: &LegSpec, skill: &ComposeSkill) -> Result<LegShape, ComposeError> {
+        Ok(match spec.kind {
             LegKind::Edge { edge } => {
                 let e = &self.graph.edges[edge];
                 let stay = self.guards.stay[edge].clone();
                 // Without a self-loop only H = 1 can verify (the time semantics).
                 let max = if stay.is_some() { self.horizon } else { 1 };
-                (
-                    stay.unwrap_or_default(),
-                    self.guards.reach[edge].clone(),
-                    max,
-                    1,
-                    format!("q{} -> q{} with {}", e.source, e.target, skill.name),
-                )
+                LegShape {
+                    stay: stay.unwrap_or_default(),
+                    reach: self.guards.reach[edge].clone(),
+                    max_steps: max,
+                    min_steps: 1,
+                    what: format!("q{} -> q{} with {}", e.source, e.target, skill.name),
+                }
             }
             LegKind::Prefix { state, steps } => {
                 let g = self
@@ -338,58 +367,62 @@ impl ProofRunner<'_> {
                     .cloned()
                     .flatten()
                     .unwrap_or_default();
-                (
-                    g.clone(),
-                    g,
-                    steps,
-                    steps,
-                    format!(
+                LegShape {
+                    stay: g.clone(),
+                    reach: g,
+                    max_steps: steps,
+                    min_steps: steps,
+                    what: format!(
                         "self-loop of q{state} with {} for {steps} steps",
                         skill.name
                     ),
-                )
+                }
             }
             LegKind::Jump { .. } => {
                 return Err(ComposeError::param("leg", "an edge or a prefix", "a jump"))
             }
-        };
-        let net = skill.network.clone().ok_or_else(|| ComposeError::Skill {
+        })
+    }
+
+    /// The probes of `spec` from `start` ([`super::proof_probe`]).
+    fn probe(&self, start: &ProvenStart, spec: &LegSpec) -> Result<ProbeOutcome, ComposeError> {
+        let skill = self.skill(spec.skill)?;
+        let shape = self.shape(spec, skill)?;
+        let net = skill.network.as_ref().ok_or_else(|| ComposeError::Skill {
             skill: skill.name.clone(),
             reason: "proven mode needs a skill file".into(),
         })?;
-        let probed = run_probes(
+        run_probes(
             &self.layout,
             &skill.name,
-            &net,
+            net,
             self.scenario.robot(),
             &start.probes,
-            &stay,
-            &reach,
-            min_steps,
-            max_steps,
+            &shape.stay,
+            &shape.reach,
+            shape.min_steps,
+            shape.max_steps,
             key_u64(&self.key(start, spec)?),
-        )?;
-        let probe_states = match probed {
-            ProbeOutcome::Passed { states } => states,
-            ProbeOutcome::Refuted { step, reason } => {
-                let record = LegRecord {
-                    spec: *spec,
-                    seed: 0,
-                    sets: 0,
-                    verdict: LegVerdict::Failed {
-                        step,
-                        condition: "proof_refuted".into(),
-                        regions: vec![],
-                        leaves_workspace: false,
-                        reason: format!("not proven: {reason}"),
-                    },
-                    risk: 0.0,
-                    probability: serde_json::json!({"kind": "proven", "refuted": true}),
-                    steps: vec![],
-                    timings: serde_json::json!({"total": 0.0}),
-                };
-                return Ok(LegOutcome { record, end: None });
-            }
+        )
+    }
+
+    fn compute(
+        &mut self,
+        start: &ProvenStart,
+        spec: &LegSpec,
+        params: &ProofParams,
+    ) -> Result<LegOutcome<SharedProven>, ComposeError> {
+        let skill = self.skill(spec.skill)?.clone();
+        let LegShape {
+            stay,
+            reach,
+            max_steps,
+            min_steps,
+            what,
+        } = self.shape(spec, &skill)?;
+        let probe_states = match self.probe(start, spec)? {
+            ProbeOutcome::Passed { states, .. } => states,
+            ProbeOutcome::Refuted { step, reason } => return Ok(refuted(spec, step, reason)),
         };
         let leg = ProofLeg {
             skill: spec.skill,
@@ -397,7 +430,7 @@ impl ProofRunner<'_> {
             reach,
             max_steps,
         };
-        let opts = self.params.options(self.scenario.robot().noise_bound);
+        let opts = params.options(self.scenario.robot().noise_bound);
         let t0 = Instant::now();
         let mut steps = vec![];
         let mut interrupted = None;
@@ -500,6 +533,27 @@ impl ProofRunner<'_> {
     }
 }
 
+/// The outcome of a leg the probes refuted: a failed attempt, `proof_refuted`.
+fn refuted(spec: &LegSpec, step: usize, reason: String) -> LegOutcome<SharedProven> {
+    let record = LegRecord {
+        spec: *spec,
+        seed: 0,
+        sets: 0,
+        verdict: LegVerdict::Failed {
+            step,
+            condition: "proof_refuted".into(),
+            regions: vec![],
+            leaves_workspace: false,
+            reason: format!("not proven: {reason}"),
+        },
+        risk: 0.0,
+        probability: serde_json::json!({"kind": "proven", "refuted": true}),
+        steps: vec![],
+        timings: serde_json::json!({"total": 0.0}),
+    };
+    LegOutcome { record, end: None }
+}
+
 impl LegRunner for ProofRunner<'_> {
     type Start = SharedProven;
 
@@ -561,12 +615,78 @@ impl LegRunner for ProofRunner<'_> {
         if let Some(hit) = self.cache.get(&key) {
             return Ok((hit, true));
         }
-        let out = Arc::new(self.compute(start, spec)?);
+        let out = Arc::new(self.compute(start, spec, &self.params.clone())?);
         self.cache.insert(key, out.clone());
         Ok((out, false))
     }
 
     fn horizon_bound(&self) -> usize {
         self.horizon
+    }
+
+    /// The leg with the stage's budget ([`STAGE_PIECES`]) when the full one is larger: a leg
+    /// that does not exhaust it is decided (the full run would repeat the same proof, and is
+    /// cached as such); one that does is deferred (cached under the stage's key).
+    fn run_staged(
+        &mut self,
+        start: &SharedProven,
+        spec: &LegSpec,
+    ) -> Result<Staged<SharedProven>, ComposeError> {
+        let key = self.key(start, spec)?;
+        let Some(stage) = self.stage_params(start) else {
+            let (out, cached) = self.run(start, spec)?;
+            return Ok(Staged::Decided(out, cached));
+        };
+        if self.cache.contains(&key) {
+            let (out, cached) = self.run(start, spec)?;
+            return Ok(Staged::Decided(out, cached));
+        }
+        let stage_key = self.key_with(start, spec, &stage)?;
+        if let Some(hit) = self.cache.get(&stage_key) {
+            return Ok(Staged::Deferred(hit, true));
+        }
+        let mut out = self.compute(start, spec, &stage)?;
+        if let LegVerdict::Failed {
+            condition, reason, ..
+        } = &mut out.record.verdict
+        {
+            if condition == "proof_budget" {
+                reason.push_str(&format!(
+                    " — best's first try at this leg, with {} pieces; it is run with the full \
+                     budget of {} only if no strategy is found with first tries",
+                    stage.max_pieces, self.params.max_pieces
+                ));
+                let out = Arc::new(out);
+                self.cache.insert(stage_key, out.clone());
+                return Ok(Staged::Deferred(out, false));
+            }
+        }
+        // Not exhausted: the full budget would run the same proof.
+        let out = Arc::new(out);
+        self.cache.insert(key, out.clone());
+        Ok(Staged::Decided(out, false))
+    }
+
+    /// A cached leg, or one the probes refute, is decided; otherwise the probes' lower bound on
+    /// the proven horizon ([`ProbeOutcome::Passed::horizon`]), and the proof waits until a
+    /// search needs it.
+    fn estimate(
+        &mut self,
+        start: &SharedProven,
+        spec: &LegSpec,
+    ) -> Result<Estimate<SharedProven>, ComposeError> {
+        let key = self.key(start, spec)?;
+        if self.cache.contains(&key) {
+            let (out, cached) = self.run(start, spec)?;
+            return Ok(Estimate::Decided(out, cached));
+        }
+        match self.probe(start, spec)? {
+            ProbeOutcome::Passed { horizon, .. } => Ok(Estimate::AtLeast(horizon)),
+            ProbeOutcome::Refuted { step, reason } => {
+                let out = Arc::new(refuted(spec, step, reason));
+                self.cache.insert(key, out.clone());
+                Ok(Estimate::Decided(out, false))
+            }
+        }
     }
 }

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use super::graph::TaskGraph;
-use super::leg::{GuardRef, LegKind, LegOutcome, LegRunner, LegSpec};
+use super::leg::{Estimate, GuardRef, LegKind, LegOutcome, LegRunner, LegSpec, Staged};
 use super::outcome::{Attempt, ChosenLeg, FailedLeg, SearchResult};
 use super::{ComposeError, SearchMode, SearchParams};
 
@@ -35,6 +35,51 @@ impl<R: LegRunner> Ctx<'_, R> {
         }
         self.result.runs += 1;
         let (out, cached) = self.runner.run(start, &spec)?;
+        self.log(node, spec, &out, cached);
+        Ok(Some(out))
+    }
+
+    /// Asks the runner for an [`Estimate`] of a leg from `node`; a decided leg is a run (logged
+    /// and counted as by [`Ctx::run`]), a bound is neither. `None` once the budget is spent.
+    pub fn estimate(
+        &mut self,
+        node: usize,
+        start: &R::Start,
+        spec: LegSpec,
+    ) -> Result<Option<Estimate<R::Start>>, ComposeError> {
+        if self.result.runs >= self.params.max_runs {
+            self.result.budget_exhausted = true;
+            return Ok(None);
+        }
+        let e = self.runner.estimate(start, &spec)?;
+        if let Estimate::Decided(out, cached) = &e {
+            self.result.runs += 1;
+            self.log(node, spec, out, *cached);
+        } else {
+            self.result.estimates += 1;
+        }
+        Ok(Some(e))
+    }
+
+    /// As [`Ctx::run`], with the runner's first, cheaper try ([`LegRunner::run_staged`]).
+    pub fn run_staged(
+        &mut self,
+        node: usize,
+        start: &R::Start,
+        spec: LegSpec,
+    ) -> Result<Option<Staged<R::Start>>, ComposeError> {
+        if self.result.runs >= self.params.max_runs {
+            self.result.budget_exhausted = true;
+            return Ok(None);
+        }
+        self.result.runs += 1;
+        let s = self.runner.run_staged(start, &spec)?;
+        let (Staged::Decided(out, cached) | Staged::Deferred(out, cached)) = &s;
+        self.log(node, spec, out, *cached);
+        Ok(Some(s))
+    }
+
+    fn log(&mut self, node: usize, spec: LegSpec, out: &LegOutcome<R::Start>, cached: bool) {
         let (from_state, to_state) = self.states_of(spec.kind);
         self.result.attempts.push(Attempt {
             node,
@@ -52,7 +97,6 @@ impl<R: LegRunner> Ctx<'_, R> {
                 steps: out.record.steps.clone(),
             });
         }
-        Ok(Some(out))
     }
 
     /// The candidate skills of `edge`, noting an edge without any.

@@ -12,15 +12,25 @@
 //! per-set risk, to the risk, and the bound itself to F; entries from which acceptance is
 //! unreachable are dropped.
 //!
-//! Self-loop prefixes are expanded lazily: a verified prefix of length `k` is a heap entry of
-//! its own, and only when it is popped are the edges from its end set tried and the next length
-//! computed, so prefixes costlier than the optimum are never run.
+//! Legs are expanded lazily. A successor (an edge leg, or the next length of a self-loop
+//! prefix) is first [estimated](LegRunner::estimate): a runner that decides it at once (the
+//! sampled runners) gives its outcome, and a verified leg is pushed with its cost; a runner for
+//! which deciding is costly (`proven` mode) may give only a lower bound `h` on its horizon, and
+//! the leg is pushed *undecided*, costing the legs before it plus `h` in F (their risk; no
+//! heuristic for what follows; one leg more). Only when an undecided entry is popped is the leg
+//! run; verified, it is pushed again with its decided cost (never lower: `H ≥ h`, risks ≥ 0),
+//! and failed, it is a failed attempt and dropped. Every key an entry is pushed with is a lower
+//! bound on the key of every strategy through it, so the first decided accepting entry popped
+//! is still the optimum of the space, and a leg whose bound exceeds that optimum is never run.
+//! With a runner that always decides, the search runs exactly the legs, in exactly the order,
+//! of an eager best-first search.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::rc::Rc;
 
-use super::leg::{LegKind, LegRunner, LegSpec, LegVerdict};
-use super::outcome::ChosenLeg;
+use super::leg::{Estimate, LegKind, LegOutcome, LegRunner, LegSpec, Staged};
+use super::outcome::{total_horizon, total_risk, ChosenLeg};
 use super::search::Ctx;
 use super::ComposeError;
 
@@ -33,19 +43,44 @@ struct Prefix<S> {
     start: S,
 }
 
+/// A leg pushed undecided: where it starts and what it is.
+struct Pending<S> {
+    from: usize,
+    start: S,
+    spec: LegSpec,
+}
+
+/// Where a leg leads: the D' node after it and, for a prefix, its skill and length index.
+#[derive(Clone, Copy)]
+struct Target {
+    node: usize,
+    prefix: Option<(usize, usize)>,
+}
+
 struct Entry<S> {
     risk: f64,
     horizon: usize,
     order: usize,
     node: usize,
+    /// The end set of `legs` (for an undecided entry, the pending leg's start).
     start: S,
+    /// The decided legs (an undecided entry's leg comes after them).
     legs: Vec<ChosenLeg>,
-    prefix: Option<std::rc::Rc<Prefix<S>>>,
+    prefix: Option<Rc<Prefix<S>>>,
+    pending: Option<Pending<S>>,
+    /// For an undecided prefix: its skill and length index.
+    pending_prefix: Option<(usize, usize)>,
+    /// An undecided leg the runner's first try left undecided: run with the full budget, only
+    /// after every other entry.
+    retry: bool,
 }
 
-/// `risk` to 12 significant digits (sums of equal per-set risks in another order tie).
+/// `risk` to 12 significant digits (sums of equal per-set risks in another order tie; `−0`, the
+/// empty sum, is `0`).
 fn rounded(risk: f64) -> f64 {
-    if risk.is_finite() && risk != 0.0 {
+    if risk == 0.0 {
+        0.0
+    } else if risk.is_finite() {
         let scale = 10f64.powi(11 - risk.abs().log10().floor() as i32);
         (risk * scale).round() / scale
     } else {
@@ -54,11 +89,12 @@ fn rounded(risk: f64) -> f64 {
 }
 
 impl<S> Entry<S> {
-    fn key(&self) -> (f64, usize, usize, usize) {
+    fn key(&self) -> (bool, f64, usize, usize, usize) {
         (
+            self.retry,
             rounded(self.risk),
             self.horizon,
-            self.legs.len(),
+            self.legs.len() + usize::from(self.pending.is_some()),
             self.order,
         )
     }
@@ -79,10 +115,11 @@ impl<S> Ord for Entry<S> {
     /// Reversed, so the max-heap pops the cheapest.
     fn cmp(&self, other: &Self) -> Ordering {
         let (a, b) = (self.key(), other.key());
-        b.0.total_cmp(&a.0)
-            .then(b.1.cmp(&a.1))
+        b.0.cmp(&a.0)
+            .then(b.1.total_cmp(&a.1))
             .then(b.2.cmp(&a.2))
             .then(b.3.cmp(&a.3))
+            .then(b.4.cmp(&a.4))
     }
 }
 
@@ -98,59 +135,124 @@ fn cost<R: LegRunner>(
     if h == usize::MAX {
         return None;
     }
-    let risk = super::outcome::total_risk(legs) + ctx.runner.per_set_risk() * h as f64;
-    Some((risk, super::outcome::total_horizon(legs) + h))
+    let risk = total_risk(legs) + ctx.runner.per_set_risk() * h as f64;
+    Some((risk, total_horizon(legs) + h))
 }
 
-/// Runs the prefix `(skill, lengths[length])` at `node` from `before.1` and, when it verifies,
-/// pushes it as an entry. `Ok(false)`: the run budget is spent.
-#[allow(clippy::too_many_arguments)]
-fn push_prefix<R: LegRunner>(
-    ctx: &mut Ctx<'_, R>,
-    heap: &mut BinaryHeap<Entry<R::Start>>,
-    order: &mut usize,
-    node: usize,
-    skill: usize,
-    length: usize,
-    lengths: &[usize],
-    before: (&[ChosenLeg], &R::Start),
-) -> Result<bool, ComposeError> {
-    let Some(&steps) = lengths.get(length) else {
-        return Ok(true);
-    };
-    let q = ctx.graph.state(node);
-    let spec = LegSpec {
-        kind: LegKind::Prefix { state: q, steps },
-        skill,
-    };
-    let Some(out) = ctx.run(node, before.1, spec)? else {
-        return Ok(false);
-    };
-    // A prefix that fails rules out every longer one of the same skill.
-    if matches!(out.record.verdict, LegVerdict::Verified { .. }) {
+/// The heap and the push counter (ties go to the earlier push).
+struct Frontier<S> {
+    heap: BinaryHeap<Entry<S>>,
+    order: usize,
+}
+
+impl<S: Clone> Frontier<S> {
+    /// Pushes the decided leg `out` (`spec` after `before`) when it verified.
+    fn push_decided<R: LegRunner<Start = S>>(
+        &mut self,
+        ctx: &Ctx<'_, R>,
+        to: Target,
+        before: (&[ChosenLeg], &S),
+        spec: LegSpec,
+        out: &LegOutcome<S>,
+    ) {
+        if out.record.verdict.horizon().is_none() {
+            return;
+        }
         let mut legs = before.0.to_vec();
-        legs.push(ctx.chosen(spec, &out));
-        let end = out.end.clone().expect("a verified prefix has an end set");
-        let Some((risk, horizon)) = cost(ctx, q, &end, &legs) else {
-            return Ok(true);
+        legs.push(ctx.chosen(spec, out));
+        let end = out.end.clone().expect("a verified leg has an end set");
+        let Some((risk, horizon)) = cost(ctx, ctx.graph.state(to.node), &end, &legs) else {
+            return;
         };
-        *order += 1;
-        heap.push(Entry {
+        self.order += 1;
+        self.heap.push(Entry {
             risk,
             horizon,
-            order: *order,
-            node,
+            order: self.order,
+            node: to.node,
             start: end,
             legs,
-            prefix: Some(std::rc::Rc::new(Prefix {
-                skill,
-                length,
-                legs: before.0.to_vec(),
-                start: before.1.clone(),
-            })),
+            prefix: to.prefix.map(|(skill, length)| {
+                Rc::new(Prefix {
+                    skill,
+                    length,
+                    legs: before.0.to_vec(),
+                    start: before.1.clone(),
+                })
+            }),
+            pending: None,
+            pending_prefix: None,
+            retry: false,
         });
     }
-    Ok(true)
+
+    /// Estimates `spec` from `before.1` at node `from` and pushes it, decided or not (see the
+    /// module docs). `Ok(false)`: the run budget is spent.
+    fn offer<R: LegRunner<Start = S>>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        from: usize,
+        to: Target,
+        before: (&[ChosenLeg], &S),
+        spec: LegSpec,
+    ) -> Result<bool, ComposeError> {
+        match ctx.estimate(from, before.1, spec)? {
+            None => Ok(false),
+            Some(Estimate::Decided(out, _)) => {
+                self.push_decided(ctx, to, before, spec, &out);
+                Ok(true)
+            }
+            Some(Estimate::AtLeast(h)) => {
+                self.order += 1;
+                self.heap.push(Entry {
+                    risk: total_risk(before.0),
+                    horizon: total_horizon(before.0) + h,
+                    order: self.order,
+                    node: to.node,
+                    start: before.1.clone(),
+                    legs: before.0.to_vec(),
+                    prefix: None,
+                    pending: Some(Pending {
+                        from,
+                        start: before.1.clone(),
+                        spec,
+                    }),
+                    pending_prefix: to.prefix,
+                    retry: false,
+                });
+                Ok(true)
+            }
+        }
+    }
+
+    /// Offers the prefix `(skill, lengths[length])` at `node` after `before` (nothing past the
+    /// last length). `Ok(false)`: the run budget is spent.
+    #[allow(clippy::too_many_arguments)]
+    fn offer_prefix<R: LegRunner<Start = S>>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        node: usize,
+        skill: usize,
+        length: usize,
+        lengths: &[usize],
+        before: (&[ChosenLeg], &S),
+    ) -> Result<bool, ComposeError> {
+        let Some(&steps) = lengths.get(length) else {
+            return Ok(true);
+        };
+        let spec = LegSpec {
+            kind: LegKind::Prefix {
+                state: ctx.graph.state(node),
+                steps,
+            },
+            skill,
+        };
+        let to = Target {
+            node,
+            prefix: Some((skill, length)),
+        };
+        self.offer(ctx, node, to, before, spec)
+    }
 }
 
 /// The search from `root` with start `start`.
@@ -159,33 +261,68 @@ pub fn run<R: LegRunner>(
     root: usize,
     start: &R::Start,
 ) -> Result<Option<Vec<ChosenLeg>>, ComposeError> {
-    let mut heap = BinaryHeap::new();
-    let mut order = 0;
-    heap.push(Entry {
+    let mut f = Frontier {
+        heap: BinaryHeap::new(),
+        order: 0,
+    };
+    f.heap.push(Entry {
         risk: 0.0,
         horizon: 0,
-        order,
+        order: 0,
         node: root,
         start: start.clone(),
         legs: vec![],
         prefix: None,
+        pending: None,
+        pending_prefix: None,
+        retry: false,
     });
     let lengths = ctx.prefix_lengths();
-    while let Some(e) = heap.pop() {
+    while let Some(e) = f.heap.pop() {
+        if let Some(p) = &e.pending {
+            // An undecided leg is cheapest: decide it (a first try; when that leaves it
+            // undecided, the full run after every other entry), and push it back with its cost.
+            let to = Target {
+                node: e.node,
+                prefix: e.pending_prefix,
+            };
+            let out = if e.retry {
+                ctx.run(p.from, &p.start, p.spec)?
+            } else {
+                match ctx.run_staged(p.from, &p.start, p.spec)? {
+                    None => None,
+                    Some(Staged::Decided(out, _)) => Some(out),
+                    Some(Staged::Deferred(..)) => {
+                        f.order += 1;
+                        let order = f.order;
+                        f.heap.push(Entry {
+                            order,
+                            retry: true,
+                            ..e
+                        });
+                        continue;
+                    }
+                }
+            };
+            let Some(out) = out else {
+                return Ok(None);
+            };
+            f.push_decided(ctx, to, (&e.legs, &p.start), p.spec, &out);
+            continue;
+        }
         let q = ctx.graph.state(e.node);
         if ctx.graph.is_accepting(q) {
             return Ok(Some(e.legs));
         }
         // Prefixes: the first length of every loop skill from a node reached by an edge; the
-        // next length of the same skill from a node reached by a prefix.
+        // next length of the same skill from a node reached by a prefix (a prefix that fails
+        // rules out every longer one of the same skill).
         let more = match &e.prefix {
             None => {
                 let mut ok = true;
                 for skill in ctx.graph.loop_skills(q) {
                     let before = (e.legs.as_slice(), &e.start);
-                    ok = push_prefix(
-                        ctx, &mut heap, &mut order, e.node, skill, 0, &lengths, before,
-                    )?;
+                    ok = f.offer_prefix(ctx, e.node, skill, 0, &lengths, before)?;
                     if !ok {
                         break;
                     }
@@ -194,16 +331,7 @@ pub fn run<R: LegRunner>(
             }
             Some(p) => {
                 let before = (p.legs.as_slice(), &p.start);
-                push_prefix(
-                    ctx,
-                    &mut heap,
-                    &mut order,
-                    e.node,
-                    p.skill,
-                    p.length + 1,
-                    &lengths,
-                    before,
-                )?
+                f.offer_prefix(ctx, e.node, p.skill, p.length + 1, &lengths, before)?
             }
         };
         if !more {
@@ -215,28 +343,13 @@ pub fn run<R: LegRunner>(
                     kind: LegKind::Edge { edge },
                     skill,
                 };
-                let Some(out) = ctx.run(e.node, &e.start, spec)? else {
-                    return Ok(None);
-                };
-                if out.record.verdict.horizon().is_none() {
-                    continue;
-                }
-                let mut legs = e.legs.clone();
-                legs.push(ctx.chosen(spec, &out));
-                let end = out.end.clone().expect("a verified leg has an end set");
-                let Some((risk, horizon)) = cost(ctx, ctx.graph.state(child), &end, &legs) else {
-                    continue;
-                };
-                order += 1;
-                heap.push(Entry {
-                    risk,
-                    horizon,
-                    order,
+                let to = Target {
                     node: child,
-                    start: end,
-                    legs,
                     prefix: None,
-                });
+                };
+                if !f.offer(ctx, e.node, to, (&e.legs, &e.start), spec)? {
+                    return Ok(None);
+                }
             }
         }
         if ctx.exhausted() {
