@@ -252,3 +252,29 @@ def test_probes_refute_a_candidate_before_its_proof_and_only_proven_legs_are_cer
     assert "refuted" not in json.dumps([leg.probability for leg in doc.strategy])
     r = check(doc)
     assert r.checks, r.message
+
+
+def test_best_search_proves_lazily_and_is_no_worse_than_complete(paper: Scenario) -> None:
+    """`best` in proven mode with the default budget: legs are first bounded by the probes and
+    proven only when popped (each with a 200-piece first try), so no failing candidate costs a
+    20,000-piece proof here (the eager search took 396 s on this task, docs/proven.md); the
+    certificate is the optimum of `complete`'s space (F no higher than `complete`'s), every
+    certified leg is proven, and it checks."""
+    best = verify(paper, LEG0, init="sec5", mode="proven", search="best", progress=False)
+    complete = verify(paper, LEG0, init="sec5", mode="proven", search="complete", progress=False)
+    assert isinstance(best, Certificate), best.summary()
+    assert isinstance(complete, Certificate), complete.summary()
+    assert best.bound.kind is BoundKind.PROVEN
+    assert best.bound.total_horizon <= complete.bound.total_horizon
+    assert [(leg.skill, leg.horizon) for leg in best.strategy] == [("l3", 7)]
+    assert all(leg.probability["kind"] == "proven" and leg.steps for leg in best.strategy)
+    # Every attempt is a decided leg: proven, or failed with a proof condition.
+    for a in best.attempts:
+        v = a.verdict
+        assert v.kind is VerdictKind.VERIFIED or v.condition in (
+            "proof_budget",
+            "proof_reach",
+            "proof_refuted",
+        ), v
+    r = check(best)
+    assert r.checks, r.message
