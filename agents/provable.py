@@ -22,12 +22,18 @@ inside the clips. Without a slow-down the first turn of the Sec. V leg (full spe
 largest turn rate: a 1.5 m radius) takes the robot to the west edge of the goal; ``k_turn`` 0.2
 tightens it so that the last approach is nearly centred (``docs/proven.md``, "What was tried").
 
-The training states are those of noisy closed loops of the law (noise 1, 5 and 20 × V) from
+The training states are those of noisy closed loops of the teacher (noise 1, 5 and 20 × V) from
 uniform free starts and from the other targets, the same perturbed by up to ``perturb``, and a
 share of uniform workspace states; the batches draw states within ``near_goal_radius`` of the
-goal ``near_goal_weight`` times as often. Deterministic for a seed (torch on CPU, one thread by
-default). ``train_provable_skill`` writes one skill file; ``python -m agents.train --provable``
-trains a set.
+goal ``near_goal_weight`` times as often. With the obstacle-aware teacher
+(``Teacher.LAW_OR_ROUTE``: the law where the law's own loop gets through, a route follower
+elsewhere) the states the law teaches can be drawn ``law_weight`` times as often and carry the
+DeepZ term at full weight (``route_deepz_factor`` elsewhere); ``dagger_at`` adds, part-way, the
+states of the net's own noisy closed loop labelled by the teacher (DAgger, Ross, Gordon and
+Bagnell, AISTATS 2011). Those options are measured in ``docs/proven.md`` ("What was tried");
+the defaults are the shipped skill's recipe. Deterministic for a seed (torch on CPU, one thread
+by default). ``train_provable_skill`` writes one skill file; ``python -m agents.train
+--provable`` trains a set.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from torch import nn
 
 from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
 from agents.teacher import Teacher, TeacherLaw
+from agents.unicycle import unicycle_step
 from skillweave._core import Scenario
 from skillweave._types import F64
 
@@ -79,12 +86,27 @@ class ProvableConfig:
     """States within ``near_goal_radius`` of the goal's centroid are drawn this many times as
     often as the others (the last approach, where the proofs failed; 1: uniform)."""
     near_goal_radius: float = 1.5
+    law_clearance: float = 0.1
+    """``LAW_OR_ROUTE``: the clearance the law's own loop must keep to be the teacher."""
+    law_weight: float = 1.0
+    """States where the law teaches are drawn this many times as often as those where the
+    route follower does (on top of ``near_goal_weight``; 1: the same)."""
+    route_deepz_factor: float = 0.1
+    """The DeepZ term's weight on the states where the route follower teaches, relative to the
+    law's states (the proofs run where the law teaches; 1: the same everywhere)."""
+    dagger_at: tuple[float, ...] = ()
+    """Fractions of the batches after which the net's own noisy closed loop is rolled out from
+    fresh starts (as the training states' starts, seeded apart) and the states it visits are
+    added, labelled by the teacher (DAgger; empty: off)."""
+    dagger_steps: int = 100
+    """Steps of each of those rollouts."""
     threads: int = 1
 
     def summary(self) -> dict[str, Any]:
         doc = asdict(self)
         doc["net"] = list(self.net)
         doc["noise_scales"] = list(self.noise_scales)
+        doc["dagger_at"] = list(self.dagger_at)
         doc["teacher"] = self.teacher.value
         return doc
 
@@ -112,32 +134,25 @@ def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
     return j
 
 
-def unicycle_step(states: F64, u: F64, noise: F64, tau: float) -> F64:
-    """The exact-discretised unicycle step (``rust_core/src/dynamics/unicycle.rs``)."""
-    z = 0.5 * u[:, 1] * tau
-    sinc = np.where(np.abs(z) < 1e-9, 1.0, np.sin(z) / np.where(z == 0, 1.0, z))
-    length = u[:, 0] * tau * sinc
-    phi = states[:, 2] + z
-    return (
-        states
-        + np.stack([length * np.cos(phi), length * np.sin(phi), tau * u[:, 1]], axis=1)
-        + noise
+def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> TeacherLaw:
+    """The teacher ``config`` names for ``goal``."""
+    return TeacherLaw(
+        scenario,
+        goal,
+        config.teacher,
+        config.k_ang,
+        config.k_turn,
+        law_clearance=config.law_clearance,
     )
 
 
-def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> TeacherLaw:
-    """The teacher ``config`` names for ``goal``."""
-    return TeacherLaw(scenario, goal, config.teacher, config.k_ang, config.k_turn)
-
-
-def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
-    """The states the skill is fitted on (see the module docs)."""
-    law = teacher_law(scenario, goal, config)
-    rng = np.random.default_rng(config.seed)
-    r = scenario.robot
-    u_max = (r.u1_max, r.u2_max)
-    n = config.rollouts
-    starts = scenario.sample_free(n, config.seed, exclude=[goal])
+def rollout_starts(
+    scenario: Scenario, goal: str, n: int, seed: int, rng: np.random.Generator
+) -> F64:
+    """``n`` starts: uniform free ones outside ``goal`` (drawn with ``seed``) and, half of them,
+    uniform in the other targets (where legs into this goal begin; drawn from ``rng``), headings
+    uniform."""
+    starts = scenario.sample_free(n, seed, exclude=[goal])
     others = [t.name for t in scenario.regions if t.kind == "target" and t.name != goal]
     if others:
         # Half of the starts in the other targets (where legs into this goal begin).
@@ -151,6 +166,16 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
             xy = rng.uniform(lo, hi, size=(k, 2))
             pts.append(np.column_stack([xy, rng.uniform(-np.pi, np.pi, size=k)]))
         starts = np.vstack([starts[: n - sum(len(p) for p in pts)], *pts])
+    return starts
+
+
+def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
+    """The states the skill is fitted on (see the module docs)."""
+    law = teacher_law(scenario, goal, config)
+    rng = np.random.default_rng(config.seed)
+    r = scenario.robot
+    u_max = (r.u1_max, r.u2_max)
+    starts = rollout_starts(scenario, goal, config.rollouts, config.seed, rng)
     visited = []
     for scale in config.noise_scales:
         x = starts.copy()
@@ -243,42 +268,81 @@ def train_provable_skill(
     obs = observe(states, g)
     mean, var = obs.mean(0), obs.var(0)
     std = np.sqrt(var + NORMALIZE_EPS)
-    obs_n = np.clip((obs - mean) / std, -NORMALIZE_CLIP, NORMALIZE_CLIP)
-    jac_n = observe_jacobian(states, g) / std[None, :, None]
-    target = teacher_law(scenario, goal, config).actions(states)
+    law = teacher_law(scenario, goal, config)
     sizes = [6, *config.net, 2]
     layers = [
         nn.Linear(a, b, dtype=torch.float32) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
     ]
+
+    def forward(x: torch.Tensor) -> torch.Tensor:
+        for i, layer in enumerate(layers):
+            x = layer(x)
+            if i + 1 < len(layers):
+                x = torch.relu(x)
+        return x
+
+    def normalised(x: F64) -> F64:
+        z = np.clip((observe(x, g) - mean) / std, -NORMALIZE_CLIP, NORMALIZE_CLIP)
+        return np.asarray(z, dtype=np.float64)
+
+    def tensors(x: F64) -> tuple[torch.Tensor, ...]:
+        """Observations, Jacobians, targets, batch weights and DeepZ weights of states ``x``."""
+        target, by_law = law.split(x)
+        near = np.hypot(x[:, 0] - g[0], x[:, 1] - g[1]) < config.near_goal_radius
+        pick = np.where(near, config.near_goal_weight, 1.0) * np.where(
+            by_law, config.law_weight, 1.0
+        )
+        dz = np.where(by_law, 1.0, config.route_deepz_factor)
+        arrays = (normalised(x), observe_jacobian(x, g) / std[None, :, None], target, dz)
+        # float32 like the file's weights (about 2x faster than float64 on this CPU); the
+        # sampling weights stay float64.
+        o, j, y, d = (torch.from_numpy(np.asarray(v, dtype=np.float32)) for v in arrays)
+        return o, j, y, torch.from_numpy(pick), d
+
+    def own_loop(seed: int) -> F64:
+        """States of the net's own noisy closed loop from fresh starts (DAgger)."""
+        r = scenario.robot
+        u_max = np.array([r.u1_max, r.u2_max])
+        rng = np.random.default_rng(seed)
+        x = rollout_starts(scenario, goal, config.rollouts, seed, rng)
+        seen = []
+        for _ in range(config.dagger_steps):
+            seen.append(x)
+            with torch.no_grad():
+                a = forward(torch.from_numpy(normalised(x).astype(np.float32))).clamp(-1, 1)
+            u = a.numpy().astype(np.float64) * u_max
+            v = r.noise_bound
+            x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), r.tau)
+            x = x[~scenario.in_collision(np.ascontiguousarray(x[:, :2]))]
+        return np.vstack(seen)
+
+    o_t, j_t, y_t, w_t, d_t = tensors(states)
     params = [p for layer in layers for p in layer.parameters()]
     opt = torch.optim.Adam(params, lr=config.learning_rate)
     decay = (config.learning_rate_final / config.learning_rate) ** (1.0 / max(config.batches, 1))
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, decay)
-    # float32 like the file's weights (about 2x faster than float64 on this CPU).
-    o_t, j_t, y_t = (torch.from_numpy(a.astype(np.float32)) for a in (obs_n, jac_n, target))
     gen = torch.Generator().manual_seed(config.seed)
     history = []
-    weights = None
-    if config.near_goal_weight != 1.0:
-        near = np.hypot(states[:, 0] - g[0], states[:, 1] - g[1]) < config.near_goal_radius
-        weights = torch.from_numpy(np.where(near, config.near_goal_weight, 1.0))
+    dagger = {round(f * config.batches): k for k, f in enumerate(config.dagger_at)}
     for b in range(config.batches):
-        if weights is None:
-            idx = torch.randint(0, len(o_t), (config.batch_size,), generator=gen)
-        else:
-            idx = torch.multinomial(weights, config.batch_size, replacement=True, generator=gen)
+        if b in dagger:
+            more = own_loop(config.seed + 1 + dagger[b])
+            extra = tensors(more)
+            o_t, j_t, y_t, w_t, d_t = (
+                torch.cat([u, v]) for u, v in zip((o_t, j_t, y_t, w_t, d_t), extra, strict=True)
+            )
+            states = np.vstack([states, more])
+            if progress:
+                print(f"{goal} batch {b}: {len(more)} states of its own loop added", flush=True)
+        idx = torch.multinomial(w_t, config.batch_size, replacement=True, generator=gen)
         x = o_t[idx]
-        h = x
-        for i, layer in enumerate(layers):
-            h = layer(h)
-            if i + 1 < len(layers):
-                h = torch.relu(h)
+        h = forward(x)
         mse = ((h - y_t[idx]) ** 2).mean()
         # The term is measured in every run (reported), and enters the loss with its weight.
         nb = min(config.deepz_batch, config.batch_size)
         half = config.box_half_width * torch.rand((nb, 3), generator=gen)
         gens = j_t[idx[:nb]] * half.unsqueeze(1)
-        term = deepz_relaxation_error(layers, x[:nb], gens).mean()
+        term = (deepz_relaxation_error(layers, x[:nb], gens) * d_t[idx[:nb]]).mean()
         loss = mse + config.deepz_weight * term
         opt.zero_grad()
         loss.backward()  # type: ignore[no-untyped-call]
@@ -289,12 +353,7 @@ def train_provable_skill(
             if progress:
                 print(f"{goal} batch {b}: mse {float(mse):.5f} deepz {float(term):.4f}", flush=True)
     with torch.no_grad():
-        h = o_t
-        for i, layer in enumerate(layers):
-            h = layer(h)
-            if i + 1 < len(layers):
-                h = torch.relu(h)
-        rms = torch.sqrt(((h.clamp(-1, 1) - y_t) ** 2).mean(0)).numpy()
+        rms = torch.sqrt(((forward(o_t).clamp(-1, 1) - y_t) ** 2).mean(0)).numpy()
     seconds = time.perf_counter() - start
     summary = {
         "imitation_rms": [float(v) for v in rms],

@@ -12,6 +12,19 @@ frame ``(f, l) = R(−θ) w``, then ``u1 = clip(f − k_turn·|l|, 0, u1_max)`` 
   where they can) and ``n`` the unit vector along ``−∇D`` (the field smoothed over a few cells
   first, so the direction turns smoothly). Inside the convex, obstacle-free goal it equals
   ``g − p`` up to the grid.
+- ``LAW_OR_ROUTE``: the ``GO_TO_POINT`` law (with its gains) wherever the law's own noise-free
+  closed loop from the state reaches the goal within ``law_horizon`` steps keeping
+  ``law_clearance`` from every obstacle and wall beyond the robot radius
+  (:meth:`TeacherLaw.law_is_safe`), so that it is the provable law on every route the law
+  itself gets through (the Sec. V leg into l1 from l3 among them); elsewhere a
+  route follower: the same law with ``w`` of the route's length along the direction to the
+  first node of the shortest route around the obstacles inflated by ``route_offset``
+  (:class:`agents.visibility.VisibilityRoute`; where that node is the goal, ``w = g − p``), its
+  speed also capped at ``u1_max·clip((cos e − cos route_angle)/(1 − cos route_angle), 0, 1)``
+  for the heading error ``e`` to that node, so that it turns on the spot rather than sweep an
+  arc into a wall or an obstacle. Where the goal is in sight the two differ only in that cap
+  (the heading command is the law's). Once the law is safe from a state it stays safe along
+  its own loop, so the follower hands over for good.
 
 ``k_turn > 0`` slows the robot while its heading is off the target direction (it turns more on
 the spot), so that it does not sweep wide arcs into walls.
@@ -23,9 +36,14 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
+import numpy.typing as npt
 from scipy.ndimage import gaussian_filter
 
+from agents.clearance import ClearanceField
+from agents.evaluate import in_goal
 from agents.geodesic import GeodesicField
+from agents.unicycle import unicycle_step
+from agents.visibility import VisibilityRoute
 from skillweave._core import Scenario
 from skillweave._types import F64
 
@@ -35,6 +53,7 @@ class Teacher(Enum):
 
     GO_TO_POINT = "go_to_point"
     GEODESIC = "geodesic"
+    LAW_OR_ROUTE = "law_or_route"
 
 
 @dataclass
@@ -50,10 +69,25 @@ class TeacherLaw:
     """Standard deviation (m) of the Gaussian smoothing of the geodesic field (``GEODESIC``)."""
     margin: float = 0.25
     """Clearance (m) the geodesic routes keep from obstacles and walls where they can."""
+    law_clearance: float = 0.05
+    """Clearance (m, beyond the radius) the law's own loop must keep (``LAW_OR_ROUTE``)."""
+    law_horizon: int = 60
+    """Steps within which the law's own loop must reach the goal (``LAW_OR_ROUTE``)."""
+    route_offset: float = 0.25
+    """Inflation (m) of the obstacles for the route follower's graph (``LAW_OR_ROUTE``)."""
+    route_angle: float = 0.6
+    """Heading error (rad) beyond which the route follower turns on the spot (``LAW_OR_ROUTE``)."""
     _grad: tuple[F64, F64] | None = field(default=None, init=False, repr=False)
     _field: GeodesicField | None = field(default=None, init=False, repr=False)
+    _clear: ClearanceField | None = field(default=None, init=False, repr=False)
+    _route: VisibilityRoute | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.teacher is Teacher.LAW_OR_ROUTE:
+            self._clear = ClearanceField(self.scenario)
+            self._route = VisibilityRoute(
+                self.scenario, self.goal, self.route_offset, see=self.law_clearance
+            )
         if self.teacher is Teacher.GEODESIC:
             f = GeodesicField(self.scenario, self.goal, margin=self.margin)
             smooth = gaussian_filter(f.values, self.smoothing / f.h, mode="nearest")
@@ -61,7 +95,8 @@ class TeacherLaw:
             self._field, self._grad = f, (gx, gy)
 
     def target(self, states: F64) -> F64:
-        """(N, 2) target vectors ``w`` in the world frame at the (N, >=2) states."""
+        """(N, 2) target vectors ``w`` in the world frame at the (N, >=2) states (the law's
+        for ``LAW_OR_ROUTE``)."""
         g = np.asarray(self.scenario.region(self.goal).centroid, dtype=np.float64)
         if self._field is None or self._grad is None:
             return g[None, :] - states[:, :2]
@@ -74,8 +109,59 @@ class TeacherLaw:
 
     def actions(self, states: F64) -> F64:
         """(N, 2) actions in ``[−1, 1]²`` (the inputs over ``u_max``) at the (N, 3) states."""
+        return self.split(states)[0]
+
+    def split(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
+        """:meth:`actions` and, per state, whether they are the law's (always, but for
+        ``LAW_OR_ROUTE`` where the route follower takes over)."""
+        a = self._law(states)
+        if self._route is None:
+            return a, np.ones(len(a), dtype=np.bool_)
+        safe = self.law_is_safe(states)
+        if not safe.all():
+            a[~safe] = self._follow(states[~safe])
+        return a, safe
+
+    def law_is_safe(self, states: F64) -> npt.NDArray[np.bool_]:
+        """(N,) whether the law's noise-free loop from each (N, 3) state reaches the goal (shrunk
+        by the radius) within ``law_horizon`` steps keeping ``law_clearance`` from obstacles and
+        walls (``LAW_OR_ROUTE``; the clearance is read from a grid, ``agents.clearance``)."""
+        if self._clear is None:
+            raise ValueError(f"law_is_safe needs the {Teacher.LAW_OR_ROUTE.value} teacher")
         r = self.scenario.robot
-        w = self.target(states)
+        u_max = np.array([r.u1_max, r.u2_max])
+        x = np.array(states, dtype=np.float64)
+        ok = self._clear(x) >= self.law_clearance
+        done = in_goal(self.scenario, self.goal, x)
+        zero = np.zeros_like(x)
+        for _ in range(self.law_horizon):
+            live = ok & ~done
+            if not live.any():
+                break
+            xs = unicycle_step(x[live], self._law(x[live]) * u_max, zero[live], r.tau)
+            x[live] = xs
+            ok[live] = self._clear(xs) >= self.law_clearance
+            done[live] = in_goal(self.scenario, self.goal, xs)
+        return np.asarray(ok & done)
+
+    def _follow(self, states: F64) -> F64:
+        """The route follower's actions (see the module docs)."""
+        if self._route is None:
+            raise ValueError(f"the route follower needs the {Teacher.LAW_OR_ROUTE.value} teacher")
+        v, length = self._route.waypoints(states)
+        d = v - states[:, :2]
+        e = np.arctan2(d[:, 1], d[:, 0]) - states[:, 2]
+        e = (e + np.pi) % (2 * np.pi) - np.pi
+        w = length[:, None] * d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        a = self._law(states, w)
+        c0 = np.cos(self.route_angle)
+        a[:, 0] = np.minimum(a[:, 0], np.clip((np.cos(e) - c0) / (1 - c0), 0.0, 1.0))
+        return a
+
+    def _law(self, states: F64, w: F64 | None = None) -> F64:
+        """The law's actions for the target vectors ``w`` (default :meth:`target`)."""
+        r = self.scenario.robot
+        w = self.target(states) if w is None else w
         c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
         fwd = c * w[:, 0] + s * w[:, 1]
         lat = -s * w[:, 0] + c * w[:, 1]

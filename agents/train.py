@@ -62,6 +62,7 @@ from agents.geodesic import GeodesicField
 from agents.manifest import merge_manifest
 from agents.progress import PhaseBar
 from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
+from agents.teacher import Teacher
 from envs.sb3 import ReachVecEnv
 from envs.scenarios import ScenarioLike, resolve_scenario
 from skillweave._core import RewardConfig, Scenario, load_skill
@@ -168,6 +169,8 @@ class TrainConfig:
     """Adam batches of the distillation (``provable`` only)."""
     provable_box: float = 0.15
     """Largest half-width (x, y, θ) of the boxes of the DeepZ term (``provable`` only)."""
+    provable_teacher: Teacher = Teacher.GO_TO_POINT
+    """The analytic teacher distilled (:mod:`agents.teacher`; ``provable`` only)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -198,6 +201,7 @@ class TrainConfig:
         doc["net"] = list(self.net)
         doc["critic_net"] = list(self.critic_net)
         doc["hyperparameters"] = doc.pop(self.algo)
+        doc["provable_teacher"] = self.provable_teacher.value
         doc.pop("sac" if self.algo == "ppo" else "ppo")
         return doc
 
@@ -754,11 +758,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--provable",
         action="store_true",
-        help="train provable skills (agents.provable: go-to-point distillation + DeepZ term)",
+        help="train provable skills (agents.provable: distillation of an analytic teacher + "
+        "DeepZ term)",
     )
     p.add_argument("--provable-weight", type=float, default=TrainConfig.provable_weight)
     p.add_argument("--provable-batches", type=int, default=TrainConfig.provable_batches)
     p.add_argument("--provable-box", type=float, default=TrainConfig.provable_box)
+    p.add_argument(
+        "--provable-teacher",
+        choices=[t.value for t in Teacher],
+        default=TrainConfig.provable_teacher.value,
+        help="the analytic teacher distilled (agents.teacher)",
+    )
     return p
 
 
@@ -783,6 +794,7 @@ def train_provable_all(
         batches=config.provable_batches,
         deepz_weight=config.provable_weight,
         box_half_width=config.provable_box,
+        teacher=config.provable_teacher,
         threads=config.threads,
     )
     out = Path(out_dir)
@@ -886,6 +898,7 @@ def main(
             provable_weight=args.provable_weight,
             provable_batches=args.provable_batches,
             provable_box=args.provable_box,
+            provable_teacher=Teacher(args.provable_teacher),
         )
         fits = train_provable_all(
             args.scenario,

@@ -1,9 +1,11 @@
-"""Proven tubes of the paper's Sec. V strategy (arXiv 2311.10863): ξ3 into ℓ3, then the ℓ1 skill
-into ℓ1, proven on pieces (``rust_core/src/proof/``) with the shipped skills and with the
-provable set, side by side with the sampled extents (i.i.d. uniform noise) per step.
+"""Proven tubes of the paper's task strategies (arXiv 2311.10863) on pieces
+(``rust_core/src/proof/``), side by side with the sampled extents (i.i.d. uniform noise) per step:
+Sec. V (ξ3 into ℓ3, then the ℓ1 skill into ℓ1) with the shipped skills and with the provable
+set, and (``--tasks``) Appendix B (ξ3, ξ2, then ℓ1) and the hardware task (ξ2, then ℓ1) with the
+provable set.
 
     python scripts/bench_proven.py [--samples 20000] [--max-pieces 20000] [--max-errors 64]
-        [--skills-l1 PATH]
+        [--skills-l1 PATH] [--only paper|provable] [--tasks sec5,appendix_b,hardware]
 
 Prints the CPU, per leg and step the proven and sampled widths (x, y, θ), pieces and straddling
 neurons, the time per stage, the excess growth per step, and the verdict. ``docs/proven.md``
@@ -39,17 +41,29 @@ def cpu() -> str:
     return platform.processor() or "unknown"
 
 
-def legs(h0: int, h1: int) -> list:
+TASK_LEGS: dict[str, list[tuple[str, list[str]]]] = {
+    "sec5": [("l3", ["l1", *AVOID]), ("l1", AVOID)],
+    "appendix_b": [("l3", ["l1", "l2", "l4", "l5"]), ("l2", ["l1", "l4", "l5"]), ("l1", AVOID)],
+    "hardware": [("l2", ["l1", "l4", "l5", "l6"]), ("l1", ["l4", "l5", "l6"])],
+}
+"""Per task (also the name of its initial set): the legs of its strategy as (goal, regions the
+leg must not touch), the goals in the order of the paper's flows (``agents.evaluate``)."""
+
+
+def legs(task: str, h0: int, h1: int) -> list:
+    """The legs for ``prove_strategy``: skill ``k`` for leg ``k``, reach guard ``goal & !avoid``,
+    stay guard ``!avoid``; the last leg bounded by ``h1`` steps, the others by ``h0``."""
+    plan = TASK_LEGS[task]
     return [
-        (0, [(["l3"], ["l1", *AVOID])], [([], ["l1", *AVOID])], h0),
-        (1, [(["l1"], AVOID)], [([], AVOID)], h1),
+        (k, [([goal], avoid)], [([], avoid)], h1 if k + 1 == len(plan) else h0)
+        for k, (goal, avoid) in enumerate(plan)
     ]
 
 
-def sampled(sc, skills, horizons, n: int, seed: int) -> list[np.ndarray]:
+def sampled(sc, skills, horizons, n: int, seed: int, task: str = "sec5") -> list[np.ndarray]:
     """Per leg, (H + 1, 3) widths of the sampled states (i.i.d. uniform noise)."""
     rng = np.random.default_rng(seed)
-    init = sc.initial_sets["sec5"]
+    init = sc.initial_sets[task]
     x = rng.uniform(init.lower, init.upper, size=(n, 3))
     r = sc.robot
     out = []
@@ -68,21 +82,24 @@ def sampled(sc, skills, horizons, n: int, seed: int) -> list[np.ndarray]:
     return out
 
 
-def report(name: str, sc, skills, args) -> None:
-    init = sc.initial_sets["sec5"]
+def report(name: str, sc, skills, args, task: str = "sec5") -> None:
+    init = sc.initial_sets[task]
     t0 = time.perf_counter()
     rep = _core.prove_strategy(
         sc,
         skills,
         (tuple(init.lower), tuple(init.upper)),
-        legs(20, args.h1),
+        legs(task, 20, args.h1),
         max_pieces=args.max_pieces,
         max_errors=args.max_errors,
     )
     wall = time.perf_counter() - t0
     horizons = [len(leg["steps"]) for leg in rep["legs"]]
-    samp = sampled(sc, skills[: len(horizons)], horizons, args.samples, 0)
-    print(f"\n## {name}: {rep['verdict']} in {wall:.2f} s wall ({args.max_errors} error symbols)")
+    samp = sampled(sc, skills[: len(horizons)], horizons, args.samples, 0, task)
+    print(
+        f"\n## {task}, {name}: {rep['verdict']} in {wall:.2f} s wall "
+        f"({args.max_errors} error symbols, {args.max_pieces} pieces at most)"
+    )
     if rep["failure"]:
         print(f"failure: {rep['failure']}")
     for k, leg in enumerate(rep["legs"]):
@@ -123,18 +140,34 @@ def main() -> None:
     p.add_argument("--h1", type=int, default=40, help="step bound of the second leg")
     p.add_argument("--skills-l1", default=str(ROOT / "agents/skills/provable/l1.safetensors"))
     p.add_argument("--only", choices=["paper", "provable"], default=None)
+    p.add_argument(
+        "--tasks",
+        default="sec5",
+        help="comma-separated tasks of the paper scenario (sec5, appendix_b, hardware); the "
+        "ones besides sec5 run with the provable set only",
+    )
     args = p.parse_args()
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    if unknown := sorted(set(tasks) - set(TASK_LEGS)):
+        p.error(f"--tasks: unknown {unknown} (known: {sorted(TASK_LEGS)})")
     print(f"CPU: {cpu()}")
     sc = Scenario.builtin("paper")
-    xi3 = skillweave.load_skill(ROOT / "agents/skills/paper/l3.safetensors")
-    if args.only in (None, "paper"):
-        xi1 = skillweave.load_skill(ROOT / "agents/skills/paper/l1.safetensors")
-        report("paper skills (ξ3, ξ1)", sc, [xi3, xi1], args)
-    if args.only in (None, "provable") and Path(args.skills_l1).exists():
-        prov = skillweave.load_skill(args.skills_l1)
-        report(
-            f"ξ3 then the provable l1 skill ({Path(args.skills_l1).name})", sc, [xi3, prov], args
-        )
+    paper = {g: ROOT / f"agents/skills/paper/{g}.safetensors" for g in ("l1", "l2", "l3")}
+    for task in tasks:
+        goals = [goal for goal, _ in TASK_LEGS[task]]
+        if task == "sec5" and args.only in (None, "paper"):
+            shipped = [skillweave.load_skill(paper[g]) for g in goals]
+            report("paper skills (ξ3, ξ1)", sc, shipped, args, task)
+        if args.only in (None, "provable") and Path(args.skills_l1).exists():
+            prov = [skillweave.load_skill(args.skills_l1 if g == "l1" else paper[g]) for g in goals]
+            label = ", ".join("ξ" + g[1:] for g in goals[:-1])
+            report(
+                f"{label}, then the provable l1 skill ({Path(args.skills_l1).name})",
+                sc,
+                prov,
+                args,
+                task,
+            )
 
 
 if __name__ == "__main__":

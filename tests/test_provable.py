@@ -22,12 +22,25 @@ from agents.provable import (
     observe,
     observe_jacobian,
     train_provable_skill,
+    training_states,
 )
 from agents.teacher import Teacher, TeacherLaw
 from agents.train import main as train_main
+from agents.unicycle import unicycle_step
+from agents.visibility import VisibilityRoute, inflate_convex, segment_polygon_distance
 from skillweave._core import Scenario, prove_strategy
 
-TINY = ProvableConfig(batches=60, batch_size=256, rollouts=64, rollout_steps=8, seed=3)
+TINY = ProvableConfig(
+    batches=60,
+    batch_size=256,
+    rollouts=64,
+    rollout_steps=8,
+    seed=3,
+    teacher=Teacher.LAW_OR_ROUTE,
+    dagger_at=(0.5,),
+    dagger_steps=20,
+    law_weight=3.0,
+)
 
 
 @pytest.fixture(scope="module")
@@ -49,11 +62,17 @@ def test_a_tiny_training_run_writes_a_deterministic_provable_skill(paper, tmp_pa
     assert meta["training"]["provable"]["deepz_weight"] == pytest.approx(0.3)
     assert meta["observation"]["normalize"]["clip"] == 10.0
     assert fit["mse_last"] < fit["mse_first"]
-    # Without the term the same budget ends with a larger DeepZ relaxation error.
+    assert meta["training"]["provable"]["teacher"] == "law_or_route"
+    base = len(training_states(paper, "l1", TINY))
+    assert fit["states"] >= base + TINY.rollouts, "the DAgger round adds the net's own states"
+    # Without the term the same budget ends with a larger DeepZ relaxation error (the law as
+    # the teacher everywhere, no DAgger round: the term alone differs).
+    law = replace(TINY, teacher=Teacher.GO_TO_POINT, dagger_at=())
+    with_term = train_provable_skill(paper, "l1", tmp_path / "c.safetensors", law)
     plain = train_provable_skill(
-        paper, "l1", tmp_path / "c.safetensors", replace(TINY, deepz_weight=0.0)
+        paper, "l1", tmp_path / "d.safetensors", replace(law, deepz_weight=0.0)
     )
-    assert fit["deepz_last"] < plain["deepz_last"], (fit, plain)
+    assert with_term["deepz_last"] < plain["deepz_last"], (with_term, plain)
     # The skill runs in the core and points its actions like the law near the start states.
     states = paper.sample_free(200, 1, exclude=["l1"])
     u = skill.skill_action(states, (paper.robot.u1_max, paper.robot.u2_max))
@@ -189,3 +208,59 @@ def test_the_shipped_provable_l1_proves_the_sec5_strategy(paper):
     assert [len(leg["steps"]) for leg in rep["legs"]] == [7, 21]
     fewer = prove_strategy(paper, skills, box, legs, max_pieces=200, max_errors=24)
     assert fewer["verdict"] != "proven" and fewer["failure"]["leg"] == 1
+
+
+def test_segment_polygon_distance_and_inflation():
+    rng = np.random.default_rng(4)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    a = rng.uniform(-2, 3, (200, 2))
+    b = rng.uniform(-2, 3, (200, 2))
+    d = segment_polygon_distance(a, b, square)
+    # Against dense points on the segments and the square's outline (and 0 inside it).
+    t = np.linspace(0, 1, 801)
+    pts = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]
+    inside = np.all((pts >= 0) & (pts <= 1), axis=-1).any(axis=1)
+    edge = np.concatenate([np.column_stack([t, 0 * t]), np.column_stack([t, 0 * t + 1])])
+    edge = np.concatenate([edge, edge[:, ::-1]])
+    dense = np.hypot(*(pts[:, :, None, :] - edge[None, None, :, :]).transpose(3, 0, 1, 2))
+    ref = np.where(inside, 0.0, dense.min(axis=(1, 2)))
+    assert np.all(d <= ref + 1e-12) and np.allclose(d, ref, atol=2e-3)
+    # Inflating moves every edge out by the offset (either vertex order).
+    for poly in (square, square[::-1]):
+        big = inflate_convex(poly, 0.3)
+        assert np.allclose(np.sort(big[:, 0]), [-0.3, -0.3, 1.3, 1.3])
+        assert np.allclose(np.sort(big[:, 1]), [-0.3, -0.3, 1.3, 1.3])
+
+
+def test_the_route_around_the_obstacles(paper):
+    route = VisibilityRoute(paper, "l1", 0.25)
+    g = np.asarray(paper.region("l1").centroid)
+    # Just below l1 the goal is in sight: the route is straight.
+    v, length = route.waypoints(np.array([[0.6, 3.0], [3.2, 3.9]]))
+    assert np.allclose(v[0], g) and length[0] == pytest.approx(1.1)
+    # East of l5 the straight line crosses it: the route bends around one of its corners.
+    assert route.clearance(np.array([[3.2, 3.9]]))[0] < 0
+    assert not np.allclose(v[1], g) and length[1] > np.hypot(*(g - [3.2, 3.9]))
+    for poly in route.polygons:
+        assert segment_polygon_distance(np.array([3.2, 3.9]), v[1], poly)[0] > 0.1
+
+
+def test_the_law_or_route_teacher_is_the_law_where_the_law_gets_through(paper):
+    law = TeacherLaw(paper, "l1", k_ang=0.3, k_turn=0.2)
+    mixed = TeacherLaw(paper, "l1", Teacher.LAW_OR_ROUTE, k_ang=0.3, k_turn=0.2)
+    # Where the Sec. V leg into l1 starts (l3, heading south-west) and below l1: the law.
+    x = np.array([[2.72, 1.92, 3.95], [0.6, 3.0, 1.6], [3.2, 3.9, np.pi]])
+    safe = mixed.law_is_safe(x)
+    assert safe.tolist() == [True, True, False]
+    assert np.array_equal(mixed.actions(x[:2]), law.actions(x[:2]))
+    # East of l5 the law drives into l5; the teacher goes around it and reaches l1.
+    r = paper.robot
+    u_max = np.array([r.u1_max, r.u2_max])
+    ends = []
+    for teacher in (law, mixed):
+        s, hit = x[2:].copy(), False
+        for _ in range(80):
+            s = unicycle_step(s, teacher.actions(s) * u_max, np.zeros_like(s), r.tau)
+            hit |= bool(paper.in_collision(np.ascontiguousarray(s[:, :2]))[0])
+        ends.append((hit, bool(paper.region("l1").contains(s[0, 0], s[0, 1]))))
+    assert ends[0][0] and ends[1] == (False, True)

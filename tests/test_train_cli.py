@@ -52,6 +52,7 @@ def test_the_defaults_are_the_shipped_skills_recipe() -> None:
             "provable_weight",
             "provable_batches",
             "provable_box",
+            "provable_teacher",
         }
         assert summary["provable"] is False
     # A scenario with the same name but other content gets no per-goal band.
