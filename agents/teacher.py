@@ -25,6 +25,10 @@ frame ``(f, l) = R(−θ) w``, then ``u1 = clip(f − k_turn·|l|, 0, u1_max)`` 
   arc into a wall or an obstacle. Where the goal is in sight the two differ only in that cap
   (the heading command is the law's). Once the law is safe from a state it stays safe along
   its own loop, so the follower hands over for good.
+- ``LAW_OR_TURN``: ``LAW_OR_ROUTE`` with the walls alone counted (the obstacles ignored, as by
+  the law): the law wherever its own loop keeps ``law_clearance`` from the walls, else the law
+  with the follower's speed cap toward the goal. Its heading command is the law's everywhere;
+  only the speed differs, where the law's full-speed arc would reach a wall.
 
 ``k_turn > 0`` slows the robot while its heading is off the target direction (it turns more on
 the spot), so that it does not sweep wide arcs into walls.
@@ -54,6 +58,7 @@ class Teacher(Enum):
     GO_TO_POINT = "go_to_point"
     GEODESIC = "geodesic"
     LAW_OR_ROUTE = "law_or_route"
+    LAW_OR_TURN = "law_or_turn"
 
 
 @dataclass
@@ -83,10 +88,11 @@ class TeacherLaw:
     _route: VisibilityRoute | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.teacher is Teacher.LAW_OR_ROUTE:
-            self._clear = ClearanceField(self.scenario)
+        if self.teacher in (Teacher.LAW_OR_ROUTE, Teacher.LAW_OR_TURN):
+            avoid: list[str] | None = [] if self.teacher is Teacher.LAW_OR_TURN else None
+            self._clear = ClearanceField(self.scenario, avoid)
             self._route = VisibilityRoute(
-                self.scenario, self.goal, self.route_offset, see=self.law_clearance
+                self.scenario, self.goal, self.route_offset, see=self.law_clearance, avoid=avoid
             )
         if self.teacher is Teacher.GEODESIC:
             f = GeodesicField(self.scenario, self.goal, margin=self.margin)

@@ -264,3 +264,16 @@ def test_the_law_or_route_teacher_is_the_law_where_the_law_gets_through(paper):
             hit |= bool(paper.in_collision(np.ascontiguousarray(s[:, :2]))[0])
         ends.append((hit, bool(paper.region("l1").contains(s[0, 0], s[0, 1]))))
     assert ends[0][0] and ends[1] == (False, True)
+
+
+def test_the_law_or_turn_teacher_only_slows_the_law_down(paper):
+    law = TeacherLaw(paper, "l1", k_ang=0.3, k_turn=0.2)
+    turn = TeacherLaw(paper, "l1", Teacher.LAW_OR_TURN, k_ang=0.3, k_turn=0.2, law_clearance=0.1)
+    x = paper.sample_free(300, 9, exclude=["l1"])
+    a, by_law = turn.split(x)
+    b = law.actions(x)
+    assert np.allclose(a[:, 1], b[:, 1], rtol=0, atol=1e-12) and np.all(a[:, 0] <= b[:, 0] + 1e-12)
+    assert np.array_equal(a[by_law], b[by_law]) and 0 < by_law.mean() < 1
+    # In l2 heading south-west, where the law's arc reaches the west wall, it turns on the spot.
+    a, by_law = turn.split(np.array([[0.7, 0.7, 3.9]]))
+    assert not by_law[0] and a[0, 0] == 0.0 and a[0, 1] == pytest.approx(-1.0)
