@@ -171,6 +171,9 @@ class TrainConfig:
     """Largest half-width (x, y, θ) of the boxes of the DeepZ term (``provable`` only)."""
     provable_teacher: Teacher = Teacher.GO_TO_POINT
     """The analytic teacher distilled (:mod:`agents.teacher`; ``provable`` only)."""
+    provable_law_weight: float = 1.0
+    """How many times as often the states where the law teaches are drawn (``provable`` with a
+    ``law_or_*`` teacher only; :class:`agents.provable.ProvableConfig`'s ``law_weight``)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -770,6 +773,12 @@ def parser() -> argparse.ArgumentParser:
         default=TrainConfig.provable_teacher.value,
         help="the analytic teacher distilled (agents.teacher)",
     )
+    p.add_argument(
+        "--provable-law-weight",
+        type=float,
+        default=TrainConfig.provable_law_weight,
+        help="draw the states where the law teaches this many times as often (law_or_* teachers)",
+    )
     return p
 
 
@@ -795,6 +804,7 @@ def train_provable_all(
         deepz_weight=config.provable_weight,
         box_half_width=config.provable_box,
         teacher=config.provable_teacher,
+        law_weight=config.provable_law_weight,
         threads=config.threads,
     )
     out = Path(out_dir)
@@ -892,6 +902,8 @@ def main(
             p.error("--provable-batches must be positive")
         if not (np.isfinite(args.provable_box) and args.provable_box > 0):
             p.error("--provable-box must be positive")
+        if not (np.isfinite(args.provable_law_weight) and args.provable_law_weight > 0):
+            p.error("--provable-law-weight must be positive")
         config = replace(
             config,
             provable=True,
@@ -899,6 +911,7 @@ def main(
             provable_batches=args.provable_batches,
             provable_box=args.provable_box,
             provable_teacher=Teacher(args.provable_teacher),
+            provable_law_weight=args.provable_law_weight,
         )
         fits = train_provable_all(
             args.scenario,

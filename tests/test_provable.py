@@ -112,6 +112,10 @@ def test_provable_is_a_training_option(paper, tmp_path, capsys):
     assert "--provable" in (out / "skills.toml").read_text()
     with pytest.raises(SystemExit):
         train_main([*args[:-4], "--provable-weight", "-1"])
+    with pytest.raises(SystemExit):
+        train_main([*args[:-4], "--provable-law-weight", "0"])
+    with pytest.raises(SystemExit):
+        train_main([*args[:-4], "--provable-teacher", "straight"])
 
 
 def test_the_teachers(paper):

@@ -53,6 +53,7 @@ def test_the_defaults_are_the_shipped_skills_recipe() -> None:
             "provable_batches",
             "provable_box",
             "provable_teacher",
+            "provable_law_weight",
         }
         assert summary["provable"] is False
     # A scenario with the same name but other content gets no per-goal band.
