@@ -231,6 +231,24 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
     assert isinstance(weaker, Diagnosis), weaker.summary()
 
 
+def test_appendix_b_is_proven_with_the_walls_only_l1_of_the_provable_set(paper: Scenario) -> None:
+    """Appendix B with the provable set: ξ3 into ℓ3 and ξ2 into ℓ2 (the paper's), then the leg
+    into ℓ1 that starts in ℓ2 heading away from it. The set's first l1 is not provable there
+    (its turn at full speed; docs/proven.md), so the search goes on to its second, the walls-only
+    `l1_turn`, whose leg is proven: the certificate is `proven`, names that skill, checks, and
+    adversarial robots leave no set."""
+    skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
+    doc = verify(paper, "appendix_b", mode="proven", skills=str(skills), progress=False)
+    assert isinstance(doc, Certificate), doc.summary()
+    assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
+    assert [leg.skill for leg in doc.strategy] == ["l3", "l2", "l1_turn"]
+    assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
+    r = check(doc)
+    assert r.checks, r.message
+    s = validate(doc, rollouts=40, seed=3, noise="adversarial")
+    assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
+
+
 def test_probes_refute_a_candidate_before_its_proof_and_only_proven_legs_are_certified(
     paper: Scenario,
 ) -> None:
