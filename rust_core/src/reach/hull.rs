@@ -30,6 +30,8 @@ use crate::geometry::relation::convex_hull;
 
 use super::error::{check_finite, ReachError};
 use super::prefilter::prefilter;
+pub use super::steiner::Steiner;
+use super::steiner::{cone_volume, exterior_angle, triangle_area, wedge_curvature, Edge};
 use super::vec3::{add, cross, dist2_triangle, dot, norm, scale, sub, V3};
 
 /// Widths below this fraction of the largest width count as zero when deciding whether a cloud
@@ -62,28 +64,6 @@ pub enum HullKind {
     Fallback,
 }
 
-/// Intrinsic volumes of a convex body K, for Steiner's formula
-/// `vol(K ⊕ B(ε)) = volume + area·ε + curvature·ε² + (4π/3)·ε³`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Steiner {
-    /// Volume of K.
-    pub volume: f64,
-    /// Surface area of K (twice the area for a flat K).
-    pub area: f64,
-    /// `½ Σ_edges length · exterior dihedral angle` (= ∫ support function over the sphere).
-    pub curvature: f64,
-}
-
-impl Steiner {
-    /// `vol(K ⊕ B(ε))`.
-    pub fn padded_volume(&self, eps: f64) -> f64 {
-        self.volume
-            + self.area * eps
-            + self.curvature * eps * eps
-            + 4.0 / 3.0 * std::f64::consts::PI * eps.powi(3)
-    }
-}
-
 /// A hull with the input indices of its vertices and of its candidates
 /// ([`Hull::of_points_tracked`]).
 #[derive(Debug, Clone)]
@@ -104,6 +84,7 @@ pub struct Hull {
     vertices: Vec<V3>,
     faces: Vec<Face>,
     triangles: Vec<[V3; 3]>,
+    edges: Vec<Edge>,
     kind: HullKind,
     approximate: bool,
     slack: f64,
@@ -196,6 +177,12 @@ impl Hull {
     /// The triangles tiling the boundary, grouped by face.
     pub fn triangles(&self) -> &[[V3; 3]] {
         &self.triangles
+    }
+
+    /// The edges between faces of different planes, with the faces meeting there (the wedges
+    /// of the Steiner decomposition, `steiner.rs`).
+    pub fn edges(&self) -> &[Edge] {
+        &self.edges
     }
 
     /// How the hull was obtained.
@@ -454,8 +441,9 @@ fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
             normal = scale(normal, -1.0);
             offset = -offset;
         }
-        area += 0.5 * len;
-        volume += 0.5 * len * (offset - dot(normal, centre)) / 3.0;
+        let tri_area = triangle_area(a, b, c);
+        area += tri_area;
+        volume += cone_volume(tri_area, normal, offset, centre);
         faces.push(Face {
             normal,
             offset,
@@ -465,23 +453,30 @@ fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
         triangles.push([a, b, c]);
     }
     // Edge term: every edge is shared by two triangles; exterior angle between their normals.
-    let mut edges: std::collections::HashMap<(u32, u32), (usize, f64)> =
+    let mut open: std::collections::HashMap<(u32, u32), usize> =
         std::collections::HashMap::with_capacity(idx.len() * 2);
     let mut curvature = 0.0;
+    let mut edges = Vec::with_capacity(idx.len() * 3 / 2);
     for (t, tri) in idx.iter().enumerate() {
         for k in 0..3 {
             let (i, j) = (tri[k], tri[(k + 1) % 3]);
             let key = (i.min(j), i.max(j));
-            let len = norm(sub(vertices[i as usize], vertices[j as usize]));
-            if let Some((other, l)) = edges.remove(&key) {
-                let c = dot(faces[t].normal, faces[other].normal).clamp(-1.0, 1.0);
-                curvature += 0.5 * l * c.acos();
+            if let Some(other) = open.remove(&key) {
+                let edge = Edge {
+                    ends: [vertices[j as usize], vertices[i as usize]],
+                    faces: [other as u32, t as u32],
+                };
+                let angle = exterior_angle(faces[t].normal, faces[other].normal);
+                curvature += wedge_curvature(edge.length(), angle);
+                if angle > 0.0 {
+                    edges.push(edge);
+                }
             } else {
-                edges.insert(key, (t, len));
+                open.insert(key, t);
             }
         }
     }
-    if !edges.is_empty() {
+    if !open.is_empty() {
         return None; // not a closed two-manifold: let the caller fall back
     }
     let (lower, upper) = bounds_of(&vertices);
@@ -489,6 +484,7 @@ fn solid_indexed(points: &[V3]) -> Option<(Hull, Vec<usize>)> {
         vertices,
         faces,
         triangles,
+        edges,
         kind: HullKind::Solid,
         approximate: false,
         slack: 0.0,
@@ -658,8 +654,23 @@ fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
     push_face(e3, c3 + hi, fan(&top), &mut faces);
     push_face(scale(e3, -1.0), -(c3 + lo), fan(&bottom), &mut faces);
     let mut perimeter = 0.0;
+    // Faces: 0 top, 1 bottom, 2 + i the side over the polygon edge (i, i + 1).
+    let mut edges = Vec::with_capacity(3 * n);
     for i in 0..n {
         let j = (i + 1) % n;
+        let side = 2 + i as u32;
+        edges.push(Edge {
+            ends: [top[i], top[j]],
+            faces: [0, side],
+        });
+        edges.push(Edge {
+            ends: [bottom[i], bottom[j]],
+            faces: [1, side],
+        });
+        edges.push(Edge {
+            ends: [bottom[j], top[j]],
+            faces: [side, 2 + j as u32],
+        });
         let m = add(
             scale(frame.axes[0], normals2[i][0]),
             scale(frame.axes[1], normals2[i][1]),
@@ -690,6 +701,7 @@ fn prism(frame: &Frame, points: &[V3], kind: HullKind) -> Hull {
         vertices,
         faces,
         triangles,
+        edges,
         kind,
         approximate: h > 0.0 && kind != HullKind::Solid || kind == HullKind::Fallback,
         slack: 0.0,

@@ -8,9 +8,10 @@
 //!
 //! Files: [`error`] ([`ReachError`]), [`vec3`] (3-vectors, point–triangle distance),
 //! [`scaling`] (the diagonal state scaling), [`hull`] ([`Hull`]; its exact pre-filter in
-//! `prefilter`), [`set`] ([`ReachSet`]: box or
-//! padded hull), [`sample`] (uniform sampling), [`project`] (hull to position-plane polygon),
-//! [`law`] ([`FeedbackLaw`] and hand-written laws), [`guard`] ([`Guard`], [`Dnf`]),
+//! `prefilter`), [`steiner`] (the pieces of a padded hull and their volumes), [`set`]
+//! ([`ReachSet`]: box or padded hull), [`sample`] (uniform sampling; the padded hull's by its
+//! Steiner pieces in [`sample_steiner`]), [`project`] (hull to position-plane polygon), [`law`]
+//! ([`FeedbackLaw`] and hand-written laws), [`guard`] ([`Guard`], [`Dnf`]),
 //! [`probability`] (δ_t, bounds, sample size), [`verdict`] (results), [`propagate`] ([`run`]).
 
 pub mod check;
@@ -24,21 +25,25 @@ pub mod probability;
 pub mod project;
 pub mod propagate;
 pub mod sample;
+pub mod sample_steiner;
 pub mod scaling;
 pub mod set;
+pub mod steiner;
 pub mod vec3;
 pub mod verdict;
 
 pub use check::{check_answers, check_set, guard_on_set, GuardCheck, SetChecks};
 pub use error::ReachError;
 pub use guard::{evaluate, Dnf, Guard, GuardOutcome, RegionAnswer};
-pub use hull::{Hull, HullKind, Steiner, TrackedHull};
+pub use hull::{Hull, HullKind, TrackedHull};
 pub use law::{ConstantInput, FeedbackLaw, GoToPoint};
 pub use lipschitz_source::{LipschitzOptions, LipschitzSource, LocalConstants, LocalStep};
 pub use probability::{sample_size, Combined, PaperConvention, StepBound};
 pub use project::{project, Projection};
 pub use propagate::{run, run_with, Mode, Progress, ReachParams, Start, System, Transition};
 pub use sample::{sample_set, PaddedSampler};
+pub use sample_steiner::SteinerSampler;
 pub use scaling::Scaling;
 pub use set::{BoxSet, PaddedHull, ReachSet};
+pub use steiner::{Edge, Steiner};
 pub use verdict::{FailedCheck, ProbabilityReport, ReachResult, StepRecord, Timings, Verdict};

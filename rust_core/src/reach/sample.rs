@@ -1,9 +1,12 @@
 //! Exact uniform sampling from the engine's sets, parallel and reproducible.
 //!
 //! * A box: every coordinate independently uniform.
-//! * A padded hull `H ⊕ B(r)` (scaled coordinates, `r = ε + slack`): rejection sampling from a
-//!   grid over its bounding box with an exact membership test. The grid only makes rejection
-//!   cheaper; it never changes the distribution:
+//! * A padded hull `H ⊕ B(r)` (scaled coordinates, `r = ε + slack`): [`sample_set`] draws from
+//!   its Steiner pieces, each picked by its exact volume (`sample_steiner.rs`), with no
+//!   rejection. [`PaddedSampler`], the former engine sampler kept as an independent reference
+//!   (tests, benchmarks), samples the same set by rejection from a grid over its bounding box
+//!   with an exact membership test. The grid only makes rejection cheaper; it never changes the
+//!   distribution:
 //!   - the distance to a convex set is convex, so a cell whose 8 corners are within `r` of `H`
 //!     lies inside the padded set (*full*: samples there are accepted without a test);
 //!   - the distance is 1-Lipschitz and every point of a cell is within half its diagonal of a
@@ -26,6 +29,7 @@ use rand::RngExt;
 use rayon::prelude::*;
 
 use super::hull::Hull;
+use super::sample_steiner::SteinerSampler;
 use super::set::{BoxSet, PaddedHull, ReachSet};
 use super::vec3::{dot, norm, V3};
 use crate::dynamics::noise::seeded_rng;
@@ -34,7 +38,7 @@ use crate::dynamics::State;
 /// Samples per reproducible chunk.
 pub const CHUNK: usize = 8192;
 
-/// Default number of grid cells of the padded-hull sampler.
+/// Default number of grid cells of the grid sampler [`PaddedSampler`].
 pub const GRID_CELLS: usize = 32_768;
 
 /// The stream id of chunk `chunk` of purpose `purpose` (1: set sampling, 2: process noise) at
@@ -49,7 +53,7 @@ pub fn sample_set(set: &ReachSet, n: usize, seed: u64, stream_base: u64) -> (Vec
     match set {
         ReachSet::Box(b) => (sample_box(b, n, seed, stream_base), n),
         ReachSet::Padded(p) => {
-            let sampler = PaddedSampler::new(p.hull(), p.radius(), GRID_CELLS);
+            let sampler = SteinerSampler::new(p.hull(), p.radius());
             let (z, tries) = sampler.sample(n, seed, stream_base);
             let s = p.scaling();
             (z.into_iter().map(|z| s.to_physical(z)).collect(), tries)
