@@ -68,6 +68,13 @@ pub struct SteinerSampler<'a> {
     /// in the set without a check (`tol` is a thousand times the rounding of a point and of
     /// the engine's distance test at the hull's coordinates).
     tol: f64,
+    /// The vertex graph (edges between faces of different planes): `neighbours[first[i]..
+    /// first[i + 1]]` are the neighbours of vertex `i`.
+    first: Vec<u32>,
+    neighbours: Vec<u32>,
+    /// Start vertices of the walk to the support vertex: the extreme vertex along each of the
+    /// 26 directions of `crate::reach::prefilter`.
+    starts: Vec<(V3, u32)>,
     /// Exponent `a` of the wedge radius `ρ = r·Uᵃ` (`½`, exact; tests bias it).
     wedge_power: f64,
 }
@@ -136,7 +143,24 @@ impl<'a> SteinerSampler<'a> {
             .collect();
         let (lo, hi) = hull.bounds();
         let size = (0..3).fold(r, |m, i| m.max(lo[i].abs()).max(hi[i].abs()));
+        let (first, neighbours) = vertex_graph(hull);
+        let starts = crate::reach::prefilter::directions()
+            .into_iter()
+            .filter_map(|dir| {
+                let mut best = (f64::NEG_INFINITY, None);
+                for (i, v) in verts.iter().enumerate() {
+                    let s = dot(dir, *v);
+                    if s > best.0 && first[i + 1] > first[i] {
+                        best = (s, Some(i as u32));
+                    }
+                }
+                best.1.map(|i| (dir, i))
+            })
+            .collect();
         let mut sampler = Self {
+            first,
+            neighbours,
+            starts,
             hull,
             r,
             tol: 1e-12 * (1.0 + size),
@@ -242,15 +266,82 @@ impl<'a> SteinerSampler<'a> {
             }
             Piece::Caps => {
                 let d = in_ball(self.r, rng);
-                let v = *self
-                    .hull
-                    .vertices()
-                    .iter()
-                    .max_by(|x, y| dot(d, **x).total_cmp(&dot(d, **y)))?;
+                let v = self.support_vertex(d)?;
                 let p = add(v, d);
                 let e = sub(p, v);
                 (norm(d) <= self.r - self.tol || dot(e, e) <= r2).then_some(p)
             }
+        }
+    }
+}
+
+/// The vertex graph of `hull` in compressed rows (see [`SteinerSampler::first`]).
+fn vertex_graph(hull: &Hull) -> (Vec<u32>, Vec<u32>) {
+    let verts = hull.vertices();
+    let index: std::collections::HashMap<[u64; 3], u32> = verts
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.map(f64::to_bits), i as u32))
+        .collect();
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * hull.edges().len());
+    for e in hull.edges() {
+        let at = |p: V3| index.get(&p.map(f64::to_bits)).copied();
+        if let (Some(a), Some(b)) = (at(e.ends[0]), at(e.ends[1])) {
+            if a != b {
+                pairs.push((a, b));
+                pairs.push((b, a));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut first = vec![0u32; verts.len() + 1];
+    for &(a, _) in &pairs {
+        first[a as usize + 1] += 1;
+    }
+    for i in 0..verts.len() {
+        first[i + 1] += first[i];
+    }
+    (first, pairs.into_iter().map(|(_, b)| b).collect())
+}
+
+impl SteinerSampler<'_> {
+    /// The vertex maximising `d·v`: a walk on the vertex graph from the start vertex of the
+    /// nearest of the 26 directions, moving to a better neighbour while there is one (on a
+    /// convex polytope a vertex no neighbour improves on is the maximum); a scan of every
+    /// vertex when the hull has no graph.
+    #[inline]
+    fn support_vertex(&self, d: V3) -> Option<V3> {
+        let verts = self.hull.vertices();
+        let Some(&(_, start)) = self
+            .starts
+            .iter()
+            .max_by(|a, b| dot(d, a.0).total_cmp(&dot(d, b.0)))
+        else {
+            let mut best = (f64::NEG_INFINITY, None);
+            for v in verts {
+                let s = dot(d, *v);
+                if s > best.0 {
+                    best = (s, Some(*v));
+                }
+            }
+            return best.1;
+        };
+        let mut at = start as usize;
+        let mut best = dot(d, verts[at]);
+        loop {
+            let mut next = at;
+            for &nb in &self.neighbours[self.first[at] as usize..self.first[at + 1] as usize] {
+                let s = dot(d, verts[nb as usize]);
+                if s > best {
+                    best = s;
+                    next = nb as usize;
+                }
+            }
+            if next == at {
+                return Some(verts[at]);
+            }
+            at = next;
         }
     }
 }
@@ -487,6 +578,17 @@ mod tests {
             {
                 let want = s.cdf.partition_point(|&c| c <= x).min(s.pieces() - 1);
                 assert_eq!(s.piece_at(x), want, "{name}: {x}");
+            }
+            // The walk on the vertex graph finds the support vertex a scan finds.
+            for _ in 0..2_000 {
+                let d = in_ball(1.0, &mut rng);
+                let scan = h
+                    .vertices()
+                    .iter()
+                    .map(|v| dot(d, *v))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let walk = s.support_vertex(d).unwrap();
+                assert!(dot(d, walk) >= scan - 1e-12, "{name}: {d:?}");
             }
             let (z, tries) = s.sample(5_000, 1, 0);
             assert!(
