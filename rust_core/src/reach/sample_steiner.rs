@@ -12,7 +12,8 @@
 //!   first face's normal towards the second's, `ρ = r·√U` (the area element of a disc sector is
 //!   `ρ dρ dφ`);
 //! * the vertex caps: `d` uniform in `B(r)` (rejection from its cube, exact) and the point
-//!   `v + d` for the vertex `v` maximising `d·v` (whose normal cone holds `d`).
+//!   `v + d` for the vertex `v` maximising `d·v` (whose normal cone holds `d`), found by a walk
+//!   on the vertex graph.
 //!
 //! The pieces are disjoint and their union is the padded set, so the points are uniform on it.
 //! A padding point drawn within `r − tol` of its piece's triangle, edge or vertex (each on `H`)
