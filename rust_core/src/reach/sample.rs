@@ -26,6 +26,7 @@
 //! never on the number of threads.
 
 use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::hull::Hull;
@@ -45,6 +46,40 @@ pub const GRID_CELLS: usize = 32_768;
 /// step `step`; distinct arguments give distinct ChaCha streams.
 pub fn stream_id(purpose: u64, step: u64, chunk: u64) -> u64 {
     (purpose << 60) | ((step & 0x0fff_ffff) << 32) | (chunk & 0xffff_ffff)
+}
+
+/// `n` points from `draw`, each drawn again until `draw` accepts it (`Some`), in chunks of
+/// [`CHUNK`] on the rayon pool, chunk `c` from its own stream `(seed, stream_base + c)` (so the
+/// output depends on the seed only). Returns the points and the number of draws. Both samplers
+/// of padded hulls run through it: the grid's rejection and the Steiner pieces' rounding redraws.
+pub(crate) fn sample_until_accepted<F>(
+    n: usize,
+    seed: u64,
+    stream_base: u64,
+    draw: F,
+) -> (Vec<V3>, usize)
+where
+    F: Fn(&mut ChaCha8Rng) -> Option<V3> + Sync,
+{
+    let mut out = vec![[0.0; 3]; n];
+    let tries: usize = out
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut rng = seeded_rng(seed, stream_base.wrapping_add(c as u64));
+            let mut tries = 0usize;
+            for x in chunk.iter_mut() {
+                *x = loop {
+                    tries += 1;
+                    if let Some(p) = draw(&mut rng) {
+                        break p;
+                    }
+                };
+            }
+            tries
+        })
+        .sum();
+    (out, tries)
 }
 
 /// Draws `n` states uniformly from `set` (physical coordinates), reproducibly from `seed` and
@@ -300,51 +335,34 @@ impl<'a> PaddedSampler<'a> {
 
     /// `n` points uniform in `H ⊕ B(r)` (scaled coordinates) and the number of candidates drawn.
     pub fn sample(&self, n: usize, seed: u64, stream_base: u64) -> (Vec<V3>, usize) {
-        let mut out = vec![[0.0; 3]; n];
         if self.cells.is_empty() {
-            return (out, 0);
+            return (vec![[0.0; 3]; n], 0);
         }
-        let tries: usize = out
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut rng = seeded_rng(seed, stream_base.wrapping_add(c as u64));
-                let mut tries = 0usize;
-                for x in chunk.iter_mut() {
-                    loop {
-                        tries += 1;
-                        let (id, cell) = self.cells[rng.random_range(0..self.cells.len())];
-                        let id = id as usize;
-                        let ijk = [
-                            id % self.dims[0],
-                            (id / self.dims[0]) % self.dims[1],
-                            id / (self.dims[0] * self.dims[1]),
-                        ];
-                        let p: V3 = std::array::from_fn(|a| {
-                            let u: f64 = rng.random();
-                            self.lo[a] + (ijk[a] as f64 + u) * self.h[a]
-                        });
-                        let ok = match cell {
-                            Cell::Full => true,
-                            Cell::Boundary { first, count } => {
-                                self.quick.accepts(p)
-                                    || self.hull.within_among(
-                                        p,
-                                        self.r,
-                                        &self.lists[first as usize..(first + count) as usize],
-                                    )
-                            }
-                        };
-                        if ok {
-                            *x = p;
-                            break;
-                        }
-                    }
+        sample_until_accepted(n, seed, stream_base, |rng| {
+            let (id, cell) = self.cells[rng.random_range(0..self.cells.len())];
+            let id = id as usize;
+            let ijk = [
+                id % self.dims[0],
+                (id / self.dims[0]) % self.dims[1],
+                id / (self.dims[0] * self.dims[1]),
+            ];
+            let p: V3 = std::array::from_fn(|a| {
+                let u: f64 = rng.random();
+                self.lo[a] + (ijk[a] as f64 + u) * self.h[a]
+            });
+            let ok = match cell {
+                Cell::Full => true,
+                Cell::Boundary { first, count } => {
+                    self.quick.accepts(p)
+                        || self.hull.within_among(
+                            p,
+                            self.r,
+                            &self.lists[first as usize..(first + count) as usize],
+                        )
                 }
-                tries
-            })
-            .sum();
-        (out, tries)
+            };
+            ok.then_some(p)
+        })
     }
 }
 

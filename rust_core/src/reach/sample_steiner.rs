@@ -20,19 +20,18 @@
 //! is in the set whatever the rounding (`tol` is a thousand times it); one drawn closer to the
 //! rim is certified by its piece's exact distance test (to the triangle, the edge, the vertex:
 //! `dist(p, H)` is at most that distance) and redrawn, with a fresh piece, when rounding put it
-//! a hair outside; a cone's point lies in `H` up to rounding far below any radius. Chunks and streams are those of the
-//! grid sampler ([`super::sample::CHUNK`], one ChaCha8 stream per chunk), so the output depends
-//! on the seed only.
+//! a hair outside; a cone's point lies in `H` up to rounding far below any radius. Chunks and
+//! streams are those of the grid sampler (the shared loop
+//! [`super::sample::sample_until_accepted`], one ChaCha8 stream per chunk of
+//! [`super::sample::CHUNK`]), so the output depends on the seed only.
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 
 use super::hull::Hull;
-use super::sample::CHUNK;
+use super::sample::sample_until_accepted;
 use super::steiner::{caps_volume, cone_volume, exterior_angle, triangle_area, wedge_curvature};
 use super::vec3::{add, cross, dist2_segment, dist2_triangle, dot, norm, scale, sub, V3};
-use crate::dynamics::noise::seeded_rng;
 
 /// One piece of the decomposition (see the module docs).
 #[derive(Debug, Clone, Copy)]
@@ -215,26 +214,10 @@ impl<'a> SteinerSampler<'a> {
     /// `n` points uniform in `H ⊕ B(r)` and the number of draws (`n` plus the rare points
     /// redrawn after the rounding check).
     pub fn sample(&self, n: usize, seed: u64, stream_base: u64) -> (Vec<V3>, usize) {
-        let mut out = vec![[0.0; 3]; n];
-        let tries: usize = out
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut rng = seeded_rng(seed, stream_base.wrapping_add(c as u64));
-                let mut tries = 0usize;
-                for x in chunk.iter_mut() {
-                    *x = loop {
-                        tries += 1;
-                        let k = self.draw_piece(&mut rng);
-                        if let Some(p) = self.point_in(k, &mut rng) {
-                            break p;
-                        }
-                    };
-                }
-                tries
-            })
-            .sum();
-        (out, tries)
+        sample_until_accepted(n, seed, stream_base, |rng| {
+            let k = self.draw_piece(rng);
+            self.point_in(k, rng)
+        })
     }
 
     /// A piece, with probability proportional to its volume.
@@ -401,8 +384,10 @@ fn in_ball(r: f64, rng: &mut ChaCha8Rng) -> V3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::noise::seeded_rng;
     use crate::reach::hull::HullKind;
     use crate::reach::sample::sample_padded_naive;
+    use crate::reach::sample::CHUNK;
     use crate::reach::scaling::Scaling;
     use crate::reach::set::PaddedHull;
 
