@@ -22,6 +22,13 @@ pub struct Ctx<'a, R: LegRunner> {
 }
 
 impl<R: LegRunner> Ctx<'_, R> {
+    /// Whether the run budget is spent (recorded in the result when it is).
+    fn out_of_runs(&mut self) -> bool {
+        let spent = self.result.runs >= self.params.max_runs;
+        self.result.budget_exhausted |= spent;
+        spent
+    }
+
     /// Runs a leg from `node`, logging it; `None` once the budget is spent.
     pub fn run(
         &mut self,
@@ -29,8 +36,7 @@ impl<R: LegRunner> Ctx<'_, R> {
         start: &R::Start,
         spec: LegSpec,
     ) -> Result<Option<Arc<LegOutcome<R::Start>>>, ComposeError> {
-        if self.result.runs >= self.params.max_runs {
-            self.result.budget_exhausted = true;
+        if self.out_of_runs() {
             return Ok(None);
         }
         self.result.runs += 1;
@@ -47,8 +53,7 @@ impl<R: LegRunner> Ctx<'_, R> {
         start: &R::Start,
         spec: LegSpec,
     ) -> Result<Option<Estimate<R::Start>>, ComposeError> {
-        if self.result.runs >= self.params.max_runs {
-            self.result.budget_exhausted = true;
+        if self.out_of_runs() {
             return Ok(None);
         }
         let e = self.runner.estimate(start, &spec)?;
@@ -68,8 +73,7 @@ impl<R: LegRunner> Ctx<'_, R> {
         start: &R::Start,
         spec: LegSpec,
     ) -> Result<Option<Staged<R::Start>>, ComposeError> {
-        if self.result.runs >= self.params.max_runs {
-            self.result.budget_exhausted = true;
+        if self.out_of_runs() {
             return Ok(None);
         }
         self.result.runs += 1;

@@ -394,6 +394,19 @@ mod tests {
     /// Samples per statistical check (small: the suite stays fast).
     const N: usize = 30_000;
 
+    /// The corners of the box [0, 0.5] x [0, 0.3] x [0, 0.1] (its cones have unequal bases).
+    fn box_corners() -> Vec<V3> {
+        (0..8)
+            .map(|k| {
+                [
+                    (k & 1) as f64 * 0.5,
+                    (k >> 1 & 1) as f64 * 0.3,
+                    (k >> 2 & 1) as f64 * 0.1,
+                ]
+            })
+            .collect()
+    }
+
     /// The test hulls: a random solid cloud, a thin bent sheet padded by a noise box (the shape of
     /// step mode's sets), a box, a flat hexagon, a segment and a point; with their radii.
     fn hulls() -> Vec<(&'static str, PaddedHull)> {
@@ -415,15 +428,7 @@ mod tests {
             .unwrap()
             .minkowski_box([0.02, 0.02, 0.01])
             .unwrap();
-        let cube: Vec<V3> = (0..8)
-            .map(|k| {
-                [
-                    (k & 1) as f64 * 0.5,
-                    (k >> 1 & 1) as f64 * 0.3,
-                    (k >> 2 & 1) as f64 * 0.1,
-                ]
-            })
-            .collect();
+        let cube = box_corners();
         let hexagon: Vec<V3> = (0..6)
             .map(|k| {
                 let a = k as f64 * std::f64::consts::PI / 3.0;
@@ -638,15 +643,7 @@ mod tests {
 
         // A box whose cones have equal volumes but unequal bases, padded thinly (half the mass
         // inside).
-        let cube: Vec<V3> = (0..8)
-            .map(|k| {
-                [
-                    (k & 1) as f64 * 0.5,
-                    (k >> 1 & 1) as f64 * 0.3,
-                    (k >> 2 & 1) as f64 * 0.1,
-                ]
-            })
-            .collect();
+        let cube = box_corners();
         let p =
             &PaddedHull::new(Hull::of_points(&cube).unwrap(), 0.03, Scaling::default()).unwrap();
         let (h, r) = (p.hull(), p.radius());
