@@ -328,6 +328,9 @@ class Parameters:
     record_hulls: bool
     precision: Precision
     proof: Mapping[str, Any] | None
+    lipschitz: Mapping[str, Any] | None
+    """Step mode: the Lipschitz constant of Theorem 2, ``{"source": "global" | "local",
+    "grid": {"cells": [nx, ny, nθ], "refine": n}}``; ``None`` in the other modes."""
 
     @classmethod
     def from_dict(cls, d: _Doc) -> Parameters:
@@ -348,6 +351,7 @@ class Parameters:
             record_hulls=bool(d["record_hulls"]),
             precision="f32" if d.get("precision") == "f32" else "f64",
             proof=d.get("proof"),
+            lipschitz=d.get("lipschitz"),
         )
 
 
@@ -593,6 +597,9 @@ class Certificate(Document):
         b = self.bound
         rows.append(f"bound: {b.describe()}, F = {b.total_horizon}")
         rows.append(f"  what it is: {b.kind.meaning}")
+        lip = self.parameters.lipschitz
+        if lip is not None and lip.get("source") == "local":
+            rows.append("  δ_t from the local Lipschitz constant of each sampled set")
         tm = self.timings
         rows.append(
             f"search: {tm.total_seconds:.2f} s, {tm.runs} leg runs ({tm.cache_hits} from cache)"

@@ -2,9 +2,10 @@
 
 * ``skillweave verify --scenario paper --task <name or LTL> [--init NAME] [--samples M --epsilon E
   --mode segment|step|trajectory|proven --search paper|complete|best --seed S --horizon H
-  --precision f64|f32 --skills DIR --out DIR]``: exit status 0 iff verified; writes the
-  certificate (or diagnosis, with its ``hints``: what is worth a try), per-transition plots (a
-  diagnosis: the failing leg's, with rollouts), the DFA drawing and a Markdown report into
+  --precision f64|f32 --lipschitz global|local --skills DIR --out DIR]``: exit status 0 iff
+  verified; writes the certificate (or diagnosis, with its ``hints``: what is worth a try),
+  per-transition plots (a diagnosis: the failing leg's, with rollouts), the DFA drawing and a
+  Markdown report into
   ``--out``. Skills: ``--skills DIR`` (a folder with ``skills.toml``) or ``--skills goto`` (the
   go-to-point stand-ins, only when asked for), else the scenario's ``[skills.*]`` table, else its
   shipped skills; none found is an error (exit 2) naming where it looked.
@@ -118,7 +119,7 @@ SKILLS_OVERRIDE = "default: the skills folder the certificate records; a folder 
 
 def _parser() -> argparse.ArgumentParser:
     from skillweave import __version__
-    from skillweave.options import DEFAULTS, add_verify_arguments
+    from skillweave.options import DEFAULTS, Lipschitz, add_verify_arguments
 
     p = argparse.ArgumentParser(prog="skillweave", description=__doc__.split("\n\n")[0])
     p.add_argument("--version", action="version", version=f"skillweave {__version__}")
@@ -166,6 +167,21 @@ def _parser() -> argparse.ArgumentParser:
         type=_count(0),
         default=None,
         help=f"proven mode: error generators kept per piece (default {DEFAULTS.proof_max_errors})",
+    )
+    v.add_argument(
+        "--lipschitz",
+        default=None,
+        choices=[c.value for c in Lipschitz],
+        help="step mode: the Lipschitz constant of Theorem 2's δ_t, global (default: each "
+        "skill's closed-loop bound over the workspace) or local (a sound bound over each sampled "
+        "set, docs/lipschitz.md; the same sets, smaller δ_t); recorded in the certificate",
+    )
+    v.add_argument(
+        "--lipschitz-grid",
+        type=_grid,
+        default=None,
+        help="step mode, local constant: the initial covering of each set's bounding box as "
+        "NX,NY,NTHETA (default " + ",".join(map(str, DEFAULTS.lipschitz_grid)) + ")",
     )
     v.add_argument(
         "--search",

@@ -43,6 +43,14 @@ class Precision(str, Enum):
     F32 = "f32"
 
 
+class Lipschitz(str, Enum):
+    """Step mode's Lipschitz constant for Theorem 2 (``VerifyOptions.lipschitz``): the skills'
+    global bound over the workspace, or a local bound over each sampled set."""
+
+    GLOBAL = "global"
+    LOCAL = "local"
+
+
 DEFAULTS: VerifyOptions = VerifyOptions()
 """The core's defaults."""
 
@@ -85,6 +93,9 @@ def options_from_args(args: argparse.Namespace, **more: Any) -> VerifyOptions:
         "proof_grid",
         "proof_max_pieces",
         "proof_max_errors",
+        "lipschitz",
+        "lipschitz_grid",
+        "lipschitz_refine",
     )
     given = {f: getattr(args, f) for f in fields if getattr(args, f, None) is not None}
     return VerifyOptions(**given, **more)
@@ -92,6 +103,7 @@ def options_from_args(args: argparse.Namespace, **more: Any) -> VerifyOptions:
 
 __all__ = [
     "DEFAULTS",
+    "Lipschitz",
     "Mode",
     "Precision",
     "ReachParams",

@@ -160,10 +160,11 @@ def verify(
     defaults) with the keyword ``overrides``, the :class:`VerifyOptions` fields
     (``num_samples``, ``epsilon``, ``horizon``, ``mode``, ``search``, ``seed``, ``precision``,
     ``prefix_lengths``, ``max_runs``, ``record_hulls``, ``confidence``, ``scaling``,
-    ``proof_grid``, ``proof_max_pieces``, ``proof_max_errors``; ``samples`` and ``eps`` are
-    read as aliases), built and checked exactly as :meth:`Verifier.verify` and
-    ``skillweave verify`` build them (a bad value: ``ParameterError``, before any skill loads).
-    ``verifier`` reuses a session (and its cache of leg results) across calls. ``precision`` is
+    ``proof_grid``, ``proof_max_pieces``, ``proof_max_errors``, ``lipschitz``,
+    ``lipschitz_grid``, ``lipschitz_refine``; ``samples`` and ``eps`` are read as aliases),
+    built and checked exactly as :meth:`Verifier.verify` and ``skillweave verify`` build them
+    (a bad value: ``ParameterError``, before any skill loads). ``verifier`` reuses a session
+    (and its cache of leg results) across calls. ``precision`` is
     the arithmetic of the skills' networks: ``"f64"``, or ``"f32"`` as torch evaluates them
     (segment and trajectory modes only; recorded in the certificate, which ``check`` re-runs in
     the same precision). ``progress``: ``True`` prints on stderr, a callable ``(what, step,
@@ -177,7 +178,10 @@ def verify(
     failed attempt naming its step (piece budget exhausted after a stay guard failed, or the
     reach guard not held by H̄), and the search tries the next candidate. ``num_samples`` and
     ``epsilon`` are not used in proven mode (recorded as given); a skill without a relaxation
-    raises ``ProofUnsupportedError``.
+    raises ``ProofUnsupportedError``. ``lipschitz`` (step mode only): ``"global"`` (default,
+    each skill's closed-loop bound over the workspace) or ``"local"`` (a sound bound over each
+    sampled set, ``docs/lipschitz.md``; the same sets, smaller δ_t; recorded in the certificate's
+    ``parameters.lipschitz`` and re-run by ``check``).
     """
     opts = (options or VerifyOptions()).replace(**overrides)
     sc = as_scenario(scenario)

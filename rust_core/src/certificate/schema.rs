@@ -173,6 +173,12 @@ pub struct ParamsDoc {
     /// absent in the sampled modes (`docs/certificate-schema.md`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub proof: Option<crate::compose::proof_runner::ProofParams>,
+    /// `step` mode with local constants: the Lipschitz constant of Theorem 2 (`source`:
+    /// `local`, a bound over each sampled set; `grid`: the local bound's covering). Absent with
+    /// the global constant (the skills' bound over the workspace; documents written before the
+    /// option existed) and in the other modes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lipschitz: Option<crate::reach::LipschitzOptions>,
 }
 
 /// One leg of the strategy.
@@ -532,6 +538,9 @@ impl Certificate {
                 record_hulls: o.record_hulls,
                 precision: o.precision,
                 proof: (o.reach.mode == Mode::Proven).then_some(o.proof),
+                lipschitz: (o.reach.mode == Mode::Step
+                    && o.lipschitz.source != crate::reach::LipschitzSource::Global)
+                    .then_some(o.lipschitz),
             },
             bound: BoundDoc {
                 total_horizon: total_horizon(chosen),
@@ -623,6 +632,7 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
             ..empty
         },
         Mode::Step => {
+            let constant = step_constant_note(legs);
             let mut sum = 0.0;
             let mut log_prod = 0.0;
             for l in legs {
@@ -650,9 +660,10 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                         None => {
                             return BoundDoc {
                                 kind: BoundKind::Vacuous,
-                                note: "no guarantee: some δ_t ≥ 1, the finite-sample bound is \
-                                       vacuous for these M, ε, L"
-                                    .into(),
+                                note: format!(
+                                    "no guarantee: some δ_t ≥ 1, the finite-sample bound is \
+                                     vacuous for these M, ε, L{constant}"
+                                ),
                                 ..empty
                             }
                         }
@@ -684,15 +695,51 @@ pub fn bound_of(legs: &[LegDoc], mode: Mode, confidence: f64) -> BoundDoc {
                     format!(
                         "{FINITE_SAMPLE_MEANING} ({test}). The union bound 1 − Σδ_t covers the \
                          {sets} sets; the product Π(1 − δ_t) assumes independence and is given for \
-                         comparison"
+                         comparison{constant}"
                     )
                 } else {
-                    "no guarantee: Σδ_t ≥ 1, the union bound is vacuous".into()
+                    format!("no guarantee: Σδ_t ≥ 1, the union bound is vacuous{constant}")
                 },
                 ..empty
             }
         }
     }
+}
+
+/// With local constants: a sentence (starting with ". ") saying that the step-mode legs' δ_t
+/// use them, with the global constant's Σδ_t beside (each leg's `probability.local`,
+/// [`crate::reach::LocalConstants`]); empty with the global constant, whose notes are worded as
+/// before the option existed.
+fn step_constant_note(legs: &[LegDoc]) -> String {
+    let mut global_sum = Some(0.0);
+    let mut local_legs = 0;
+    for l in legs {
+        let Some(local) = l.probability.get("local").filter(|v| !v.is_null()) else {
+            continue;
+        };
+        local_legs += 1;
+        let g = local
+            .get("global_combined")
+            .and_then(|c| c.get("sum_delta"))
+            .and_then(|d| d.as_f64());
+        global_sum = match (global_sum, g) {
+            (Some(a), Some(b)) => Some(a + b),
+            _ => None,
+        };
+    }
+    if local_legs == 0 {
+        return String::new(); // the global constant: the words of documents before the option
+    }
+    let global = match global_sum {
+        Some(s) if s < 1.0 => format!("Σδ_t = {s:.3e}"),
+        Some(s) => format!("Σδ_t = {s:.3e}, vacuous"),
+        None => "some δ_t ≥ 1, vacuous".into(),
+    };
+    format!(
+        ". δ_t uses the local Lipschitz constant of the closed-loop step over each sampled set \
+         (docs/lipschitz.md, \"Local constants\"); with the skills' global constants on the \
+         same sets: {global}"
+    )
 }
 
 impl Certificate {
@@ -877,6 +924,7 @@ impl ParamsDoc {
             record_hulls: self.record_hulls,
             precision: self.precision,
             proof: self.proof.unwrap_or_default(),
+            lipschitz: self.lipschitz.unwrap_or_default(),
         }
     }
 }

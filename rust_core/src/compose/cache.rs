@@ -14,7 +14,7 @@ use super::leg::LegOutcome;
 pub type CacheKey = [u8; 32];
 
 /// Builds a [`CacheKey`] from labelled parts.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct KeyBuilder {
     hasher: Sha256,
 }

@@ -22,8 +22,8 @@ use crate::dynamics::RobotParams;
 use crate::geometry::Layout;
 use crate::policy::NetworkPrecision;
 use crate::reach::{
-    self, check_set, guard_on_set, project, Dnf, FailedCheck, Mode, ProbabilityReport, Progress,
-    ReachParams, ReachSet, Start, System, Transition, Verdict,
+    self, check_set, guard_on_set, project, Dnf, FailedCheck, LipschitzOptions, LipschitzSource,
+    Mode, ProbabilityReport, Progress, ReachParams, ReachSet, Start, System, Transition, Verdict,
 };
 use crate::scenario::Scenario;
 
@@ -151,6 +151,9 @@ pub struct ReachRunner<'a> {
     /// The arithmetic of the skills' networks (`F64` unless set after [`ReachRunner::new`]; the
     /// caller checks that it fits the mode, see `VerifyOptions::validate`).
     pub precision: NetworkPrecision,
+    /// Step mode's Lipschitz constant (global unless set after [`ReachRunner::new`]; other
+    /// modes ignore it).
+    pub lipschitz: LipschitzOptions,
     layout: Layout,
     robot: RobotParams,
     stay: Vec<Option<Dnf>>,
@@ -233,6 +236,7 @@ impl<'a> ReachRunner<'a> {
             record_hulls,
             progress,
             precision: NetworkPrecision::F64,
+            lipschitz: LipschitzOptions::default(),
             layout: vlayout.clone(),
             robot,
             stay,
@@ -246,8 +250,34 @@ impl<'a> ReachRunner<'a> {
     /// The cache key of a leg and the seed of its random streams. A prefix's seed leaves out its
     /// length, so a longer prefix of the same skill from the same start extends a shorter one.
     /// The precision is part of the key only when it is `f32`, so `f64` keys and seeds are those
-    /// of certificates written before the precision existed.
+    /// of certificates written before the precision existed. Step mode's local Lipschitz
+    /// constant is part of the key but not of the seed: the same leg with the local and the
+    /// global constant samples the same sets (only the δ_t differ).
     fn key(&self, start: &Start, spec: &LegSpec) -> Result<(CacheKey, u64), ComposeError> {
+        let (k, seed) = self.seed_key(start, spec)?;
+        let local =
+            self.lipschitz.source == LipschitzSource::Local && self.params.mode == Mode::Step;
+        if !local {
+            return Ok((k, seed));
+        }
+        let g = self.lipschitz.grid;
+        let k = KeyBuilder::default()
+            .part("key", &k)
+            .part("lipschitz", self.lipschitz.source.as_str().as_bytes())
+            .part(
+                "lipschitz.grid",
+                &g.cells
+                    .iter()
+                    .chain([&g.refine])
+                    .flat_map(|&c| (c as u64).to_le_bytes())
+                    .collect::<Vec<u8>>(),
+            )
+            .finish();
+        Ok((k, seed))
+    }
+
+    /// [`Self::key`] without step mode's Lipschitz options.
+    fn seed_key(&self, start: &Start, spec: &LegSpec) -> Result<(CacheKey, u64), ComposeError> {
         let skill = self.skill(spec.skill)?;
         let p = &self.params;
         let base = KeyBuilder::default()
@@ -381,12 +411,11 @@ impl<'a> ReachRunner<'a> {
         };
         let progress = &mut *self.progress;
         let mut cb = |p: Progress| progress(&what, p);
-        let res = reach::run(system, start, transition, &params, &mut cb).map_err(|source| {
-            ComposeError::Reach {
+        let res = reach::run_with(system, start, transition, &params, &self.lipschitz, &mut cb)
+            .map_err(|source| ComposeError::Reach {
                 leg: what.clone(),
                 source,
-            }
-        })?;
+            })?;
         let names = self.layout.region_names();
         let verdict = match (&res.verdict, spec.kind) {
             (Verdict::Verified { horizon }, _) => LegVerdict::Verified { horizon: *horizon },

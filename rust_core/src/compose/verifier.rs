@@ -23,7 +23,10 @@ use crate::dfa::Dfa;
 use crate::geometry::realisable::realisable_labels;
 use crate::policy::feedback::SkillLaw;
 use crate::policy::{NetworkPrecision, PositionBox, Skill};
-use crate::reach::{BoxSet, FeedbackLaw, GoToPoint, Mode, Progress, ReachParams, ReachSet, Start};
+use crate::reach::{
+    BoxSet, FeedbackLaw, GoToPoint, LipschitzOptions, LipschitzSource, Mode, Progress, ReachParams,
+    ReachSet, Start,
+};
 use crate::scenario::{InitialSet, Scenario};
 
 /// A skill as the composer uses it: a name, the region it drives to, a content hash and the
@@ -190,6 +193,10 @@ pub struct VerifyOptions {
     /// The proof engine's options, used in `proven` mode (`reach.mode == Mode::Proven`; M, ε
     /// and the confidence are then not used).
     pub proof: ProofParams,
+    /// Step mode's Lipschitz constant for Theorem 2: the skills' global bound (the default) or
+    /// a local bound over each sampled set (`docs/lipschitz.md`, "Local constants"). The local
+    /// constant is refused in the other modes, which have no Lipschitz statement.
+    pub lipschitz: LipschitzOptions,
 }
 
 impl Default for VerifyOptions {
@@ -200,6 +207,7 @@ impl Default for VerifyOptions {
             record_hulls: true,
             precision: NetworkPrecision::F64,
             proof: ProofParams::default(),
+            lipschitz: LipschitzOptions::default(),
         }
     }
 }
@@ -219,6 +227,20 @@ impl VerifyOptions {
                 "f64 in step mode (its finite-sample theorem needs the Lipschitz bound of the \
                  exact map; use f32 with segment or trajectory mode)",
                 self.precision,
+            ));
+        }
+        self.lipschitz
+            .validate()
+            .map_err(|source| ComposeError::Reach {
+                leg: "parameters".into(),
+                source,
+            })?;
+        if self.lipschitz.source == LipschitzSource::Local && self.reach.mode != Mode::Step {
+            return Err(ComposeError::param(
+                "lipschitz",
+                "\"global\" outside step mode (only step mode's Theorem 2 uses a Lipschitz \
+                 constant)",
+                format!("\"local\" in {} mode", self.reach.mode.as_str()),
             ));
         }
         if self.reach.mode == Mode::Proven {
@@ -443,6 +465,7 @@ impl Verifier {
             progress,
         )?;
         runner.precision = options.precision;
+        runner.lipschitz = options.lipschitz;
         body(&mut runner)
     }
 

@@ -16,7 +16,7 @@
 //! are interval arithmetic with outward rounding ([`super::interval`]), and `‖A‖₂ ≤` the norm
 //! bound of `[J]` ([`IvMat::norm_bound`]). All in scaled coordinates `z = S x`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::closed_loop::{LoopRanges, ProvableSkill};
 use super::interval::{cos_sin, Iv, IvMat};
@@ -43,7 +43,7 @@ pub struct LocalBound {
 /// coordinate `i` (each ≥ 1), then up to `refine` further evaluations, each halving the piece
 /// with the largest bound along its widest side (in scaled coordinates). The bound is the
 /// largest over the leaves at any time, so the refinement only tightens it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LocalGrid {
     /// The initial grid.
     pub cells: [usize; 3],

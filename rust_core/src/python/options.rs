@@ -14,7 +14,7 @@ use pyo3::types::PyDict;
 use super::errors::parameter_error;
 use crate::compose::{ComposeError, SearchMode, VerifyOptions};
 use crate::policy::NetworkPrecision;
-use crate::reach::{Mode, ReachError, ReachParams, Scaling};
+use crate::reach::{LipschitzSource, Mode, ReachError, ReachParams, Scaling};
 
 /// A reach error raised by a parameter check (limits keep their own class).
 pub(crate) fn reach_param_error(e: ReachError) -> PyErr {
@@ -36,6 +36,17 @@ pub(crate) fn mode_of(name: &str) -> PyResult<Mode> {
 /// `precision` by name (`ParameterError` otherwise).
 pub(crate) fn precision_of(name: &str) -> PyResult<NetworkPrecision> {
     NetworkPrecision::parse(name).map_err(|e| parameter_error(e.to_string()))
+}
+
+/// `lipschitz` by name (`ParameterError` naming it otherwise).
+pub(crate) fn lipschitz_of(name: &str) -> PyResult<LipschitzSource> {
+    LipschitzSource::parse(name).ok_or_else(|| {
+        reach_param_error(ReachError::param(
+            "lipschitz",
+            "\"global\" or \"local\"",
+            format!("{name:?}"),
+        ))
+    })
 }
 
 fn scaling_of(s: (f64, f64)) -> Scaling {
@@ -120,6 +131,12 @@ pub(crate) fn apply_verify(
             }
             "proof_max_pieces" => o.proof.max_pieces = v.extract()?,
             "proof_max_errors" => o.proof.max_errors = v.extract()?,
+            "lipschitz" => o.lipschitz.source = lipschitz_of(&v.extract::<String>()?)?,
+            "lipschitz_grid" => {
+                let g: (usize, usize, usize) = v.extract()?;
+                o.lipschitz.grid.cells = [g.0, g.1, g.2];
+            }
+            "lipschitz_refine" => o.lipschitz.grid.refine = v.extract()?,
             _ => return Err(unexpected(what, &key)),
         }
     }
@@ -228,7 +245,8 @@ pub struct PyVerifyOptions {
 impl PyVerifyOptions {
     /// Keyword arguments: the `ReachParams` fields but `check_initial`, and `search`,
     /// `prefix_lengths`, `max_runs`, `record_hulls`, `precision`, `proof_grid`,
-    /// `proof_max_pieces`, `proof_max_errors`; the rest are the core's defaults.
+    /// `proof_max_pieces`, `proof_max_errors`, `lipschitz`, `lipschitz_grid`,
+    /// `lipschitz_refine`; the rest are the core's defaults.
     #[new]
     #[pyo3(signature = (**kwargs))]
     fn new(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
@@ -329,6 +347,22 @@ impl PyVerifyOptions {
     fn proof_max_errors(&self) -> usize {
         self.inner.proof.max_errors
     }
+    /// Step mode: the Lipschitz constant of Theorem 2 (`"global"` or `"local"`).
+    #[getter]
+    fn lipschitz(&self) -> &'static str {
+        self.inner.lipschitz.source.as_str()
+    }
+    /// Step mode, local constant: the initial covering of each set's bounding box.
+    #[getter]
+    fn lipschitz_grid(&self) -> (usize, usize, usize) {
+        let g = self.inner.lipschitz.grid.cells;
+        (g[0], g[1], g[2])
+    }
+    /// Step mode, local constant: the refining evaluations per set.
+    #[getter]
+    fn lipschitz_refine(&self) -> usize {
+        self.inner.lipschitz.grid.refine
+    }
 
     fn __eq__(&self, other: &Self) -> bool {
         self.inner == other.inner
@@ -337,7 +371,7 @@ impl PyVerifyOptions {
     fn __repr__(&self) -> String {
         let o = &self.inner;
         format!(
-            "VerifyOptions(num_samples={}, epsilon={}, horizon={}, mode={:?}, seed={}, search={:?}, precision={:?}, max_runs={})",
+            "VerifyOptions(num_samples={}, epsilon={}, horizon={}, mode={:?}, seed={}, search={:?}, precision={:?}, max_runs={}, lipschitz={:?})",
             o.reach.num_samples,
             o.reach.epsilon,
             o.reach.horizon,
@@ -345,7 +379,8 @@ impl PyVerifyOptions {
             o.reach.seed,
             o.search.mode.as_str(),
             o.precision.as_str(),
-            o.search.max_runs
+            o.search.max_runs,
+            o.lipschitz.source.as_str()
         )
     }
 }

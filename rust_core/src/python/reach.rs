@@ -631,13 +631,7 @@ fn reach(
     let sc = &scenario.inner;
     let base = params.map(|p| p.inner).unwrap_or_default();
     let params = apply_reach(base, overrides, "reach()")?;
-    let source = core::LipschitzSource::parse(lipschitz).ok_or_else(|| {
-        to_py(core::ReachError::param(
-            "lipschitz",
-            "\"global\" or \"local\"",
-            lipschitz,
-        ))
-    })?;
+    let source = super::options::lipschitz_of(lipschitz)?;
     let lipschitz = core::LipschitzOptions {
         source,
         ..Default::default()

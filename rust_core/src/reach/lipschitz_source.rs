@@ -3,13 +3,13 @@
 //! step over each sampled set R̄_{t−1} ([`crate::proof::lipschitz`]), with both reported side by
 //! side ([`LocalConstants`]). Derivation and soundness: `docs/lipschitz.md`, "Local constants".
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::probability::{Combined, StepBound};
 use crate::proof::LocalGrid;
 
 /// The constant δ_t is computed with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LipschitzSource {
     /// The law's global bound over the workspace, composed with the dynamics' Jacobian bounds
@@ -30,15 +30,43 @@ impl LipschitzSource {
             _ => None,
         }
     }
+
+    /// The name [`LipschitzSource::parse`] reads.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Global => "global",
+            Self::Local => "local",
+        }
+    }
 }
 
-/// Options of step mode's constant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+impl std::fmt::Display for LipschitzSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Options of step mode's constant (a certificate's `parameters.lipschitz` in step mode).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct LipschitzOptions {
     /// Which constant δ_t uses.
     pub source: LipschitzSource,
     /// Pieces of each set's bounding box for the local bound.
     pub grid: LocalGrid,
+}
+
+impl LipschitzOptions {
+    /// Checks the grid: three counts ≥ 1 (the error names `lipschitz.grid.cells`).
+    pub fn validate(&self) -> Result<(), super::ReachError> {
+        if self.grid.cells.contains(&0) {
+            return Err(super::ReachError::param(
+                "lipschitz.grid.cells",
+                "three counts >= 1",
+                format!("{:?}", self.grid.cells),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The local constant of one set.

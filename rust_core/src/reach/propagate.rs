@@ -230,13 +230,7 @@ pub fn run_with(
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<ReachResult, ReachError> {
     params.validate()?;
-    if lipschitz.grid.cells.contains(&0) {
-        return Err(ReachError::param(
-            "lipschitz.grid.cells",
-            "three counts >= 1",
-            format!("{:?}", lipschitz.grid.cells),
-        ));
-    }
+    lipschitz.validate()?;
     if params.mode == Mode::Proven {
         return Err(ReachError::ModeMismatch {
             mode: "proven",
