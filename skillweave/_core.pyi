@@ -1080,14 +1080,15 @@ def prove_strategy(
     legs: Sequence[tuple[int, ProofGuard, ProofGuard, int]],
     *,
     noise: float | None = None,
-    grid: tuple[int, int, int] = (5, 5, 1),
-    max_pieces: int = 20000,
-    max_errors: int = 64,
+    grid: tuple[int, int, int] | None = None,
+    max_pieces: int | None = None,
+    max_errors: int | None = None,
     record: bool = False,
 ) -> dict[str, Any]:
     """Proves a chain of legs ``(skill index, reach guard, stay guard, max_steps)`` from the box
     ``initial`` for every start and every noise sequence with ``|ν| ≤ noise`` (default: the
-    scenario's bound), on pieces of X0 with bisection within ``max_pieces``. A dict: ``verdict``
+    scenario's bound), on pieces of X0 with bisection within ``max_pieces``; ``grid``,
+    ``max_pieces`` and ``max_errors`` default to the engine's (``VerifyOptions().proof_*``). A dict: ``verdict``
     ("proven" / "failed"), ``failure`` (leg, step, reason) or None, ``legs`` (per step pieces,
     union hull, straddling neurons, reached pieces; stage times), ``seconds``; ``tubes`` with
     ``record``. Bad input raises VerificationError. GIL released."""

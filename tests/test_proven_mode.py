@@ -46,7 +46,7 @@ def leg0(paper: Scenario) -> Certificate:
 def test_the_sec5_first_leg_is_proven_with_its_sets_and_pieces_recorded(leg0: Certificate) -> None:
     p = leg0.parameters
     assert p.mode == "proven"
-    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 64}
+    assert p.proof == {"grid": [5, 5, 1], "max_pieces": 20000, "max_errors": 256}
     b = leg0.bound
     assert (b.kind, b.value) == (BoundKind.PROVEN, 1.0)
     assert "probability 1 under the model" in b.note and "not about the robot" in b.note
@@ -105,9 +105,9 @@ def test_the_full_sec5_task_is_not_proven_and_the_diagnosis_names_leg_1_and_its_
     kinds = {h.kind: h for h in doc.hints}
     assert HintKind.PROOF in kinds and HintKind.RESOLUTION not in kinds, doc.hints
     proof = kinds[HintKind.PROOF]
-    assert proof.values == {"max_pieces": 120, "max_errors": 128, "grid": [10, 10, 1]}
+    assert proof.values == {"max_pieces": 120, "max_errors": 512, "grid": [10, 10, 1]}
     assert "at leg 1 step" in proof.because or "at leg 0 step" in proof.because
-    assert render(proof).startswith("try --proof-pieces 120 --proof-errors 128 --proof-grid 10,")
+    assert render(proof).startswith("try --proof-pieces 120 --proof-errors 512 --proof-grid 10,")
     assert not any("most probable" in h.because or "--samples" in render(h) for h in doc.hints)
 
 
@@ -203,7 +203,7 @@ def test_every_search_certifies_only_proven_legs(paper: Scenario, search: str) -
 
 def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenario) -> None:
     """The provable set (agents/skills/provable: the provable l1, the paper's l2 and l3) proves
-    the whole Sec. V task with the default 64 error symbols per piece: ξ3 into ℓ3, then the
+    the whole Sec. V task with the default 256 error symbols per piece: ξ3 into ℓ3, then the
     provable l1 into ℓ1, each leg ending where every piece is inside its goal; the certificate
     checks and no adversarial robot leaves its sets or violates the task."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
@@ -213,7 +213,7 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
     legs = [(leg.skill, leg.horizon) for leg in doc.strategy]
     assert [s for s, _ in legs] == ["l3", "l1"], legs
     assert all(h > 0 for _, h in legs)
-    assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 64
+    assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 256
     r = check(doc)
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=2, noise="adversarial")
@@ -246,6 +246,26 @@ def test_appendix_b_is_proven_with_the_walls_only_l1_of_the_provable_set(paper: 
     r = check(doc)
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=3, noise="adversarial")
+    assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
+
+
+def test_hardware_is_proven_with_the_provable_set(paper: Scenario) -> None:
+    """The hardware task (ℓ2, then ℓ1, avoiding ℓ4-ℓ6) with the provable set and the default
+    256 error symbols per piece: ξ2 into ℓ2 (the paper's), then the walls-only `l1_turn` from ℓ2
+    (the set's first l1 is refuted there by a probe). With 64 symbols (the default before) that
+    leg exhausts the piece budget at step 27 (docs/proven.md); with 256 the correlations the
+    last approach needs are kept and it is proven without a split. The certificate records the
+    budget, checks, and adversarial robots leave no set."""
+    skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
+    doc = verify(paper, "hardware", mode="proven", skills=str(skills), progress=False)
+    assert isinstance(doc, Certificate), doc.summary()
+    assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
+    assert [leg.skill for leg in doc.strategy] == ["l2", "l1_turn"]
+    assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
+    assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 256
+    r = check(doc)
+    assert r.checks, r.message
+    s = validate(doc, rollouts=40, seed=5, noise="adversarial")
     assert s["outside_sets"] == 0 and s["violations"] == 0 and s["accepted"] == 40, s
 
 

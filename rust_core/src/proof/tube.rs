@@ -54,7 +54,10 @@ impl Default for ProofOptions {
             noise: 0.002,
             grid: [5, 5, 1],
             max_pieces: 20_000,
-            max_errors: 64,
+            // 256: the smallest budget that proves the three paper tasks with the provable
+            // skill set (docs/proven.md, "Error symbols"; 64 left the hardware task's leg into
+            // ℓ1 unproven at step 27, 128 at step 33).
+            max_errors: 256,
             record: false,
         }
     }

@@ -64,12 +64,13 @@ fn piece<'py>(py: Python<'py>, p: &Piece) -> PyResult<Bound<'py, PyDict>> {
 
 /// Proves a chain of legs of `scenario` from the box `initial = (lower, upper)`: leg `k` is
 /// `(skill index, reach guard, stay guard, max_steps)` with guards as `(positive, negative)`
-/// region-name terms. Returns a dict: `verdict` (`proven` / `failed`), `failure` (`leg`,
+/// region-name terms; `grid`, `max_pieces` and `max_errors` default to the engine's
+/// (`ProofOptions::default`). Returns a dict: `verdict` (`proven` / `failed`), `failure` (`leg`,
 /// `step`, `reason`) or None, `legs` (per leg: `skill`, `horizon`, `splits`, `seconds`,
 /// `times`, `steps` with `pieces`, `lower`, `upper`, `max_piece_width`, `straddling`,
 /// `reached`), `seconds`, and with `record` the pieces per leg and step (`tubes`).
 #[pyfunction]
-#[pyo3(signature = (scenario, skills, initial, legs, *, noise=None, grid=(5, 5, 1), max_pieces=20_000, max_errors=64, record=false))]
+#[pyo3(signature = (scenario, skills, initial, legs, *, noise=None, grid=None, max_pieces=None, max_errors=None, record=false))]
 #[allow(clippy::too_many_arguments)]
 fn prove_strategy<'py>(
     py: Python<'py>,
@@ -78,9 +79,9 @@ fn prove_strategy<'py>(
     initial: ([f64; 3], [f64; 3]),
     legs: Vec<(usize, Guard, Guard, usize)>,
     noise: Option<f64>,
-    grid: (usize, usize, usize),
-    max_pieces: usize,
-    max_errors: usize,
+    grid: Option<(usize, usize, usize)>,
+    max_pieces: Option<usize>,
+    max_errors: Option<usize>,
     record: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = scenario.inner.clone();
@@ -96,11 +97,12 @@ fn prove_strategy<'py>(
             max_steps,
         })
         .collect();
+    let defaults = ProofOptions::default();
     let opts = ProofOptions {
         noise: noise.unwrap_or(sc.robot().noise_bound),
-        grid: [grid.0, grid.1, grid.2],
-        max_pieces,
-        max_errors,
+        grid: grid.map_or(defaults.grid, |g| [g.0, g.1, g.2]),
+        max_pieces: max_pieces.unwrap_or(defaults.max_pieces),
+        max_errors: max_errors.unwrap_or(defaults.max_errors),
         record,
     };
     let rep = py.detach(move || {
