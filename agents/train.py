@@ -779,7 +779,62 @@ def parser() -> argparse.ArgumentParser:
         default=TrainConfig.provable_law_weight,
         help="draw the states where the law teaches this many times as often (law_or_* teachers)",
     )
+    add_finetune_arguments(p)
     return p
+
+
+def add_finetune_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of PPO fine-tuning of provable skills (:mod:`agents.provable_finetune`), shared
+    with ``skillweave train``."""
+    from agents.provable_finetune import FinetuneConfig
+
+    p.add_argument(
+        "--provable-finetune",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="provable skills: then fine-tune each by PPO for STEPS env steps with the DeepZ "
+        "term and an anchor to the distilled net (agents.provable_finetune; 0: off)",
+    )
+    p.add_argument(
+        "--provable-from",
+        default=None,
+        metavar="FILE",
+        help="fine-tune this provable skill file instead of distilling first (one goal: the "
+        "file's)",
+    )
+    p.add_argument(
+        "--provable-anchor-weight",
+        type=float,
+        default=FinetuneConfig.anchor_weight,
+        help="fine-tuning: weight of the imitation of the starting net on its own successful "
+        "legs from the other targets (0: no anchor)",
+    )
+
+
+def finetune_config(
+    args: argparse.Namespace, seed: int, threads: int, error: Callable[[str], Any]
+) -> Any:
+    """The :class:`agents.provable_finetune.FinetuneConfig` of the parsed options (None when
+    ``--provable-finetune`` is 0); ``error`` reports a bad value (argparse's ``error``)."""
+    from agents.provable_finetune import FinetuneConfig
+
+    if args.provable_finetune < 0:
+        error("--provable-finetune must be non-negative")
+    if not (np.isfinite(args.provable_anchor_weight) and args.provable_anchor_weight >= 0):
+        error("--provable-anchor-weight must be non-negative")
+    if args.provable_from is not None and args.provable_finetune == 0:
+        error("--provable-from needs --provable-finetune STEPS")
+    if args.provable_from is not None and not Path(args.provable_from).is_file():
+        error(f"--provable-from {args.provable_from}: no such file")
+    if args.provable_finetune == 0:
+        return None
+    return FinetuneConfig(
+        steps=args.provable_finetune,
+        seed=seed,
+        threads=threads,
+        anchor_weight=args.provable_anchor_weight,
+    )
 
 
 def train_provable_all(
@@ -790,13 +845,29 @@ def train_provable_all(
     *,
     command: str = "",
     progress: bool = False,
+    finetune: Any = None,
+    start: str | Path | None = None,
 ) -> dict[str, dict[str, Any]]:
     """Trains a provable skill per goal (:func:`agents.provable.train_provable_skill`) with the
-    seed, threads and ``provable_*`` options of ``config``, and merges them into the manifest."""
+    seed, threads and ``provable_*`` options of ``config``, and merges them into the manifest.
+
+    With ``finetune`` (an :class:`agents.provable_finetune.FinetuneConfig`) each distilled skill
+    (kept as ``<goal>.distilled.safetensors``) is then fine-tuned by PPO into
+    ``<goal>.safetensors``; with ``start`` (a skill file) that file is fine-tuned instead of
+    distilling first (its goal is the one trained)."""
     from agents.provable import ProvableConfig, train_provable_skill
+    from agents.provable_finetune import finetune_provable_skill, read_starting_net
 
     scen = resolve_scenario(scenario)
     targets = list(goals) if goals else skill_targets(scen)
+    if start is not None:
+        if finetune is None:
+            raise ValueError("a starting skill file needs a fine-tuning configuration")
+        goal = str(load_skill(start, scen.hash).goal)
+        if goals and list(goals) != [goal]:
+            raise ValueError(f"{start} reaches {goal!r}; the goals asked for are {list(goals)}")
+        read_starting_net(start, scen, goal)
+        targets = [goal]
     pc = ProvableConfig(
         seed=config.seed,
         net=tuple(config.net),
@@ -812,7 +883,17 @@ def train_provable_all(
     results = {}
     for goal in targets:
         path = out / f"{goal}.safetensors"
-        results[goal] = train_provable_skill(scen, goal, path, pc, progress=progress)
+        if finetune is None:
+            results[goal] = train_provable_skill(scen, goal, path, pc, progress=progress)
+        else:
+            first = Path(start) if start is not None else out / f"{goal}.distilled.safetensors"
+            fits: dict[str, Any] = {}
+            if start is None:
+                fits["distilled"] = train_provable_skill(scen, goal, first, pc, progress=progress)
+            fits["finetuned"] = finetune_provable_skill(
+                scen, goal, first, path, finetune, progress=progress, eval_states=config.eval_states
+            )
+            results[goal] = fits
         print(f"{goal}: {results[goal]} -> {path}", flush=True)
     merge_manifest(
         out,
@@ -895,6 +976,8 @@ def main(
             f"(trained: {targets})"
         )
     start = time.perf_counter()
+    if not args.provable and (args.provable_finetune or args.provable_from is not None):
+        p.error("--provable-finetune and --provable-from need --provable")
     if args.provable:
         if not (np.isfinite(args.provable_weight) and args.provable_weight >= 0):
             p.error("--provable-weight must be non-negative")
@@ -920,6 +1003,8 @@ def main(
             goals or None,
             command=command,
             progress=not args.no_progress,
+            finetune=finetune_config(args, args.seed, args.threads, p.error),
+            start=args.provable_from,
         )
         total = time.perf_counter() - start
         print(json.dumps({"total_wall_time_s": round(total, 1), "skills": fits}))

@@ -98,6 +98,22 @@ def add_parsers(sub: Any) -> None:
     t.add_argument("--threads", type=_positive, default=1, help="torch threads")
     _evaluation_options(t)
     t.add_argument("--no-progress", action="store_true", help="no progress bars")
+    t.add_argument(
+        "--provable-finetune",
+        type=_positive,
+        default=None,
+        metavar="STEPS",
+        help="train provable skills instead (python -m agents.train --provable: distillation "
+        "with the DeepZ term), each then fine-tuned by PPO for STEPS env steps with the term "
+        "(agents.provable_finetune)",
+    )
+    t.add_argument(
+        "--provable-from",
+        default=None,
+        metavar="FILE",
+        help="with --provable-finetune: fine-tune this provable skill file instead of "
+        "distilling first",
+    )
 
     e = sub.add_parser(
         "evaluate-skills",
@@ -226,6 +242,10 @@ def train(a: argparse.Namespace) -> int:
     check_out_folder(out)
     if (out / MANIFEST_NAME).exists():
         check_manifest_scenario(read_manifest(out), scenario, out / MANIFEST_NAME)
+    if a.provable_from is not None and a.provable_finetune is None:
+        raise WorkspaceError("--provable-from needs --provable-finetune STEPS")
+    if a.provable_finetune is not None:
+        return train_provable(a, scenario, goals if a.goals else None, out)
     config = train_config(a)
     margins = goal_margins(scenario)
     source = scenario_source(a.scenario)
@@ -247,6 +267,41 @@ def train(a: argparse.Namespace) -> int:
     if hint := skills_table_hint(scenario, source, out):
         print(hint)
     return rc
+
+
+def train_provable(
+    a: argparse.Namespace, scenario: Scenario, goals: list[str] | None, out: Path
+) -> int:
+    """``skillweave train --provable-finetune STEPS [--provable-from FILE]``: provable skills
+    (:func:`agents.train.train_provable_all`, the shipped provable skill's distillation recipe),
+    each fine-tuned by PPO (:mod:`agents.provable_finetune`), then the folder's table."""
+    from agents.provable_finetune import FinetuneConfig
+    from agents.train import TrainConfig, train_provable_all
+
+    if a.provable_from is not None and not Path(a.provable_from).is_file():
+        raise WorkspaceError(f"--provable-from {a.provable_from}: no such file")
+    config = TrainConfig(provable=True, seed=a.seed, threads=a.threads, eval_states=a.episodes)
+    finetune = FinetuneConfig(steps=a.provable_finetune, seed=a.seed, threads=a.threads)
+    words = ["skillweave", "train", "--scenario", a.scenario, "--out", a.out]
+    words += ["--goals", *goals] if goals else []
+    words += ["--provable-finetune", str(a.provable_finetune), "--seed", str(a.seed)]
+    words += ["--provable-from", a.provable_from] if a.provable_from else []
+    start = time.perf_counter()
+    try:
+        train_provable_all(
+            scenario,
+            out,
+            config,
+            goals,
+            command=" ".join(shlex.quote(w) for w in words),
+            progress=not a.no_progress,
+            finetune=finetune,
+            start=a.provable_from,
+        )
+    except ValueError as e:
+        raise WorkspaceError(str(e)) from None
+    print(f"trained in {time.perf_counter() - start:.0f} s -> {out}")
+    return _table(out, scenario, EvalSettings(a.episodes, a.horizon), out / "table1.md")
 
 
 def skills_table_hint(scenario: Scenario, source: str, out: Path) -> str:

@@ -1,0 +1,468 @@
+"""PPO fine-tuning of a provable skill (issue 15): the distilled net of :mod:`agents.provable` as
+the starting actor, reinforcement learning to avoid the obstacles, and DeepZ's relaxation error
+kept small by a regulariser so that the proof engine can still prove its closed loop.
+
+What it owns: :class:`FinetuneConfig` and :func:`finetune_provable_skill`, which
+
+- reads the starting skill file (6-40-40-2 ReLU, ``clip`` actions, ``goal_relative_v1``) and
+  copies its layers into a stable-baselines3 PPO actor (``mlp_extractor.policy_net`` and
+  ``action_net``) with a small initial log-std; the critic is new, and for the first
+  ``critic_warmup`` of the steps only the critic (and nothing of the actor) is trained;
+- trains on the project's env (:func:`agents.train.make_env` over :class:`envs.sb3.ReachVecEnv`:
+  the last phase's shaped reward of the shipped recipe, :func:`agents.recipe.recipe_config`, with
+  its start curriculum near the obstacles and from the current policy's failures) with the
+  observation normalisation **fixed** to the file's mean and variance (a ``VecNormalize`` whose
+  observation statistics never update, :class:`FrozenStats`; the return statistics for the
+  reward scale do);
+- after every PPO update runs ``reg_steps`` Adam steps on the actor alone (:class:`RegularisedPPO`)
+  whose loss is ``deepz_weight`` × DeepZ's relaxation error
+  (:func:`agents.provable.deepz_relaxation_error`) over boxes of random half-width up to
+  ``box_half_width`` (x, y, θ) around states of the last rollout and around the anchor states,
+  mapped by the observation Jacobian as in :func:`agents.provable.train_provable_skill`, plus
+  ``anchor_weight`` × the squared difference between the net and the starting net on the anchor
+  states: the starting net's own noisy closed loops from the other targets (where legs into this
+  goal begin, Sec. V's leg 1 among them) that reach the goal without a collision, and the same
+  states perturbed. The anchor keeps the legs the proofs were made on; the RL changes the rest;
+- writes the skill file with the file's normalisation and the fine-tuning summary in its metadata.
+
+Deterministic for a seed (torch on CPU, ``threads`` threads). ``python -m agents.train --provable
+--provable-finetune STEPS`` reaches it (``--provable-from FILE`` starts from a skill file instead of
+distilling first), and so does ``skillweave train --provable-finetune STEPS``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors.numpy import load_file
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+from torch import nn
+
+from agents.evaluate import TEST_SEED, rollout, success_report
+from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
+from agents.provable import observe, observe_jacobian
+from agents.starts import FailureRefresh, FailureStarts, NearStarts
+from skillweave._core import Scenario, load_skill
+from skillweave._types import F64
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    """Everything that determines a fine-tuning run (recorded in the skill's metadata)."""
+
+    steps: int = 1_000_000
+    seed: int = 0
+    n_envs: int = 64
+    n_steps: int = 128
+    batch_size: int = 1024
+    n_epochs: int = 10
+    learning_rate: float = 1e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    max_grad_norm: float = 0.5
+    critic_net: tuple[int, ...] = (128, 128)
+    log_std_init: float = -1.5
+    """Initial log-std of the Gaussian policy (the starting net is its mean)."""
+    critic_warmup: float = 0.1
+    """Share of the steps during which only the critic is trained (the actor and its log-std
+    frozen; the updates after the rollouts that end within it)."""
+    max_episode_steps: int = 60
+    deepz_weight: float = 0.3
+    box_half_width: float = 0.15
+    reg_steps: int = 8
+    """Adam steps of the regulariser after each PPO update (0: none)."""
+    reg_batch: int = 2048
+    """Rollout states and anchor states per regulariser step (each)."""
+    reg_learning_rate: float = 3e-4
+    anchor_weight: float = 1.0
+    """Weight of the squared distance to the starting net on the anchor states (0: none)."""
+    anchor_rollouts: int = 1024
+    anchor_steps: int = 40
+    anchor_perturb: float = 0.1
+    """Half-width (m, rad) of the perturbed copies of the anchor states."""
+    near_fraction: float = 0.3
+    hard_fraction: float = 0.15
+    threads: int = 1
+
+    def summary(self) -> dict[str, Any]:
+        doc = asdict(self)
+        doc["critic_net"] = list(self.critic_net)
+        return doc
+
+
+class FrozenStats(RunningMeanStd):
+    """Observation statistics that never update: the file's normalisation, fixed."""
+
+    def __init__(self, mean: F64, var: F64) -> None:
+        super().__init__(shape=mean.shape)
+        self.mean = np.asarray(mean, dtype=np.float64).copy()
+        self.var = np.asarray(var, dtype=np.float64).copy()
+
+    def update(self, arr: np.ndarray) -> None:
+        """Nothing: the statistics are the skill file's."""
+
+    def copy(self) -> FrozenStats:
+        return FrozenStats(self.mean, self.var)
+
+
+@dataclass(frozen=True)
+class StartingNet:
+    """The starting skill file's layers and normalisation."""
+
+    weights: list[np.ndarray]
+    biases: list[np.ndarray]
+    normalize: dict[str, Any]
+    goal_xy: tuple[float, float]
+    path: str
+
+    @property
+    def std(self) -> F64:
+        n = self.normalize
+        return np.sqrt(np.asarray(n["var"], dtype=np.float64) + float(n["epsilon"]))
+
+    def normalised(self, obs: F64) -> F64:
+        n = self.normalize
+        z = (obs - np.asarray(n["mean"], dtype=np.float64)) / self.std
+        return np.asarray(np.clip(z, -n["clip"], n["clip"]), dtype=np.float64)
+
+
+def read_starting_net(path: str | Path, scenario: Scenario, goal: str) -> StartingNet:
+    """The layers of a provable skill file (the shipped layout; anything else a ValueError
+    naming the file and the field)."""
+    skill = load_skill(path, scenario.hash)
+    where = f"{path}"
+    if skill.goal != goal:
+        raise ValueError(f"{where}: goal is {skill.goal!r}, the fine-tuning is for {goal!r}")
+    if skill.activation != "relu" or skill.action_kind != "clip":
+        raise ValueError(
+            f"{where}: activation {skill.activation!r} / action.kind {skill.action_kind!r}; "
+            "fine-tuning needs relu / clip (the PPO actor's)"
+        )
+    if skill.observation_id != "goal_relative_v1":
+        raise ValueError(
+            f"{where}: observation.id {skill.observation_id!r} is not goal_relative_v1"
+        )
+    meta = skill.metadata
+    obs = meta["observation"]
+    assert isinstance(obs, dict)
+    normalize = obs.get("normalize")
+    if not isinstance(normalize, dict):
+        raise ValueError(f"{where}: observation.normalize is missing (the fixed normalisation)")
+    params = obs["params"]
+    tensors = load_file(str(path))
+    n = len(skill.layer_sizes) - 1
+    weights = [tensors[f"layers.{i}.weight"] for i in range(n)]
+    biases = [tensors[f"layers.{i}.bias"] for i in range(n)]
+    return StartingNet(
+        weights, biases, dict(normalize), (float(params["goal_x"]), float(params["goal_y"])), where
+    )
+
+
+def anchor_states(scenario: Scenario, goal: str, net: StartingNet, config: FinetuneConfig) -> F64:
+    """The starting net's own noisy closed loops (Rust rollouts of the file) from uniform starts
+    in the other targets, ``anchor_steps`` steps each, the rollouts that reach ``goal`` without a
+    collision kept (all their states, the settling in the goal included), plus the same states
+    perturbed by up to ``anchor_perturb`` (see the module docs)."""
+    skill = load_skill(net.path, scenario.hash)
+    rng = np.random.default_rng(config.seed + 7)
+    others = [t.name for t in scenario.regions if t.kind == "target" and t.name != goal]
+    if not others:
+        return np.empty((0, 3))
+    k = max(config.anchor_rollouts // len(others), 1)
+    parts = []
+    for name in others:
+        v = scenario.region(name).vertices
+        xy = rng.uniform(np.min(v, 0), np.max(v, 0), size=(k, 2))
+        parts.append(np.column_stack([xy, rng.uniform(-np.pi, np.pi, size=k)]))
+    starts = np.vstack(parts)
+    run = rollout(skill, scenario, starts, config.anchor_steps, seed=config.seed + 11)
+    keep = run.success
+    states = run.states[:, keep].reshape(-1, 3)
+    p = config.anchor_perturb
+    return np.vstack([states, states + rng.uniform(-p, p, states.shape)])
+
+
+class RegularisedPPO(PPO):
+    """PPO whose every update is followed by the regulariser's steps on the actor, and whose
+    actor stays frozen during the critic's warm-up (see the module docs)."""
+
+    regulariser: Regulariser | None = None
+    critic_warmup: float = 0.0
+    """Steps (not a share) of the critic's warm-up."""
+
+    def train(self) -> None:
+        actor = actor_parameters(self)
+        frozen = self.num_timesteps <= self.critic_warmup
+        if frozen:
+            for p in actor:
+                p.requires_grad_(False)
+        super().train()
+        if frozen:
+            for p in actor:
+                p.requires_grad_(True)
+        elif self.regulariser is not None:
+            self.regulariser.step(self)
+
+
+def actor_layers_of(model: PPO) -> list[nn.Linear]:
+    """The PPO actor's affine layers, in order (policy net, then action net)."""
+    linears = [m for m in model.policy.mlp_extractor.policy_net if isinstance(m, nn.Linear)]
+    head = model.policy.action_net
+    assert isinstance(head, nn.Linear)
+    return [*linears, head]
+
+
+def actor_parameters(model: PPO) -> list[nn.Parameter]:
+    """The actor's parameters and the log-std."""
+    return [p for layer in actor_layers_of(model) for p in layer.parameters()] + [
+        model.policy.log_std
+    ]
+
+
+def _forward(layers: list[nn.Linear], x: torch.Tensor) -> torch.Tensor:
+    for i, layer in enumerate(layers):
+        x = layer(x)
+        if i + 1 < len(layers):
+            x = torch.relu(x)
+    return x
+
+
+class Regulariser:
+    """The DeepZ term on the last rollout's and the anchor's states plus the anchor's imitation
+    of the starting net, minimised by its own Adam on the actor's layers."""
+
+    def __init__(
+        self,
+        model: PPO,
+        net: StartingNet,
+        anchors: F64,
+        config: FinetuneConfig,
+    ) -> None:
+        from agents.provable import deepz_relaxation_error
+
+        self._deepz = deepz_relaxation_error
+        self.config = config
+        self.net = net
+        self.layers = actor_layers_of(model)
+        params = [p for layer in self.layers for p in layer.parameters()]
+        self.opt = torch.optim.Adam(params, lr=config.reg_learning_rate)
+        self.gen = torch.Generator().manual_seed(config.seed + 3)
+        self.mean = np.asarray(net.normalize["mean"], dtype=np.float64)
+        self.anchor = self._tensors(anchors)
+        start = [nn.Linear(w.shape[1], w.shape[0]) for w in net.weights]
+        with torch.no_grad():
+            for lin, w, b in zip(start, net.weights, net.biases, strict=True):
+                lin.weight.copy_(torch.from_numpy(np.asarray(w, dtype=np.float32)))
+                lin.bias.copy_(torch.from_numpy(np.asarray(b, dtype=np.float32)))
+            self.anchor_target = (
+                _forward(start, self.anchor[0]) if len(anchors) else torch.zeros((0, 2))
+            )
+        self.last: dict[str, float] = {"deepz": float("nan"), "anchor": float("nan")}
+
+    def _tensors(self, states: F64) -> tuple[torch.Tensor, torch.Tensor]:
+        obs = self.net.normalised(observe(states, self.net.goal_xy))
+        jac = observe_jacobian(states, self.net.goal_xy) / self.net.std[None, :, None]
+        return (
+            torch.from_numpy(obs.astype(np.float32)),
+            torch.from_numpy(jac.astype(np.float32)),
+        )
+
+    def states_of(self, normalised: np.ndarray) -> F64:
+        """The (x, y, θ) states behind normalised observations (the file's normalisation)."""
+        raw = np.asarray(normalised, dtype=np.float64) * self.net.std + self.mean
+        return np.column_stack([raw[:, 0], raw[:, 1], np.arctan2(raw[:, 3], raw[:, 2])])
+
+    def _term(self, obs: torch.Tensor, jac: torch.Tensor) -> torch.Tensor:
+        half = self.config.box_half_width * torch.rand((len(obs), 3), generator=self.gen)
+        gens = jac * half.unsqueeze(1)
+        return self._deepz(self.layers, obs, gens).mean()
+
+    def step(self, model: PPO) -> None:
+        """``reg_steps`` Adam steps on the last rollout's states and the anchors."""
+        c = self.config
+        if c.reg_steps < 1:
+            return
+        buf = model.rollout_buffer.observations.reshape(-1, 6)
+        obs, jac = self._tensors(self.states_of(buf))
+        na = len(self.anchor[0])
+        for _ in range(c.reg_steps):
+            idx = torch.randint(0, len(obs), (c.reg_batch,), generator=self.gen)
+            loss = c.deepz_weight * self._term(obs[idx], jac[idx])
+            dz = float(loss.detach()) / max(c.deepz_weight, 1e-12)
+            if na:
+                ia = torch.randint(0, na, (c.reg_batch,), generator=self.gen)
+                xa, ja = self.anchor[0][ia], self.anchor[1][ia]
+                fit = ((_forward(self.layers, xa) - self.anchor_target[ia]) ** 2).mean()
+                loss = loss + c.deepz_weight * self._term(xa, ja) + c.anchor_weight * fit
+                self.last["anchor"] = float(fit.detach())
+            self.opt.zero_grad()
+            loss.backward()  # type: ignore[no-untyped-call]
+            self.opt.step()
+            self.last["deepz"] = dz
+
+
+class Progress(BaseCallback):
+    """One line per ``every`` rollouts: steps, episodes' success share, the regulariser's terms."""
+
+    def __init__(self, goal: str, every: int, regulariser: Regulariser, enabled: bool) -> None:
+        super().__init__()
+        self.goal, self.every, self.reg, self.enabled = goal, every, regulariser, enabled
+        self.rollouts = 0
+        self.t0 = time.perf_counter()
+
+    def _on_rollout_end(self) -> None:
+        self.rollouts += 1
+        if not self.enabled or self.rollouts % self.every:
+            return
+        infos = list(self.model.ep_info_buffer or [])
+        ret = np.mean([e["r"] for e in infos]) if infos else float("nan")
+        print(
+            f"{self.goal} finetune {self.model.num_timesteps} steps: episode return {ret:.2f}, "
+            f"deepz {self.reg.last['deepz']:.4f}, anchor {self.reg.last['anchor']:.5f}, "
+            f"{time.perf_counter() - self.t0:.0f} s",
+            flush=True,
+        )
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def finetune_provable_skill(
+    scenario: Scenario,
+    goal: str,
+    start: str | Path,
+    out: str | Path,
+    config: FinetuneConfig,
+    *,
+    progress: bool = False,
+    eval_states: int = 1200,
+) -> dict[str, Any]:
+    """Fine-tunes the skill file ``start`` by PPO with the regulariser and writes ``out``; returns a
+    summary (Table-1 success and collisions on ``eval_states`` test starts, the regulariser's
+    last terms, seconds)."""
+    from agents.recipe import goal_margins, recipe_config
+    from agents.train import make_env, obstacles, with_clearance_margin
+
+    t0 = time.perf_counter()
+    torch.set_num_threads(config.threads)
+    net = read_starting_net(start, scenario, goal)
+    tc = recipe_config(config.steps, seed=config.seed, threads=config.threads)
+    tc = replace(
+        tc,
+        warmup_steps=0,
+        n_envs=config.n_envs,
+        max_episode_steps=config.max_episode_steps,
+        near_fraction=config.near_fraction,
+        hard_fraction=config.hard_fraction,
+    )
+    if goal in (margins := goal_margins(scenario)):
+        tc = with_clearance_margin(tc, margins[goal])
+    avoid = obstacles(scenario)
+    hard = None
+    callbacks: list[BaseCallback] = []
+    if config.hard_fraction > 0:
+        near = NearStarts(scenario, goal, tc.near_margin, config.seed, avoid)
+        hard = FailureStarts(scenario, goal, config.seed, avoid, near, tc.hard_probes)
+        callbacks.append(FailureRefresh(hard, tc.hard_every))
+    venv = make_env(scenario, goal, tc, seed=config.seed, reward=tc.reward, hard=hard)
+    n = net.normalize
+    env = VecNormalize(
+        VecMonitor(venv),
+        norm_obs=True,
+        norm_reward=True,
+        clip_obs=float(n["clip"]),
+        gamma=config.gamma,
+        epsilon=float(n["epsilon"]),
+    )
+    env.obs_rms = FrozenStats(np.asarray(n["mean"]), np.asarray(n["var"]))  # type: ignore[assignment]
+    hidden = [w.shape[0] for w in net.weights[:-1]]
+    model = RegularisedPPO(
+        "MlpPolicy",
+        env,
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+        n_steps=config.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=config.n_epochs,
+        learning_rate=config.learning_rate,
+        gamma=config.gamma,
+        gae_lambda=config.gae_lambda,
+        clip_range=config.clip_range,
+        ent_coef=config.ent_coef,
+        max_grad_norm=config.max_grad_norm,
+        policy_kwargs={
+            "net_arch": {"pi": hidden, "vf": list(config.critic_net)},
+            "activation_fn": nn.ReLU,
+            "log_std_init": config.log_std_init,
+        },
+    )
+    from stable_baselines3.common.logger import Logger
+
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    with torch.no_grad():
+        for layer, w, b in zip(actor_layers_of(model), net.weights, net.biases, strict=True):
+            if tuple(layer.weight.shape) != w.shape:
+                raise ValueError(f"{net.path}: layer shape {w.shape} != the actor's")
+            layer.weight.copy_(torch.from_numpy(np.asarray(w, dtype=np.float32)))
+            layer.bias.copy_(torch.from_numpy(np.asarray(b, dtype=np.float32)))
+    anchors = anchor_states(scenario, goal, net, config) if config.anchor_weight > 0 else None
+    reg = Regulariser(model, net, anchors if anchors is not None else np.empty((0, 3)), config)
+    model.regulariser = reg
+    model.critic_warmup = config.critic_warmup * config.steps
+    every = max(1, 100_000 // (config.n_envs * config.n_steps))
+    callbacks.append(Progress(goal, every, reg, progress))
+    model.learn(config.steps, callback=CallbackList(callbacks))
+    wall = time.perf_counter() - t0
+    layers = actor_layers_of(model)
+    actor = ActorLayers(
+        weights=[lin.weight.detach().numpy().astype(np.float32) for lin in layers],
+        biases=[lin.bias.detach().numpy().astype(np.float32) for lin in layers],
+        activation="relu",
+        action_kind="clip",
+        algorithm="provable_ppo_finetune",
+    )
+    moved = float(max(np.abs(w - s).max() for w, s in zip(actor.weights, net.weights, strict=True)))
+    summary: dict[str, Any] = {
+        "start": Path(start).name,
+        "steps": int(model.num_timesteps),
+        "anchor_states": 0 if anchors is None else len(anchors),
+        # None before the regulariser's first step (NaN is not JSON)
+        **{f"{k}_last": (v if np.isfinite(v) else None) for k, v in reg.last.items()},
+        "max_weight_change": moved,
+        "seconds": round(wall, 1),
+    }
+    meta = skill_metadata(
+        actor,
+        goal=goal,
+        goal_xy=net.goal_xy,
+        scenario_hash=scenario.hash,
+        action_low=[-1.0, -1.0],
+        action_high=[1.0, 1.0],
+        training=TrainingInfo(
+            algorithm="provable_ppo_finetune",
+            steps=int(model.num_timesteps),
+            seed=config.seed,
+            extra={"finetune": config.summary(), "fit": summary},
+        ),
+        normalize=dict(n),
+    )
+    write_skill(out, actor.weights, actor.biases, meta)
+    env.close()
+    if eval_states > 0:
+        report = success_report(
+            load_skill(out, scenario.hash), scenario, eval_states, 200, seed=TEST_SEED
+        )
+        summary["success_rate"] = report.success_rate
+        summary["collision_rate"] = report.collision_rate
+    return summary
