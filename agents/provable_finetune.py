@@ -46,12 +46,28 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 from torch import nn
 
-from agents.evaluate import TEST_SEED, rollout, success_report
-from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
+from agents.evaluate import TEST_SEED, rollout, success_report, test_states
+from agents.export import (
+    ActorLayers,
+    TrainingInfo,
+    skill_from_layers,
+    skill_metadata,
+)
 from agents.provable import observe, observe_jacobian
 from agents.starts import FailureRefresh, FailureStarts, NearStarts
-from skillweave._core import Scenario, load_skill
+from skillweave._core import Scenario, Skill, load_skill
 from skillweave._types import F64
+
+
+@dataclass(frozen=True)
+class AnchorLeg:
+    """A leg into the goal that a proof needs, held by the anchor: from uniform starts in the
+    scenario's initial set ``init``, the skill file ``prefix`` for ``steps`` steps (the legs
+    before it), then the held net (e.g. Sec. V: ``sec5``, the paper's ξ3, 7 steps)."""
+
+    init: str
+    prefix: str
+    steps: int
 
 
 @dataclass(frozen=True)
@@ -79,6 +95,9 @@ class FinetuneConfig:
     max_episode_steps: int = 60
     deepz_weight: float = 0.3
     box_half_width: float = 0.15
+    rollout_deepz: float = 1.0
+    """The DeepZ term's weight on the rollout's states relative to the anchor's (0: the term on
+    the anchor states only, the RL free elsewhere)."""
     reg_steps: int = 8
     """Adam steps of the regulariser after each PPO update (0: none)."""
     reg_batch: int = 2048
@@ -90,6 +109,10 @@ class FinetuneConfig:
     anchor_steps: int = 40
     anchor_perturb: float = 0.1
     """Half-width (m, rad) of the perturbed copies of the anchor states."""
+    anchor_legs: tuple[AnchorLeg, ...] = ()
+    """Legs whose states join the anchor (:class:`AnchorLeg`; empty: the other targets only)."""
+    leg_weight: float = 4.0
+    """The states of ``anchor_legs`` are drawn this many times as often as the others."""
     near_fraction: float = 0.3
     hard_fraction: float = 0.15
     threads: int = 1
@@ -98,6 +121,10 @@ class FinetuneConfig:
         doc = asdict(self)
         doc["critic_net"] = list(self.critic_net)
         return doc
+
+
+MONITOR_STARTS = 300
+"""Free starts of the progress lines' success figure."""
 
 
 class FrozenStats(RunningMeanStd):
@@ -168,28 +195,42 @@ def read_starting_net(path: str | Path, scenario: Scenario, goal: str) -> Starti
     )
 
 
-def anchor_states(scenario: Scenario, goal: str, net: StartingNet, config: FinetuneConfig) -> F64:
-    """The starting net's own noisy closed loops (Rust rollouts of the file) from uniform starts
-    in the other targets, ``anchor_steps`` steps each, the rollouts that reach ``goal`` without a
-    collision kept (all their states, the settling in the goal included), plus the same states
-    perturbed by up to ``anchor_perturb`` (see the module docs)."""
+def anchor_states(
+    scenario: Scenario, goal: str, net: StartingNet, config: FinetuneConfig
+) -> tuple[F64, F64]:
+    """The held net's own noisy closed loops (Rust rollouts of the file) from uniform starts in
+    the other targets and from the ends of ``config.anchor_legs``' prefixes, ``anchor_steps``
+    steps each, the rollouts that reach ``goal`` without a collision kept (all their states, the
+    settling in the goal included), plus the same states perturbed by up to ``anchor_perturb``
+    (see the module docs); and each state's sampling weight (``leg_weight`` on the legs')."""
     skill = load_skill(net.path, scenario.hash)
     rng = np.random.default_rng(config.seed + 7)
     others = [t.name for t in scenario.regions if t.kind == "target" and t.name != goal]
-    if not others:
-        return np.empty((0, 3))
-    k = max(config.anchor_rollouts // len(others), 1)
-    parts = []
-    for name in others:
-        v = scenario.region(name).vertices
-        xy = rng.uniform(np.min(v, 0), np.max(v, 0), size=(k, 2))
-        parts.append(np.column_stack([xy, rng.uniform(-np.pi, np.pi, size=k)]))
-    starts = np.vstack(parts)
-    run = rollout(skill, scenario, starts, config.anchor_steps, seed=config.seed + 11)
-    keep = run.success
-    states = run.states[:, keep].reshape(-1, 3)
-    p = config.anchor_perturb
-    return np.vstack([states, states + rng.uniform(-p, p, states.shape)])
+    groups: list[tuple[F64, float]] = []
+    if others:
+        k = max(config.anchor_rollouts // len(others), 1)
+        parts = []
+        for name in others:
+            v = scenario.region(name).vertices
+            xy = rng.uniform(np.min(v, 0), np.max(v, 0), size=(k, 2))
+            parts.append(np.column_stack([xy, rng.uniform(-np.pi, np.pi, size=k)]))
+        groups.append((np.vstack(parts), 1.0))
+    for i, leg in enumerate(config.anchor_legs):
+        if leg.init not in scenario.initial_sets:
+            raise ValueError(f"anchor leg {i}: {leg.init!r} is not an initial set of the scenario")
+        x0 = scenario.initial_sets[leg.init].sample(config.anchor_rollouts, config.seed + 13 + i)
+        pre = rollout(load_skill(leg.prefix, scenario.hash), scenario, x0, leg.steps)
+        groups.append((pre.states[-1][~pre.collided], config.leg_weight))
+    states, weights = [], []
+    for j, (starts, weight) in enumerate(groups):
+        run = rollout(skill, scenario, starts, config.anchor_steps, seed=config.seed + 11 + j)
+        kept = run.states[:, run.success].reshape(-1, 3)
+        p = config.anchor_perturb
+        states += [kept, kept + rng.uniform(-p, p, kept.shape)]
+        weights += [np.full(2 * len(kept), weight)]
+    if not states:
+        return np.empty((0, 3)), np.empty(0)
+    return np.vstack(states), np.concatenate(weights)
 
 
 class RegularisedPPO(PPO):
@@ -244,14 +285,18 @@ class Regulariser:
     def __init__(
         self,
         model: PPO,
+        goal: str,
         net: StartingNet,
         anchors: F64,
+        anchor_weights: F64,
         config: FinetuneConfig,
+        teacher: StartingNet | None = None,
     ) -> None:
         from agents.provable import deepz_relaxation_error
 
         self._deepz = deepz_relaxation_error
         self.config = config
+        self.goal = goal
         self.net = net
         self.layers = actor_layers_of(model)
         params = [p for layer in self.layers for p in layer.parameters()]
@@ -259,14 +304,16 @@ class Regulariser:
         self.gen = torch.Generator().manual_seed(config.seed + 3)
         self.mean = np.asarray(net.normalize["mean"], dtype=np.float64)
         self.anchor = self._tensors(anchors)
-        start = [nn.Linear(w.shape[1], w.shape[0]) for w in net.weights]
+        self.anchor_weights = torch.from_numpy(np.asarray(anchor_weights, dtype=np.float64))
+        held = net if teacher is None else teacher
+        start = [nn.Linear(w.shape[1], w.shape[0]) for w in held.weights]
         with torch.no_grad():
-            for lin, w, b in zip(start, net.weights, net.biases, strict=True):
+            for lin, w, b in zip(start, held.weights, held.biases, strict=True):
                 lin.weight.copy_(torch.from_numpy(np.asarray(w, dtype=np.float32)))
                 lin.bias.copy_(torch.from_numpy(np.asarray(b, dtype=np.float32)))
-            self.anchor_target = (
-                _forward(start, self.anchor[0]) if len(anchors) else torch.zeros((0, 2))
-            )
+            # The held net's own (pre-clip) outputs, in its own normalisation.
+            z = held.normalised(observe(anchors, held.goal_xy)).astype(np.float32)
+            self.anchor_target = _forward(start, torch.from_numpy(z))
         self.last: dict[str, float] = {"deepz": float("nan"), "anchor": float("nan")}
 
     def _tensors(self, states: F64) -> tuple[torch.Tensor, torch.Tensor]:
@@ -297,10 +344,13 @@ class Regulariser:
         na = len(self.anchor[0])
         for _ in range(c.reg_steps):
             idx = torch.randint(0, len(obs), (c.reg_batch,), generator=self.gen)
-            loss = c.deepz_weight * self._term(obs[idx], jac[idx])
-            dz = float(loss.detach()) / max(c.deepz_weight, 1e-12)
+            term = self._term(obs[idx], jac[idx])
+            loss = c.deepz_weight * c.rollout_deepz * term
+            dz = float(term.detach())
             if na:
-                ia = torch.randint(0, na, (c.reg_batch,), generator=self.gen)
+                ia = torch.multinomial(
+                    self.anchor_weights, c.reg_batch, replacement=True, generator=self.gen
+                )
                 xa, ja = self.anchor[0][ia], self.anchor[1][ia]
                 fit = ((_forward(self.layers, xa) - self.anchor_target[ia]) ** 2).mean()
                 loss = loss + c.deepz_weight * self._term(xa, ja) + c.anchor_weight * fit
@@ -312,13 +362,31 @@ class Regulariser:
 
 
 class Progress(BaseCallback):
-    """One line per ``every`` rollouts: steps, episodes' success share, the regulariser's terms."""
+    """One line per ``every`` rollouts: steps, the mean episode return, the success of the current
+    deterministic actor from ``MONITOR_STARTS`` free starts (drawn with the run's seed, not the
+    Table-1 test seed), the regulariser's terms."""
 
-    def __init__(self, goal: str, every: int, regulariser: Regulariser, enabled: bool) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        net: StartingNet,
+        every: int,
+        regulariser: Regulariser,
+        enabled: bool,
+        seed: int,
+    ) -> None:
         super().__init__()
-        self.goal, self.every, self.reg, self.enabled = goal, every, regulariser, enabled
+        self.scenario, self.net, self.every, self.reg = scenario, net, every, regulariser
+        self.enabled = enabled
+        self.goal = regulariser.goal
+        self.starts = test_states(scenario, self.goal, MONITOR_STARTS, seed + 101)
         self.rollouts = 0
         self.t0 = time.perf_counter()
+
+    def success(self) -> float:
+        """The current actor's success from the monitor starts (Rust rollouts, 200 steps)."""
+        skill = current_skill(self.reg.layers, self.net, self.scenario, self.goal)
+        return float(rollout(skill, self.scenario, self.starts, 200).success.mean())
 
     def _on_rollout_end(self) -> None:
         self.rollouts += 1
@@ -328,6 +396,7 @@ class Progress(BaseCallback):
         ret = np.mean([e["r"] for e in infos]) if infos else float("nan")
         print(
             f"{self.goal} finetune {self.model.num_timesteps} steps: episode return {ret:.2f}, "
+            f"monitor success {100 * self.success():.1f} %, "
             f"deepz {self.reg.last['deepz']:.4f}, anchor {self.reg.last['anchor']:.5f}, "
             f"{time.perf_counter() - self.t0:.0f} s",
             flush=True,
@@ -335,6 +404,35 @@ class Progress(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+def current_skill(
+    layers: list[nn.Linear],
+    net: StartingNet,
+    scenario: Scenario,
+    goal: str,
+    training: TrainingInfo | None = None,
+) -> Skill:
+    """The actor ``layers`` as a core skill with the starting file's normalisation (``training``:
+    the metadata's training summary; default a placeholder)."""
+    actor = ActorLayers(
+        weights=[lin.weight.detach().numpy().astype(np.float32) for lin in layers],
+        biases=[lin.bias.detach().numpy().astype(np.float32) for lin in layers],
+        activation="relu",
+        action_kind="clip",
+        algorithm="provable_ppo_finetune",
+    )
+    meta = skill_metadata(
+        actor,
+        goal=goal,
+        goal_xy=net.goal_xy,
+        scenario_hash=scenario.hash,
+        action_low=[-1.0, -1.0],
+        action_high=[1.0, 1.0],
+        training=training or TrainingInfo(algorithm="provable_ppo_finetune", steps=0, seed=0),
+        normalize=dict(net.normalize),
+    )
+    return skill_from_layers(actor.weights, actor.biases, meta)
 
 
 def finetune_provable_skill(
@@ -346,10 +444,13 @@ def finetune_provable_skill(
     *,
     progress: bool = False,
     eval_states: int = 1200,
+    anchor_from: str | Path | None = None,
 ) -> dict[str, Any]:
     """Fine-tunes the skill file ``start`` by PPO with the regulariser and writes ``out``; returns a
     summary (Table-1 success and collisions on ``eval_states`` test starts, the regulariser's
-    last terms, seconds)."""
+    last terms, seconds). ``anchor_from``: the skill file whose closed loops and actions the
+    anchor holds (default ``start``; e.g. start from an obstacle-avoiding skill and anchor it to
+    the provable one on its legs)."""
     from agents.recipe import goal_margins, recipe_config
     from agents.train import make_env, obstacles, with_clearance_margin
 
@@ -416,48 +517,38 @@ def finetune_provable_skill(
                 raise ValueError(f"{net.path}: layer shape {w.shape} != the actor's")
             layer.weight.copy_(torch.from_numpy(np.asarray(w, dtype=np.float32)))
             layer.bias.copy_(torch.from_numpy(np.asarray(b, dtype=np.float32)))
-    anchors = anchor_states(scenario, goal, net, config) if config.anchor_weight > 0 else None
-    reg = Regulariser(model, net, anchors if anchors is not None else np.empty((0, 3)), config)
+    teacher = net if anchor_from is None else read_starting_net(anchor_from, scenario, goal)
+    if config.anchor_weight > 0:
+        anchors, anchor_weights = anchor_states(scenario, goal, teacher, config)
+    else:
+        anchors, anchor_weights = np.empty((0, 3)), np.empty(0)
+    reg = Regulariser(model, goal, net, anchors, anchor_weights, config, teacher)
     model.regulariser = reg
     model.critic_warmup = config.critic_warmup * config.steps
     every = max(1, 100_000 // (config.n_envs * config.n_steps))
-    callbacks.append(Progress(goal, every, reg, progress))
+    callbacks.append(Progress(scenario, net, every, reg, progress, config.seed))
     model.learn(config.steps, callback=CallbackList(callbacks))
     wall = time.perf_counter() - t0
     layers = actor_layers_of(model)
-    actor = ActorLayers(
-        weights=[lin.weight.detach().numpy().astype(np.float32) for lin in layers],
-        biases=[lin.bias.detach().numpy().astype(np.float32) for lin in layers],
-        activation="relu",
-        action_kind="clip",
-        algorithm="provable_ppo_finetune",
-    )
-    moved = float(max(np.abs(w - s).max() for w, s in zip(actor.weights, net.weights, strict=True)))
+    weights = [lin.weight.detach().numpy().astype(np.float32) for lin in layers]
+    moved = float(max(np.abs(w - s).max() for w, s in zip(weights, net.weights, strict=True)))
     summary: dict[str, Any] = {
         "start": Path(start).name,
+        "anchor_from": Path(anchor_from).name if anchor_from is not None else None,
         "steps": int(model.num_timesteps),
-        "anchor_states": 0 if anchors is None else len(anchors),
+        "anchor_states": len(anchors),
         # None before the regulariser's first step (NaN is not JSON)
         **{f"{k}_last": (v if np.isfinite(v) else None) for k, v in reg.last.items()},
         "max_weight_change": moved,
         "seconds": round(wall, 1),
     }
-    meta = skill_metadata(
-        actor,
-        goal=goal,
-        goal_xy=net.goal_xy,
-        scenario_hash=scenario.hash,
-        action_low=[-1.0, -1.0],
-        action_high=[1.0, 1.0],
-        training=TrainingInfo(
-            algorithm="provable_ppo_finetune",
-            steps=int(model.num_timesteps),
-            seed=config.seed,
-            extra={"finetune": config.summary(), "fit": summary},
-        ),
-        normalize=dict(n),
+    info = TrainingInfo(
+        algorithm="provable_ppo_finetune",
+        steps=int(model.num_timesteps),
+        seed=config.seed,
+        extra={"finetune": config.summary(), "fit": summary},
     )
-    write_skill(out, actor.weights, actor.biases, meta)
+    current_skill(layers, net, scenario, goal, info).save(Path(out))
     env.close()
     if eval_states > 0:
         report = success_report(

@@ -17,6 +17,7 @@ from safetensors.numpy import load_file
 import skillweave
 from agents.provable import deepz_relaxation_error
 from agents.provable_finetune import (
+    AnchorLeg,
     FinetuneConfig,
     FrozenStats,
     anchor_states,
@@ -90,7 +91,7 @@ def test_the_regulariser_alone_lowers_the_deepz_term(paper, tmp_path):
     finetune_provable_skill(paper, "l1", START, out, cfg, eval_states=0)
     net0 = read_starting_net(START, paper, "l1")
     net1 = read_starting_net(out, paper, "l1")
-    states = anchor_states(paper, "l1", net0, replace(TINY, anchor_perturb=0.0))
+    states, _ = anchor_states(paper, "l1", net0, replace(TINY, anchor_perturb=0.0))
     from agents.provable import observe, observe_jacobian
 
     gens = torch.from_numpy(
@@ -124,6 +125,22 @@ def test_the_starting_net_is_the_ppo_actor_and_the_stats_stay_fixed(paper, tmp_p
     stats.update(np.full((4, 6), 3.0))
     assert np.array_equal(stats.mean, np.zeros(6)) and np.array_equal(stats.var, np.ones(6))
     assert np.array_equal(stats.copy().var, stats.var)
+
+
+def test_anchor_legs_add_their_states_with_their_weight(paper):
+    net = read_starting_net(START, paper, "l1")
+    base, w0 = anchor_states(paper, "l1", net, TINY)
+    xi3 = str(REPO / "agents" / "skills" / "paper" / "l3.safetensors")
+    legs = replace(TINY, anchor_legs=(AnchorLeg("sec5", xi3, 7),), leg_weight=3.0)
+    states, weights = anchor_states(paper, "l1", net, legs)
+    assert np.array_equal(states[: len(base)], base) and np.all(w0 == 1.0)
+    extra, we = states[len(base) :], weights[len(base) :]
+    assert len(extra) > 0 and np.all(we == 3.0) and len(weights) == len(states)
+    # The leg's states start where ξ3 ends from X0 (in l3) and end in l1.
+    assert paper.region("l3").contains(*extra[0, :2])
+    assert paper.region("l1").contains(*extra[len(extra) // 2 - 1, :2])
+    with pytest.raises(ValueError, match="anchor leg 0: 'nowhere'"):
+        anchor_states(paper, "l1", net, replace(legs, anchor_legs=(AnchorLeg("nowhere", xi3, 7),)))
 
 
 def test_the_start_file_and_the_options_are_checked(paper, tmp_path, capsys):
