@@ -193,3 +193,20 @@ def test_the_finetune_option_trains_from_a_file_and_merges_the_manifest(tmp_path
     skill = skillweave.load_skill(out / "l1.safetensors")
     assert skill.metadata["training"]["algorithm"] == "provable_ppo_finetune"
     assert "reach_l1" in (out / "skills.toml").read_text()
+
+
+def test_skillweave_train_reaches_the_finetune(tmp_path, capsys):
+    from skillweave.cli import main as cli_main
+
+    out = tmp_path / "cli"
+    argv = ["train", "--out", str(out), "--goals", "l1", "--provable-finetune", "256"]
+    argv += ["--provable-from", str(START), "--episodes", "10", "--no-progress", "--seed", "1"]
+    assert cli_main(argv) == 0
+    text = capsys.readouterr().out
+    assert "reach_l1" in text and (out / "table1.md").is_file()
+    meta = skillweave.load_skill(out / "l1.safetensors").metadata["training"]
+    assert meta["algorithm"] == "provable_ppo_finetune" and meta["finetune"]["steps"] == 256
+    assert "--provable-finetune 256" in (out / "skills.toml").read_text()
+    # --provable-from alone is refused by name.
+    assert cli_main(["train", "--out", str(tmp_path / "x"), "--provable-from", str(START)]) == 2
+    assert "--provable-from needs --provable-finetune" in capsys.readouterr().err
