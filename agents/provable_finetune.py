@@ -17,13 +17,20 @@ What it owns: :class:`FinetuneConfig` and :func:`finetune_provable_skill`, which
 - after every PPO update runs ``reg_steps`` Adam steps on the actor alone (:class:`RegularisedPPO`)
   whose loss is ``deepz_weight`` × DeepZ's relaxation error
   (:func:`agents.provable.deepz_relaxation_error`) over boxes of random half-width up to
-  ``box_half_width`` (x, y, θ) around states of the last rollout and around the anchor states,
-  mapped by the observation Jacobian as in :func:`agents.provable.train_provable_skill`, plus
-  ``anchor_weight`` × the squared difference between the net and the starting net on the anchor
-  states: the starting net's own noisy closed loops from the other targets (where legs into this
-  goal begin, Sec. V's leg 1 among them) that reach the goal without a collision, and the same
-  states perturbed. The anchor keeps the legs the proofs were made on; the RL changes the rest;
+  ``box_half_width`` (x, y, θ) around states of the last rollout (× ``rollout_deepz``) and
+  around the anchor states, mapped by the observation Jacobian as in
+  :func:`agents.provable.train_provable_skill`, plus ``anchor_weight`` × the squared difference
+  between the net and a held net (the starting one, or ``anchor_from``) on the anchor states:
+  the held net's own noisy closed loops that reach the goal without a collision, from the other
+  targets (where legs into this goal begin; ``anchor_others``) and from the ends of given
+  prefix legs (:class:`AnchorLeg`, e.g. Sec. V's ξ3 from X0: the leg-1 tube, drawn
+  ``leg_weight`` times as often), and the same states perturbed. The anchor is meant to keep
+  the legs the proofs were made on while the RL changes the rest;
 - writes the skill file with the file's normalisation and the fine-tuning summary in its metadata.
+
+Measured in ``docs/proven.md`` ("PPO fine-tuning of the provable l1"; the variants in
+``scripts/finetune_variants.py``): no variant both keeps the Sec. V proof and reaches Table 1's
+95 %; the defaults are the variant that stays proven (P1).
 
 Deterministic for a seed (torch on CPU, ``threads`` threads). ``python -m agents.train --provable
 --provable-finetune STEPS`` reaches it (``--provable-from FILE`` starts from a skill file instead of
@@ -113,6 +120,8 @@ class FinetuneConfig:
     """Legs whose states join the anchor (:class:`AnchorLeg`; empty: the other targets only)."""
     leg_weight: float = 4.0
     """The states of ``anchor_legs`` are drawn this many times as often as the others."""
+    anchor_others: bool = True
+    """Anchor the closed loops from the other targets too (False: ``anchor_legs`` only)."""
     near_fraction: float = 0.3
     hard_fraction: float = 0.15
     threads: int = 1
@@ -199,15 +208,16 @@ def anchor_states(
     scenario: Scenario, goal: str, net: StartingNet, config: FinetuneConfig
 ) -> tuple[F64, F64]:
     """The held net's own noisy closed loops (Rust rollouts of the file) from uniform starts in
-    the other targets and from the ends of ``config.anchor_legs``' prefixes, ``anchor_steps``
-    steps each, the rollouts that reach ``goal`` without a collision kept (all their states, the
-    settling in the goal included), plus the same states perturbed by up to ``anchor_perturb``
+    the other targets (with ``anchor_others``) and from the ends of ``config.anchor_legs``'
+    prefixes, ``anchor_steps`` steps each, the rollouts that reach ``goal`` without a collision
+    kept (all their states, the settling in the goal included), plus the same states perturbed
+    by up to ``anchor_perturb``
     (see the module docs); and each state's sampling weight (``leg_weight`` on the legs')."""
     skill = load_skill(net.path, scenario.hash)
     rng = np.random.default_rng(config.seed + 7)
     others = [t.name for t in scenario.regions if t.kind == "target" and t.name != goal]
     groups: list[tuple[F64, float]] = []
-    if others:
+    if others and config.anchor_others:
         k = max(config.anchor_rollouts // len(others), 1)
         parts = []
         for name in others:
