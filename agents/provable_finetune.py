@@ -30,7 +30,7 @@ What it owns: :class:`FinetuneConfig` and :func:`finetune_provable_skill`, which
 
 Measured in ``docs/proven.md`` ("PPO fine-tuning of the provable l1"; the variants in
 ``scripts/finetune_variants.py``): no variant both keeps the Sec. V proof and reaches Table 1's
-95 %; the defaults are the variant that stays proven (P1).
+95 %; the defaults are P1's options (proven in one of its two runs, 55.5 %).
 
 Deterministic for a seed (torch on CPU, ``threads`` threads). ``python -m agents.train --provable
 --provable-finetune STEPS`` reaches it (``--provable-from FILE`` starts from a skill file instead of
