@@ -7,6 +7,9 @@
   ``DIR/skills.toml`` (skills trained earlier into the folder stay listed) and ends with the
   Table-1-style evaluation of every skill of the folder, printed and written to
   ``DIR/table1.md``. ``--timesteps`` is the step budget per skill (small ones for tests and CI).
+  ``--provable-finetune STEPS [--provable-from FILE]`` trains provable skills instead (the
+  distillation of ``python -m agents.train --provable``, or the given skill file) and fine-tunes
+  each by PPO with the DeepZ term (:mod:`agents.provable_finetune`).
 * ``skillweave evaluate-skills --skills DIR [--scenario S --episodes N --horizon H --seed S
   --out FILE]``: the same table for the skills of any folder (:mod:`agents.skills_table`).
 
