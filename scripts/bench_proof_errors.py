@@ -5,7 +5,8 @@ number of error symbols").
     python scripts/bench_proof_errors.py CASE ERRORS PIECES
     python scripts/bench_proof_errors.py sec5-provable 24,32,48,64,96 2000
 
-CASE: sec5-provable, leg0-paper, sec5-paper, leg0-best; ERRORS: comma-separated counts;
+CASE: sec5-provable, appendix_b-provable, hardware-provable, leg0-paper, sec5-paper, leg0-best;
+ERRORS: comma-separated counts;
 PIECES: the piece budget per leg.
 """
 
@@ -23,6 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LEG0 = "F l3 & (!(l4 | l5) U l3)"
 CASES: dict[str, dict[str, Any]] = {
     "sec5-provable": {"task": "sec5", "skills": str(ROOT / "agents/skills/provable")},
+    "appendix_b-provable": {"task": "appendix_b", "skills": str(ROOT / "agents/skills/provable")},
+    "hardware-provable": {"task": "hardware", "skills": str(ROOT / "agents/skills/provable")},
     "leg0-paper": {"task": LEG0, "init": "sec5"},
     "sec5-paper": {"task": "sec5"},
     "leg0-best": {"task": LEG0, "init": "sec5", "search": "best"},

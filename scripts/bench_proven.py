@@ -135,7 +135,10 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=20_000)
     p.add_argument("--max-pieces", type=int, default=20_000)
     p.add_argument(
-        "--max-errors", type=int, default=64, help="error symbols kept per piece (the rest boxed)"
+        "--max-errors",
+        type=int,
+        default=skillweave.VerifyOptions().proof_max_errors,
+        help="error symbols kept per piece, the rest boxed (default: the engine's)",
     )
     p.add_argument("--h1", type=int, default=40, help="step bound of the second leg")
     p.add_argument("--skills-l1", default=str(ROOT / "agents/skills/provable/l1.safetensors"))

@@ -1088,10 +1088,10 @@ def prove_strategy(
     """Proves a chain of legs ``(skill index, reach guard, stay guard, max_steps)`` from the box
     ``initial`` for every start and every noise sequence with ``|ν| ≤ noise`` (default: the
     scenario's bound), on pieces of X0 with bisection within ``max_pieces``; ``grid``,
-    ``max_pieces`` and ``max_errors`` default to the engine's (``VerifyOptions().proof_*``). A dict: ``verdict``
-    ("proven" / "failed"), ``failure`` (leg, step, reason) or None, ``legs`` (per step pieces,
-    union hull, straddling neurons, reached pieces; stage times), ``seconds``; ``tubes`` with
-    ``record``. Bad input raises VerificationError. GIL released."""
+    ``max_pieces`` and ``max_errors`` default to the engine's (``VerifyOptions().proof_*``). A
+    dict: ``verdict`` ("proven" / "failed"), ``failure`` (leg, step, reason) or None, ``legs``
+    (per step pieces, union hull, straddling neurons, reached pieces; stage times),
+    ``seconds``; ``tubes`` with ``record``. Bad input raises VerificationError. GIL released."""
 
 def proof_step(
     scenario: Scenario,
