@@ -249,6 +249,18 @@ def deepz_relaxation_error(
     return total
 
 
+def relu_clip_actor(layers: list[nn.Linear], algorithm: str) -> ActorLayers:
+    """The float32 weights and biases of ``layers`` as the shipped layout's actor (ReLU hidden
+    layers, clip-then-scale actions), recorded as trained by ``algorithm``."""
+    return ActorLayers(
+        weights=[layer.weight.detach().numpy().astype(np.float32) for layer in layers],
+        biases=[layer.bias.detach().numpy().astype(np.float32) for layer in layers],
+        activation="relu",
+        action_kind="clip",
+        algorithm=algorithm,
+    )
+
+
 def train_provable_skill(
     scenario: Scenario,
     goal: str,
@@ -364,13 +376,7 @@ def train_provable_skill(
         "seconds": round(seconds, 1),
         "states": len(states),
     }
-    actor = ActorLayers(
-        weights=[layer.weight.detach().numpy().astype(np.float32) for layer in layers],
-        biases=[layer.bias.detach().numpy().astype(np.float32) for layer in layers],
-        activation="relu",
-        action_kind="clip",
-        algorithm="provable_distillation",
-    )
+    actor = relu_clip_actor(layers, "provable_distillation")
     meta = skill_metadata(
         actor,
         goal=goal,

@@ -55,12 +55,11 @@ from torch import nn
 
 from agents.evaluate import TEST_SEED, rollout, success_report, test_states
 from agents.export import (
-    ActorLayers,
     TrainingInfo,
     skill_from_layers,
     skill_metadata,
 )
-from agents.provable import observe, observe_jacobian
+from agents.provable import observe, observe_jacobian, relu_clip_actor
 from agents.starts import FailureRefresh, FailureStarts, NearStarts
 from skillweave._core import Scenario, Skill, load_skill
 from skillweave._types import F64
@@ -425,13 +424,7 @@ def current_skill(
 ) -> Skill:
     """The actor ``layers`` as a core skill with the starting file's normalisation (``training``:
     the metadata's training summary; default a placeholder)."""
-    actor = ActorLayers(
-        weights=[lin.weight.detach().numpy().astype(np.float32) for lin in layers],
-        biases=[lin.bias.detach().numpy().astype(np.float32) for lin in layers],
-        activation="relu",
-        action_kind="clip",
-        algorithm="provable_ppo_finetune",
-    )
+    actor = relu_clip_actor(layers, "provable_ppo_finetune")
     meta = skill_metadata(
         actor,
         goal=goal,
