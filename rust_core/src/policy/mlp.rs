@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use super::error::PolicyError;
 use super::format::{Activation, SkillMetadata};
 use super::simd::{active_kernel, Kernel, SimdPath};
-use super::tile::Element;
+use super::tile::{Element, TileIo};
 
 /// Rows per block of the batched forward pass (the unit of parallel work).
 pub const BLOCK_ROWS: usize = 1024;
@@ -232,15 +232,15 @@ impl Mlp {
         }
     }
 
-    /// As [`Mlp::forward_into`] on the calling thread only (for callers that split the work).
-    pub(crate) fn forward_seq<E: Element>(&self, kernel: Kernel, inputs: &[E], out: &mut [E]) {
-        let m = inputs.len() / self.input_dim();
-        assert_eq!(
-            out.len(),
-            m * self.output_dim(),
-            "forward_seq: output length"
-        );
-        self.forward_block(kernel, inputs, out, m);
+    /// The network for `n` rows that `io` fills and takes tile by tile, on the calling thread
+    /// (for callers that build the inputs in place, see [`TileIo`]).
+    pub(crate) fn forward_tiles<E: Element, I: TileIo<E>>(
+        &self,
+        kernel: Kernel,
+        n: usize,
+        io: &mut I,
+    ) {
+        super::tile::forward_io(kernel, &self.layers, self.activation, n, io);
     }
 
     fn forward_block<E: Element>(&self, kernel: Kernel, x: &[E], y: &mut [E], rows: usize) {

@@ -33,6 +33,16 @@ impl Normalizer {
         }
     }
 
+    /// Normalises feature-major columns in place: feature `k` of row `r` at `cols[k * stride + r]`,
+    /// rows `0..rows` (the same values as [`Normalizer::apply`] row by row).
+    pub fn apply_columns(&self, cols: &mut [f64], stride: usize, rows: usize) {
+        for ((col, m), s) in cols.chunks_exact_mut(stride).zip(&self.mean).zip(&self.std) {
+            for x in &mut col[..rows] {
+                *x = ((*x - m) / s).clamp(-self.clip, self.clip);
+            }
+        }
+    }
+
     /// The Lipschitz constant of each component map: `1 / sqrt(var_i + ε)` (the clip is
     /// 1-Lipschitz and does not increase it).
     pub fn scales(&self) -> Vec<f64> {

@@ -65,6 +65,18 @@ pub trait ObservationFn: Send + Sync {
     fn dim(&self) -> usize;
     /// Writes the observation of `state = (x, y, θ)` into `out` (length [`ObservationFn::dim`]).
     fn observe(&self, state: [f64; 3], out: &mut [f64]);
+    /// Writes the observations of `states` feature-major: feature `k` of `states[r]` into
+    /// `out[k * stride + r]` (`stride >= states.len()`); the same values as
+    /// [`ObservationFn::observe`].
+    fn observe_columns(&self, states: &[[f64; 3]], out: &mut [f64], stride: usize) {
+        let mut row = vec![0.0; self.dim()];
+        for (r, s) in states.iter().enumerate() {
+            self.observe(*s, &mut row);
+            for (k, v) in row.iter().enumerate() {
+                out[k * stride + r] = *v;
+            }
+        }
+    }
     /// An upper bound on the Lipschitz constant (Euclidean norms) of `state ↦ observation` over
     /// states whose position lies in `domain` (any heading).
     fn lipschitz_bound(&self, domain: &PositionBox) -> f64;
@@ -86,6 +98,26 @@ impl ObservationFn for ObservationTransform {
 
     fn observe(&self, state: [f64; 3], out: &mut [f64]) {
         out.copy_from_slice(&self.apply(state));
+    }
+
+    fn observe_columns(&self, states: &[[f64; 3]], out: &mut [f64], stride: usize) {
+        let n = states.len();
+        let (c0, rest) = out.split_at_mut(stride);
+        let (c1, rest) = rest.split_at_mut(stride);
+        let (c2, rest) = rest.split_at_mut(stride);
+        let (c3, rest) = rest.split_at_mut(stride);
+        let (c4, c5) = rest.split_at_mut(stride);
+        let cols = c0[..n]
+            .iter_mut()
+            .zip(&mut c1[..n])
+            .zip(&mut c2[..n])
+            .zip(&mut c3[..n])
+            .zip(&mut c4[..n])
+            .zip(&mut c5[..n]);
+        for (s, (((((o0, o1), o2), o3), o4), o5)) in states.iter().zip(cols) {
+            let [a, b, c, d, e, f] = self.apply(*s);
+            (*o0, *o1, *o2, *o3, *o4, *o5) = (a, b, c, d, e, f);
+        }
     }
 
     /// `‖J(x)‖₂ = sqrt(2 + |g − p|²)` (see [`crate::observation`]); the domain is convex, so the

@@ -13,12 +13,52 @@ use super::normalize::Normalizer;
 use super::observation::{ObservationFn, PositionBox};
 use super::precision::NetworkPrecision;
 use super::simd::{active_kernel, Kernel};
+use super::tile::{Element, TileIo};
 
 thread_local! {
-    /// [`Skill::inputs_into`]'s per-thread scratch: observations, their `f32` rounding and the
-    /// `f32` outputs.
-    static SCRATCH: std::cell::RefCell<(Vec<f64>, Vec<f32>, Vec<f32>)> =
-        const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+    /// [`Skill::inputs_into`]'s per-thread scratch: one tile of observations.
+    static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// [`Skill::inputs_into`]'s pipeline as the network kernel's [`TileIo`]: each tile of states is
+/// observed, normalised and rounded to the network's type straight into the kernel's tile, and
+/// each tile of outputs goes through the action map and the input scaling straight into the
+/// inputs, so a state is read once and nothing but the tile leaves the cache.
+struct LawTiles<'a> {
+    skill: &'a Skill,
+    states: &'a [[f64; 3]],
+    out: &'a mut [[f64; 2]],
+    u_max: [f64; 2],
+    obs: &'a mut Vec<f64>,
+    finite: bool,
+}
+
+impl<E: Element> TileIo<E> for LawTiles<'_> {
+    #[inline(always)]
+    fn fill(&mut self, t0: usize, m: usize, t: usize, x: &mut [E]) {
+        let d = self.skill.obs_dim();
+        let states = &self.states[t0..t0 + m];
+        self.finite &= states.iter().all(|s| s.iter().all(|v| v.is_finite()));
+        self.obs.resize(d * t, 0.0);
+        self.skill.observation.observe_columns(states, self.obs, t);
+        if let Some(n) = &self.skill.normalizer {
+            n.apply_columns(self.obs, t, m);
+        }
+        for (xc, oc) in x.chunks_exact_mut(t).zip(self.obs.chunks_exact(t)) {
+            for (v, o) in xc[..m].iter_mut().zip(&oc[..m]) {
+                *v = E::from_f64(*o);
+            }
+        }
+    }
+    #[inline(always)]
+    fn emit(&mut self, t0: usize, m: usize, t: usize, y: &[E]) {
+        let (y0, y1) = (&y[..m], &y[t..t + m]);
+        for ((u, a0), a1) in self.out[t0..t0 + m].iter_mut().zip(y0).zip(y1) {
+            let mut a = [a0.to_f64(), a1.to_f64()];
+            self.skill.action.apply(&mut a);
+            *u = [a[0] * self.u_max[0], a[1] * self.u_max[1]];
+        }
+    }
 }
 
 /// A validated skill: metadata, network, normaliser, action map and observation transform.
@@ -270,37 +310,26 @@ impl Skill {
         out: &mut [[f64; 2]],
     ) -> Result<(), PolicyError> {
         assert_eq!(states.len(), out.len(), "inputs_into: one input per state");
-        let d = self.obs_dim();
-        let y = out.as_flattened_mut();
-        SCRATCH.with_borrow_mut(|(obs, obs32, y32)| {
-            obs.resize(states.len() * d, 0.0);
-            let mut finite = true;
-            for (s, o) in states.iter().zip(obs.chunks_exact_mut(d)) {
-                finite &= s.iter().all(|v| v.is_finite());
-                self.observation.observe(*s, o);
-            }
-            if !finite {
-                return check_finite_input("states", states.as_flattened(), 3);
-            }
-            if let Some(n) = &self.normalizer {
-                obs.chunks_exact_mut(d).for_each(|r| n.apply(r));
-            }
+        assert_eq!(self.action_dim(), 2, "inputs_into: two inputs");
+        let n = states.len();
+        let finite = SCRATCH.with_borrow_mut(|obs| {
+            let mut io = LawTiles {
+                skill: self,
+                states,
+                out,
+                u_max,
+                obs,
+                finite: true,
+            };
             match precision {
-                NetworkPrecision::F64 => self.mlp.forward_seq(kernel, obs, y),
-                NetworkPrecision::F32 => {
-                    obs32.clear();
-                    obs32.extend(obs.iter().map(|&v| v as f32));
-                    y32.resize(y.len(), 0.0);
-                    self.mlp.forward_seq(kernel, obs32, y32);
-                    for (a, b) in y.iter_mut().zip(y32.iter()) {
-                        *a = f64::from(*b);
-                    }
-                }
+                NetworkPrecision::F64 => self.mlp.forward_tiles::<f64, _>(kernel, n, &mut io),
+                NetworkPrecision::F32 => self.mlp.forward_tiles::<f32, _>(kernel, n, &mut io),
             }
-            Ok(())
-        })?;
-        y.chunks_exact_mut(2).for_each(|r| self.action.apply(r));
-        scale_to_inputs(y, u_max);
+            io.finite
+        });
+        if !finite {
+            return check_finite_input("states", states.as_flattened(), 3);
+        }
         Ok(())
     }
 
@@ -390,5 +419,74 @@ impl Skill {
             );
         }
         container::write(&c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy::{load_skill, SimdPath};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The engine's fused per-tile pipeline ([`Skill::inputs_into`]) gives the same bits as the
+    /// batch API ([`Skill::skill_action_in`]) on every SIMD path the CPU has, in both
+    /// precisions, for tile remainders and several tiles; a non-finite state is a typed error.
+    #[test]
+    fn fused_pipeline_matches_the_batch_api_bit_for_bit() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../agents/skills/paper/l3.safetensors"
+        );
+        let skill = load_skill(path, None).unwrap();
+        let u_max = [0.22, 0.15];
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for n in [1usize, 5, 23, 24, 25, 97, 1030] {
+            let states: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    [
+                        rng.random_range(-1.0..5.0),
+                        rng.random_range(-1.0..5.0),
+                        rng.random_range(-7.0..7.0),
+                    ]
+                })
+                .collect();
+            for precision in [NetworkPrecision::F64, NetworkPrecision::F32] {
+                let want = skill
+                    .skill_action_in(states.as_flattened(), u_max, precision)
+                    .unwrap();
+                for simd in SimdPath::supported() {
+                    let mut got = vec![[9.0; 2]; n];
+                    skill
+                        .inputs_into(
+                            simd.supported_kernel().unwrap(),
+                            &states,
+                            u_max,
+                            precision,
+                            &mut got,
+                        )
+                        .unwrap();
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(got.as_flattened()),
+                        bits(&want),
+                        "{simd} {precision:?} n = {n}"
+                    );
+                }
+            }
+        }
+        let mut bad = vec![[1.0, 1.0, 0.0]; 30];
+        bad[27][2] = f64::NAN;
+        let mut out = vec![[0.0; 2]; 30];
+        let e = skill
+            .inputs_into(
+                active_kernel().unwrap(),
+                &bad,
+                u_max,
+                NetworkPrecision::F32,
+                &mut out,
+            )
+            .unwrap_err();
+        assert!(e.to_string().contains("27"), "{e}");
     }
 }

@@ -1,30 +1,32 @@
 //! The forward kernel of [`super::mlp`]: rows are processed in tiles of `T` rows held
-//! feature-major (`a[k * T + r]` is feature `k` of row `r`), so every layer is a sequence of
-//! broadcast–multiply–adds over `T` contiguous rows, which the compiler turns into SIMD
-//! instructions; four outputs are accumulated at once so each loaded activation feeds four
-//! multiply–adds.
+//! feature-major (a tile is one `[V; C]` per feature: `C` SIMD registers of `V::N` rows each,
+//! `T = V::N · C`), so every layer is a sequence of broadcast–multiply–adds over the tile's
+//! registers; `G` outputs are accumulated at once (a register block of `G × C` accumulators), so
+//! each activation register feeds `G` multiply–adds and each broadcast weight `C`.
 //!
 //! The kernel is written once over a small SIMD-register abstraction (`Lanes`, generic over the
 //! element type, [`Element`]: `f64` or `f32`) and instantiated per instruction set and element
-//! type. In `f64`: AVX-512F (24-row tiles, eight outputs per pass: 24 of the 32 vector registers
-//! hold accumulators), AVX2 + FMA (8-row tiles, four outputs per pass: 8 of 16) and a scalar
-//! fallback. In `f32` (twice the lanes per register): AVX-512F (48-row tiles, eight outputs per
-//! pass), AVX2 + FMA (16-row tiles, four outputs per pass) and a scalar fallback. The path is a
-//! [`Kernel`] (see `simd.rs`): the widest the CPU has unless `SKILLWEAVE_SIMD` forces another.
-//! (Tile shapes measured on the 6–40–40–2 skills: AVX-512 ≈ 61 ns per row on one core in
-//! `f64`, 1.6× AVX2's ≈ 98 ns.)
+//! type: AVX-512F (3 registers per tile, eight outputs per block: 24 of the 32 vector registers
+//! hold accumulators; 24-row tiles in `f64`, 48 in `f32`), AVX2 + FMA (3 registers per tile,
+//! four outputs per block: 12 of the 16 registers; 12-row tiles in `f64`, 24 in `f32`) and a
+//! scalar fallback. Output rows that do not fill a block of `G` go in blocks of two, then one.
+//! The path is a [`Kernel`] (see `simd.rs`): the widest the CPU has unless `SKILLWEAVE_SIMD`
+//! forces another. The weights are repacked once per call, block by block, so the inner loop
+//! reads the `G` weights of one input feature contiguously.
 //!
 //! Output `j` of a row is `(…((b_j + w_j0 x_0) + w_j1 x_1) + …) + w_j,n−1 x_n−1`, summed in
 //! input order from the bias with a fused multiply–add at each term, in every instantiation (the
 //! scalar fallback through `f64::mul_add` / `f32::mul_add`, correctly rounded on every target, in
 //! software where the CPU lacks an FMA); the hidden ReLU is `v` when `v > 0` and `+0` otherwise.
 //! So results are bit-identical between the paths and between CPUs, in both types. Nothing
-//! depends on the batch size, the tile position or the thread count.
+//! depends on the batch size, the tile position, the block shape or the thread count.
 //!
-//! `unsafe` here is what the intrinsics need: the lane operations are `unsafe` because they are
-//! only sound on a CPU with the path's features (which a [`Kernel`] proves), loads and stores go
-//! through raw pointers, and the inner loop reads the weights unchecked (the sizes are asserted
-//! once per layer).
+//! `unsafe` is confined to the x86 register types (one macro): each lane operation executes
+//! instructions that are only sound on a CPU with the path's features, and the loads and stores
+//! take raw pointers. A register value can only be made from a zero-sized token
+//! (`Avx2Token`, `Avx512Token`) that only a [`Kernel`] for that path yields, so holding one
+//! proves the features; and the entry points compiled with the features are called once per
+//! batch through the token. Everything else (tiles, weights, the loops) is safe Rust.
 
 use super::format::Activation;
 use super::mlp::Layer;
@@ -41,15 +43,57 @@ pub(crate) trait Element: Copy + Send + Sync + 'static {
     fn biases(l: &Layer) -> &[Self];
     /// The hidden `tanh`.
     fn tanh(self) -> Self;
-    /// `out = act(x Wᵀ + b)` through every layer on `kernel`'s path (see [`forward`]).
-    fn forward(
+    /// `v` rounded to this type (to nearest).
+    fn from_f64(v: f64) -> Self;
+    /// The value in `f64` (exact).
+    fn to_f64(self) -> f64;
+    /// The network through every layer on `kernel`'s path for `n` rows that `io` fills and
+    /// takes (see [`forward_io`]).
+    fn forward<I: TileIo<Self>>(
         kernel: Kernel,
         layers: &[Layer],
         act: Activation,
-        x: &[Self],
-        out: &mut [Self],
         n: usize,
+        io: &mut I,
     );
+}
+
+/// Where a tile's inputs come from and its outputs go: the kernel asks for `m ≤ t` rows at a
+/// time, from row `t0` on, feature-major (`x[k * t + r]` is feature `k` of row `t0 + r`).
+pub(crate) trait TileIo<E> {
+    /// Writes rows `0..m` of every input feature into `x` (rows `m..t` are zero already).
+    fn fill(&mut self, t0: usize, m: usize, t: usize, x: &mut [E]);
+    /// Takes rows `0..m` of every output from `y`.
+    fn emit(&mut self, t0: usize, m: usize, t: usize, y: &[E]);
+}
+
+/// Row-major input `(n, d)` and output `(n, o)` buffers as a [`TileIo`].
+struct RowMajor<'a, E> {
+    x: &'a [E],
+    out: &'a mut [E],
+    d: usize,
+    o: usize,
+}
+
+impl<E: Copy> TileIo<E> for RowMajor<'_, E> {
+    #[inline(always)]
+    fn fill(&mut self, t0: usize, m: usize, t: usize, x: &mut [E]) {
+        let rows = &self.x[t0 * self.d..(t0 + m) * self.d];
+        for (r, row) in rows.chunks_exact(self.d).enumerate() {
+            for (k, v) in row.iter().enumerate() {
+                x[k * t + r] = *v;
+            }
+        }
+    }
+    #[inline(always)]
+    fn emit(&mut self, t0: usize, m: usize, t: usize, y: &[E]) {
+        let rows = &mut self.out[t0 * self.o..(t0 + m) * self.o];
+        for (r, row) in rows.chunks_exact_mut(self.o).enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = y[j * t + r];
+            }
+        }
+    }
 }
 
 impl Element for f64 {
@@ -63,24 +107,27 @@ impl Element for f64 {
     fn tanh(self) -> Self {
         f64::tanh(self)
     }
-    fn forward(
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn forward<I: TileIo<f64>>(
         kernel: Kernel,
         layers: &[Layer],
         act: Activation,
-        x: &[f64],
-        out: &mut [f64],
         n: usize,
+        io: &mut I,
     ) {
+        #[cfg(target_arch = "x86_64")]
         match kernel.path() {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: a `Kernel` is only made for a path the CPU supports (`simd.rs`).
-            SimdPath::Avx512 => unsafe { x86::forward_avx512(layers, act, x, out, n) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            SimdPath::Avx2 => unsafe { x86::forward_avx2(layers, act, x, out, n) },
-            // SAFETY: the scalar lanes need no CPU feature (and no other path exists here).
-            _ => unsafe { forward_impl::<Scalar, 8, 4>(layers, act, x, out, n) },
+            SimdPath::Avx512 => return x86::forward_avx512(kernel, layers, act, n, io),
+            SimdPath::Avx2 => return x86::forward_avx2(kernel, layers, act, n, io),
+            SimdPath::Scalar => {}
         }
+        let _ = kernel;
+        forward_impl::<Scalar, I, 8, 4>((), layers, act, n, io)
     }
 }
 
@@ -97,24 +144,27 @@ impl Element for f32 {
     fn tanh(self) -> Self {
         f64::from(self).tanh() as f32
     }
-    fn forward(
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn forward<I: TileIo<f32>>(
         kernel: Kernel,
         layers: &[Layer],
         act: Activation,
-        x: &[f32],
-        out: &mut [f32],
         n: usize,
+        io: &mut I,
     ) {
+        #[cfg(target_arch = "x86_64")]
         match kernel.path() {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: a `Kernel` is only made for a path the CPU supports (`simd.rs`).
-            SimdPath::Avx512 => unsafe { x86::forward_avx512_f32(layers, act, x, out, n) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            SimdPath::Avx2 => unsafe { x86::forward_avx2_f32(layers, act, x, out, n) },
-            // SAFETY: the scalar lanes need no CPU feature (and no other path exists here).
-            _ => unsafe { forward_impl::<ScalarF32, 8, 4>(layers, act, x, out, n) },
+            SimdPath::Avx512 => return x86::forward_avx512_f32(kernel, layers, act, n, io),
+            SimdPath::Avx2 => return x86::forward_avx2_f32(kernel, layers, act, n, io),
+            SimdPath::Scalar => {}
         }
+        let _ = kernel;
+        forward_impl::<ScalarF32, I, 8, 4>((), layers, act, n, io)
     }
 }
 
@@ -129,25 +179,48 @@ pub(crate) fn forward<E: Element>(
     out: &mut [E],
     n: usize,
 ) {
-    E::forward(kernel, layers, act, x, out, n)
+    let d = layers[0].in_dim();
+    let o = layers[layers.len() - 1].out_dim();
+    assert!(
+        x.len() >= n * d && out.len() >= n * o,
+        "forward: buffer sizes"
+    );
+    let mut io = RowMajor { x, out, d, o };
+    E::forward(kernel, layers, act, n, &mut io)
 }
 
-/// A SIMD register of `N` elements of type `E` (the operations the kernel needs).
+/// The network through every layer for `n` rows that `io` fills (with the first layer's
+/// `in_dim` features) and takes (the last layer's `out_dim` outputs), tile by tile, in the
+/// element type `E`, on `kernel`'s path; `act` after every layer but the last.
+pub(crate) fn forward_io<E: Element, I: TileIo<E>>(
+    kernel: Kernel,
+    layers: &[Layer],
+    act: Activation,
+    n: usize,
+    io: &mut I,
+) {
+    E::forward(kernel, layers, act, n, io)
+}
+
+/// A SIMD register of `N` elements of type `E` (the operations the kernel needs). A value can
+/// only be made through a `Token`, which proves the CPU has the register's instructions.
 trait Lanes: Copy {
     /// The element type.
     type E: Element;
+    /// The proof that the CPU has the instructions (zero-sized).
+    type Token: Copy;
     /// Elements per register.
     const N: usize;
     /// Every lane `v`.
-    unsafe fn splat(v: Self::E) -> Self;
-    /// `N` elements from `p` (unaligned).
-    unsafe fn load(p: *const Self::E) -> Self;
-    /// `N` elements to `p` (unaligned).
-    unsafe fn store(self, p: *mut Self::E);
-    /// `w * a + acc` per lane (fused where the instantiation says so, see the module docs).
-    unsafe fn madd(w: Self, a: Self, acc: Self) -> Self;
+    fn splat(t: Self::Token, v: Self::E) -> Self;
+    /// The first `N` elements of `v` (`v.len() >= N`).
+    fn load(t: Self::Token, v: &[Self::E]) -> Self;
+    /// The lanes into the first `N` elements of `out` (`out.len() >= N`).
+    fn store(self, out: &mut [Self::E]);
+    /// `w * a + acc` per lane (fused, see the module docs).
+    fn madd(w: Self, a: Self, acc: Self) -> Self;
     /// `v` where `v > 0`, else `+0` (so `+0` for NaN and `−0`), per lane.
-    unsafe fn relu(self) -> Self;
+    fn relu(self) -> Self;
 }
 
 /// One `f64` lane with a correctly rounded fused multiply–add (`f64::mul_add`): the portable
@@ -157,25 +230,26 @@ struct Scalar(f64);
 
 impl Lanes for Scalar {
     type E = f64;
+    type Token = ();
     const N: usize = 1;
     #[inline(always)]
-    unsafe fn splat(v: f64) -> Self {
+    fn splat(_: (), v: f64) -> Self {
         Scalar(v)
     }
     #[inline(always)]
-    unsafe fn load(p: *const f64) -> Self {
-        Scalar(*p)
+    fn load(_: (), v: &[f64]) -> Self {
+        Scalar(v[0])
     }
     #[inline(always)]
-    unsafe fn store(self, p: *mut f64) {
-        *p = self.0;
+    fn store(self, out: &mut [f64]) {
+        out[0] = self.0;
     }
     #[inline(always)]
-    unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
+    fn madd(w: Self, a: Self, acc: Self) -> Self {
         Scalar(w.0.mul_add(a.0, acc.0))
     }
     #[inline(always)]
-    unsafe fn relu(self) -> Self {
+    fn relu(self) -> Self {
         Scalar(if self.0 > 0.0 { self.0 } else { 0.0 })
     }
 }
@@ -187,25 +261,26 @@ struct ScalarF32(f32);
 
 impl Lanes for ScalarF32 {
     type E = f32;
+    type Token = ();
     const N: usize = 1;
     #[inline(always)]
-    unsafe fn splat(v: f32) -> Self {
+    fn splat(_: (), v: f32) -> Self {
         ScalarF32(v)
     }
     #[inline(always)]
-    unsafe fn load(p: *const f32) -> Self {
-        ScalarF32(*p)
+    fn load(_: (), v: &[f32]) -> Self {
+        ScalarF32(v[0])
     }
     #[inline(always)]
-    unsafe fn store(self, p: *mut f32) {
-        *p = self.0;
+    fn store(self, out: &mut [f32]) {
+        out[0] = self.0;
     }
     #[inline(always)]
-    unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
+    fn madd(w: Self, a: Self, acc: Self) -> Self {
         ScalarF32(w.0.mul_add(a.0, acc.0))
     }
     #[inline(always)]
-    unsafe fn relu(self) -> Self {
+    fn relu(self) -> Self {
         ScalarF32(if self.0 > 0.0 { self.0 } else { 0.0 })
     }
 }
@@ -214,17 +289,43 @@ impl Lanes for ScalarF32 {
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{forward_impl, Lanes};
+    use super::{forward_impl, Lanes, TileIo};
     use crate::policy::format::Activation;
     use crate::policy::mlp::Layer;
+    use crate::policy::simd::{Kernel, SimdPath};
+
+    /// Proof that the CPU has AVX2 + FMA: only [`Avx2Token::of`] makes one, from a [`Kernel`]
+    /// for that path (or a wider one), which `simd.rs` only makes where the CPU has it.
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx2Token(());
+
+    impl Avx2Token {
+        fn of(k: Kernel) -> Option<Self> {
+            matches!(k.path(), SimdPath::Avx2).then_some(Avx2Token(()))
+        }
+    }
+
+    /// Proof that the CPU has AVX-512F (as [`Avx2Token`]).
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx512Token(());
+
+    impl Avx512Token {
+        fn of(k: Kernel) -> Option<Self> {
+            matches!(k.path(), SimdPath::Avx512).then_some(Avx512Token(()))
+        }
+    }
 
     /// A [`Lanes`] register type over one x86 vector width and element type, and the kernel
     /// entry point compiled for its target features. (`max(v, 0)` returns the second operand
-    /// unless `v > 0`: `+0` for NaN and `−0`, as the scalar lanes do.)
+    /// unless `v > 0`: `+0` for NaN and `−0`, as the scalar lanes do.) Every `unsafe` below is
+    /// sound for the same reason: a register value or a token exists, so the CPU has the
+    /// features (see the tokens), and a load or store covers `N` elements of a slice whose
+    /// length was checked.
     macro_rules! x86_lanes {
         (
-            $(#[$doc:meta])* $name:ident($reg:ty, $elem:ty, $n:literal), features = $features:literal,
-            tile = ($c:literal, $g:literal), entry = $entry:ident,
+            $(#[$doc:meta])* $name:ident($reg:ty, $elem:ty, $n:literal), token = $token:ident,
+            features = $features:literal, tile = ($c:literal, $g:literal),
+            entry = $entry:ident / $inner:ident,
             ops = ($set1:ident, $loadu:ident, $storeu:ident, $fmadd:ident, $max:ident, $zero:ident)
         ) => {
             $(#[$doc])*
@@ -233,193 +334,246 @@ mod x86 {
 
             impl Lanes for $name {
                 type E = $elem;
+                type Token = $token;
                 const N: usize = $n;
                 #[inline(always)]
-                unsafe fn splat(v: $elem) -> Self {
-                    $name($set1(v))
+                fn splat(_: $token, v: $elem) -> Self {
+                    // SAFETY: the token proves the features.
+                    $name(unsafe { $set1(v) })
                 }
                 #[inline(always)]
-                unsafe fn load(p: *const $elem) -> Self {
-                    $name($loadu(p))
+                fn load(_: $token, v: &[$elem]) -> Self {
+                    let v = &v[..$n];
+                    // SAFETY: the token proves the features; `v` holds `N` elements.
+                    $name(unsafe { $loadu(v.as_ptr()) })
                 }
                 #[inline(always)]
-                unsafe fn store(self, p: *mut $elem) {
-                    $storeu(p, self.0)
+                fn store(self, out: &mut [$elem]) {
+                    let out = &mut out[..$n];
+                    // SAFETY: `self` exists, so the features do; `out` holds `N` elements.
+                    unsafe { $storeu(out.as_mut_ptr(), self.0) }
                 }
                 #[inline(always)]
-                unsafe fn madd(w: Self, a: Self, acc: Self) -> Self {
-                    $name($fmadd(w.0, a.0, acc.0))
+                fn madd(w: Self, a: Self, acc: Self) -> Self {
+                    // SAFETY: the operands exist, so the features do.
+                    $name(unsafe { $fmadd(w.0, a.0, acc.0) })
                 }
                 #[inline(always)]
-                unsafe fn relu(self) -> Self {
-                    $name($max(self.0, $zero()))
+                fn relu(self) -> Self {
+                    // SAFETY: `self` exists, so the features do.
+                    $name(unsafe { $max(self.0, $zero()) })
                 }
             }
 
-            /// The kernel on this register type.
-            ///
-            /// # Safety
-            #[doc = concat!("The CPU must support `", $features, "`.")]
+            /// The kernel compiled with the path's features.
             #[target_feature(enable = $features)]
-            pub(super) unsafe fn $entry(
+            fn $inner<I: TileIo<$elem>>(
+                t: $token,
                 layers: &[Layer],
                 act: Activation,
-                x: &[$elem],
-                out: &mut [$elem],
                 n: usize,
+                io: &mut I,
             ) {
-                forward_impl::<$name, $c, $g>(layers, act, x, out, n)
+                forward_impl::<$name, I, $c, $g>(t, layers, act, n, io)
+            }
+
+            /// The kernel on this register type; `kernel` must be for this path.
+            pub(super) fn $entry<I: TileIo<$elem>>(
+                kernel: Kernel,
+                layers: &[Layer],
+                act: Activation,
+                n: usize,
+                io: &mut I,
+            ) {
+                let t = $token::of(kernel).expect("a kernel for this path");
+                // SAFETY: the token proves the features `$inner` is compiled with.
+                unsafe { $inner(t, layers, act, n, io) }
             }
         };
     }
 
     x86_lanes! {
-        /// Four doubles (AVX2 + FMA); 8-row tiles, four outputs per pass.
-        Avx2(__m256d, f64, 4), features = "avx2,fma", tile = (2, 4), entry = forward_avx2,
+        /// Four doubles (AVX2 + FMA); 12-row tiles, four outputs per block.
+        Avx2(__m256d, f64, 4), token = Avx2Token, features = "avx2,fma", tile = (2, 5),
+        entry = forward_avx2 / forward_avx2_tf,
         ops = (_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_max_pd,
                _mm256_setzero_pd)
     }
 
     x86_lanes! {
         /// Eight doubles (AVX-512F, which includes the fused multiply–add); 24-row tiles, eight
-        /// outputs per pass.
-        Avx512(__m512d, f64, 8), features = "avx512f", tile = (3, 8), entry = forward_avx512,
+        /// outputs per block.
+        Avx512(__m512d, f64, 8), token = Avx512Token, features = "avx512f", tile = (3, 8),
+        entry = forward_avx512 / forward_avx512_tf,
         ops = (_mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd, _mm512_fmadd_pd, _mm512_max_pd,
                _mm512_setzero_pd)
     }
 
     x86_lanes! {
-        /// Eight floats (AVX2 + FMA); 16-row tiles, four outputs per pass.
-        Avx2F32(__m256, f32, 8), features = "avx2,fma", tile = (2, 4), entry = forward_avx2_f32,
+        /// Eight floats (AVX2 + FMA); 24-row tiles, four outputs per block.
+        Avx2F32(__m256, f32, 8), token = Avx2Token, features = "avx2,fma", tile = (2, 5),
+        entry = forward_avx2_f32 / forward_avx2_f32_tf,
         ops = (_mm256_set1_ps, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_fmadd_ps, _mm256_max_ps,
                _mm256_setzero_ps)
     }
 
     x86_lanes! {
-        /// Sixteen floats (AVX-512F); 48-row tiles, eight outputs per pass.
-        Avx512F32(__m512, f32, 16), features = "avx512f", tile = (3, 8),
-        entry = forward_avx512_f32,
+        /// Sixteen floats (AVX-512F); 48-row tiles, eight outputs per block.
+        Avx512F32(__m512, f32, 16), token = Avx512Token, features = "avx512f", tile = (3, 8),
+        entry = forward_avx512_f32 / forward_avx512_f32_tf,
         ops = (_mm512_set1_ps, _mm512_loadu_ps, _mm512_storeu_ps, _mm512_fmadd_ps, _mm512_max_ps,
                _mm512_setzero_ps)
     }
 }
 
+/// A layer's weights repacked for blocks of `G` outputs (then 2, then 1): for each block, the
+/// block's weights of input feature 0, then feature 1, …, so a block reads `width` consecutive
+/// weights per feature.
+fn pack<E: Element, const G: usize>(l: &Layer) -> Vec<E> {
+    let (rows, cols, w) = (l.out_dim(), l.in_dim(), E::weights(l));
+    let mut p = Vec::with_capacity(rows * cols);
+    let mut j = 0;
+    while j < rows {
+        let width = block_width::<G>(rows - j);
+        for k in 0..cols {
+            p.extend((0..width).map(|q| w[(j + q) * cols + k]));
+        }
+        j += width;
+    }
+    p
+}
+
+/// The outputs of the next block when `left` remain: `G`, else 2, else 1.
+#[inline(always)]
+fn block_width<const G: usize>(left: usize) -> usize {
+    if left >= G {
+        G
+    } else if left >= 2 {
+        2
+    } else {
+        1
+    }
+}
+
 /// The kernel over tiles of `T = V::N * C` rows, `G` outputs accumulated together (see the
 /// module docs).
-///
-/// # Safety
-/// `V`'s instructions must be supported by the CPU.
 #[inline(always)]
-unsafe fn forward_impl<V: Lanes, const C: usize, const G: usize>(
+fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
+    t: V::Token,
     layers: &[Layer],
     act: Activation,
-    x: &[V::E],
-    out: &mut [V::E],
     n: usize,
+    io: &mut I,
 ) {
-    let t = V::N * C;
+    let rows_per_tile = V::N * C;
     let d = layers[0].in_dim();
     let o = layers[layers.len() - 1].out_dim();
-    assert!(
-        x.len() >= n * d && out.len() >= n * o,
-        "forward: buffer sizes"
-    );
+    let packed: Vec<Vec<V::E>> = layers.iter().map(pack::<V::E, G>).collect();
     let width = layers.iter().map(Layer::out_dim).max().unwrap_or(0).max(d);
-    let mut a = vec![V::E::ZERO; width * t];
-    let mut b = vec![V::E::ZERO; width * t];
+    let zero = [V::splat(t, V::E::ZERO); C];
+    let mut a = vec![zero; width];
+    let mut b = vec![zero; width];
+    let mut cols = vec![V::E::ZERO; width.max(o) * rows_per_tile];
     let last = layers.len() - 1;
     let mut t0 = 0;
     while t0 < n {
-        let m = (n - t0).min(t);
-        for k in 0..d {
-            let col = &mut a[k * t..(k + 1) * t];
-            for (r, v) in col.iter_mut().enumerate() {
-                *v = if r < m {
-                    x[(t0 + r) * d + k]
-                } else {
-                    V::E::ZERO
-                };
-            }
+        let m = (n - t0).min(rows_per_tile);
+        let x = &mut cols[..d * rows_per_tile];
+        if m < rows_per_tile {
+            x.fill(V::E::ZERO);
         }
-        for (li, l) in layers.iter().enumerate() {
+        io.fill(t0, m, rows_per_tile, x);
+        for (reg, col) in a[..d].iter_mut().zip(x.chunks_exact(rows_per_tile)) {
+            *reg = std::array::from_fn(|c| V::load(t, &col[c * V::N..]));
+        }
+        for (li, (l, p)) in layers.iter().zip(&packed).enumerate() {
             let hidden = li < last;
             let (rows, cols) = (l.out_dim(), l.in_dim());
             layer::<V, C, G>(
-                l,
-                &a[..cols * t],
-                &mut b[..rows * t],
+                t,
+                p,
+                V::E::biases(l),
+                &a[..cols],
+                &mut b[..rows],
                 hidden && act == Activation::Relu,
             );
             if hidden && act == Activation::Tanh {
-                b[..rows * t]
-                    .iter_mut()
-                    .for_each(|v| *v = Element::tanh(*v));
+                let mut buf = [V::E::ZERO; 16];
+                for reg in &mut b[..rows] {
+                    for v in reg.iter_mut() {
+                        v.store(&mut buf);
+                        buf[..V::N].iter_mut().for_each(|e| *e = e.tanh());
+                        *v = V::load(t, &buf);
+                    }
+                }
             }
             std::mem::swap(&mut a, &mut b);
         }
-        for r in 0..m {
-            for j in 0..o {
-                out[(t0 + r) * o + j] = a[j * t + r];
+        let y = &mut cols[..o * rows_per_tile];
+        for (reg, col) in a[..o].iter().zip(y.chunks_exact_mut(rows_per_tile)) {
+            for (c, v) in reg.iter().enumerate() {
+                v.store(&mut col[c * V::N..]);
             }
         }
+        io.emit(t0, m, rows_per_tile, y);
         t0 += m;
     }
 }
 
-/// One layer on one tile: `input` is `cols × T`, `output` `rows × T` (feature-major); `G`
-/// outputs per pass over the input.
-///
-/// # Safety
-/// `V`'s instructions must be supported; the slices must have exactly those sizes.
+/// One layer on one tile: `input` one register row per input feature, `output` one per output;
+/// `packed` the weights as [`pack`] lays them out for `G`.
 #[inline(always)]
-unsafe fn layer<V: Lanes, const C: usize, const G: usize>(
-    l: &Layer,
-    input: &[V::E],
-    output: &mut [V::E],
+fn layer<V: Lanes, const C: usize, const G: usize>(
+    t: V::Token,
+    packed: &[V::E],
+    bias: &[V::E],
+    input: &[[V; C]],
+    output: &mut [[V; C]],
     relu: bool,
 ) {
-    let t = V::N * C;
-    let (rows, cols) = (l.out_dim(), l.in_dim());
-    let (w, bias) = (V::E::weights(l), V::E::biases(l));
-    assert!(input.len() == cols * t && output.len() == rows * t && w.len() == rows * cols);
-    let (ip, op) = (input.as_ptr(), output.as_mut_ptr());
-    let finish = |v: V| if relu { v.relu() } else { v };
+    let (rows, cols) = (output.len(), input.len());
+    assert!(packed.len() == rows * cols && bias.len() == rows);
     let mut j = 0;
-    while j + G <= rows {
-        let mut acc = [[V::splat(V::E::ZERO); C]; G];
-        for (q, row) in acc.iter_mut().enumerate() {
-            *row = [V::splat(bias[j + q]); C];
-        }
-        for k in 0..cols {
-            // SAFETY (all pointer reads and writes below): `k < cols`, `c < C`, `j + q < rows`,
-            // and the sizes were asserted above.
-            let av: [V; C] = std::array::from_fn(|c| V::load(ip.add(k * t + c * V::N)));
-            for (q, row) in acc.iter_mut().enumerate() {
-                let wv = V::splat(*w.get_unchecked((j + q) * cols + k));
-                for c in 0..C {
-                    row[c] = V::madd(wv, av[c], row[c]);
-                }
-            }
-        }
-        for (q, row) in acc.iter().enumerate() {
-            for (c, v) in row.iter().enumerate() {
-                finish(*v).store(op.add((j + q) * t + c * V::N));
-            }
-        }
-        j += G;
-    }
     while j < rows {
-        let mut acc = [V::splat(bias[j]); C];
-        for k in 0..cols {
-            let wv = V::splat(*w.get_unchecked(j * cols + k));
-            for (c, v) in acc.iter_mut().enumerate() {
-                *v = V::madd(wv, V::load(ip.add(k * t + c * V::N)), *v);
+        let width = block_width::<G>(rows - j);
+        let (w, out, b) = (
+            &packed[j * cols..(j + width) * cols],
+            &mut output[j..j + width],
+            &bias[j..j + width],
+        );
+        match width {
+            2 => block::<V, C, 2>(t, w, b, input, out, relu),
+            1 => block::<V, C, 1>(t, w, b, input, out, relu),
+            _ => block::<V, C, G>(t, w, b, input, out, relu),
+        }
+        j += width;
+    }
+}
+
+/// `W` outputs of one tile: `w` the block's packed weights (`W` per input feature), `bias` and
+/// `out` the block's `W` biases and output rows.
+#[inline(always)]
+fn block<V: Lanes, const C: usize, const W: usize>(
+    t: V::Token,
+    w: &[V::E],
+    bias: &[V::E],
+    input: &[[V; C]],
+    out: &mut [[V; C]],
+    relu: bool,
+) {
+    let (w, _) = w.as_chunks::<W>();
+    assert!(w.len() == input.len() && bias.len() == W && out.len() == W);
+    let mut acc: [[V; C]; W] = std::array::from_fn(|q| [V::splat(t, bias[q]); C]);
+    for (av, wk) in input.iter().zip(w) {
+        for (row, wq) in acc.iter_mut().zip(wk) {
+            let wv = V::splat(t, *wq);
+            for (v, a) in row.iter_mut().zip(av) {
+                *v = V::madd(wv, *a, *v);
             }
         }
-        for (c, v) in acc.iter().enumerate() {
-            finish(*v).store(op.add(j * t + c * V::N));
-        }
-        j += 1;
+    }
+    for (o, row) in out.iter_mut().zip(&acc) {
+        *o = row.map(|v| if relu { v.relu() } else { v });
     }
 }
 
@@ -427,6 +581,10 @@ unsafe fn layer<V: Lanes, const C: usize, const G: usize>(
 mod tests {
     use super::*;
     use crate::policy::simd::active_kernel;
+
+    fn kernel(path: SimdPath) -> Kernel {
+        path.supported_kernel().unwrap()
+    }
 
     /// The `f64` instantiations equal the ordered sum with `f64::mul_add` bit for bit (scalar,
     /// AVX2 and AVX-512 alike), for tile remainders and output remainders.
@@ -450,7 +608,7 @@ mod tests {
             })
             .collect();
         for act in [Activation::Relu, Activation::Tanh] {
-            for n in [0usize, 1, 7, 8, 9, 33, 70] {
+            for n in [0usize, 1, 7, 8, 9, 11, 12, 13, 25, 33, 70] {
                 let x: Vec<f64> = (0..n * sizes[0]).map(|_| 3.0 * next()).collect();
                 let want: Vec<f64> = x
                     .chunks_exact(sizes[0])
@@ -476,10 +634,12 @@ mod tests {
                     })
                     .collect();
                 let o = sizes[sizes.len() - 1];
-                let mut plain = vec![0.0; n * o];
-                // SAFETY: scalar lanes need no CPU feature.
-                unsafe { forward_impl::<Scalar, 8, 4>(&layers, act, &x, &mut plain, n) };
-                assert_eq!(plain, want, "baseline, n = {n}");
+                for path in SimdPath::supported() {
+                    let mut y = vec![0.0; n * o];
+                    forward(kernel(path), &layers, act, &x, &mut y, n);
+                    // The same fused sums in the same order on every path: bit for bit.
+                    assert_eq!(y, want, "{path}, n = {n}");
+                }
                 let mut dispatched = vec![0.0; n * o];
                 forward(
                     active_kernel().unwrap(),
@@ -490,22 +650,6 @@ mod tests {
                     n,
                 );
                 assert_eq!(dispatched, want, "dispatched, n = {n}");
-                #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
-                {
-                    let mut avx2 = vec![0.0; n * o];
-                    // SAFETY: the features were detected.
-                    unsafe { x86::forward_avx2(&layers, act, &x, &mut avx2, n) };
-                    assert_eq!(avx2, want, "AVX2, n = {n}");
-                    if std::arch::is_x86_feature_detected!("avx512f") {
-                        let mut avx512 = vec![0.0; n * o];
-                        // SAFETY: the feature was detected.
-                        unsafe { x86::forward_avx512(&layers, act, &x, &mut avx512, n) };
-                        // The same fused sums in the same order as AVX2 + FMA: bit for bit.
-                        assert_eq!(avx512, avx2, "AVX-512 vs AVX2, n = {n}");
-                    }
-                }
             }
         }
     }
@@ -533,7 +677,7 @@ mod tests {
             .collect();
         let o = sizes[sizes.len() - 1];
         for act in [Activation::Relu, Activation::Tanh] {
-            for n in [0usize, 1, 15, 16, 17, 47, 48, 49, 100] {
+            for n in [0usize, 1, 15, 16, 17, 23, 24, 25, 47, 48, 49, 100] {
                 let x: Vec<f32> = (0..n * sizes[0]).map(|_| (3.0 * next()) as f32).collect();
                 let want: Vec<f32> = x
                     .chunks_exact(sizes[0])
@@ -565,10 +709,11 @@ mod tests {
                     })
                     .collect();
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                let mut plain = vec![0.0f32; n * o];
-                // SAFETY: scalar lanes need no CPU feature.
-                unsafe { forward_impl::<ScalarF32, 8, 4>(&layers, act, &x, &mut plain, n) };
-                assert_eq!(bits(&plain), bits(&want), "scalar f32, n = {n}");
+                for path in SimdPath::supported() {
+                    let mut y = vec![0.0f32; n * o];
+                    forward(kernel(path), &layers, act, &x, &mut y, n);
+                    assert_eq!(bits(&y), bits(&want), "{path} f32, n = {n}");
+                }
                 let mut dispatched = vec![0.0f32; n * o];
                 forward(
                     active_kernel().unwrap(),
@@ -579,21 +724,6 @@ mod tests {
                     n,
                 );
                 assert_eq!(bits(&dispatched), bits(&want), "dispatched f32, n = {n}");
-                #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
-                {
-                    let mut avx2 = vec![0.0f32; n * o];
-                    // SAFETY: the features were detected.
-                    unsafe { x86::forward_avx2_f32(&layers, act, &x, &mut avx2, n) };
-                    assert_eq!(bits(&avx2), bits(&want), "AVX2 f32, n = {n}");
-                    if std::arch::is_x86_feature_detected!("avx512f") {
-                        let mut avx512 = vec![0.0f32; n * o];
-                        // SAFETY: the feature was detected.
-                        unsafe { x86::forward_avx512_f32(&layers, act, &x, &mut avx512, n) };
-                        assert_eq!(bits(&avx512), bits(&want), "AVX-512 f32, n = {n}");
-                    }
-                }
             }
         }
     }

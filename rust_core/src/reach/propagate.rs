@@ -512,11 +512,13 @@ fn step_bound(set: &ReachSet, s: &Scaling, params: &ReachParams, l: f64, t: usiz
     StepBound::new(t, params.epsilon, l, lambda, radius, params.num_samples)
 }
 
-/// One closed-loop step of every particle: the law in parallel chunks (inputs written into `u`,
-/// resized to the particles), then `Proj_U` and the dynamics with noise from stream
-/// `(seed, NOISE, t, chunk)` when `noise` is given. Each chunk checks its own inputs and new
-/// states for non-finite values while they are in cache; the error names the first such
-/// particle.
+/// One closed-loop step of every particle, in one parallel pass over chunks of [`CHUNK`]
+/// particles: the law's inputs for the chunk (written into `u`, resized to the particles), then
+/// at once, while the chunk is in cache, `Proj_U` and the dynamics with noise from stream
+/// `(seed, NOISE, t, chunk)` when `noise` is given. Each chunk checks its inputs and new states
+/// for non-finite values; the error names the first such particle (a non-finite input first).
+/// The pass's wall time is split between `network` and `dynamics` in proportion to the time the
+/// chunks spent in each.
 fn advance(
     x: &mut [State],
     u: &mut Vec<Input>,
@@ -527,58 +529,72 @@ fn advance(
 ) -> Result<(), ReachError> {
     let t0 = Instant::now();
     u.resize(x.len(), [0.0; 2]);
-    let bad_input = x
-        .par_chunks(CHUNK)
+    let robot = *system.robot;
+    let chunk = |(c, (xs, us)): (usize, (&mut [State], &mut [Input]))| {
+        let t_law = Instant::now();
+        system.law.inputs(xs, us);
+        let bad = us
+            .iter()
+            .position(|v| !(v[0].is_finite() && v[1].is_finite()));
+        let law = t_law.elapsed().as_secs_f64();
+        if let Some(i) = bad {
+            return Outcome {
+                bad_input: Some(c * CHUNK + i),
+                diverged: None,
+                law,
+                dynamics: 0.0,
+            };
+        }
+        let t_dyn = Instant::now();
+        match noise {
+            Some((seed, t)) => {
+                let mut n = NoiseSource::new(
+                    seed,
+                    stream_id(NOISE, t as u64, c as u64),
+                    robot.noise_bound,
+                );
+                for (xi, ui) in xs.iter_mut().zip(us.iter()) {
+                    *xi = step_projected(*xi, *ui, n.sample(), &robot);
+                }
+            }
+            None => {
+                for (xi, ui) in xs.iter_mut().zip(us.iter()) {
+                    *xi = step_projected(*xi, *ui, [0.0; 3], &robot);
+                }
+            }
+        }
+        let diverged = xs
+            .iter()
+            .position(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()))
+            .map(|i| c * CHUNK + i);
+        Outcome {
+            bad_input: None,
+            diverged,
+            law,
+            dynamics: t_dyn.elapsed().as_secs_f64(),
+        }
+    };
+    let o = x
+        .par_chunks_mut(CHUNK)
         .zip(u.par_chunks_mut(CHUNK))
         .enumerate()
-        .filter_map(|(c, (xs, us))| {
-            system.law.inputs(xs, us);
-            let bad = us
-                .iter()
-                .position(|v| !(v[0].is_finite() && v[1].is_finite()));
-            bad.map(|i| c * CHUNK + i)
-        })
-        .min();
-    tm.network += t0.elapsed().as_secs_f64();
-    if let Some(i) = bad_input {
+        .map(chunk)
+        .reduce(Outcome::default, Outcome::merge);
+    let wall = t0.elapsed().as_secs_f64();
+    let busy = o.law + o.dynamics;
+    let law_share = if busy > 0.0 { o.law / busy } else { 1.0 };
+    tm.network += wall * law_share;
+    tm.dynamics += wall * (1.0 - law_share);
+    if let Some(i) = o.bad_input {
+        // The states of the chunks with a bad input were not advanced: `x[i]` is the state the
+        // law was given.
         return Err(ReachError::NonFiniteInput {
             law: system.law.name().to_string(),
             state: x[i],
             input: u[i],
         });
     }
-    let t1 = Instant::now();
-    let robot = *system.robot;
-    let diverged = x
-        .par_chunks_mut(CHUNK)
-        .zip(u.par_chunks(CHUNK))
-        .enumerate()
-        .filter_map(|(c, (xs, us))| {
-            match noise {
-                Some((seed, t)) => {
-                    let mut n = NoiseSource::new(
-                        seed,
-                        stream_id(NOISE, t as u64, c as u64),
-                        robot.noise_bound,
-                    );
-                    for (xi, ui) in xs.iter_mut().zip(us) {
-                        *xi = step_projected(*xi, *ui, n.sample(), &robot);
-                    }
-                }
-                None => {
-                    for (xi, ui) in xs.iter_mut().zip(us) {
-                        *xi = step_projected(*xi, *ui, [0.0; 3], &robot);
-                    }
-                }
-            }
-            let bad = xs
-                .iter()
-                .position(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()));
-            bad.map(|i| c * CHUNK + i)
-        })
-        .min();
-    tm.dynamics += t1.elapsed().as_secs_f64();
-    if let Some(index) = diverged {
+    if let Some(index) = o.diverged {
         return Err(ReachError::Diverged {
             step: t,
             index,
@@ -586,4 +602,29 @@ fn advance(
         });
     }
     Ok(())
+}
+
+/// What the chunks of [`advance`] report: the first particle with a non-finite input and the
+/// first with a non-finite new state, and the seconds spent in the law and the dynamics.
+#[derive(Default)]
+struct Outcome {
+    bad_input: Option<usize>,
+    diverged: Option<usize>,
+    law: f64,
+    dynamics: f64,
+}
+
+impl Outcome {
+    fn merge(a: Self, b: Self) -> Self {
+        let first = |p: Option<usize>, q: Option<usize>| match (p, q) {
+            (Some(i), Some(j)) => Some(i.min(j)),
+            (p, q) => p.or(q),
+        };
+        Outcome {
+            bad_input: first(a.bad_input, b.bad_input),
+            diverged: first(a.diverged, b.diverged),
+            law: a.law + b.law,
+            dynamics: a.dynamics + b.dynamics,
+        }
+    }
 }
