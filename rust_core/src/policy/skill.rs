@@ -441,7 +441,7 @@ mod tests {
         let skill = load_skill(path, None).unwrap();
         let u_max = [0.22, 0.15];
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        for n in [1usize, 5, 23, 24, 25, 97, 1030] {
+        for n in [1usize, 5, 15, 16, 17, 31, 32, 33, 97, 1030] {
             let states: Vec<[f64; 3]> = (0..n)
                 .map(|_| {
                     [

@@ -7,9 +7,12 @@
 //! The kernel is written once over a small SIMD-register abstraction (`Lanes`, generic over the
 //! element type, [`Element`]: `f64` or `f32`) and instantiated per instruction set and element
 //! type: AVX-512F (3 registers per tile, eight outputs per block: 24 of the 32 vector registers
-//! hold accumulators; 24-row tiles in `f64`, 48 in `f32`), AVX2 + FMA (3 registers per tile,
-//! four outputs per block: 12 of the 16 registers; 12-row tiles in `f64`, 24 in `f32`) and a
-//! scalar fallback. Output rows that do not fill a block of `G` go in blocks of two, then one.
+//! hold accumulators; 24-row tiles in `f64`, 48 in `f32`), AVX2 + FMA (4 registers per tile,
+//! two outputs per block: 8 of the 16 registers, as many as the two FMA pipes need to hide the
+//! FMA latency, and the 2-output last layer fills them too; 16-row tiles in `f64`, 32 in `f32`;
+//! measured against 2 × 4, 3 × 4 (which spills) and 2 × 5 on an AVX2-only AMD EPYC with
+//! `benches/closed_loop.rs`) and a scalar fallback. Output rows that do not fill a block of `G`
+//! go in blocks of two, then one.
 //! The path is a [`Kernel`] (see `simd.rs`): the widest the CPU has unless `SKILLWEAVE_SIMD`
 //! forces another. The weights are repacked once per call, block by block, so the inner loop
 //! reads the `G` weights of one input feature contiguously.
@@ -393,8 +396,8 @@ mod x86 {
     }
 
     x86_lanes! {
-        /// Four doubles (AVX2 + FMA); 12-row tiles, four outputs per block.
-        Avx2(__m256d, f64, 4), token = Avx2Token, features = "avx2,fma", tile = (2, 5),
+        /// Four doubles (AVX2 + FMA); 16-row tiles, two outputs per block.
+        Avx2(__m256d, f64, 4), token = Avx2Token, features = "avx2,fma", tile = (4, 2),
         entry = forward_avx2 / forward_avx2_tf,
         ops = (_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_max_pd,
                _mm256_setzero_pd)
@@ -410,8 +413,8 @@ mod x86 {
     }
 
     x86_lanes! {
-        /// Eight floats (AVX2 + FMA); 24-row tiles, four outputs per block.
-        Avx2F32(__m256, f32, 8), token = Avx2Token, features = "avx2,fma", tile = (2, 5),
+        /// Eight floats (AVX2 + FMA); 32-row tiles, two outputs per block.
+        Avx2F32(__m256, f32, 8), token = Avx2Token, features = "avx2,fma", tile = (4, 2),
         entry = forward_avx2_f32 / forward_avx2_f32_tf,
         ops = (_mm256_set1_ps, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_fmadd_ps, _mm256_max_ps,
                _mm256_setzero_ps)
@@ -608,7 +611,7 @@ mod tests {
             })
             .collect();
         for act in [Activation::Relu, Activation::Tanh] {
-            for n in [0usize, 1, 7, 8, 9, 11, 12, 13, 25, 33, 70] {
+            for n in [0usize, 1, 7, 8, 9, 15, 16, 17, 25, 33, 70] {
                 let x: Vec<f64> = (0..n * sizes[0]).map(|_| 3.0 * next()).collect();
                 let want: Vec<f64> = x
                     .chunks_exact(sizes[0])
@@ -677,7 +680,7 @@ mod tests {
             .collect();
         let o = sizes[sizes.len() - 1];
         for act in [Activation::Relu, Activation::Tanh] {
-            for n in [0usize, 1, 15, 16, 17, 23, 24, 25, 47, 48, 49, 100] {
+            for n in [0usize, 1, 15, 16, 17, 31, 32, 33, 47, 48, 49, 65, 100] {
                 let x: Vec<f32> = (0..n * sizes[0]).map(|_| (3.0 * next()) as f32).collect();
                 let want: Vec<f32> = x
                     .chunks_exact(sizes[0])
