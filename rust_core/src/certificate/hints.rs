@@ -269,7 +269,7 @@ mod tests {
             "{text}"
         );
         assert!(matches!(&h[..], [Hint::Search { .. }, Hint::Proof {
-            max_pieces: 40_000, max_errors: 128, grid: [10, 10, 1], because }]
+            max_pieces: 40_000, max_errors: 512, grid: [10, 10, 1], because }]
             if because.contains("leg 1 step 27")));
     }
 
