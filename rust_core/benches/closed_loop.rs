@@ -2,7 +2,9 @@
 //! (`agents/skills/paper/l3.safetensors`, 6–40–40–2 ReLU): the network alone on 1,024 rows
 //! (`Mlp::forward_on`, one thread, f64 and f32), the skill law on one engine chunk of 8,192
 //! states (observation, normalisation, network, action map; `FeedbackLaw::inputs`, one thread),
-//! and the noisy unicycle step on the same chunk, all on the SIMD path `SKILLWEAVE_SIMD` names
+//! and the noisy unicycle step on the same chunk (as the engine runs it, `step_projected_many`:
+//! the chords' `sin`/`cos` a block at a time on the SIMD path; and one state at a time, as
+//! the simulator runs it), all on the SIMD path `SKILLWEAVE_SIMD` names
 //! (default: the widest the CPU has). Run with `cargo bench --bench closed_loop`; compare builds
 //! with criterion's `--save-baseline NAME` / `--baseline NAME`, or run two builds' bench
 //! binaries in alternation. Every benchmark runs on one thread and is measured in that thread's
@@ -15,7 +17,7 @@ use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rand::RngExt;
 use skillweave_core::dynamics::noise::{seeded_rng, NoiseSource};
-use skillweave_core::dynamics::{step_projected, RobotParams};
+use skillweave_core::dynamics::{step_projected, step_projected_many, RobotParams};
 use skillweave_core::policy::feedback::SkillLaw;
 use skillweave_core::policy::{load_skill, NetworkPrecision, PositionBox, SimdPath};
 use skillweave_core::reach::FeedbackLaw;
@@ -128,6 +130,13 @@ fn bench(c: &mut Criterion<ThreadCpu>) {
     }
     let mut x = states.clone();
     c.bench_function("noisy step, 8192 states", |b| {
+        b.iter(|| {
+            let mut n = NoiseSource::new(1, 2, robot.noise_bound);
+            step_projected_many(&mut x, &u, || n.sample(), &robot);
+        })
+    });
+    let mut x = states.clone();
+    c.bench_function("noisy step one at a time, 8192 states", |b| {
         b.iter(|| {
             let mut n = NoiseSource::new(1, 2, robot.noise_bound);
             for (xi, ui) in x.iter_mut().zip(&u) {

@@ -3,6 +3,8 @@
 //! The crate owns every computation of the method in `shared/paper.tex`; the Python packages only
 //! orchestrate. Data flows one way through the modules below:
 //!
+//! - [`math`]: `sin`/`cos` written once (scalar and SIMD, bit-identical), which the simulator, the
+//!   observation and the engine share.
 //! - [`dynamics`]: the exact-discretised unicycle (TurtleBot3) step, input projection, bounded noise,
 //!   batched stepping.
 //! - [`geometry`]: workspace, regions, labelling, robot-radius shrink/inflate; every geometric
@@ -35,6 +37,7 @@ pub mod envcore;
 pub mod geometry;
 pub mod limits;
 pub mod ltl;
+pub mod math;
 pub mod monitor;
 pub mod observation;
 pub mod policy;

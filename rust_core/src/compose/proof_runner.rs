@@ -93,7 +93,9 @@ pub const STAGE_PIECES: usize = 200;
 
 /// The padding (scaled coordinates) of a proven set when it is rebuilt from its recorded hull
 /// vertices (`Certificate::rollout_plan`): the hull of the recorded vertices is the set, and the
-/// padding only has to cover the floating-point rounding of the membership test.
+/// padding only has to cover the floating-point rounding of the membership test and of the
+/// simulated rollouts (of order `10⁻¹⁵` per step, `sin`/`cos` within 1 ulp: see
+/// `crate::proof`'s docs).
 pub const PROVEN_PADDING: f64 = 1e-9;
 
 /// A start of `proven` mode: pieces, the global steps behind them, and how many moving legs.

@@ -26,7 +26,7 @@ pub use projection::project_input;
 pub use slip::{SlipModel, SlipSimulator, Wheel, WheelGeometry};
 pub use unicycle::{
     input_jacobian, input_jacobian_norm_bound, sinc, sinc_derivative, state_jacobian,
-    state_jacobian_norm_bound, step, step_projected, step_vec,
+    state_jacobian_norm_bound, step, step_projected, step_projected_many, step_vec,
 };
 
 /// Robot state `(x1, x2, θ)`: position in metres, heading in radians (unwrapped).

@@ -33,10 +33,15 @@
 //! the same bound holds with respect to unprojected inputs.
 //!
 //! The noise enters additively: `∂x'/∂ν = I`.
+//!
+//! Every `sin`/`cos` here is [`crate::math::sin_cos`] (within 1 ulp; the same bits one at a
+//! time and in [`step_projected_many`]'s SIMD slices), so the simulator, the envs and the
+//! engine step the same bits.
 
 use nalgebra::{Matrix3, Matrix3x2, Vector3};
 
 use super::{project_input, Input, RobotParams, State};
+use crate::math::{sin_cos, sin_cos_slice};
 
 /// Below this `|z|`, [`sinc`] uses its Taylor polynomial instead of `sin z / z`.
 const SINC_TAYLOR_BELOW: f64 = 0.1;
@@ -51,7 +56,7 @@ pub fn sinc(z: f64) -> f64 {
         let z2 = z * z;
         1.0 + z2 * (-1.0 / 6.0 + z2 * (1.0 / 120.0 + z2 * (-1.0 / 5040.0 + z2 * (1.0 / 362_880.0))))
     } else {
-        z.sin() / z
+        sin_cos(z).0 / z
     }
 }
 
@@ -61,7 +66,8 @@ pub fn sinc_derivative(z: f64) -> f64 {
     if z.abs() < 1e-3 {
         -z / 3.0 + z * z * z / 30.0
     } else {
-        (z * z.cos() - z.sin()) / (z * z)
+        let (s, c) = sin_cos(z);
+        (z * c - s) / (z * z)
     }
 }
 
@@ -70,16 +76,66 @@ pub fn sinc_derivative(z: f64) -> f64 {
 /// and of the reachability engine.
 #[inline]
 pub fn step(state: State, input: Input, noise: State, tau: f64) -> State {
+    let (length, angle) = chord(state[2], input, tau);
+    step_along(state, input, noise, tau, length, sin_cos(angle))
+}
+
+/// The chord of a step from heading `theta` with `input` (used as given): its length
+/// `u1·τ·sinc(u2τ/2)` and its angle `θ + u2τ/2`.
+#[inline]
+pub fn chord(theta: f64, input: Input, tau: f64) -> (f64, f64) {
+    let z = 0.5 * input[1] * tau;
+    (input[0] * tau * sinc(z), theta + z)
+}
+
+/// [`step`] given the chord's length and `(sin, cos)` of its angle ([`chord`]).
+#[inline]
+pub fn step_along(
+    state: State,
+    input: Input,
+    noise: State,
+    tau: f64,
+    length: f64,
+    (s, c): (f64, f64),
+) -> State {
     let [x1, x2, theta] = state;
-    let [u1, u2] = input;
-    let z = 0.5 * u2 * tau;
-    let length = u1 * tau * sinc(z);
-    let (s, c) = (theta + z).sin_cos();
     [
         x1 + length * c + noise[0],
         x2 + length * s + noise[1],
-        theta + tau * u2 + noise[2],
+        theta + tau * input[1] + noise[2],
     ]
+}
+
+/// States per block of [`step_projected_many`] (the chords' angles go through the SIMD
+/// `sin_cos` a block at a time, on the stack).
+const BLOCK: usize = 64;
+
+/// [`step_projected`] of every state with its input and the noise `noise()` draws (called once
+/// per state, in order), the chords' `sin`/`cos` computed a block at a time on the SIMD path:
+/// the same bits as [`step_projected`] state by state.
+pub fn step_projected_many(
+    states: &mut [State],
+    inputs: &[Input],
+    mut noise: impl FnMut() -> State,
+    params: &RobotParams,
+) {
+    assert_eq!(states.len(), inputs.len(), "step_projected_many: lengths");
+    let tau = params.tau;
+    let mut length = [0.0; BLOCK];
+    let mut angle = [0.0; BLOCK];
+    let mut projected = [[0.0; 2]; BLOCK];
+    let (mut sin, mut cos) = ([0.0; BLOCK], [0.0; BLOCK]);
+    for (xs, us) in states.chunks_mut(BLOCK).zip(inputs.chunks(BLOCK)) {
+        let n = xs.len();
+        for (i, (x, u)) in xs.iter().zip(us).enumerate() {
+            projected[i] = project_input(*u, params);
+            (length[i], angle[i]) = chord(x[2], projected[i], tau);
+        }
+        sin_cos_slice(&angle[..n], &mut sin[..n], &mut cos[..n]);
+        for (i, x) in xs.iter_mut().enumerate() {
+            *x = step_along(*x, projected[i], noise(), tau, length[i], (sin[i], cos[i]));
+        }
+    }
 }
 
 /// [`step`] after projecting the input with `Proj_U` ([`project_input`]).
@@ -108,7 +164,7 @@ pub fn step_vec(
 pub fn state_jacobian(state: State, input: Input, tau: f64) -> Matrix3<f64> {
     let z = 0.5 * input[1] * tau;
     let length = input[0] * tau * sinc(z);
-    let (s, c) = (state[2] + z).sin_cos();
+    let (s, c) = sin_cos(state[2] + z);
     Matrix3::new(1.0, 0.0, -length * s, 0.0, 1.0, length * c, 0.0, 0.0, 1.0)
 }
 
@@ -118,7 +174,7 @@ pub fn input_jacobian(state: State, input: Input, tau: f64) -> Matrix3x2<f64> {
     let z = 0.5 * u2 * tau;
     let sz = sinc(z);
     let dsz = sinc_derivative(z);
-    let (s, c) = (state[2] + z).sin_cos();
+    let (s, c) = sin_cos(state[2] + z);
     let k = u1 * tau * 0.5 * tau;
     Matrix3x2::new(
         tau * sz * c,

@@ -16,6 +16,8 @@
 //! `ρ_max` of the goal the transform is `√(2 + ρ_max²)`-Lipschitz (Euclidean norms)
 //! ([`ObservationTransform::lipschitz_bound`]); over the whole workspace `ρ_max` is the distance
 //! from `g` to the farthest workspace corner ([`ObservationTransform::lipschitz_on_workspace`]).
+//!
+//! `cos θ` and `sin θ` are [`crate::math::sin_cos`]'s (the simulator's and the engine's bits).
 
 use std::collections::BTreeMap;
 
@@ -24,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{State, PAR_THRESHOLD};
 use crate::geometry::Workspace;
+use crate::math::sin_cos;
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Errors of the observation module.
@@ -143,7 +146,13 @@ impl ObservationTransform {
     /// The observation of one state.
     #[inline]
     pub fn apply(&self, x: State) -> [f64; 6] {
-        let (s, c) = x[2].sin_cos();
+        self.apply_with(x, sin_cos(x[2]))
+    }
+
+    /// The observation of `x` given `(sin θ, cos θ)` (as [`crate::math::sin_cos`] or
+    /// [`crate::math::sin_cos_slice`] computes them: the same bits).
+    #[inline]
+    pub fn apply_with(&self, x: State, (s, c): (f64, f64)) -> [f64; 6] {
         let (dx, dy) = (self.goal_x - x[0], self.goal_y - x[1]);
         [x[0], x[1], c, s, c * dx + s * dy, -s * dx + c * dy]
     }

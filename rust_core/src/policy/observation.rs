@@ -82,8 +82,12 @@ pub trait ObservationFn: Send + Sync {
     fn lipschitz_bound(&self, domain: &PositionBox) -> f64;
 }
 
+use crate::math::sin_cos_slice;
 use crate::observation::ObservationTransform;
 pub use crate::observation::GOAL_RELATIVE_V1;
+
+/// States per block of `observe_columns`' SIMD `sin_cos` (the headings, on the stack).
+const BLOCK: usize = 64;
 
 /// The shared transform of [`crate::observation`] is the one skills consume: training, inference
 /// and verification all evaluate the same code.
@@ -107,16 +111,25 @@ impl ObservationFn for ObservationTransform {
         let (c2, rest) = rest.split_at_mut(stride);
         let (c3, rest) = rest.split_at_mut(stride);
         let (c4, c5) = rest.split_at_mut(stride);
-        let cols = c0[..n]
+        let mut cols = c0[..n]
             .iter_mut()
             .zip(&mut c1[..n])
             .zip(&mut c2[..n])
             .zip(&mut c3[..n])
             .zip(&mut c4[..n])
             .zip(&mut c5[..n]);
-        for (s, (((((o0, o1), o2), o3), o4), o5)) in states.iter().zip(cols) {
-            let [a, b, c, d, e, f] = self.apply(*s);
-            (*o0, *o1, *o2, *o3, *o4, *o5) = (a, b, c, d, e, f);
+        let (mut theta, mut sin, mut cos) = ([0.0; BLOCK], [0.0; BLOCK], [0.0; BLOCK]);
+        for states in states.chunks(BLOCK) {
+            let m = states.len();
+            for (t, s) in theta.iter_mut().zip(states) {
+                *t = s[2];
+            }
+            sin_cos_slice(&theta[..m], &mut sin[..m], &mut cos[..m]);
+            let block = states.iter().zip(cols.by_ref()).enumerate();
+            for (i, (s, (((((o0, o1), o2), o3), o4), o5))) in block {
+                let [a, b, c, d, e, f] = self.apply_with(*s, (sin[i], cos[i]));
+                (*o0, *o1, *o2, *o3, *o4, *o5) = (a, b, c, d, e, f);
+            }
         }
     }
 

@@ -34,6 +34,35 @@ impl Kernel {
     }
 }
 
+/// Proof that the CPU has AVX2 + FMA: only [`Avx2Token::of`] makes one, from a [`Kernel`] for
+/// that path, which [`SimdPath::supported_kernel`] only makes where the CPU has it. The SIMD
+/// register types of the network kernel (`tile.rs`) and of `sincos` (`crate::math`) can only
+/// be built from a token, so holding a register proves the features.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Avx2Token(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2Token {
+    /// The token of an AVX2 kernel.
+    pub(crate) fn of(k: Kernel) -> Option<Self> {
+        matches!(k.path(), SimdPath::Avx2).then_some(Avx2Token(()))
+    }
+}
+
+/// Proof that the CPU has AVX-512F (as [`Avx2Token`]).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub(crate) struct Avx512Token(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512Token {
+    /// The token of an AVX-512 kernel.
+    pub(crate) fn of(k: Kernel) -> Option<Self> {
+        matches!(k.path(), SimdPath::Avx512).then_some(Avx512Token(()))
+    }
+}
+
 impl SimdPath {
     /// Every path, narrowest first.
     pub const ALL: [SimdPath; 3] = [SimdPath::Scalar, SimdPath::Avx2, SimdPath::Avx512];

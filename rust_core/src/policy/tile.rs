@@ -295,28 +295,7 @@ mod x86 {
     use super::{forward_impl, Lanes, TileIo};
     use crate::policy::format::Activation;
     use crate::policy::mlp::Layer;
-    use crate::policy::simd::{Kernel, SimdPath};
-
-    /// Proof that the CPU has AVX2 + FMA: only [`Avx2Token::of`] makes one, from a [`Kernel`]
-    /// for that path (or a wider one), which `simd.rs` only makes where the CPU has it.
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx2Token(());
-
-    impl Avx2Token {
-        fn of(k: Kernel) -> Option<Self> {
-            matches!(k.path(), SimdPath::Avx2).then_some(Avx2Token(()))
-        }
-    }
-
-    /// Proof that the CPU has AVX-512F (as [`Avx2Token`]).
-    #[derive(Clone, Copy)]
-    pub(super) struct Avx512Token(());
-
-    impl Avx512Token {
-        fn of(k: Kernel) -> Option<Self> {
-            matches!(k.path(), SimdPath::Avx512).then_some(Avx512Token(()))
-        }
-    }
+    use crate::policy::simd::{Avx2Token, Avx512Token, Kernel};
 
     /// A [`Lanes`] register type over one x86 vector width and element type, and the kernel
     /// entry point compiled for its target features. (`max(v, 0)` returns the second operand

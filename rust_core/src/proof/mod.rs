@@ -53,7 +53,10 @@
 //!    documented behaviour).
 //!
 //! The simulated `f64` implementation differs from the real closed loop by rounding of order
-//! `10⁻¹⁵` per step; the f32 network (torch, or `NetworkPrecision::F32`) by up to about `10⁻⁷`
+//! `10⁻¹⁵` per step (its `sin`/`cos` are [`crate::math::sin_cos`], within 1 ulp for
+//! `|θ| ≤ 2²⁰`, measured 0.79 ulp: the figure glibc documents for its own, which the simulator
+//! called before; the engine here still bounds the mathematical functions from libm's values
+//! with item 4's margins); the f32 network (torch, or `NetworkPrecision::F32`) by up to about `10⁻⁷`
 //! in the actions. Neither is covered by the enclosures; both are far below their margins
 //! (the tests check the `f64` implementation point by point).
 //!

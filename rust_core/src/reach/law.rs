@@ -8,6 +8,7 @@ use super::scaling::Scaling;
 use super::set::ReachSet;
 use crate::dynamics::{Input, RobotParams, State};
 use crate::geometry::Layout;
+use crate::math::sin_cos;
 use crate::proof::{LocalBound, LocalGrid};
 
 /// A state-feedback law `u = ξ(x)`.
@@ -142,7 +143,7 @@ impl GoToPoint {
             let k = self.max_distance / len;
             e = [e[0] * k, e[1] * k];
         }
-        let (s, c) = x[2].sin_cos();
+        let (s, c) = sin_cos(x[2]);
         let ex = c * e[0] + s * e[1];
         let ey = -s * e[0] + c * e[1];
         let lo = if self.forward_only { 0.0 } else { -self.c_lin };

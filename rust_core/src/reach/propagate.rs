@@ -40,7 +40,7 @@ use super::scaling::Scaling;
 use super::set::{PaddedHull, ReachSet};
 use super::verdict::{FailedCheck, ProbabilityReport, ReachResult, StepRecord, Timings, Verdict};
 use crate::dynamics::noise::NoiseSource;
-use crate::dynamics::{step_projected, Input, RobotParams, State};
+use crate::dynamics::{step_projected_many, Input, RobotParams, State};
 use crate::geometry::Layout;
 use crate::limits;
 
@@ -547,15 +547,9 @@ fn advance(
                     stream_id(NOISE, t as u64, c as u64),
                     robot.noise_bound,
                 );
-                for (xi, ui) in xs.iter_mut().zip(us.iter()) {
-                    *xi = step_projected(*xi, *ui, n.sample(), &robot);
-                }
+                step_projected_many(xs, us, || n.sample(), &robot);
             }
-            None => {
-                for (xi, ui) in xs.iter_mut().zip(us.iter()) {
-                    *xi = step_projected(*xi, *ui, [0.0; 3], &robot);
-                }
-            }
+            None => step_projected_many(xs, us, || [0.0; 3], &robot),
         }
         let diverged = xs
             .iter()
