@@ -204,6 +204,35 @@ pub fn input_jacobian_norm_bound(params: &RobotParams) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::noise::{seeded_rng, uniform};
+
+    /// The engine's block stepper gives the simulator's bits, state by state (SIMD `sin_cos`
+    /// slices against the scalar one, blocks and a remainder, noise drawn in order).
+    #[test]
+    fn many_steps_equal_single_steps_bit_for_bit() {
+        let params = RobotParams::default();
+        let mut rng = seeded_rng(21, 0);
+        let n = 3 * BLOCK + 5;
+        let mut draw = |lo: f64, hi: f64| uniform(&mut rng, lo, hi);
+        let states: Vec<State> = (0..n)
+            .map(|_| [draw(-1.0, 5.0), draw(-1.0, 5.0), draw(-100.0, 100.0)])
+            .collect();
+        let inputs: Vec<Input> = (0..n).map(|_| [draw(-0.5, 0.5), draw(-0.4, 0.4)]).collect();
+        let noise: Vec<State> = (0..n)
+            .map(|_| [draw(-0.01, 0.01), draw(-0.01, 0.01), draw(-0.01, 0.01)])
+            .collect();
+        let mut many = states.clone();
+        let mut next = noise.iter();
+        step_projected_many(&mut many, &inputs, || *next.next().unwrap(), &params);
+        for i in 0..n {
+            let one = step_projected(states[i], inputs[i], noise[i], &params);
+            assert_eq!(
+                many[i].map(f64::to_bits),
+                one.map(f64::to_bits),
+                "state {i}"
+            );
+        }
+    }
 
     const ZERO: State = [0.0; 3];
 

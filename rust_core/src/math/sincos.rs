@@ -24,11 +24,12 @@
 //!
 //! # Accuracy and domain
 //!
-//! For `|x| ≤ 2²⁰` both results are within 1 ulp of the exact values (faithfully rounded):
-//! measured against [`super::reference`] (double-double, about 100 correct bits) on 10⁷ seeded
-//! arguments with `|x| ≤ 100` and 10⁷ with `|x| ≤ 10⁴`, plus the doubles nearest to the
-//! multiples of π/2 up to `2²⁰`, the largest error was 0.8 ulp (see `docs/reachability.md`
-//! and the test below, which asserts `< 1` ulp on a fixed seeded sample). The reduction stays
+//! For `|x| ≤ 2²⁰` both results are within 1 ulp of the exact values (measured, not proven:
+//! against [`super::reference`] (double-double, about 100 correct bits) with
+//! `examples/sincos_ulps.rs`) on 10⁷ seeded arguments in each of `|x| ≤ 100`, `|x| ≤ 10⁴` and
+//! `|x| ≤ 2²⁰`, the largest errors were 0.778, 0.781 and 0.805 ulp (glibc's `sin_cos`: 0.515);
+//! the test below asserts `< 1` ulp on a fixed seeded sample that also holds the doubles
+//! around multiples of π/2 up to `10⁶`. The reduction stays
 //! accurate near the zeros: no double lies within `2⁻⁶²` of a nonzero multiple of π/2 (the
 //! worst case over all doubles is about `2⁻⁶¹`, Muller, *Elementary Functions*), so the
 //! reduced argument's relative error stays below `2⁻⁶³`. Outside the domain (`|x| > 2²⁰`,

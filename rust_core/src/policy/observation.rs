@@ -286,6 +286,33 @@ mod tests {
         );
     }
 
+    /// The feature-major tiles (SIMD `sin_cos` a block at a time) hold `observe`'s bits.
+    #[test]
+    fn columns_equal_rows_bit_for_bit() {
+        let t = goal_relative_v1([1.5, -0.5]);
+        let n = 2 * BLOCK + 9;
+        let states: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let f = i as f64;
+                [0.03 * f - 1.0, 2.0 - 0.02 * f, 0.77 * f - 40.0]
+            })
+            .collect();
+        let stride = n + 3;
+        let mut cols = vec![0.0; 6 * stride];
+        t.observe_columns(&states, &mut cols, stride);
+        let mut row = [0.0; 6];
+        for (r, s) in states.iter().enumerate() {
+            t.observe(*s, &mut row);
+            for (k, v) in row.iter().enumerate() {
+                assert_eq!(
+                    cols[k * stride + r].to_bits(),
+                    v.to_bits(),
+                    "state {r} feature {k}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn bad_box_is_rejected() {
         assert!(PositionBox::new(1.0, 0.0, 0.0, 1.0).is_err());
