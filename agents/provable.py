@@ -47,14 +47,51 @@ import numpy as np
 import torch
 from torch import nn
 
+from agents.evaluate import rollout
 from agents.export import ActorLayers, TrainingInfo, skill_metadata, write_skill
 from agents.teacher import Teacher, TeacherLaw
 from agents.unicycle import unicycle_step
-from skillweave._core import Scenario
+from skillweave._core import Scenario, load_skill
 from skillweave._types import F64
 
 NORMALIZE_CLIP = 10.0
 NORMALIZE_EPS = 1e-8
+
+
+@dataclass(frozen=True)
+class TubeLeg:
+    """A leg into the goal that a proof needs (``Teacher.LAW_IN_TUBES``): from uniform starts in
+    the scenario's initial set ``init``, the skill files of ``prefix`` for their steps in turn
+    (the legs before it), then the law (e.g. Sec. V: ``sec5``, the paper's ξ3 for 7 steps)."""
+
+    init: str
+    prefix: tuple[tuple[str, int], ...]
+
+    def summary(self) -> dict[str, Any]:
+        return {"init": self.init, "prefix": [[Path(p).name, k] for p, k in self.prefix]}
+
+
+def parse_tube_leg(text: str) -> TubeLeg:
+    """``INIT:FILE@STEPS[+FILE@STEPS...]`` as a :class:`TubeLeg` (a ValueError quoting the text
+    and naming the part that is wrong)."""
+    init, sep, rest = text.partition(":")
+    if not sep or not init.strip() or not rest.strip():
+        raise ValueError(f"{text!r}: expected INIT:FILE@STEPS[+FILE@STEPS...]")
+    prefix = []
+    for k, part in enumerate(rest.split("+")):
+        path, at, steps = part.rpartition("@")
+        if not at or not path.strip():
+            raise ValueError(f"{text!r}: prefix {k + 1} ({part!r}) is not FILE@STEPS")
+        try:
+            n = int(steps)
+        except ValueError:
+            raise ValueError(
+                f"{text!r}: prefix {k + 1}: steps {steps!r} is not an integer"
+            ) from None
+        if n < 1:
+            raise ValueError(f"{text!r}: prefix {k + 1}: steps must be positive, got {n}")
+        prefix.append((path.strip(), n))
+    return TubeLeg(init.strip(), tuple(prefix))
 
 
 @dataclass(frozen=True)
@@ -100,10 +137,34 @@ class ProvableConfig:
     added, labelled by the teacher (DAgger; empty: off)."""
     dagger_steps: int = 100
     """Steps of each of those rollouts."""
+    fallback: str | None = None
+    """``LAW_IN_TUBES``: the skill file taught outside the tubes (e.g. the paper's l1)."""
+    tube_legs: tuple[TubeLeg, ...] = ()
+    """``LAW_IN_TUBES``: the legs whose law tubes the law teaches in (:class:`TubeLeg`)."""
+    tube_rollouts: int = 1000
+    """Noisy law loops per tube leg (and per noise scale of ``tube_noise``)."""
+    tube_steps: int = 35
+    tube_noise: tuple[float, ...] = (1.0, 3.0)
+    """Noise scales (× V) of the tube loops."""
+    tube_inner: float = 0.25
+    tube_outer: float = 0.5
+    heading_scale: float = 0.5
+    saturation_aware: bool = False
+    """Fit the clipped action: where the teacher's action is saturated (±1) the net's output is
+    only kept from the inside of the clip range, ``max(0, 1 ∓ h)²``, not pulled to ±1 (an
+    RL-trained fallback's outputs lie far beyond the clip; off: ``(h − y)²`` everywhere, the
+    shipped recipe)."""
+    init_from_fallback: bool = False
+    """Start from the fallback's weights and normalisation (else a fresh net, the normalisation
+    of the training states)."""
     threads: int = 1
 
     def summary(self) -> dict[str, Any]:
         doc = asdict(self)
+        doc["tube_legs"] = [leg.summary() for leg in self.tube_legs]
+        doc["tube_noise"] = list(self.tube_noise)
+        if self.fallback is not None:
+            doc["fallback"] = Path(self.fallback).name
         doc["net"] = list(self.net)
         doc["noise_scales"] = list(self.noise_scales)
         doc["dagger_at"] = list(self.dagger_at)
@@ -135,7 +196,21 @@ def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
 
 
 def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> TeacherLaw:
-    """The teacher ``config`` names for ``goal``."""
+    """The teacher ``config`` names for ``goal`` (for ``LAW_IN_TUBES`` with its tubes,
+    :func:`tube_states`)."""
+    if config.teacher is not Teacher.LAW_IN_TUBES:
+        return TeacherLaw(
+            scenario,
+            goal,
+            config.teacher,
+            config.k_ang,
+            config.k_turn,
+            law_clearance=config.law_clearance,
+        )
+    if config.fallback is None or not config.tube_legs:
+        raise ValueError(
+            f"the {Teacher.LAW_IN_TUBES.value} teacher needs ProvableConfig.fallback and tube_legs"
+        )
     return TeacherLaw(
         scenario,
         goal,
@@ -143,7 +218,46 @@ def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> Teache
         config.k_ang,
         config.k_turn,
         law_clearance=config.law_clearance,
+        fallback=load_skill(config.fallback, scenario.hash),
+        tubes=tube_states(scenario, goal, config),
+        tube_inner=config.tube_inner,
+        tube_outer=config.tube_outer,
+        heading_scale=config.heading_scale,
     )
+
+
+def tube_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
+    """The states of ``LAW_IN_TUBES``' tubes: per :class:`TubeLeg`, ``tube_rollouts`` uniform
+    starts in its initial set taken through its prefix skills (Rust rollouts, noise on; those
+    that collide dropped), then the walls-only law (``LAW_OR_TURN`` with the config's gains)
+    for ``tube_steps`` steps under uniform noise of each scale of ``tube_noise``; all the law's
+    states."""
+    law = TeacherLaw(
+        scenario,
+        goal,
+        Teacher.LAW_OR_TURN,
+        config.k_ang,
+        config.k_turn,
+        law_clearance=config.law_clearance,
+    )
+    r = scenario.robot
+    u_max = np.array([r.u1_max, r.u2_max])
+    rng = np.random.default_rng(config.seed + 101)
+    out = []
+    for i, leg in enumerate(config.tube_legs):
+        if leg.init not in scenario.initial_sets:
+            raise ValueError(f"tube leg {i}: {leg.init!r} is not an initial set of the scenario")
+        x = scenario.initial_sets[leg.init].sample(config.tube_rollouts, config.seed + 103 + i)
+        for j, (path, steps) in enumerate(leg.prefix):
+            run = rollout(load_skill(path, scenario.hash), scenario, x, steps, seed=config.seed + j)
+            x = np.ascontiguousarray(run.states[-1][~run.collided])
+        for scale in config.tube_noise:
+            v = scale * r.noise_bound
+            y = x.copy()
+            for _ in range(config.tube_steps):
+                out.append(y)
+                y = unicycle_step(y, law.actions(y) * u_max, rng.uniform(-v, v, y.shape), r.tau)
+    return np.vstack(out)
 
 
 def rollout_starts(
@@ -169,9 +283,12 @@ def rollout_starts(
     return starts
 
 
-def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
-    """The states the skill is fitted on (see the module docs)."""
-    law = teacher_law(scenario, goal, config)
+def training_states(
+    scenario: Scenario, goal: str, config: ProvableConfig, law: TeacherLaw | None = None
+) -> F64:
+    """The states the skill is fitted on (see the module docs; with ``LAW_IN_TUBES`` the tube
+    states too)."""
+    law = teacher_law(scenario, goal, config) if law is None else law
     rng = np.random.default_rng(config.seed)
     r = scenario.robot
     u_max = (r.u1_max, r.u2_max)
@@ -184,6 +301,8 @@ def training_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F6
             visited.append(x)
             u = law.actions(x) * np.array(u_max)
             x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), r.tau)
+    if law.tubes is not None:
+        visited.append(law.tubes)
     visited_arr = np.vstack(visited)
     p = config.perturb
     perturbed = visited_arr + rng.uniform(-p, p, visited_arr.shape)
@@ -249,6 +368,38 @@ def deepz_relaxation_error(
     return total
 
 
+def _fit_error(h: torch.Tensor, y: torch.Tensor, saturation_aware: bool) -> torch.Tensor:
+    """Per entry, the squared error of the net's outputs ``h`` against the teacher's actions
+    ``y`` (``ProvableConfig.saturation_aware``)."""
+    if not saturation_aware:
+        return (h - y) ** 2
+    hi, lo = y >= 1.0 - 1e-5, y <= -1.0 + 1e-5
+    err = torch.where(hi, torch.relu(1.0 - h), torch.where(lo, torch.relu(h + 1.0), h - y))
+    return err**2
+
+
+def _init_from(
+    scenario: Scenario, goal: str, config: ProvableConfig, layers: list[nn.Linear]
+) -> tuple[F64, F64]:
+    """Copies the fallback's weights into ``layers``; returns its normalisation's mean and
+    variance (a ValueError naming the file where its layout is not the shipped one)."""
+    from agents.provable_finetune import read_starting_net
+
+    if config.fallback is None:
+        raise ValueError("init_from_fallback needs ProvableConfig.fallback")
+    net = read_starting_net(config.fallback, scenario, goal)
+    shapes = [tuple(w.shape) for w in net.weights]
+    want = [tuple(layer.weight.shape) for layer in layers]
+    if shapes != want:
+        raise ValueError(f"{config.fallback}: layer shapes {shapes}, the net's are {want}")
+    with torch.no_grad():
+        for layer, w, b in zip(layers, net.weights, net.biases, strict=True):
+            layer.weight.copy_(torch.from_numpy(np.asarray(w, dtype=np.float32)))
+            layer.bias.copy_(torch.from_numpy(np.asarray(b, dtype=np.float32)))
+    n = net.normalize
+    return np.asarray(n["mean"], dtype=np.float64), np.asarray(n["var"], dtype=np.float64)
+
+
 def relu_clip_actor(layers: list[nn.Linear], algorithm: str) -> ActorLayers:
     """The float32 weights and biases of ``layers`` as the shipped layout's actor (ReLU hidden
     layers, clip-then-scale actions), recorded as trained by ``algorithm``."""
@@ -276,15 +427,17 @@ def train_provable_skill(
     torch.set_num_threads(config.threads)
     cx, cy = scenario.region(goal).centroid
     g = (float(cx), float(cy))
-    states = training_states(scenario, goal, config)
+    law = teacher_law(scenario, goal, config)
+    states = training_states(scenario, goal, config, law)
     obs = observe(states, g)
     mean, var = obs.mean(0), obs.var(0)
-    std = np.sqrt(var + NORMALIZE_EPS)
-    law = teacher_law(scenario, goal, config)
     sizes = [6, *config.net, 2]
     layers = [
         nn.Linear(a, b, dtype=torch.float32) for a, b in zip(sizes[:-1], sizes[1:], strict=True)
     ]
+    if config.init_from_fallback:
+        mean, var = _init_from(scenario, goal, config, layers)
+    std = np.sqrt(var + NORMALIZE_EPS)
 
     def forward(x: torch.Tensor) -> torch.Tensor:
         for i, layer in enumerate(layers):
@@ -349,7 +502,7 @@ def train_provable_skill(
         idx = torch.multinomial(w_t, config.batch_size, replacement=True, generator=gen)
         x = o_t[idx]
         h = forward(x)
-        mse = ((h - y_t[idx]) ** 2).mean()
+        mse = _fit_error(h, y_t[idx], config.saturation_aware).mean()
         # The term is measured in every run (reported), and enters the loss with its weight.
         nb = min(config.deepz_batch, config.batch_size)
         half = config.box_half_width * torch.rand((nb, 3), generator=gen)

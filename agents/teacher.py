@@ -30,6 +30,16 @@ frame ``(f, l) = R(−θ) w``, then ``u1 = clip(f − k_turn·|l|, 0, u1_max)`` 
   with the follower's speed cap toward the goal. Its heading command is the law's everywhere;
   only the speed differs, where the law's full-speed arc would reach a wall.
 
+- ``LAW_IN_TUBES``: ``LAW_OR_TURN`` inside the tubes of the legs a proof needs, a given skill
+  (the fallback, e.g. the paper's obstacle-aware ξ1) everywhere else, blended in between:
+  ``a = w·law + (1 − w)·fallback`` with ``w`` 1 within ``tube_inner`` of the nearest tube state
+  and 0 beyond ``tube_outer`` (a smoothstep between), the distance measured in
+  ``(x, y, s·cos θ, s·sin θ)`` with ``s = heading_scale`` metres per radian (so a heading off by
+  ``d`` rad counts about ``s·d`` m). The tube states are given
+  (:func:`agents.provable.tube_states`: the law's own noisy loops from the ends of the prefix legs
+  of the tasks). Where the proofs run the net then only has to be the law; elsewhere it keeps the
+  fallback's avoidance (``docs/proven.md``, "Law in the tubes").
+
 ``k_turn > 0`` slows the robot while its heading is off the target direction (it turns more on
 the spot), so that it does not sweep wide arcs into walls.
 """
@@ -42,14 +52,18 @@ from enum import Enum
 import numpy as np
 import numpy.typing as npt
 from scipy.ndimage import gaussian_filter
+from scipy.spatial import cKDTree
 
 from agents.clearance import ClearanceField
 from agents.evaluate import in_goal
 from agents.geodesic import GeodesicField
 from agents.unicycle import unicycle_step
 from agents.visibility import VisibilityRoute
-from skillweave._core import Scenario
+from skillweave._core import Scenario, Skill
 from skillweave._types import F64
+
+TUBE_CELL = 0.02
+"""Cell (m) of the lattice the tube states are thinned to (``LAW_IN_TUBES``)."""
 
 
 class Teacher(Enum):
@@ -59,6 +73,7 @@ class Teacher(Enum):
     GEODESIC = "geodesic"
     LAW_OR_ROUTE = "law_or_route"
     LAW_OR_TURN = "law_or_turn"
+    LAW_IN_TUBES = "law_in_tubes"
 
 
 @dataclass
@@ -82,14 +97,44 @@ class TeacherLaw:
     """Inflation (m) of the obstacles for the route follower's graph (``LAW_OR_ROUTE``)."""
     route_angle: float = 0.6
     """Heading error (rad) beyond which the route follower turns on the spot (``LAW_OR_ROUTE``)."""
+    fallback: Skill | None = None
+    """The skill taught outside the tubes (``LAW_IN_TUBES``)."""
+    tubes: F64 | None = None
+    """(K, 3) states of the tubes (``LAW_IN_TUBES``)."""
+    tube_inner: float = 0.25
+    """Distance (m) to the nearest tube state within which the law alone teaches."""
+    tube_outer: float = 0.5
+    """Distance (m) beyond which the fallback alone teaches."""
+    heading_scale: float = 0.5
+    """Metres per radian of heading in that distance."""
     _grad: tuple[F64, F64] | None = field(default=None, init=False, repr=False)
     _field: GeodesicField | None = field(default=None, init=False, repr=False)
     _clear: ClearanceField | None = field(default=None, init=False, repr=False)
     _route: VisibilityRoute | None = field(default=None, init=False, repr=False)
+    _tree: cKDTree | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.teacher in (Teacher.LAW_OR_ROUTE, Teacher.LAW_OR_TURN):
-            avoid: list[str] | None = [] if self.teacher is Teacher.LAW_OR_TURN else None
+        if self.teacher is Teacher.LAW_IN_TUBES:
+            if self.fallback is None or self.tubes is None or len(self.tubes) == 0:
+                raise ValueError(
+                    f"the {Teacher.LAW_IN_TUBES.value} teacher needs a fallback and tubes"
+                )
+            if self.fallback.goal != self.goal:
+                raise ValueError(
+                    f"fallback skill's goal is {self.fallback.goal!r}, the teacher's {self.goal!r}"
+                )
+            if not 0 <= self.tube_inner < self.tube_outer:
+                raise ValueError(
+                    f"tube_inner {self.tube_inner} must be >= 0 and below "
+                    f"tube_outer {self.tube_outer}"
+                )
+            # The tube states thinned to one per cell of TUBE_CELL m (the distance off by at most
+            # TUBE_CELL): the loops from a small initial set repeat each other closely, and a
+            # tree over near-duplicates is slow to query.
+            cells = np.unique(np.round(self._embed(np.asarray(self.tubes)) / TUBE_CELL), axis=0)
+            self._tree = cKDTree(cells * TUBE_CELL)
+        if self.teacher in (Teacher.LAW_OR_ROUTE, Teacher.LAW_OR_TURN, Teacher.LAW_IN_TUBES):
+            avoid: list[str] | None = [] if self.teacher is not Teacher.LAW_OR_ROUTE else None
             self._clear = ClearanceField(self.scenario, avoid)
             self._route = VisibilityRoute(
                 self.scenario, self.goal, self.route_offset, see=self.law_clearance, avoid=avoid
@@ -120,6 +165,8 @@ class TeacherLaw:
     def split(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
         """:meth:`actions` and, per state, whether they are the law's (always, but for
         ``LAW_OR_ROUTE`` where the route follower takes over)."""
+        if self._tree is not None:
+            return self._blend(states)
         a = self._law(states)
         if self._route is None:
             return a, np.ones(len(a), dtype=np.bool_)
@@ -127,6 +174,38 @@ class TeacherLaw:
         if not safe.all():
             a[~safe] = self._follow(states[~safe])
         return a, safe
+
+    def _embed(self, states: F64) -> F64:
+        """(N, 4) points ``(x, y, s·cos θ, s·sin θ)`` of the tube distance."""
+        s = self.heading_scale
+        th = states[:, 2]
+        return np.column_stack([states[:, 0], states[:, 1], s * np.cos(th), s * np.sin(th)])
+
+    def tube_weight(self, states: F64) -> F64:
+        """(N,) the law's weight ``w`` at the (N, 3) states (``LAW_IN_TUBES``; module docs)."""
+        if self._tree is None:
+            raise ValueError(f"tube_weight needs the {Teacher.LAW_IN_TUBES.value} teacher")
+        d, _ = self._tree.query(self._embed(states), k=1, distance_upper_bound=self.tube_outer)
+        t = np.clip((self.tube_outer - d) / (self.tube_outer - self.tube_inner), 0.0, 1.0)
+        return np.asarray(t * t * (3 - 2 * t), dtype=np.float64)
+
+    def _blend(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
+        """``LAW_IN_TUBES``' actions and whether the law's weight is above one half."""
+        assert self.fallback is not None
+        r = self.scenario.robot
+        u_max = (r.u1_max, r.u2_max)
+        x = np.ascontiguousarray(states, dtype=np.float64)
+        a = self.fallback.skill_action(x, u_max) / np.array(u_max)
+        w = self.tube_weight(x)
+        near = w > 0
+        if near.any():
+            law = self._law(x[near])
+            safe = self.law_is_safe(x[near])
+            if not safe.all():
+                law[~safe] = self._follow(x[near][~safe])
+            wn = w[near][:, None]
+            a[near] = wn * law + (1 - wn) * a[near]
+        return a, np.asarray(w > 0.5)
 
     def law_is_safe(self, states: F64) -> npt.NDArray[np.bool_]:
         """(N,) whether the law's noise-free loop from each (N, 3) state reaches the goal (shrunk

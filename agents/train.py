@@ -61,6 +61,7 @@ from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
 from agents.manifest import merge_manifest
 from agents.progress import PhaseBar
+from agents.provable import TubeLeg, parse_tube_leg
 from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from agents.teacher import Teacher
 from envs.sb3 import ReachVecEnv
@@ -174,6 +175,18 @@ class TrainConfig:
     provable_law_weight: float = 1.0
     """How many times as often the states where the law teaches are drawn (``provable`` with a
     ``law_or_*`` teacher only; :class:`agents.provable.ProvableConfig`'s ``law_weight``)."""
+    provable_fallback: str | None = None
+    """``law_in_tubes``: the skill file taught outside the tubes (``ProvableConfig.fallback``)."""
+    provable_tubes: tuple[TubeLeg, ...] = ()
+    """``law_in_tubes``: the legs whose tubes the law teaches in (``ProvableConfig.tube_legs``)."""
+    provable_init_from_fallback: bool = False
+    """``law_in_tubes``: start from the fallback's weights and normalisation."""
+    provable_learning_rate: float | None = None
+    """The distillation's first learning rate (None: ``ProvableConfig``'s)."""
+    provable_route_deepz: float | None = None
+    """The DeepZ term's weight off the law's states, relative (None: ``ProvableConfig``'s)."""
+    provable_dagger: tuple[float, ...] = ()
+    """Fractions of the batches after which DAgger rounds run (``ProvableConfig.dagger_at``)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -205,6 +218,8 @@ class TrainConfig:
         doc["critic_net"] = list(self.critic_net)
         doc["hyperparameters"] = doc.pop(self.algo)
         doc["provable_teacher"] = self.provable_teacher.value
+        doc["provable_tubes"] = [leg.summary() for leg in self.provable_tubes]
+        doc["provable_dagger"] = list(self.provable_dagger)
         doc.pop("sac" if self.algo == "ppo" else "ppo")
         return doc
 
@@ -779,6 +794,38 @@ def parser() -> argparse.ArgumentParser:
         default=TrainConfig.provable_law_weight,
         help="draw the states where the law teaches this many times as often (law_or_* teachers)",
     )
+    p.add_argument(
+        "--provable-fallback",
+        default=None,
+        metavar="FILE",
+        help="law_in_tubes: the skill file taught outside the tubes (e.g. the paper's l1)",
+    )
+    p.add_argument(
+        "--provable-tube",
+        action="append",
+        default=[],
+        metavar="INIT:FILE@STEPS[+FILE@STEPS...]",
+        help="law_in_tubes: a leg whose tube the law teaches in: from the initial set INIT, the "
+        "skill files for their steps in turn, then the law (repeat for several legs)",
+    )
+    p.add_argument(
+        "--provable-init-from-fallback",
+        action="store_true",
+        help="law_in_tubes: start from the fallback's weights and normalisation",
+    )
+    p.add_argument("--provable-lr", type=float, default=None, help="first learning rate")
+    p.add_argument(
+        "--provable-route-deepz",
+        type=float,
+        default=None,
+        help="the DeepZ term's weight off the law's states, relative to on them",
+    )
+    p.add_argument(
+        "--provable-dagger",
+        default="",
+        metavar="F[,F...]",
+        help="fractions of the batches after which a DAgger round adds the net's own states",
+    )
     add_finetune_arguments(p)
     return p
 
@@ -876,7 +923,21 @@ def train_provable_all(
         box_half_width=config.provable_box,
         teacher=config.provable_teacher,
         law_weight=config.provable_law_weight,
+        fallback=config.provable_fallback,
+        tube_legs=config.provable_tubes,
+        init_from_fallback=config.provable_init_from_fallback,
+        dagger_at=config.provable_dagger,
         threads=config.threads,
+        **(
+            {}
+            if config.provable_learning_rate is None
+            else {"learning_rate": config.provable_learning_rate}
+        ),
+        **(
+            {}
+            if config.provable_route_deepz is None
+            else {"route_deepz_factor": config.provable_route_deepz}
+        ),
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -987,6 +1048,37 @@ def main(
             p.error("--provable-box must be positive")
         if not (np.isfinite(args.provable_law_weight) and args.provable_law_weight > 0):
             p.error("--provable-law-weight must be positive")
+        tubes = []
+        for text in args.provable_tube:
+            try:
+                tubes.append(parse_tube_leg(text))
+            except ValueError as exc:
+                p.error(f"--provable-tube: {exc}")
+        in_tubes = args.provable_teacher == Teacher.LAW_IN_TUBES.value
+        if in_tubes and (args.provable_fallback is None or not tubes):
+            p.error("--provable-teacher law_in_tubes needs --provable-fallback and --provable-tube")
+        if not in_tubes and (args.provable_fallback or tubes or args.provable_init_from_fallback):
+            p.error(
+                "--provable-fallback, --provable-tube and --provable-init-from-fallback need "
+                "--provable-teacher law_in_tubes"
+            )
+        for path in [args.provable_fallback or ""] + [f for leg in tubes for f, _ in leg.prefix]:
+            if path and not Path(path).is_file():
+                p.error(f"{path}: no such skill file")
+        if args.provable_lr is not None and not (
+            np.isfinite(args.provable_lr) and args.provable_lr > 0
+        ):
+            p.error("--provable-lr must be positive")
+        if args.provable_route_deepz is not None and not (
+            np.isfinite(args.provable_route_deepz) and args.provable_route_deepz >= 0
+        ):
+            p.error("--provable-route-deepz must be non-negative")
+        try:
+            dagger = tuple(float(f) for f in args.provable_dagger.split(",") if f.strip())
+        except ValueError:
+            p.error(f"--provable-dagger {args.provable_dagger!r}: not a list of fractions")
+        if any(not 0 < f < 1 for f in dagger):
+            p.error(f"--provable-dagger {args.provable_dagger!r}: fractions must lie in (0, 1)")
         config = replace(
             config,
             provable=True,
@@ -995,6 +1087,12 @@ def main(
             provable_box=args.provable_box,
             provable_teacher=Teacher(args.provable_teacher),
             provable_law_weight=args.provable_law_weight,
+            provable_fallback=args.provable_fallback,
+            provable_tubes=tuple(tubes),
+            provable_init_from_fallback=args.provable_init_from_fallback,
+            provable_learning_rate=args.provable_lr,
+            provable_route_deepz=args.provable_route_deepz,
+            provable_dagger=dagger,
         )
         fits = train_provable_all(
             args.scenario,

@@ -54,6 +54,12 @@ def test_the_defaults_are_the_shipped_skills_recipe() -> None:
             "provable_box",
             "provable_teacher",
             "provable_law_weight",
+            "provable_fallback",
+            "provable_tubes",
+            "provable_init_from_fallback",
+            "provable_learning_rate",
+            "provable_route_deepz",
+            "provable_dagger",
         }
         assert summary["provable"] is False
     # A scenario with the same name but other content gets no per-goal band.

@@ -1,0 +1,191 @@
+"""The law-in-tubes teacher of provable skills (``Teacher.LAW_IN_TUBES``, ``agents/teacher.py`` and
+``agents/provable.py``): the walls-only law inside the tubes of the legs a proof needs, a given
+skill elsewhere, blended in between; a net started from that skill keeps it and is pulled to the
+law in the tubes; the clip-aware fit; the tube legs as a training option with typed errors."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import skillweave
+from agents.provable import (
+    ProvableConfig,
+    TubeLeg,
+    _fit_error,
+    parse_tube_leg,
+    teacher_law,
+    train_provable_skill,
+    tube_states,
+)
+from agents.teacher import Teacher, TeacherLaw
+from agents.train import main as train_main
+from skillweave._core import Scenario
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "agents" / "skills" / "paper"
+SEC5 = TubeLeg("sec5", ((str(PAPER / "l3.safetensors"), 7),))
+TINY = ProvableConfig(
+    batches=40,
+    batch_size=256,
+    deepz_batch=128,
+    rollouts=64,
+    rollout_steps=8,
+    seed=5,
+    teacher=Teacher.LAW_IN_TUBES,
+    fallback=str(PAPER / "l1.safetensors"),
+    tube_legs=(SEC5,),
+    tube_rollouts=24,
+    tube_steps=12,
+    learning_rate=1e-3,
+    law_weight=3.0,
+    route_deepz_factor=0.05,
+    saturation_aware=True,
+    init_from_fallback=True,
+)
+U_MAX = (0.22, 0.15)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return Scenario.builtin("paper")
+
+
+@pytest.fixture(scope="module")
+def teacher(paper):
+    return teacher_law(paper, "l1", TINY)
+
+
+def test_tube_legs_parse_and_bad_ones_name_the_part(tmp_path):
+    leg = parse_tube_leg("appendix_b:a/l3.safetensors@9+b/l2.safetensors@10")
+    assert leg == TubeLeg("appendix_b", (("a/l3.safetensors", 9), ("b/l2.safetensors", 10)))
+    for text, part in [
+        ("sec5", "expected INIT:FILE@STEPS"),
+        ("sec5:l3.safetensors", "prefix 1 ('l3.safetensors') is not FILE@STEPS"),
+        ("sec5:l3@7+l2@x", "prefix 2: steps 'x' is not an integer"),
+        ("sec5:l3@0", "prefix 1: steps must be positive, got 0"),
+    ]:
+        with pytest.raises(ValueError, match="^" + repr(text).replace("+", r"\+")) as err:
+            parse_tube_leg(text)
+        assert part in str(err.value)
+
+
+def test_the_tubes_follow_the_prefix_then_the_law(paper):
+    x = tube_states(paper, "l1", TINY)
+    # One leg, 24 starts through ξ3 (none collides), two noise scales, 12 steps each.
+    assert x.shape == (2 * 24 * 12, 3)
+    # The law's loops start where ξ3 leaves the robot after 7 steps: in l3.
+    first = x[:24]
+    assert (first[:, 0] > 2.2).all() and (first[:, 0] < 3.0).all()
+    assert (first[:, 1] > 1.4).all() and (first[:, 1] < 2.2).all()
+    with pytest.raises(ValueError, match="tube leg 0: 'nowhere' is not an initial set"):
+        tube_states(paper, "l1", replace(TINY, tube_legs=(TubeLeg("nowhere", SEC5.prefix),)))
+
+
+def test_the_teacher_is_the_law_in_the_tubes_and_the_fallback_far_from_them(paper, teacher):
+    law = TeacherLaw(paper, "l1", Teacher.LAW_OR_TURN, TINY.k_ang, TINY.k_turn, law_clearance=0.1)
+    tubes = np.ascontiguousarray(teacher.tubes)
+    a, by_law = teacher.split(tubes)
+    assert np.array_equal(teacher.tube_weight(tubes), np.ones(len(tubes)))
+    assert by_law.all() and np.allclose(a, law.actions(tubes), atol=1e-12)
+    # Far from every tube state: the fallback's clipped actions, exactly.
+    rng = np.random.default_rng(0)
+    far = np.column_stack(
+        [rng.uniform(0.3, 1.0, 200), rng.uniform(0.3, 1.0, 200), rng.uniform(-3, 3, 200)]
+    )
+    assert (teacher.tube_weight(far) == 0).all()
+    b, by_law_far = teacher.split(far)
+    xi1 = teacher.fallback.skill_action(np.ascontiguousarray(far), U_MAX) / np.array(U_MAX)
+    assert not by_law_far.any() and np.array_equal(b, xi1)
+    # In between: the weight falls from 1 to 0 with the distance, the action a convex blend.
+    offset = np.array([0.0, 0.0, 0.0])
+    ws = []
+    for d in np.linspace(0.0, 1.0, 21):
+        offset[1] = d
+        ws.append(teacher.tube_weight(tubes[:1] + offset)[0])
+    assert ws[0] == 1.0 and ws[-1] == 0.0 and all(u >= v for u, v in zip(ws, ws[1:], strict=False))
+    assert any(0 < w < 1 for w in ws)
+
+
+def test_the_teacher_needs_a_matching_fallback_and_ordered_radii(paper, teacher):
+    l2 = skillweave.load_skill(PAPER / "l2.safetensors", paper.hash)
+    with pytest.raises(ValueError, match="fallback skill's goal is 'l2', the teacher's 'l1'"):
+        TeacherLaw(paper, "l1", Teacher.LAW_IN_TUBES, fallback=l2, tubes=teacher.tubes)
+    with pytest.raises(ValueError, match="tube_inner 0.5 must be >= 0 and below tube_outer 0.4"):
+        TeacherLaw(
+            paper,
+            "l1",
+            Teacher.LAW_IN_TUBES,
+            fallback=teacher.fallback,
+            tubes=teacher.tubes,
+            tube_inner=0.5,
+            tube_outer=0.4,
+        )
+    with pytest.raises(ValueError, match="needs ProvableConfig.fallback and tube_legs"):
+        teacher_law(paper, "l1", replace(TINY, fallback=None))
+
+
+def test_the_clip_aware_fit_leaves_saturated_outputs_alone():
+    h = torch.tensor([[3.0, -0.5], [0.2, -4.0], [0.5, 0.9]])
+    y = torch.tensor([[1.0, -0.4], [1.0, -1.0], [-1.0, 1.0]])
+    plain = _fit_error(h, y, False)
+    aware = _fit_error(h, y, True)
+    assert torch.allclose(plain, (h - y) ** 2)
+    # Beyond the saturated side: no error; inside: the distance to the clip; unsaturated: plain.
+    assert torch.allclose(aware, torch.tensor([[0.0, 0.01], [0.64, 0.0], [2.25, 0.01]]))
+
+
+def test_a_net_started_from_the_fallback_keeps_it_and_moves_to_the_law_in_the_tubes(
+    paper, teacher, tmp_path
+):
+    free = paper.sample_free(300, 9, exclude=["l1"])
+    far = free[teacher.tube_weight(free) == 0]
+    tubes = np.ascontiguousarray(teacher.tubes)
+    target, _ = teacher.split(tubes)
+    xi1 = teacher.fallback
+
+    def tube_error(skill):
+        return float(np.abs(skill.skill_action(tubes, U_MAX) / np.array(U_MAX) - target).mean())
+
+    start = tmp_path / "start.safetensors"
+    train_provable_skill(paper, "l1", start, replace(TINY, batches=1, learning_rate=1e-12))
+    s0 = skillweave.load_skill(start, paper.hash)
+    assert np.allclose(s0.skill_action(far, U_MAX), xi1.skill_action(far, U_MAX), atol=1e-6)
+    assert s0.metadata["observation"]["normalize"] == xi1.metadata["observation"]["normalize"]
+    out = tmp_path / "l1.safetensors"
+    fit = train_provable_skill(paper, "l1", out, TINY)
+    s1 = skillweave.load_skill(out, paper.hash)
+    assert tube_error(s1) < 0.7 * tube_error(s0), fit
+    # Away from the tubes it stays near the fallback.
+    moved = np.abs(s1.skill_action(far, U_MAX) - xi1.skill_action(far, U_MAX)) / np.array(U_MAX)
+    assert moved.mean() < 0.25
+    rec = s1.metadata["training"]["provable"]
+    assert rec["teacher"] == "law_in_tubes" and rec["fallback"] == "l1.safetensors"
+    assert rec["tube_legs"] == [{"init": "sec5", "prefix": [["l3.safetensors", 7]]}]
+
+
+def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
+    base = ["--scenario", "paper", "--out", str(tmp_path / "set"), "--skills", "l1", "--provable"]
+    base += ["--provable-teacher", "law_in_tubes", "--no-progress"]
+    tube = f"sec5:{PAPER / 'l3.safetensors'}@7"
+    fallback = ["--provable-fallback", str(PAPER / "l1.safetensors")]
+    for extra, message in [
+        ([], "needs --provable-fallback and --provable-tube"),
+        ([*fallback, "--provable-tube", "sec5:l3@seven"], "steps 'seven' is not an integer"),
+        (
+            [*fallback, "--provable-tube", "sec5:missing.safetensors@7"],
+            "missing.safetensors: no such",
+        ),
+        ([*fallback, "--provable-tube", tube, "--provable-dagger", "0.5,2"], "must lie in (0, 1)"),
+    ]:
+        with pytest.raises(SystemExit) as exc:
+            train_main([*base, *extra])
+        assert exc.value.code == 2
+        assert message in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_main([*base[:-3], "--no-progress", *fallback])
+    assert "need --provable-teacher law_in_tubes" in capsys.readouterr().err
