@@ -149,6 +149,10 @@ class ProvableConfig:
     tube_inner: float = 0.25
     tube_outer: float = 0.5
     heading_scale: float = 0.5
+    goal_band: tuple[float, float] | None = (0.3, 0.6)
+    """``LAW_IN_TUBES``: the law also teaches near the goal (``TeacherLaw.goal_band``)."""
+    tube_obstacles: bool = True
+    """``LAW_IN_TUBES``: only where the law's own loop keeps clear of the obstacles too."""
     saturation_aware: bool = False
     """Fit the clipped action: where the teacher's action is saturated (±1) the net's output is
     only kept from the inside of the clip range, ``max(0, 1 ∓ h)²``, not pulled to ±1 (an
@@ -223,6 +227,8 @@ def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> Teache
         tube_inner=config.tube_inner,
         tube_outer=config.tube_outer,
         heading_scale=config.heading_scale,
+        goal_band=config.goal_band,
+        tube_obstacles=config.tube_obstacles,
     )
 
 

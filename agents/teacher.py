@@ -66,6 +66,12 @@ TUBE_CELL = 0.02
 """Cell (m) of the lattice the tube states are thinned to (``LAW_IN_TUBES``)."""
 
 
+def _smoothstep(d: F64, inner: float, outer: float) -> F64:
+    """1 for ``d <= inner``, 0 for ``d >= outer`` (infinite included), a smoothstep between."""
+    t = np.clip((outer - d) / (outer - inner), 0.0, 1.0)
+    return np.asarray(t * t * (3 - 2 * t), dtype=np.float64)
+
+
 class Teacher(Enum):
     """Which target vector the law follows (see the module docs)."""
 
@@ -107,11 +113,20 @@ class TeacherLaw:
     """Distance (m) beyond which the fallback alone teaches."""
     heading_scale: float = 0.5
     """Metres per radian of heading in that distance."""
+    goal_band: tuple[float, float] | None = (0.3, 0.6)
+    """``LAW_IN_TUBES``: the law also teaches within the first distance (m) of the goal region,
+    blended out by the second (None: the tubes only), so that the blend's rim, where the two
+    controllers can cancel, lies away from the goal."""
+    tube_obstacles: bool = True
+    """``LAW_IN_TUBES``: the law teaches in the tubes only where its own noise-free loop also
+    keeps ``law_clearance`` from the obstacles (the fallback elsewhere: near a tube but heading
+    into an obstacle)."""
     _grad: tuple[F64, F64] | None = field(default=None, init=False, repr=False)
     _field: GeodesicField | None = field(default=None, init=False, repr=False)
     _clear: ClearanceField | None = field(default=None, init=False, repr=False)
     _route: VisibilityRoute | None = field(default=None, init=False, repr=False)
     _tree: cKDTree | None = field(default=None, init=False, repr=False)
+    _clear_all: ClearanceField | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.teacher is Teacher.LAW_IN_TUBES:
@@ -133,6 +148,8 @@ class TeacherLaw:
             # tree over near-duplicates is slow to query.
             cells = np.unique(np.round(self._embed(np.asarray(self.tubes)) / TUBE_CELL), axis=0)
             self._tree = cKDTree(cells * TUBE_CELL)
+            if self.tube_obstacles:
+                self._clear_all = ClearanceField(self.scenario)
         if self.teacher in (Teacher.LAW_OR_ROUTE, Teacher.LAW_OR_TURN, Teacher.LAW_IN_TUBES):
             avoid: list[str] | None = [] if self.teacher is not Teacher.LAW_OR_ROUTE else None
             self._clear = ClearanceField(self.scenario, avoid)
@@ -186,8 +203,12 @@ class TeacherLaw:
         if self._tree is None:
             raise ValueError(f"tube_weight needs the {Teacher.LAW_IN_TUBES.value} teacher")
         d, _ = self._tree.query(self._embed(states), k=1, distance_upper_bound=self.tube_outer)
-        t = np.clip((self.tube_outer - d) / (self.tube_outer - self.tube_inner), 0.0, 1.0)
-        return np.asarray(t * t * (3 - 2 * t), dtype=np.float64)
+        w = _smoothstep(d, self.tube_inner, self.tube_outer)
+        if self.goal_band is not None:
+            xy = np.ascontiguousarray(states[:, :2], dtype=np.float64)
+            dg = np.maximum(self.scenario.region(self.goal).signed_distances(xy), 0.0)
+            w = np.maximum(w, _smoothstep(dg, *self.goal_band))
+        return w
 
     def _blend(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
         """``LAW_IN_TUBES``' actions and whether the law's weight is above one half."""
@@ -197,6 +218,8 @@ class TeacherLaw:
         x = np.ascontiguousarray(states, dtype=np.float64)
         a = self.fallback.skill_action(x, u_max) / np.array(u_max)
         w = self.tube_weight(x)
+        if self._clear_all is not None and (w > 0).any():
+            w[w > 0] *= self.law_is_safe(x[w > 0], self._clear_all)
         near = w > 0
         if near.any():
             law = self._law(x[near])
@@ -207,16 +230,20 @@ class TeacherLaw:
             a[near] = wn * law + (1 - wn) * a[near]
         return a, np.asarray(w > 0.5)
 
-    def law_is_safe(self, states: F64) -> npt.NDArray[np.bool_]:
+    def law_is_safe(
+        self, states: F64, clear: ClearanceField | None = None
+    ) -> npt.NDArray[np.bool_]:
         """(N,) whether the law's noise-free loop from each (N, 3) state reaches the goal (shrunk
         by the radius) within ``law_horizon`` steps keeping ``law_clearance`` from obstacles and
-        walls (``LAW_OR_ROUTE``; the clearance is read from a grid, ``agents.clearance``)."""
-        if self._clear is None:
+        walls (``LAW_OR_ROUTE``; the clearance is read from a grid, ``agents.clearance``; ``clear``:
+        another clearance field than the teacher's)."""
+        clear = self._clear if clear is None else clear
+        if clear is None:
             raise ValueError(f"law_is_safe needs the {Teacher.LAW_OR_ROUTE.value} teacher")
         r = self.scenario.robot
         u_max = np.array([r.u1_max, r.u2_max])
         x = np.array(states, dtype=np.float64)
-        ok = self._clear(x) >= self.law_clearance
+        ok = clear(x) >= self.law_clearance
         done = in_goal(self.scenario, self.goal, x)
         zero = np.zeros_like(x)
         for _ in range(self.law_horizon):
@@ -225,7 +252,7 @@ class TeacherLaw:
                 break
             xs = unicycle_step(x[live], self._law(x[live]) * u_max, zero[live], r.tau)
             x[live] = xs
-            ok[live] = self._clear(xs) >= self.law_clearance
+            ok[live] = clear(xs) >= self.law_clearance
             done[live] = in_goal(self.scenario, self.goal, xs)
         return np.asarray(ok & done)
 

@@ -13,6 +13,7 @@ import pytest
 import torch
 
 import skillweave
+from agents.clearance import ClearanceField
 from agents.provable import (
     ProvableConfig,
     TubeLeg,
@@ -109,6 +110,26 @@ def test_the_teacher_is_the_law_in_the_tubes_and_the_fallback_far_from_them(pape
         ws.append(teacher.tube_weight(tubes[:1] + offset)[0])
     assert ws[0] == 1.0 and ws[-1] == 0.0 and all(u >= v for u, v in zip(ws, ws[1:], strict=False))
     assert any(0 < w < 1 for w in ws)
+
+
+def test_the_law_teaches_near_the_goal_and_only_where_its_loop_clears_the_obstacles(paper, teacher):
+    goal = paper.region("l1")
+    # Just outside the goal (0.1 m north of it) the law teaches, whatever the tubes.
+    north = np.array([[0.6, 4.6, 0.5], [0.6, 4.6, -2.0]])
+    assert np.array_equal(teacher.tube_weight(north), np.ones(2))
+    assert (goal.signed_distances(np.ascontiguousarray(north[:, :2])) > 0).all()
+    # Around the tubes, the law's share is zero wherever its own loop would not clear the
+    # obstacles (law_is_safe with the obstacles counted), and the fallback's action is taught.
+    rng = np.random.default_rng(2)
+    x = np.ascontiguousarray(teacher.tubes[::7] + rng.uniform(-0.3, 0.3, teacher.tubes[::7].shape))
+    x[:, 2] += rng.uniform(-1.5, 1.5, len(x))
+    a, by_law = teacher.split(x)
+    safe = teacher.law_is_safe(x, ClearanceField(paper))
+    near = teacher.tube_weight(x) > 0
+    assert (near & ~safe).any() and (near & safe).any()
+    assert not (by_law & ~safe).any()
+    xi1 = teacher.fallback.skill_action(x, U_MAX) / np.array(U_MAX)
+    assert np.array_equal(a[~safe], xi1[~safe])
 
 
 def test_the_teacher_needs_a_matching_fallback_and_ordered_radii(paper, teacher):
