@@ -181,6 +181,11 @@ class TrainConfig:
     """``law_in_tubes``: the legs whose tubes the law teaches in (``ProvableConfig.tube_legs``)."""
     provable_init_from_fallback: bool = False
     """``law_in_tubes``: start from the fallback's weights and normalisation."""
+    provable_tube_radii: tuple[float, float] | None = None
+    """``law_in_tubes``: the law's inner and outer distances to the tubes (None:
+    ``ProvableConfig``'s)."""
+    provable_clip_aware: bool = False
+    """Fit the clipped actions (``ProvableConfig.saturation_aware``)."""
     provable_learning_rate: float | None = None
     """The distillation's first learning rate (None: ``ProvableConfig``'s)."""
     provable_route_deepz: float | None = None
@@ -813,6 +818,17 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="law_in_tubes: start from the fallback's weights and normalisation",
     )
+    p.add_argument(
+        "--provable-tube-radii",
+        default=None,
+        metavar="INNER,OUTER",
+        help="law_in_tubes: the law alone within INNER (m) of the tubes, the fallback beyond OUTER",
+    )
+    p.add_argument(
+        "--provable-clip-aware",
+        action="store_true",
+        help="fit the clipped actions: saturated teacher actions only bound the net's outputs",
+    )
     p.add_argument("--provable-lr", type=float, default=None, help="first learning rate")
     p.add_argument(
         "--provable-route-deepz",
@@ -926,8 +942,14 @@ def train_provable_all(
         fallback=config.provable_fallback,
         tube_legs=config.provable_tubes,
         init_from_fallback=config.provable_init_from_fallback,
+        saturation_aware=config.provable_clip_aware,
         dagger_at=config.provable_dagger,
         threads=config.threads,
+        **(
+            {}
+            if config.provable_tube_radii is None
+            else dict(zip(("tube_inner", "tube_outer"), config.provable_tube_radii, strict=True))
+        ),
         **(
             {}
             if config.provable_learning_rate is None
@@ -1077,6 +1099,17 @@ def main(
             dagger = tuple(float(f) for f in args.provable_dagger.split(",") if f.strip())
         except ValueError:
             p.error(f"--provable-dagger {args.provable_dagger!r}: not a list of fractions")
+        radii = None
+        if args.provable_tube_radii is not None:
+            try:
+                inner, outer = (float(v) for v in args.provable_tube_radii.split(","))
+            except ValueError:
+                p.error(f"--provable-tube-radii {args.provable_tube_radii!r}: expected INNER,OUTER")
+            if not (np.isfinite(outer) and 0 <= inner < outer):
+                p.error(
+                    f"--provable-tube-radii {args.provable_tube_radii!r}: need 0 <= INNER < OUTER"
+                )
+            radii = (inner, outer)
         if any(not 0 < f < 1 for f in dagger):
             p.error(f"--provable-dagger {args.provable_dagger!r}: fractions must lie in (0, 1)")
         config = replace(
@@ -1091,6 +1124,8 @@ def main(
             provable_tubes=tuple(tubes),
             provable_init_from_fallback=args.provable_init_from_fallback,
             provable_learning_rate=args.provable_lr,
+            provable_tube_radii=radii,
+            provable_clip_aware=args.provable_clip_aware,
             provable_route_deepz=args.provable_route_deepz,
             provable_dagger=dagger,
         )

@@ -210,3 +210,42 @@ def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
         train_main([*base[:-3], "--no-progress", *fallback])
     assert "need --provable-teacher law_in_tubes" in capsys.readouterr().err
+
+
+def test_the_training_options_reach_the_distillation(tmp_path, monkeypatch, capsys):
+    import shutil
+
+    import agents.provable
+
+    seen = []
+
+    def fake(scenario, goal, out, config, *, progress=False):
+        seen.append(config)
+        shutil.copy(PAPER / "l1.safetensors", out)
+        return {}
+
+    monkeypatch.setattr(agents.provable, "train_provable_skill", fake)
+    l3, l2 = PAPER / "l3.safetensors", PAPER / "l2.safetensors"
+    args = ["--scenario", "paper", "--out", str(tmp_path / "set"), "--skills", "l1", "--provable"]
+    args += ["--provable-teacher", "law_in_tubes", "--no-progress", "--seed", "4"]
+    args += ["--provable-fallback", str(PAPER / "l1.safetensors")]
+    args += ["--provable-tube", f"sec5:{l3}@7", "--provable-tube", f"appendix_b:{l3}@9+{l2}@10"]
+    args += ["--provable-tube-radii", "0.4,0.7", "--provable-clip-aware"]
+    args += ["--provable-init-from-fallback", "--provable-lr", "0.001"]
+    args += ["--provable-route-deepz", "0.05", "--provable-dagger", "0.5"]
+    assert train_main(args) == 0
+    (c,) = seen
+    assert c.teacher is Teacher.LAW_IN_TUBES and c.seed == 4
+    assert c.fallback == str(PAPER / "l1.safetensors")
+    assert c.tube_legs == (
+        TubeLeg("sec5", ((str(l3), 7),)),
+        TubeLeg("appendix_b", ((str(l3), 9), (str(l2), 10))),
+    )
+    assert (c.tube_inner, c.tube_outer) == (0.4, 0.7)
+    assert c.saturation_aware and c.init_from_fallback
+    assert (c.learning_rate, c.route_deepz_factor, c.dagger_at) == (0.001, 0.05, (0.5,))
+    assert "law_in_tubes" in (tmp_path / "set" / "skills.toml").read_text()
+    for bad, message in [("0.7,0.4", "need 0 <= INNER < OUTER"), ("0.4", "expected INNER,OUTER")]:
+        with pytest.raises(SystemExit):
+            train_main([*args, "--provable-tube-radii", bad])
+        assert message in capsys.readouterr().err

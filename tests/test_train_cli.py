@@ -60,6 +60,8 @@ def test_the_defaults_are_the_shipped_skills_recipe() -> None:
             "provable_learning_rate",
             "provable_route_deepz",
             "provable_dagger",
+            "provable_tube_radii",
+            "provable_clip_aware",
         }
         assert summary["provable"] is False
     # A scenario with the same name but other content gets no per-goal band.
