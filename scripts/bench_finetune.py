@@ -3,11 +3,12 @@ success and collisions by obstacle, and proven mode on the paper tasks with the 
 set's first l1 (``l1_turn`` and the paper's l2, l3 as in agents/skills/provable).
 
     python scripts/bench_finetune.py FILE [FILE ...] [--starts 300] [--tasks sec5] [--pieces 2000]
+        [--alone]
 
 Table 1: the first ``--starts`` of the 1,200 test starts (noise on, 200 steps). Proofs:
 ``skillweave.verify(paper, TASK, mode="proven", skills=DIR, proof_max_pieces=PIECES)``, the other
-options the defaults (64 error symbols); DIR is a temporary folder whose skills.toml lists the
-candidate first.
+options the defaults (256 error symbols since 24 Dec 2026; 64 before); DIR is a temporary folder
+whose skills.toml lists the candidate first.
 """
 
 from __future__ import annotations
@@ -27,14 +28,17 @@ ROOT = Path(__file__).resolve().parents[1]
 SET = ROOT / "agents/skills/provable"
 
 
-def skills_dir(candidate: Path, where: Path) -> Path:
-    """A folder whose skills.toml lists ``candidate`` first, then the provable set's others."""
+def skills_dir(candidate: Path, where: Path, alone: bool = False) -> Path:
+    """A folder whose skills.toml lists ``candidate`` first, then the provable set's others
+    (``alone``: the candidate as the only l1)."""
     rows = [
         ("reach_l1", candidate.resolve(), "l1"),
         ("reach_l1_turn", SET / "l1_turn.safetensors", "l1"),
         ("paper_l2", ROOT / "agents/skills/paper/l2.safetensors", "l2"),
         ("paper_l3", ROOT / "agents/skills/paper/l3.safetensors", "l3"),
     ]
+    if alone:
+        del rows[1]
     head = (SET / "skills.toml").read_text().split("\n[skills.", 1)[0] + "\n\n"
     text = head + "".join(f'[skills.{n}]\npath = "{p}"\ngoal = "{g}"\n\n' for n, p, g in rows)
     (where / "skills.toml").write_text(text)
@@ -84,12 +88,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--starts", type=int, default=300)
     ap.add_argument("--tasks", default="sec5")
     ap.add_argument("--pieces", type=int, default=2000)
+    ap.add_argument("--alone", action="store_true", help="the candidate as the only l1")
     a = ap.parse_args(argv)
     paper = Scenario.builtin("paper")
     for f in a.files:
         print(f"{f}: {table1(paper, f, a.starts)}", flush=True)
         with tempfile.TemporaryDirectory() as tmp:
-            folder = skills_dir(f, Path(tmp))
+            folder = skills_dir(f, Path(tmp), a.alone)
             for task in filter(None, a.tasks.split(",")):
                 print(f"{f}: {proof(paper, folder, task, a.pieces)}", flush=True)
     return 0
