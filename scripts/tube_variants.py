@@ -2,7 +2,7 @@
 tubes"): one named variant distilled into one skill file.
 
     python scripts/tube_variants.py VARIANT OUT
-    python scripts/tube_variants.py G /tmp/G.safetensors
+    python scripts/tube_variants.py T5 /tmp/T5.safetensors
 
 Each variant is :class:`agents.provable.ProvableConfig` with the teacher ``law_in_tubes`` (the
 walls-only law in the tubes of the three paper tasks' legs into l1, the paper's ξ1 elsewhere;
@@ -45,14 +45,14 @@ PLAIN = {"goal_band": None, "tube_obstacles": False}
 WIDE = {"tube_inner": 0.4, "tube_outer": 0.7, "saturation_aware": True}
 
 VARIANTS: dict[str, dict[str, Any]] = {
-    "A": {**FROM_XI1, **PLAIN},
-    "B": {**PLAIN},
-    "C": {**FROM_XI1, **PLAIN, "saturation_aware": True},
-    "D": {**FROM_XI1, **PLAIN, "saturation_aware": True, "law_weight": 10.0},
-    "G": {**FROM_XI1, **PLAIN, **WIDE},
-    "H": {**FROM_XI1, **WIDE},
-    "I": {**FROM_XI1, **WIDE, "batches": 6000, "dagger_at": (0.3, 0.6, 0.85)},
-    "J": {
+    "T1": {**FROM_XI1, **PLAIN},
+    "T2": {**PLAIN},
+    "T3": {**FROM_XI1, **PLAIN, "saturation_aware": True},
+    "T4": {**FROM_XI1, **PLAIN, "saturation_aware": True, "law_weight": 10.0},
+    "T5": {**FROM_XI1, **PLAIN, **WIDE},
+    "T6": {**FROM_XI1, **WIDE},
+    "T7": {**FROM_XI1, **WIDE, "batches": 6000, "dagger_at": (0.3, 0.6, 0.85)},
+    "T8": {
         **FROM_XI1,
         **PLAIN,
         **WIDE,
@@ -60,7 +60,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "batches": 6000,
         "dagger_at": (0.3, 0.6, 0.85),
     },
-    "K": {**FROM_XI1, **WIDE, "tube_obstacles": False},
+    "T9": {**FROM_XI1, **WIDE, "tube_obstacles": False},
 }
 
 
