@@ -945,22 +945,14 @@ def train_provable_all(
         saturation_aware=config.provable_clip_aware,
         dagger_at=config.provable_dagger,
         threads=config.threads,
-        **(
-            {}
-            if config.provable_tube_radii is None
-            else dict(zip(("tube_inner", "tube_outer"), config.provable_tube_radii, strict=True))
-        ),
-        **(
-            {}
-            if config.provable_learning_rate is None
-            else {"learning_rate": config.provable_learning_rate}
-        ),
-        **(
-            {}
-            if config.provable_route_deepz is None
-            else {"route_deepz_factor": config.provable_route_deepz}
-        ),
     )
+    if config.provable_tube_radii is not None:
+        inner, outer = config.provable_tube_radii
+        pc = replace(pc, tube_inner=inner, tube_outer=outer)
+    if config.provable_learning_rate is not None:
+        pc = replace(pc, learning_rate=config.provable_learning_rate)
+    if config.provable_route_deepz is not None:
+        pc = replace(pc, route_deepz_factor=config.provable_route_deepz)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = {}

@@ -46,7 +46,6 @@ WIDE = {"tube_inner": 0.4, "tube_outer": 0.7, "saturation_aware": True}
 
 VARIANTS: dict[str, dict[str, Any]] = {
     "T1": {**FROM_XI1, **PLAIN},
-    "T2": {**PLAIN},
     "T3": {**FROM_XI1, **PLAIN, "saturation_aware": True},
     "T4": {**FROM_XI1, **PLAIN, "saturation_aware": True, "law_weight": 10.0},
     "T5": {**FROM_XI1, **PLAIN, **WIDE},
@@ -61,6 +60,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "dagger_at": (0.3, 0.6, 0.85),
     },
     "T9": {**FROM_XI1, **WIDE, "tube_obstacles": False},
+    "T10": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 10000,
+        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+    },
 }
 
 
