@@ -249,3 +249,23 @@ def test_the_training_options_reach_the_distillation(tmp_path, monkeypatch, caps
         with pytest.raises(SystemExit):
             train_main([*args, "--provable-tube-radii", bad])
         assert message in capsys.readouterr().err
+
+
+def test_the_measured_variants_are_valid_configurations():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "tube_variants", REPO / "scripts/tube_variants.py"
+    )
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert [leg.init for leg in mod.PAPER_TUBES] == ["sec5", "appendix_b", "hardware"]
+    for leg in mod.PAPER_TUBES:
+        assert all(Path(f).is_file() and k > 0 for f, k in leg.prefix)
+    for name, overrides in mod.VARIANTS.items():
+        c = replace(mod.BASE, **overrides)
+        assert c.teacher is Teacher.LAW_IN_TUBES and Path(c.fallback).is_file(), name
+        assert 0 <= c.tube_inner < c.tube_outer and all(0 < f < 1 for f in c.dagger_at), name
+    with pytest.raises(SystemExit):
+        mod.main(["T0", "out.safetensors"])
