@@ -202,19 +202,22 @@ def observe_jacobian(states: F64, goal: tuple[float, float]) -> F64:
 def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> TeacherLaw:
     """The teacher ``config`` names for ``goal`` (for ``LAW_IN_TUBES`` with its tubes,
     :func:`tube_states`)."""
-    if config.teacher is not Teacher.LAW_IN_TUBES:
-        return TeacherLaw(
-            scenario,
-            goal,
-            config.teacher,
-            config.k_ang,
-            config.k_turn,
-            law_clearance=config.law_clearance,
-        )
-    if config.fallback is None or not config.tube_legs:
-        raise ValueError(
-            f"the {Teacher.LAW_IN_TUBES.value} teacher needs ProvableConfig.fallback and tube_legs"
-        )
+    extra: dict[str, Any] = {}
+    if config.teacher is Teacher.LAW_IN_TUBES:
+        if config.fallback is None or not config.tube_legs:
+            raise ValueError(
+                f"the {Teacher.LAW_IN_TUBES.value} teacher needs ProvableConfig.fallback and "
+                "tube_legs"
+            )
+        extra = {
+            "fallback": load_skill(config.fallback, scenario.hash),
+            "tubes": tube_states(scenario, goal, config),
+            "tube_inner": config.tube_inner,
+            "tube_outer": config.tube_outer,
+            "heading_scale": config.heading_scale,
+            "goal_band": config.goal_band,
+            "tube_obstacles": config.tube_obstacles,
+        }
     return TeacherLaw(
         scenario,
         goal,
@@ -222,13 +225,7 @@ def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> Teache
         config.k_ang,
         config.k_turn,
         law_clearance=config.law_clearance,
-        fallback=load_skill(config.fallback, scenario.hash),
-        tubes=tube_states(scenario, goal, config),
-        tube_inner=config.tube_inner,
-        tube_outer=config.tube_outer,
-        heading_scale=config.heading_scale,
-        goal_band=config.goal_band,
-        tube_obstacles=config.tube_obstacles,
+        **extra,
     )
 
 
