@@ -184,9 +184,15 @@ class TeacherLaw:
         ``LAW_OR_ROUTE`` where the route follower takes over)."""
         if self._tree is not None:
             return self._blend(states)
-        a = self._law(states)
         if self._route is None:
+            a = self._law(states)
             return a, np.ones(len(a), dtype=np.bool_)
+        return self._law_or_follow(states)
+
+    def _law_or_follow(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
+        """The law where :meth:`law_is_safe`, the route follower elsewhere, and where the law
+        is safe (``LAW_OR_ROUTE``, ``LAW_OR_TURN``, and ``LAW_IN_TUBES`` in its tubes)."""
+        a = self._law(states)
         safe = self.law_is_safe(states)
         if not safe.all():
             a[~safe] = self._follow(states[~safe])
@@ -218,16 +224,20 @@ class TeacherLaw:
         x = np.ascontiguousarray(states, dtype=np.float64)
         a = self.fallback.skill_action(x, u_max) / np.array(u_max)
         w = self.tube_weight(x)
-        if self._clear_all is not None and (w > 0).any():
-            w[w > 0] *= self.law_is_safe(x[w > 0], self._clear_all)
         near = w > 0
-        if near.any():
+        if not near.any():
+            return a, np.asarray(w > 0.5)
+        if self._clear_all is None:
+            law, _ = self._law_or_follow(x[near])
+        else:
+            # Safe with the obstacles counted implies safe with the walls alone (the same loop,
+            # a clearance field nowhere larger on the same grid), so the states the law keeps
+            # need no follower: the law itself.
+            w[near] *= self.law_is_safe(x[near], self._clear_all)
+            near = w > 0
             law = self._law(x[near])
-            safe = self.law_is_safe(x[near])
-            if not safe.all():
-                law[~safe] = self._follow(x[near][~safe])
-            wn = w[near][:, None]
-            a[near] = wn * law + (1 - wn) * a[near]
+        wn = w[near][:, None]
+        a[near] = wn * law + (1 - wn) * a[near]
         return a, np.asarray(w > 0.5)
 
     def law_is_safe(
