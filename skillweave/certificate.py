@@ -413,7 +413,7 @@ class SkillRecord:
 
 @dataclass(frozen=True)
 class ScenarioRecord:
-    """The scenario: name, content hash and (version 3) its canonical TOML."""
+    """The scenario: name, content hash and (version 3 on) its canonical TOML."""
 
     name: str
     hash: str

@@ -49,7 +49,7 @@ def test_round_trip_and_check(
     path = doc.save(tmp_path / "c.json")
     back = Document.load(path)
     assert isinstance(back, Certificate) and back.to_dict() == doc.to_dict()
-    assert back.to_dict()["format"] == "skillweave-certificate" and back.to_dict()["version"] == 3
+    assert back.to_dict()["format"] == "skillweave-certificate" and back.to_dict()["version"] == 4
     for key in (
         "scenario",
         "task",

@@ -463,7 +463,7 @@ def test_malformed_documents_are_unreadable_naming_the_field(
         assert needle in str(e.value), (needle, str(e.value))
         assert main(["check", str(f)]) == 2
     with pytest.raises(CertificateFormatError, match="field version"):
-        Document.from_json(json.dumps({**good, "version": 4}))
+        Document.from_json(json.dumps({**good, "version": 5}))
     # An optional field left out reads as null: well-formed, but not the regenerated document.
     absent = copy.deepcopy(good)
     del absent["strategy"][0]["certify_seed"]

@@ -158,7 +158,7 @@ fn certificates_round_trip_check_and_reject_tampering() {
         Certificate::from_json("{"),
         Err(CertificateError::Json { .. })
     ));
-    let bumped = text.replacen("\"version\": 3", "\"version\": 99", 1);
+    let bumped = text.replacen("\"version\": 4", "\"version\": 99", 1);
     assert_ne!(bumped, text);
     assert!(
         matches!(Certificate::from_json(&bumped), Err(CertificateError::Malformed { field, .. }) if field == "version")
@@ -250,6 +250,26 @@ fn the_certificate_carries_its_scenario_and_old_versions_still_check() {
         matches!(parsed.scenario(), Err(CertificateError::Field { field, .. }) if field == "scenario.name")
     );
     assert_eq!(run(&other, None).mismatch.unwrap().field, "scenario.name");
+    // Version 3 (the fields of version 4, computed with the platform libm's sin/cos): read and
+    // regenerated as before; where it differs, the mismatch says why an older document may.
+    let mut v3 = doc(&cert);
+    v3["version"] = 3.into();
+    assert!(run(&v3, None).checks, "{:?}", run(&v3, None));
+    let mut t = cert.clone();
+    for v in &mut t.strategy[0].steps[0].hull_vertices {
+        v[0] *= 0.8;
+    }
+    let current = run(&doc(&t), None).mismatch.expect("an edited set");
+    assert!(!current.expected.contains("libm"), "{current:?}");
+    let mut older = doc(&t);
+    older["version"] = 3.into();
+    let m = run(&older, None).mismatch.expect("an edited set");
+    assert_eq!(m.field, current.field);
+    assert!(
+        m.expected
+            .contains("a version-3 document, computed with the platform libm's sin/cos"),
+        "{m:?}"
+    );
     // A version-3 document without its scenario is not the regenerated one.
     let mut absent = doc(&cert);
     absent["scenario"].as_object_mut().unwrap().remove("toml");

@@ -20,6 +20,9 @@
 //! [`Mismatch`] (the document does not check); or a [`CertificateError`] when the input is not
 //! a readable document of this schema (malformed, wrong version). A genuine diagnosis
 //! (`verified = false`) is reproduced but certifies nothing: `checks = false`, no mismatch.
+//! A document of a version before [`NUMERICS_SINCE`] was computed with the platform libm's
+//! `sin`/`cos`: it is regenerated like any other, and a mismatch in it says that this build
+//! computes its own (so it checks only where the last bits did not matter, e.g. no later leg).
 //!
 //! `reseed` additionally re-runs the chosen strategy with the certifying seeds of another session
 //! seed (a robustness check reported beside the verdict, which it does not change; none in
@@ -29,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::diff::{first_difference, Mismatch, IGNORED, SET_TOLERANCE};
-use super::schema::{BoundDoc, Certificate};
+use super::schema::{BoundDoc, Certificate, NUMERICS_SINCE, VERSION};
 use super::structure::first_violation;
 use super::world::CARRIED_SOURCE;
 use super::CertificateError;
@@ -133,16 +136,37 @@ pub fn check(
     progress: &mut dyn FnMut(&str, Progress) -> bool,
 ) -> Result<CheckReport, CertificateError> {
     let cert = Certificate::from_value(doc)?;
+    let noted = |m: Mismatch| older_numerics(m, cert.version);
     match regenerate(doc, &cert, scenario, skills, reseed, progress) {
         Ok(r) => Ok(r),
-        Err(Stop::Differs(b)) => Ok(CheckReport::differs(b.0, b.1)),
+        Err(Stop::Differs(b)) => Ok(CheckReport::differs(noted(b.0), b.1)),
         // A limit or an interrupt is not a finding about the document.
         Err(Stop::Compose(e)) if e.is_limit_or_interrupt() => Err(e.into()),
         Err(Stop::Compose(e)) => Ok(CheckReport::differs(
-            Mismatch::new(compose_field(&e), "a document the re-run fails on", e),
+            noted(Mismatch::new(
+                compose_field(&e),
+                "a document the re-run fails on",
+                e,
+            )),
             None,
         )),
     }
+}
+
+/// `m` with the reason an older document may differ added to its expected value, for a
+/// document of a version before [`NUMERICS_SINCE`] (computed with the platform libm's
+/// `sin`/`cos`, not this crate's).
+fn older_numerics(mut m: Mismatch, version: u32) -> Mismatch {
+    if version < NUMERICS_SINCE {
+        m.expected = format!(
+            "{} (a version-{version} document, computed with the platform libm's sin/cos; this \
+             build computes its own, since version {NUMERICS_SINCE}, and a later leg's seed \
+             derives from its start set's bits: re-verify to get a version-{VERSION} \
+             certificate)",
+            m.expected
+        );
+    }
+    m
 }
 
 /// A [`CertificateError::Field`] as a [`Mismatch`] (any other error as one on `(document)`).
@@ -318,6 +342,8 @@ fn regenerate(
     if cert.version < 3 {
         as_version_2(&mut value);
     }
+    // Versions 3 and 4 have the same fields; the numbers are compared as they are.
+    value["version"] = Value::from(cert.version);
     let bound = Some(regenerated.bound.clone());
     if let Some(m) = first_difference(doc, &value) {
         return Err(Stop::Differs(Box::new((m, bound))));

@@ -20,7 +20,7 @@ use thiserror::Error;
 
 pub use check::{check, check_json, CheckReport, Reseeded};
 pub use diff::{Mismatch, SET_TOLERANCE};
-pub use schema::{BoundKind, Certificate, FORMAT, READABLE, VERSION};
+pub use schema::{BoundKind, Certificate, FORMAT, NUMERICS_SINCE, READABLE, VERSION};
 pub use tube::{search_tube, Tube};
 
 /// Errors of reading and checking certificates.

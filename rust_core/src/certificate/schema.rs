@@ -29,10 +29,17 @@ use crate::scenario::Scenario;
 
 /// The `format` field.
 pub const FORMAT: &str = "skillweave-certificate";
-/// The schema version written.
-pub const VERSION: u32 = 3;
-/// The schema versions read (version 2: no `scenario.toml`, no `skills_folder`).
-pub const READABLE: [u32; 2] = [2, 3];
+/// The schema version written: 4, the fields of version 3 computed with this crate's own
+/// `sin`/`cos` ([`crate::math::sin_cos`]), so the same on every platform.
+pub const VERSION: u32 = 4;
+/// The schema versions read (version 2: no `scenario.toml`, no `skills_folder`; version 3: the
+/// fields of version 4, computed with the platform libm's `sin`/`cos`, see [`NUMERICS_SINCE`]).
+pub const READABLE: [u32; 3] = [2, 3, 4];
+/// The first version computed with this crate's own `sin`/`cos`. Earlier documents were computed
+/// with the platform libm's, which differ from it in the last bits: `check` regenerates them as
+/// before, and where they differ it says so (a later leg's seed is a digest of its start set's
+/// bits, so one bit changes the leg's samples).
+pub const NUMERICS_SINCE: u32 = 4;
 
 /// The time semantics, as stored in every certificate (see [`crate::compose::semantics`]).
 pub const SEMANTICS: &str = "w = L(x_0) L(x_1) ... L(x_F); the DFA starts in q0 and reads L(x_0) first. \
