@@ -4,7 +4,10 @@ Runs the task's two DFA transitions (start -> l3 with the shipped skill
 ``agents/skills/paper/l3.safetensors``, then l3 -> l1 with ``l1.safetensors``, the second from the
 first's final set; the first from the scenario's ``sec5`` initial set), M = 600,000 and eps = 0.03,
 in ``segment`` and ``step`` modes, and prints the CPU model, the load, the SIMD path the network
-kernel took (``skillweave._core.simd_path``; ``SKILLWEAVE_SIMD`` forces one), the time per stage,
+kernel took (``skillweave._core.simd_path``; ``SKILLWEAVE_SIMD`` forces one), this machine's
+fused multiply-add peak on that path measured at the start and at the end of the run
+(``skillweave._core.madd_peak``: the network stage is printed against the time its
+multiply-adds take at that peak, since a shared machine's speed varies), the time per stage,
 sample-steps per second, and the same computation by a fair NumPy/SciPy implementation measured
 in the same run, with the ratio per step against it: the network in float32 through BLAS
 matmuls (as torch runs it), box sampling where the engine samples a box, the padded hull sampled
@@ -25,13 +28,15 @@ import argparse
 import os
 import time
 from dataclasses import dataclass, field
+from itertools import pairwise
 from pathlib import Path
+from typing import Literal, cast
 
 import numpy as np
 from safetensors.numpy import load as load_tensors
 from scipy.spatial import ConvexHull
 
-from skillweave._core import Scenario, Skill, load_skill, simd_path, simd_paths
+from skillweave._core import Scenario, Skill, load_skill, madd_peak, simd_path, simd_paths
 from skillweave.chain import Leg, initial_box, run_chain
 from skillweave.paper.reproduce import paper_order_legs
 
@@ -423,13 +428,63 @@ def rust_run(
     return tot, steps, verdicts
 
 
-def report(mode: str, label: str, m: int, tot: dict[str, float], steps: list[int]) -> None:
+THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+"""The threads the engine's pool runs (the CPUs this process may use)."""
+
+
+def madds_per_eval() -> list[int]:
+    """Multiply-adds of one network evaluation of each leg's skill (l3, then l1)."""
+    out = []
+    for name in ("l3", "l1"):
+        meta = cast(dict[str, list[int]], load_skill(SKILLS / f"{name}.safetensors").metadata)
+        out.append(sum(a * b for a, b in pairwise(meta["layer_sizes"])))
+    return out
+
+
+def measure_peak(precisions: list[str]) -> dict[str, float]:
+    """This machine's fused multiply-add rate now, per precision, on the engine's threads and on
+    one (``skillweave._core.madd_peak``, the network kernel's path), printed; the former
+    returned."""
+    peak: dict[str, float] = {}
+    parts = []
+    for p in precisions:
+        prec = cast(Literal["f64", "f32"], p)
+        all_ = madd_peak(prec, threads=THREADS or 1, seconds=0.3)
+        one = madd_peak(prec, threads=1, seconds=0.3)
+        peak[p] = float(all_["per_second"])
+        parts.append(
+            f"{p} {all_['per_second'] / 1e9:.1f} G/s on {all_['threads']} threads "
+            f"(1 thread: {one['per_second'] / 1e9:.1f})"
+        )
+    print(f"multiply-add peak now ({simd_path()} path): " + "; ".join(parts) + f"; {load()}")
+    return peak
+
+
+def report(
+    mode: str,
+    label: str,
+    m: int,
+    tot: dict[str, float],
+    steps: list[int],
+    peak: float | None = None,
+) -> None:
+    """One Rust run's totals and stages; with ``peak`` (multiply-adds per second measured in this
+    run), the network stage against the time its multiply-adds take at that peak."""
     n_steps = sum(steps)
     print(
         f"[{mode}] Rust engine{label}: {n_steps} steps {steps}, total {tot['total']:.3f} s, "
         f"{m * n_steps / tot['total']:.3g} sample-steps/s"
     )
     print("    " + ", ".join(f"{k} {v:.3f}" for k, v in tot.items() if k != "total"))
+    if peak:
+        # A chain that stops early has fewer legs than skills.
+        madds = m * sum(n * k for n, k in zip(steps, madds_per_eval(), strict=False))
+        floor = madds / peak
+        print(
+            f"    network: {madds / 1e9:.1f} G multiply-adds, {floor:.3f} s at the peak measured "
+            f"in this run; the stage (observation and post-processing included) took "
+            f"{tot['network']:.3f} s = {100 * floor / max(tot['network'], 1e-12):.0f} % of the peak"
+        )
 
 
 def cpu_model() -> str:
@@ -496,6 +551,7 @@ def main() -> None:
         f"CPU: {cpu_model()}, {os.cpu_count()} logical cores; {load()}; network kernel SIMD "
         f"path (f64 and f32): {simd_path()} (this CPU has: {', '.join(simd_paths())})"
     )
+    peak = measure_peak(list(dict.fromkeys(args.precision)))
     for mode in args.modes:
         precisions = [p for p in args.precision if mode != "step" or p == "f64"]
         if not precisions:
@@ -505,7 +561,7 @@ def main() -> None:
         for prec in precisions:
             tot, steps, verdicts = rust_run(sc, mode, m, eps, args.horizon, seed=0, precision=prec)
             print()
-            report(mode, f" [{prec}]", m, tot, steps)
+            report(mode, f" [{prec}]", m, tot, steps, peak[prec])
             runs[prec] = (tot, steps)
             for v in verdicts:
                 print(f"    verdict: {v}")
@@ -519,6 +575,7 @@ def main() -> None:
                     m,
                     tot,
                     steps,
+                    peak[prec],
                 )
                 for v in verdicts:
                     print(f"    verdict: {v}")
@@ -569,6 +626,8 @@ def main() -> None:
                 f"({tot['total'] / max(n, 1) * 1e3:.1f} ms/step, "
                 f"{mm * n / tot['total']:.3g} sample-steps/s)"
             )
+    print()
+    measure_peak(list(dict.fromkeys(args.precision)))
 
 
 if __name__ == "__main__":

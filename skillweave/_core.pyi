@@ -409,6 +409,15 @@ def simd_path() -> str:
 def simd_paths() -> list[str]:
     """The SIMD paths this CPU has, narrowest first."""
 
+def madd_peak(
+    precision: Literal["f64", "f32"] = "f64", threads: int = 1, seconds: float = 0.2
+) -> dict[str, Any]:
+    """The machine's fused multiply-add rate on the network kernel's path, measured now:
+    independent register-resident chains in ``precision`` on ``threads`` threads for about
+    ``seconds`` (GIL released). Keys: ``path``, ``precision``, ``threads``, ``seconds``,
+    ``per_second`` (all threads) and ``per_thread``. ``ParameterError`` naming ``threads``,
+    ``seconds``, ``precision`` or the SIMD setting when one is invalid."""
+
 # ---------------------------------------------------------------------------------------------
 # ---- ltl / dfa (src/python/ltl.rs, src/python/dfa.rs)
 # Formula errors raise FormulaError with a ``span`` attribute: the (start, end) byte range.

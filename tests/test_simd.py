@@ -64,3 +64,27 @@ def test_every_path_the_cpu_has_gives_the_same_bits_and_others_are_refused() -> 
             assert "lacks" in got, got
     bad = run_child("sse9")
     assert bad.startswith("ParameterError") and SIMD_ENV in bad and "sse9" in bad, bad
+
+
+def test_the_multiply_add_peak_is_measured_on_the_kernels_path() -> None:
+    from skillweave._core import ParameterError, madd_peak
+
+    for precision in ("f64", "f32"):
+        p = madd_peak(precision, threads=2, seconds=0.02)
+        assert p["path"] == simd_path() and p["precision"] == precision and p["threads"] == 2
+        assert len(p["per_thread"]) == 2 and p["seconds"] >= 0.02
+        # The total is over the slowest thread's time: at most the sum of the threads' rates.
+        assert 0 < p["per_second"] <= sum(p["per_thread"]) * (1 + 1e-12)
+    for kwargs, name in (
+        ({"threads": 0}, "threads"),
+        ({"threads": -3}, "threads"),
+        ({"seconds": 0.0}, "seconds"),
+        ({"seconds": float("nan")}, "seconds"),
+        ({"precision": "f16"}, "precision"),
+    ):
+        try:
+            madd_peak(**kwargs)  # type: ignore[arg-type]
+        except ParameterError as e:
+            assert name in str(e), (kwargs, str(e))
+        else:
+            raise AssertionError(f"{kwargs} accepted")

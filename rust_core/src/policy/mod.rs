@@ -11,6 +11,8 @@
 //! - [`action`]: clip / tanh-squash post-processing and input scaling.
 //! - [`observation`]: the [`ObservationFn`] seam and the stand-in `goal_relative_v1` transform.
 //! - [`lipschitz`]: spectral-norm bounds.
+//! - [`peak`]: [`madd_peak`], the machine's multiply–add peak on the kernel's path, measured now
+//!   (a calibration for benchmarks).
 //! - [`precision`]: [`NetworkPrecision`], the arithmetic the network is evaluated in (`f64` or
 //!   `f32`).
 //! - [`simd`]: [`SimdPath`], the instruction set the kernel runs on (and the `SKILLWEAVE_SIMD`
@@ -28,6 +30,7 @@ pub mod load;
 pub mod mlp;
 pub mod normalize;
 pub mod observation;
+pub mod peak;
 pub mod precision;
 pub mod simd;
 pub mod skill;
@@ -40,6 +43,7 @@ pub use format::{
 };
 pub use load::{load_skill, skill_from_bytes, skill_from_container, ACTION_DIM};
 pub use observation::{goal_relative_v1, ObservationFn, PositionBox};
+pub use peak::{madd_peak, MaddPeak};
 pub use precision::NetworkPrecision;
 pub use simd::{SimdPath, SIMD_ENV};
 pub use skill::{Skill, SkillLipschitz};

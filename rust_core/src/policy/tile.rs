@@ -59,6 +59,10 @@ pub(crate) trait Element: Copy + Send + Sync + 'static {
         n: usize,
         io: &mut I,
     );
+    /// [`CHAINS`] independent chains of `rounds` fused multiply–adds each, one register wide,
+    /// on `kernel`'s path (the machine's multiply–add peak, see [`madd_chains`]): a value of
+    /// the result, so that nothing is skipped, and the multiply–adds per round.
+    fn chains(kernel: Kernel, rounds: usize) -> (Self, usize);
 }
 
 /// Where a tile's inputs come from and its outputs go: the kernel asks for `m ≤ t` rows at a
@@ -132,6 +136,16 @@ impl Element for f64 {
         let _ = kernel;
         forward_impl::<Scalar, I, 8, 4>((), layers, act, n, io)
     }
+    fn chains(kernel: Kernel, rounds: usize) -> (Self, usize) {
+        #[cfg(target_arch = "x86_64")]
+        match kernel.path() {
+            SimdPath::Avx512 => return x86::chains_avx512(kernel, rounds),
+            SimdPath::Avx2 => return x86::chains_avx2(kernel, rounds),
+            SimdPath::Scalar => {}
+        }
+        let _ = kernel;
+        chains_impl::<Scalar>((), rounds)
+    }
 }
 
 impl Element for f32 {
@@ -169,6 +183,16 @@ impl Element for f32 {
         let _ = kernel;
         forward_impl::<ScalarF32, I, 8, 4>((), layers, act, n, io)
     }
+    fn chains(kernel: Kernel, rounds: usize) -> (Self, usize) {
+        #[cfg(target_arch = "x86_64")]
+        match kernel.path() {
+            SimdPath::Avx512 => return x86::chains_avx512_f32(kernel, rounds),
+            SimdPath::Avx2 => return x86::chains_avx2_f32(kernel, rounds),
+            SimdPath::Scalar => {}
+        }
+        let _ = kernel;
+        chains_impl::<ScalarF32>((), rounds)
+    }
 }
 
 /// `out = act(x Wᵀ + b)` for `n` rows through every layer: `x` row-major `(n, in)`, `out`
@@ -190,6 +214,12 @@ pub(crate) fn forward<E: Element>(
     );
     let mut io = RowMajor { x, out, d, o };
     E::forward(kernel, layers, act, n, &mut io)
+}
+
+/// [`Element::chains`]: `rounds` rounds of [`CHAINS`] register-wide fused multiply–adds in `E` on
+/// `kernel`'s path; returns a value of the result and the multiply–adds per round.
+pub(crate) fn madd_chains<E: Element>(kernel: Kernel, rounds: usize) -> (E, usize) {
+    E::chains(kernel, rounds)
 }
 
 /// The network through every layer for `n` rows that `io` fills (with the first layer's
@@ -292,7 +322,7 @@ impl Lanes for ScalarF32 {
 mod x86 {
     use std::arch::x86_64::*;
 
-    use super::{forward_impl, Lanes, TileIo};
+    use super::{chains_impl, forward_impl, Lanes, TileIo};
     use crate::policy::format::Activation;
     use crate::policy::mlp::Layer;
     use crate::policy::simd::{Avx2Token, Avx512Token, Kernel};
@@ -307,7 +337,7 @@ mod x86 {
         (
             $(#[$doc:meta])* $name:ident($reg:ty, $elem:ty, $n:literal), token = $token:ident,
             features = $features:literal, tile = ($c:literal, $g:literal),
-            entry = $entry:ident / $inner:ident,
+            entry = $entry:ident / $inner:ident, chains = $chains:ident / $chains_inner:ident,
             ops = ($set1:ident, $loadu:ident, $storeu:ident, $fmadd:ident, $max:ident, $zero:ident)
         ) => {
             $(#[$doc])*
@@ -371,13 +401,26 @@ mod x86 {
                 // SAFETY: the token proves the features `$inner` is compiled with.
                 unsafe { $inner(t, layers, act, n, io) }
             }
+
+            /// The multiply–add chains compiled with the path's features.
+            #[target_feature(enable = $features)]
+            fn $chains_inner(t: $token, rounds: usize) -> ($elem, usize) {
+                chains_impl::<$name>(t, rounds)
+            }
+
+            /// The multiply–add chains on this register type; `kernel` must be for this path.
+            pub(super) fn $chains(kernel: Kernel, rounds: usize) -> ($elem, usize) {
+                let t = $token::of(kernel).expect("a kernel for this path");
+                // SAFETY: the token proves the features `$chains_inner` is compiled with.
+                unsafe { $chains_inner(t, rounds) }
+            }
         };
     }
 
     x86_lanes! {
         /// Four doubles (AVX2 + FMA); 16-row tiles, two outputs per block.
         Avx2(__m256d, f64, 4), token = Avx2Token, features = "avx2,fma", tile = (4, 2),
-        entry = forward_avx2 / forward_avx2_tf,
+        entry = forward_avx2 / forward_avx2_tf, chains = chains_avx2 / chains_avx2_tf,
         ops = (_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_max_pd,
                _mm256_setzero_pd)
     }
@@ -386,7 +429,7 @@ mod x86 {
         /// Eight doubles (AVX-512F, which includes the fused multiply–add); 24-row tiles, eight
         /// outputs per block.
         Avx512(__m512d, f64, 8), token = Avx512Token, features = "avx512f", tile = (3, 8),
-        entry = forward_avx512 / forward_avx512_tf,
+        entry = forward_avx512 / forward_avx512_tf, chains = chains_avx512 / chains_avx512_tf,
         ops = (_mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd, _mm512_fmadd_pd, _mm512_max_pd,
                _mm512_setzero_pd)
     }
@@ -395,6 +438,7 @@ mod x86 {
         /// Eight floats (AVX2 + FMA); 32-row tiles, two outputs per block.
         Avx2F32(__m256, f32, 8), token = Avx2Token, features = "avx2,fma", tile = (4, 2),
         entry = forward_avx2_f32 / forward_avx2_f32_tf,
+        chains = chains_avx2_f32 / chains_avx2_f32_tf,
         ops = (_mm256_set1_ps, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_fmadd_ps, _mm256_max_ps,
                _mm256_setzero_ps)
     }
@@ -403,9 +447,37 @@ mod x86 {
         /// Sixteen floats (AVX-512F); 48-row tiles, eight outputs per block.
         Avx512F32(__m512, f32, 16), token = Avx512Token, features = "avx512f", tile = (3, 8),
         entry = forward_avx512_f32 / forward_avx512_f32_tf,
+        chains = chains_avx512_f32 / chains_avx512_f32_tf,
         ops = (_mm512_set1_ps, _mm512_loadu_ps, _mm512_storeu_ps, _mm512_fmadd_ps, _mm512_max_ps,
                _mm512_setzero_ps)
     }
+}
+
+/// Independent chains of [`chains_impl`]: enough to keep two multiply–add pipes busy through a
+/// latency of up to six cycles, few enough to stay in the 16 registers of AVX2 with the two
+/// operands.
+pub(crate) const CHAINS: usize = 12;
+
+/// [`CHAINS`] registers, each `x ← 0.9999·x + 10⁻⁴` `rounds` times (independent chains, no
+/// memory access: the path's multiply–add peak); the lanes summed, and the multiply–adds per
+/// round.
+#[inline(always)]
+fn chains_impl<V: Lanes>(t: V::Token, rounds: usize) -> (V::E, usize) {
+    let w = V::splat(t, V::E::from_f64(0.9999));
+    let c = V::splat(t, V::E::from_f64(1e-4));
+    let mut acc: [V; CHAINS] = std::array::from_fn(|i| V::splat(t, V::E::from_f64(i as f64)));
+    for _ in 0..rounds {
+        for a in &mut acc {
+            *a = V::madd(w, *a, c);
+        }
+    }
+    let mut buf = [V::E::ZERO; 16];
+    let mut sum = 0.0;
+    for a in acc {
+        a.store(&mut buf);
+        sum += buf[..V::N].iter().map(|v| v.to_f64()).sum::<f64>();
+    }
+    (V::E::from_f64(sum), CHAINS * V::N)
 }
 
 /// A layer's weights repacked for blocks of `G` outputs (then 2, then 1): for each block, the

@@ -406,10 +406,44 @@ fn simd_paths() -> Vec<&'static str> {
         .collect()
 }
 
+/// The machine's fused multiply–add rate on the network kernel's path, measured now
+/// (`policy::madd_peak`): independent register-resident chains in `precision` on `threads`
+/// threads for about `seconds`, with the GIL released. A dict: `path`, `precision`, `threads`,
+/// `seconds`, `per_second` (all threads) and `per_thread`. `ParameterError` naming `threads`,
+/// `seconds`, `precision` or the SIMD setting when one is invalid.
+#[pyfunction]
+#[pyo3(signature = (precision="f64", threads=1, seconds=0.2))]
+fn madd_peak<'py>(
+    py: Python<'py>,
+    precision: &str,
+    threads: i64,
+    seconds: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let precision = precision_of(precision)?;
+    let threads = usize::try_from(threads).map_err(|_| {
+        parameter_error(format!(
+            "threads: found {threads}, expected an integer in 1..={}",
+            policy::peak::MAX_THREADS
+        ))
+    })?;
+    let p = py
+        .detach(|| policy::madd_peak(precision, threads, seconds))
+        .map_err(|e| parameter_error(e.to_string()))?;
+    let d = PyDict::new(py);
+    d.set_item("path", p.path.as_str())?;
+    d.set_item("precision", p.precision.as_str())?;
+    d.set_item("threads", p.threads)?;
+    d.set_item("seconds", p.seconds)?;
+    d.set_item("per_second", p.per_second)?;
+    d.set_item("per_thread", p.per_thread)?;
+    Ok(d)
+}
+
 /// Adds this module's classes and functions to the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simd_path, m)?)?;
     m.add_function(wrap_pyfunction!(simd_paths, m)?)?;
+    m.add_function(wrap_pyfunction!(madd_peak, m)?)?;
     m.add("SIMD_ENV", policy::SIMD_ENV)?;
     m.add_class::<PySkill>()?;
     m.add_function(wrap_pyfunction!(load_skill, m)?)?;
