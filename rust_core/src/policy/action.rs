@@ -44,6 +44,39 @@ impl ActionMap {
         }
     }
 
+    /// `u = apply(a) ⊙ u_max` for every row of two outputs `(y0[r], y1[r])` into `out[r]`: the
+    /// same values as [`ActionMap::apply`] row by row and the scaling, the kind matched once.
+    #[inline(always)]
+    pub(crate) fn inputs_into(
+        &self,
+        y0: impl Iterator<Item = f64>,
+        y1: impl Iterator<Item = f64>,
+        u_max: [f64; 2],
+        out: &mut [[f64; 2]],
+    ) {
+        let (lo, hi) = ([self.low[0], self.low[1]], [self.high[0], self.high[1]]);
+        let rows = out.iter_mut().zip(y0.zip(y1));
+        match self.kind {
+            ActionKind::Clip => {
+                for (u, (a0, a1)) in rows {
+                    *u = [
+                        a0.clamp(lo[0], hi[0]) * u_max[0],
+                        a1.clamp(lo[1], hi[1]) * u_max[1],
+                    ];
+                }
+            }
+            ActionKind::TanhSquash => {
+                let squash = |z: f64, lo: f64, hi: f64| lo + 0.5 * (z.tanh() + 1.0) * (hi - lo);
+                for (u, (a0, a1)) in rows {
+                    *u = [
+                        squash(a0, lo[0], hi[0]) * u_max[0],
+                        squash(a1, lo[1], hi[1]) * u_max[1],
+                    ];
+                }
+            }
+        }
+    }
+
     /// The Lipschitz constant of each component map (clip: 1; squash: `(high − low) / 2`, since
     /// `tanh` is 1-Lipschitz).
     pub fn scales(&self) -> Vec<f64> {

@@ -16,36 +16,62 @@ use super::simd::{active_kernel, Kernel};
 use super::tile::{Element, TileIo};
 
 thread_local! {
-    /// [`Skill::inputs_into`]'s per-thread scratch: one tile of observations.
+    /// [`Skill::inputs_into`]'s per-thread scratch: one block of normalised observations.
     static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-/// [`Skill::inputs_into`]'s pipeline as the network kernel's [`TileIo`]: each tile of states is
-/// observed, normalised and rounded to the network's type straight into the kernel's tile, and
-/// each tile of outputs goes through the action map and the input scaling straight into the
-/// inputs, so a state is read once and nothing but the tile leaves the cache.
+/// States observed and normalised at once by [`LawTiles`] (a multiple of every tile height:
+/// 16, 32, 24 and 48 rows), so that the per-call costs of the observation's `sin`/`cos` and the
+/// normalisation are paid once per block rather than once per tile.
+const OBS_BLOCK: usize = 384;
+
+/// [`Skill::inputs_into`]'s pipeline as the network kernel's [`TileIo`]: the states are observed
+/// and normalised a block of [`OBS_BLOCK`] at a time into the per-thread scratch, each tile is
+/// rounded from it to the network's type straight into the kernel's tile, and each tile of
+/// outputs goes through the action map and the input scaling straight into the inputs, so a
+/// state is read once and nothing but a block leaves the cache.
 struct LawTiles<'a> {
     skill: &'a Skill,
     states: &'a [[f64; 3]],
     out: &'a mut [[f64; 2]],
     u_max: [f64; 2],
     obs: &'a mut Vec<f64>,
+    /// The rows `block..block + block_len` are in `obs` (feature-major, stride [`OBS_BLOCK`]).
+    block: usize,
+    block_len: usize,
     finite: bool,
+}
+
+impl LawTiles<'_> {
+    /// Observes and normalises the block of states from row `t0` into `obs`.
+    fn observe_block(&mut self, t0: usize) {
+        let d = self.skill.obs_dim();
+        let len = (self.states.len() - t0).min(OBS_BLOCK);
+        let states = &self.states[t0..t0 + len];
+        // No early exit, so the test vectorises.
+        self.finite &= states.iter().fold(true, |ok, s| {
+            ok & s[0].is_finite() & s[1].is_finite() & s[2].is_finite()
+        });
+        self.obs.resize(d * OBS_BLOCK, 0.0);
+        self.skill
+            .observation
+            .observe_columns(states, self.obs, OBS_BLOCK);
+        if let Some(n) = &self.skill.normalizer {
+            n.apply_columns(self.obs, OBS_BLOCK, len);
+        }
+        (self.block, self.block_len) = (t0, len);
+    }
 }
 
 impl<E: Element> TileIo<E> for LawTiles<'_> {
     #[inline(always)]
     fn fill(&mut self, t0: usize, m: usize, t: usize, x: &mut [E]) {
-        let d = self.skill.obs_dim();
-        let states = &self.states[t0..t0 + m];
-        self.finite &= states.iter().all(|s| s.iter().all(|v| v.is_finite()));
-        self.obs.resize(d * t, 0.0);
-        self.skill.observation.observe_columns(states, self.obs, t);
-        if let Some(n) = &self.skill.normalizer {
-            n.apply_columns(self.obs, t, m);
+        if t0 < self.block || t0 + m > self.block + self.block_len {
+            self.observe_block(t0);
         }
-        for (xc, oc) in x.chunks_exact_mut(t).zip(self.obs.chunks_exact(t)) {
-            for (v, o) in xc[..m].iter_mut().zip(&oc[..m]) {
+        let r0 = t0 - self.block;
+        for (xc, oc) in x.chunks_exact_mut(t).zip(self.obs.chunks_exact(OBS_BLOCK)) {
+            for (v, o) in xc[..m].iter_mut().zip(&oc[r0..r0 + m]) {
                 *v = E::from_f64(*o);
             }
         }
@@ -53,11 +79,12 @@ impl<E: Element> TileIo<E> for LawTiles<'_> {
     #[inline(always)]
     fn emit(&mut self, t0: usize, m: usize, t: usize, y: &[E]) {
         let (y0, y1) = (&y[..m], &y[t..t + m]);
-        for ((u, a0), a1) in self.out[t0..t0 + m].iter_mut().zip(y0).zip(y1) {
-            let mut a = [a0.to_f64(), a1.to_f64()];
-            self.skill.action.apply(&mut a);
-            *u = [a[0] * self.u_max[0], a[1] * self.u_max[1]];
-        }
+        self.skill.action.inputs_into(
+            y0.iter().map(|v| v.to_f64()),
+            y1.iter().map(|v| v.to_f64()),
+            self.u_max,
+            &mut self.out[t0..t0 + m],
+        );
     }
 }
 
@@ -319,6 +346,8 @@ impl Skill {
                 out,
                 u_max,
                 obs,
+                block: 0,
+                block_len: 0,
                 finite: true,
             };
             match precision {
