@@ -193,8 +193,8 @@ def test_the_factored_deepz_term_equals_the_materialised_one(sizes):
 
 
 def test_the_shipped_provable_l1_proves_the_sec5_strategy(paper):
-    """ξ3 then the shipped provable l1 skill: proven at the real V with 64 error symbols per
-    piece, and not with 24 within a small budget (docs/proven.md)."""
+    """ξ3 then the shipped provable l1 skill: proven at the real V with the default 256 error
+    symbols per piece, and not with 24 within a small budget (docs/proven.md)."""
     root = Path(__file__).resolve().parents[1] / "agents/skills"
     skills = [
         skillweave.load_skill(root / "paper/l3.safetensors", paper.hash),
@@ -207,7 +207,7 @@ def test_the_shipped_provable_l1_proves_the_sec5_strategy(paper):
         (1, [(["l1"], avoid)], [([], avoid)], 40),
     ]
     box = (tuple(init.lower), tuple(init.upper))
-    rep = prove_strategy(paper, skills, box, legs, max_pieces=2000, max_errors=64)
+    rep = prove_strategy(paper, skills, box, legs, max_pieces=2000, max_errors=256)
     assert rep["verdict"] == "proven", rep["failure"]
     assert [len(leg["steps"]) for leg in rep["legs"]] == [7, 21]
     fewer = prove_strategy(paper, skills, box, legs, max_pieces=200, max_errors=24)

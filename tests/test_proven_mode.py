@@ -231,17 +231,16 @@ def test_the_whole_sec5_task_is_proven_with_the_provable_skill_set(paper: Scenar
     assert isinstance(weaker, Diagnosis), weaker.summary()
 
 
-def test_appendix_b_is_proven_with_the_walls_only_l1_of_the_provable_set(paper: Scenario) -> None:
+def test_appendix_b_is_proven_with_the_provable_set(paper: Scenario) -> None:
     """Appendix B with the provable set: ξ3 into ℓ3 and ξ2 into ℓ2 (the paper's), then the leg
-    into ℓ1 that starts in ℓ2 heading away from it. The set's first l1 is not provable there
-    (its turn at full speed; docs/proven.md), so the search goes on to its second, the walls-only
-    `l1_turn`, whose leg is proven: the certificate is `proven`, names that skill, checks, and
+    into ℓ1 that starts in ℓ2 heading away from it, proven with the set's first l1 (the law in
+    its tubes, docs/proven.md): the certificate is `proven`, names that skill, checks, and
     adversarial robots leave no set."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
     doc = verify(paper, "appendix_b", mode="proven", skills=str(skills), progress=False)
     assert isinstance(doc, Certificate), doc.summary()
     assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
-    assert [leg.skill for leg in doc.strategy] == ["l3", "l2", "l1_turn"]
+    assert [leg.skill for leg in doc.strategy] == ["l3", "l2", "l1"]
     assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
     r = check(doc)
     assert r.checks, r.message
@@ -251,11 +250,12 @@ def test_appendix_b_is_proven_with_the_walls_only_l1_of_the_provable_set(paper: 
 
 def test_hardware_is_proven_with_the_provable_set(paper: Scenario) -> None:
     """The hardware task (ℓ2, then ℓ1, avoiding ℓ4-ℓ6) with the provable set and the default
-    256 error symbols per piece: ξ2 into ℓ2 (the paper's), then the walls-only `l1_turn` from ℓ2
-    (the set's first l1 is refuted there by a probe). With 64 symbols (the default before) that
-    leg exhausts the piece budget at step 27 (docs/proven.md); with 256 the correlations the
-    last approach needs are kept and it is proven without a split. The certificate records the
-    budget, checks, and adversarial robots leave no set."""
+    256 error symbols per piece: ξ2 into ℓ2 (the paper's), then the walls-only `l1_turn` from ℓ2.
+    The set's first l1 is tried first with the search's 200-piece first try, which it exhausts
+    (its proof needs more splits than that, and fails with the full budget too: docs/proven.md),
+    so `l1_turn`'s proof, which needs no split, is found without the first skill's full
+    20,000-piece run. The certificate records the budget, logs the deferred try, checks, and
+    adversarial robots leave no set."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
     doc = verify(paper, "hardware", mode="proven", skills=str(skills), progress=False)
     assert isinstance(doc, Certificate), doc.summary()
@@ -263,6 +263,9 @@ def test_hardware_is_proven_with_the_provable_set(paper: Scenario) -> None:
     assert [leg.skill for leg in doc.strategy] == ["l2", "l1_turn"]
     assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
     assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 256
+    first = [a for a in doc.attempts if doc.skills[a.skill].name == "l1"]
+    assert first and all(a.verdict.condition == "proof_budget" for a in first), first
+    assert all("first try" in (a.verdict.reason or "") for a in first), first
     r = check(doc)
     assert r.checks, r.message
     s = validate(doc, rollouts=40, seed=5, noise="adversarial")

@@ -83,6 +83,42 @@ impl<R: LegRunner> Ctx<'_, R> {
         Ok(Some(s))
     }
 
+    /// The first of `specs` (legs from `node`, in order) that verifies, each first with the
+    /// runner's cheaper try ([`Ctx::run_staged`]; `proven` mode: a smaller piece budget) and,
+    /// only when none verifies there, the deferred ones with the full run, in order: a skill
+    /// whose proof needs no more than the first try's budget is found without the full runs of
+    /// the skills before it (each of which may exhaust the whole budget). Every try is logged;
+    /// `Ok(None)` once the run budget is spent, `Ok(Some(None))` when none verifies.
+    #[allow(clippy::type_complexity)]
+    pub fn first_verified(
+        &mut self,
+        node: usize,
+        start: &R::Start,
+        specs: impl IntoIterator<Item = LegSpec>,
+    ) -> Result<Option<Option<(LegSpec, Arc<LegOutcome<R::Start>>)>>, ComposeError> {
+        let mut deferred = Vec::new();
+        for spec in specs {
+            match self.run_staged(node, start, spec)? {
+                None => return Ok(None),
+                Some(Staged::Deferred(..)) => deferred.push(spec),
+                Some(Staged::Decided(out, _)) => {
+                    if out.record.verdict.horizon().is_some() {
+                        return Ok(Some(Some((spec, out))));
+                    }
+                }
+            }
+        }
+        for spec in deferred {
+            let Some(out) = self.run(node, start, spec)? else {
+                return Ok(None);
+            };
+            if out.record.verdict.horizon().is_some() {
+                return Ok(Some(Some((spec, out))));
+            }
+        }
+        Ok(Some(None))
+    }
+
     fn log(&mut self, node: usize, spec: LegSpec, out: &LegOutcome<R::Start>, cached: bool) {
         let (from_state, to_state) = self.states_of(spec.kind);
         self.result.attempts.push(Attempt {

@@ -7,7 +7,7 @@
 //! A prefix that fails at step `t` rules out every longer prefix of the same skill (the runner
 //! uses one random stream per prefix skill and start, so longer prefixes extend shorter ones).
 
-use super::leg::{LegKind, LegRunner, LegSpec, LegVerdict};
+use super::leg::{LegKind, LegOutcome, LegRunner, LegSpec, LegVerdict, Staged};
 use super::outcome::ChosenLeg;
 use super::search::Ctx;
 use super::ComposeError;
@@ -21,7 +21,10 @@ pub fn run<R: LegRunner>(
     dfs(ctx, root, start)
 }
 
-/// Tries every direct leg from `node` (with `head` legs before it) and recurses.
+/// Tries every direct leg from `node` (with `head` legs before it) and recurses. Each skill of
+/// an edge is first decided by the runner's cheaper try ([`Ctx::run_staged`]; `proven` mode: a
+/// smaller piece budget) and explored at once when that decides it; the ones it leaves
+/// undecided get the full run after the edge's other skills, in order.
 fn direct<R: LegRunner>(
     ctx: &mut Ctx<'_, R>,
     node: usize,
@@ -29,29 +32,57 @@ fn direct<R: LegRunner>(
     head: &[ChosenLeg],
 ) -> Result<Option<Vec<ChosenLeg>>, ComposeError> {
     for (child, edge) in ctx.graph.children(node) {
+        let mut deferred = Vec::new();
         for skill in ctx.candidates(edge) {
             let spec = LegSpec {
                 kind: LegKind::Edge { edge },
                 skill,
             };
+            match ctx.run_staged(node, start, spec)? {
+                None => return Ok(None),
+                Some(Staged::Deferred(..)) => deferred.push(spec),
+                Some(Staged::Decided(out, _)) => {
+                    if let Some(found) = explore(ctx, child, spec, &out, head)? {
+                        return Ok(found);
+                    }
+                }
+            }
+        }
+        for spec in deferred {
             let Some(out) = ctx.run(node, start, spec)? else {
                 return Ok(None);
             };
-            if out.record.verdict.horizon().is_none() {
-                continue;
-            }
-            let leg = ctx.chosen(spec, &out);
-            let end = out.end.clone().expect("a verified leg has an end set");
-            if let Some(rest) = dfs(ctx, child, &end)? {
-                let mut all = head.to_vec();
-                all.push(leg);
-                all.extend(rest);
-                return Ok(Some(all));
-            }
-            if ctx.exhausted() {
-                return Ok(None);
+            if let Some(found) = explore(ctx, child, spec, &out, head)? {
+                return Ok(found);
             }
         }
+    }
+    Ok(None)
+}
+
+/// The search below a decided leg `spec` into `child`: `Some(answer)` when the search ends here
+/// (a strategy, or `None` when the run budget is spent), `None` to go on with the next skill.
+#[allow(clippy::type_complexity)]
+fn explore<R: LegRunner>(
+    ctx: &mut Ctx<'_, R>,
+    child: usize,
+    spec: LegSpec,
+    out: &LegOutcome<R::Start>,
+    head: &[ChosenLeg],
+) -> Result<Option<Option<Vec<ChosenLeg>>>, ComposeError> {
+    if out.record.verdict.horizon().is_none() {
+        return Ok(None);
+    }
+    let leg = ctx.chosen(spec, out);
+    let end = out.end.clone().expect("a verified leg has an end set");
+    if let Some(rest) = dfs(ctx, child, &end)? {
+        let mut all = head.to_vec();
+        all.push(leg);
+        all.extend(rest);
+        return Ok(Some(Some(all)));
+    }
+    if ctx.exhausted() {
+        return Ok(Some(None));
     }
     Ok(None)
 }

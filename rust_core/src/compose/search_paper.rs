@@ -1,6 +1,8 @@
 //! `paper`: Alg. 2 as written. Depth-first over D'; at each node the successors are tried in a
 //! random order (ChaCha8 seeded with the search seed); for a successor the skills of Ξ_{q→q'} are
-//! tried in order and the first that verifies is kept (lines 7-11); if the subtree below it
+//! tried in order and the first that verifies is kept (lines 7-11; in `proven` mode first each
+//! with a smaller piece budget, then the undecided ones with the full budget, in order:
+//! [`Ctx::first_verified`]); if the subtree below it
 //! fails, the successor is removed and the search moves on or backtracks (lines 12-18) — no
 //! other skill is tried for that edge (the incompleteness of Remark 1 b.ii).
 
@@ -35,23 +37,19 @@ fn dfs<R: LegRunner>(
     let mut kids = ctx.graph.children(node);
     kids.shuffle(rng);
     for (child, edge) in kids {
-        for skill in ctx.candidates(edge) {
-            let spec = LegSpec {
-                kind: LegKind::Edge { edge },
-                skill,
-            };
-            let Some(out) = ctx.run(node, start, spec)? else {
-                return Ok(None);
-            };
-            if out.record.verdict.horizon().is_none() {
-                continue;
-            }
+        let specs = ctx.candidates(edge).into_iter().map(|skill| LegSpec {
+            kind: LegKind::Edge { edge },
+            skill,
+        });
+        let Some(found) = ctx.first_verified(node, start, specs)? else {
+            return Ok(None);
+        };
+        if let Some((spec, out)) = found {
             let leg = ctx.chosen(spec, &out);
             let end = out.end.clone().expect("a verified leg has an end set");
             if let Some(rest) = dfs(ctx, rng, child, &end)? {
                 return Ok(Some(std::iter::once(leg).chain(rest).collect()));
             }
-            break;
         }
         if ctx.exhausted() {
             return Ok(None);
