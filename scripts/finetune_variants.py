@@ -25,6 +25,9 @@ E = str(ROOT / "agents/skills/provable/l1.safetensors")
 XI1 = str(ROOT / "agents/skills/paper/l1.safetensors")
 SEC5_LEG = (AnchorLeg("sec5", str(ROOT / "agents/skills/paper/l3.safetensors"), 7),)
 STRONG = {"learning_rate": 3e-4, "log_std_init": -1.0, "steps": 1_500_000}
+RL_ONLY = {"deepz_weight": 0.0, "rollout_deepz": 0.0, "anchor_weight": 0.0, "reg_steps": 0}
+"""No regulariser and no anchor: PPO for Table-1 success alone (a fallback for the law in the
+tubes, docs/proven.md "A better fallback")."""
 
 VARIANTS: dict[str, tuple[str, str | None, dict[str, Any]]] = {
     # name: (start file, anchor_from, FinetuneConfig overrides)
@@ -74,6 +77,8 @@ VARIANTS: dict[str, tuple[str, str | None, dict[str, Any]]] = {
             "anchor_others": False,
         },
     ),
+    "F1": (XI1, None, RL_ONLY),
+    "F2": (XI1, None, {**RL_ONLY, "steps": 3_000_000}),
 }
 
 

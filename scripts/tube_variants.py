@@ -1,13 +1,17 @@
 """The law-in-tubes variants of the provable l1 skill measured in docs/proven.md ("The law in the
 tubes"): one named variant distilled into one skill file.
 
-    python scripts/tube_variants.py VARIANT OUT
+    python scripts/tube_variants.py VARIANT OUT [--fallback FILE] [--as-controller]
     python scripts/tube_variants.py T5 /tmp/T5.safetensors
 
 Each variant is :class:`agents.provable.ProvableConfig` with the teacher ``law_in_tubes`` (the
 walls-only law in the tubes of the three paper tasks' legs into l1, the paper's ξ1 elsewhere;
 seed 0, one torch thread) and the overrides of :data:`VARIANTS`; measure the file with
 ``python scripts/bench_finetune.py FILE --starts 1200 --tasks sec5,appendix_b,hardware --alone``.
+``--fallback FILE`` replaces the variant's fallback (and, with ``init_from_fallback``, the net's
+start) by another l1 skill file; ``--as-controller`` writes nothing and measures the variant's
+teacher itself, and its fallback alone, as controllers in one NumPy loop (the 1,200 Table-1
+starts, noise on, 200 steps).
 """
 
 from __future__ import annotations
@@ -18,8 +22,12 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from agents.provable import ProvableConfig, TubeLeg, train_provable_skill
-from agents.teacher import Teacher
+import numpy as np
+
+from agents.evaluate import TEST_SEED, in_goal, test_states
+from agents.provable import ProvableConfig, TubeLeg, teacher_law, train_provable_skill
+from agents.teacher import Teacher, TeacherLaw
+from agents.unicycle import unicycle_step
 from skillweave._core import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,13 +79,56 @@ VARIANTS: dict[str, dict[str, Any]] = {
 }
 
 
+def closed_loop(scenario: Scenario, law: TeacherLaw, fallback_only: bool) -> dict[str, float]:
+    """Success and collision rates of the teacher (or its fallback alone) as a controller from
+    the 1,200 Table-1 starts of l1 (noise uniform within the robot's bound, seed 0, 200 steps;
+    a run ends at its first collision or arrival)."""
+    r = scenario.robot
+    u_max = np.array([r.u1_max, r.u2_max])
+    x = test_states(scenario, "l1", 1200, TEST_SEED)
+    rng = np.random.default_rng(0)
+    done = in_goal(scenario, "l1", x)
+    hit = np.zeros(len(x), dtype=bool)
+    for _ in range(200):
+        live = ~done & ~hit
+        if not live.any():
+            break
+        xs = np.ascontiguousarray(x[live])
+        if fallback_only:
+            assert law.fallback is not None
+            u = law.fallback.skill_action(xs, (r.u1_max, r.u2_max))
+        else:
+            u = law.actions(xs) * u_max
+        v = r.noise_bound
+        x[live] = unicycle_step(xs, u, rng.uniform(-v, v, (int(live.sum()), 3)), r.tau)
+        hit[live] = scenario.in_collision(np.ascontiguousarray(x[live, :2]))
+        done |= ~hit & in_goal(scenario, "l1", x)
+    return {"success": float(done.mean()), "collisions": float(hit.mean())}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variant", choices=sorted(VARIANTS))
     ap.add_argument("out", type=Path)
+    ap.add_argument("--fallback", type=Path, help="another l1 skill file as the fallback")
+    ap.add_argument("--as-controller", action="store_true", help="measure the teacher, no fit")
     a = ap.parse_args(argv)
     config = replace(BASE, **VARIANTS[a.variant])
-    fit = train_provable_skill(Scenario.builtin("paper"), "l1", a.out, config, progress=True)
+    if a.fallback is not None:
+        if not a.fallback.is_file():
+            ap.error(f"--fallback {a.fallback}: no such file")
+        config = replace(config, fallback=str(a.fallback))
+    paper = Scenario.builtin("paper")
+    if a.as_controller:
+        law = teacher_law(paper, "l1", config)
+        rates = {
+            f"{k}: {m}": v
+            for k in ("teacher", "fallback")
+            for m, v in closed_loop(paper, law, k == "fallback").items()
+        }
+        print(json.dumps({"variant": a.variant, "fallback": config.fallback, **rates}))
+        return 0
+    fit = train_provable_skill(paper, "l1", a.out, config, progress=True)
     print(json.dumps({"variant": a.variant, "out": str(a.out), "fit": fit}))
     return 0
 

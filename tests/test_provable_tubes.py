@@ -251,7 +251,7 @@ def test_the_training_options_reach_the_distillation(tmp_path, monkeypatch, caps
         assert message in capsys.readouterr().err
 
 
-def test_the_measured_variants_are_valid_configurations():
+def test_the_measured_variants_are_valid_configurations(capsys):
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(
@@ -269,3 +269,6 @@ def test_the_measured_variants_are_valid_configurations():
         assert 0 <= c.tube_inner < c.tube_outer and all(0 < f < 1 for f in c.dagger_at), name
     with pytest.raises(SystemExit):
         mod.main(["T0", "out.safetensors"])
+    with pytest.raises(SystemExit):
+        mod.main(["T10", "out.safetensors", "--fallback", "no_such_l1.safetensors"])
+    assert "--fallback no_such_l1.safetensors: no such file" in capsys.readouterr().err
