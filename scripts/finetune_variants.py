@@ -79,6 +79,7 @@ VARIANTS: dict[str, tuple[str, str | None, dict[str, Any]]] = {
     ),
     "F1": (XI1, None, RL_ONLY),
     "F2": (XI1, None, {**RL_ONLY, "steps": 3_000_000}),
+    "F3": (XI1, None, {**RL_ONLY, **STRONG, "steps": 3_000_000}),
 }
 
 
