@@ -76,6 +76,14 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "batches": 10000,
         "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
     },
+    "T11": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 16000,
+        "dagger_at": (0.2, 0.35, 0.5, 0.65, 0.8, 0.9),
+    },
 }
 
 
