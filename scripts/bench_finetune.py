@@ -78,7 +78,8 @@ def proof(paper: Scenario, folder: Path, task: str, pieces: int) -> str:
         legs = " ".join(f"{leg.skill}:H={leg.horizon}" for leg in d.strategy)
         most = max(s.pieces or 0 for leg in d.strategy for s in leg.steps)
         return f"{task}: proven {legs}, max pieces {most}, {wall:.1f} s"
-    why = "; ".join(a.verdict.reason or "" for a in d.attempts)
+    # Each attempt's skill and verdict in words (a verified leg has no reason of its own).
+    why = "; ".join(f"{d.skills[a.skill].name} {a.verdict.describe()}" for a in d.attempts)
     return f"{task}: not proven ({why[:400]}), {wall:.1f} s"
 
 
