@@ -28,6 +28,7 @@ import argparse
 import os
 import time
 from dataclasses import dataclass, field
+from functools import cache
 from itertools import pairwise
 from pathlib import Path
 from typing import Literal, cast
@@ -432,6 +433,7 @@ THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 
 """The threads the engine's pool runs (the CPUs this process may use)."""
 
 
+@cache
 def madds_per_eval() -> list[int]:
     """Multiply-adds of one network evaluation of each leg's skill (l3, then l1)."""
     out = []

@@ -38,8 +38,7 @@ impl ActionMap {
         for ((z, lo), hi) in row.iter_mut().zip(&self.low).zip(&self.high) {
             *z = match self.kind {
                 ActionKind::Clip => z.clamp(*lo, *hi),
-                // SB3 `unscale_action`: low + 0.5 * (a + 1) * (high - low), a = tanh(z).
-                ActionKind::TanhSquash => lo + 0.5 * (z.tanh() + 1.0) * (hi - lo),
+                ActionKind::TanhSquash => squash(*z, *lo, *hi),
             };
         }
     }
@@ -66,7 +65,6 @@ impl ActionMap {
                 }
             }
             ActionKind::TanhSquash => {
-                let squash = |z: f64, lo: f64, hi: f64| lo + 0.5 * (z.tanh() + 1.0) * (hi - lo);
                 for (u, (a0, a1)) in rows {
                     *u = [
                         squash(a0, lo[0], hi[0]) * u_max[0],
@@ -90,6 +88,12 @@ impl ActionMap {
                 .collect(),
         }
     }
+}
+
+/// SB3's `unscale_action` of `tanh(z)`: `low + 0.5 · (tanh z + 1) · (high − low)`.
+#[inline(always)]
+fn squash(z: f64, lo: f64, hi: f64) -> f64 {
+    lo + 0.5 * (z.tanh() + 1.0) * (hi - lo)
 }
 
 /// Validates the physical input bounds `(u1_max, u2_max)` (finite, positive).
