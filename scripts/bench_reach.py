@@ -483,8 +483,9 @@ def report(
         madds = m * sum(n * k for n, k in zip(steps, madds_per_eval(), strict=False))
         floor = madds / peak
         print(
-            f"    network: {madds / 1e9:.1f} G multiply-adds, {floor:.3f} s at the peak measured "
-            f"in this run; the stage (observation and post-processing included) took "
+            f"    network: {madds / 1e9:.1f} G multiply-adds (dense count; the kernel skips the "
+            f"ReLU units that are zero on a whole tile), {floor:.3f} s at the peak measured in "
+            f"this run; the stage (observation and post-processing included) took "
             f"{tot['network']:.3f} s = {100 * floor / max(tot['network'], 1e-12):.0f} % of the peak"
         )
 

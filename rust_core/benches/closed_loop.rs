@@ -128,6 +128,26 @@ fn bench(c: &mut Criterion<ThreadCpu>) {
             b.iter(|| law.inputs(&states, &mut u))
         });
     }
+    // A reachable set's states (the Sec. V start box, whose first leg runs `l3`): most hidden
+    // units are zero on every state of a tile there, which the kernel skips.
+    let set: Vec<[f64; 3]> = (0..CHUNK)
+        .map(|_| {
+            [
+                rng.random_range(3.2..3.3),
+                rng.random_range(3.2..3.3),
+                rng.random_range(4.24..4.26),
+            ]
+        })
+        .collect();
+    for precision in [NetworkPrecision::F64, NetworkPrecision::F32] {
+        let law = SkillLaw::new("l3", skill.clone(), [robot.u1_max, robot.u2_max], &domain)
+            .unwrap()
+            .with_precision(precision);
+        c.bench_function(
+            &format!("law inputs {precision:?}, 8192 states of a set"),
+            |b| b.iter(|| law.inputs(&set, &mut u)),
+        );
+    }
     let mut x = states.clone();
     c.bench_function("noisy step, 8192 states", |b| {
         b.iter(|| {

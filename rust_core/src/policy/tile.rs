@@ -24,6 +24,16 @@
 //! So results are bit-identical between the paths and between CPUs, in both types. Nothing
 //! depends on the batch size, the tile position, the block shape or the thread count.
 //!
+//! **Zero units are skipped.** After a ReLU layer, the input features that are zero on every
+//! row of a tile are left out of the next layer's sums when at least a quarter are (on a
+//! reachable set, whose states are close together, about a third of the paper skills' hidden
+//! units are zero on whole tiles, so the network does about a third fewer multiply–adds). This
+//! changes no bit: a skipped term is `fma(w, ±0, v)` with `w` finite (a layer with a non-finite
+//! weight never skips), which is `v` unless `v` is a zero, whose sign it may flip; a later
+//! nonzero term gives the same sum from either zero, so the two sums are equal or both zeros.
+//! A hidden ReLU maps both zeros to `+0`; an output of the last layer with a zero lane is
+//! computed again without skipping.
+//!
 //! `unsafe` is confined to the x86 register types (one macro): each lane operation executes
 //! instructions that are only sound on a CPU with the path's features, and the loads and stores
 //! take raw pointers. A register value can only be made from a zero-sized token
@@ -254,6 +264,18 @@ trait Lanes: Copy {
     fn madd(w: Self, a: Self, acc: Self) -> Self;
     /// `v` where `v > 0`, else `+0` (so `+0` for NaN and `−0`), per lane.
     fn relu(self) -> Self;
+    /// Bit `i` set where lane `i` is zero (of either sign).
+    fn zero_mask(self) -> u32;
+    /// Whether every lane is zero (`all`), or some lane is (`!all`).
+    #[inline(always)]
+    fn zeros(self, all: bool) -> bool {
+        let m = self.zero_mask();
+        if all {
+            m == (1u32 << Self::N) - 1
+        } else {
+            m != 0
+        }
+    }
 }
 
 /// One `f64` lane with a correctly rounded fused multiply–add (`f64::mul_add`): the portable
@@ -284,6 +306,10 @@ impl Lanes for Scalar {
     #[inline(always)]
     fn relu(self) -> Self {
         Scalar(if self.0 > 0.0 { self.0 } else { 0.0 })
+    }
+    #[inline(always)]
+    fn zero_mask(self) -> u32 {
+        u32::from(self.0 == 0.0)
     }
 }
 
@@ -316,6 +342,10 @@ impl Lanes for ScalarF32 {
     fn relu(self) -> Self {
         ScalarF32(if self.0 > 0.0 { self.0 } else { 0.0 })
     }
+    #[inline(always)]
+    fn zero_mask(self) -> u32 {
+        u32::from(self.0 == 0.0)
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -338,7 +368,8 @@ mod x86 {
             $(#[$doc:meta])* $name:ident($reg:ty, $elem:ty, $n:literal), token = $token:ident,
             features = $features:literal, tile = ($c:literal, $g:literal),
             entry = $entry:ident / $inner:ident, chains = $chains:ident / $chains_inner:ident,
-            ops = ($set1:ident, $loadu:ident, $storeu:ident, $fmadd:ident, $max:ident, $zero:ident)
+            ops = ($set1:ident, $loadu:ident, $storeu:ident, $fmadd:ident, $max:ident, $zero:ident,
+                   $zmask:ident)
         ) => {
             $(#[$doc])*
             #[derive(Clone, Copy)]
@@ -374,6 +405,11 @@ mod x86 {
                 fn relu(self) -> Self {
                     // SAFETY: `self` exists, so the features do.
                     $name(unsafe { $max(self.0, $zero()) })
+                }
+                #[inline(always)]
+                fn zero_mask(self) -> u32 {
+                    // SAFETY: `self` exists, so the features do.
+                    unsafe { $zmask(self.0) }
                 }
             }
 
@@ -417,12 +453,34 @@ mod x86 {
         };
     }
 
+    /// The lanes equal to zero (either sign), as the low bits of a mask, per register type.
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn zero_mask_pd256(v: __m256d) -> u32 {
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(v, _mm256_setzero_pd())) as u32
+    }
+    #[inline]
+    #[target_feature(enable = "avx")]
+    fn zero_mask_ps256(v: __m256) -> u32 {
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(v, _mm256_setzero_ps())) as u32
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn zero_mask_pd512(v: __m512d) -> u32 {
+        u32::from(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(v, _mm512_setzero_pd()))
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn zero_mask_ps512(v: __m512) -> u32 {
+        u32::from(_mm512_cmp_ps_mask::<_CMP_EQ_OQ>(v, _mm512_setzero_ps()))
+    }
+
     x86_lanes! {
         /// Four doubles (AVX2 + FMA); 16-row tiles, two outputs per block.
         Avx2(__m256d, f64, 4), token = Avx2Token, features = "avx2,fma", tile = (4, 2),
         entry = forward_avx2 / forward_avx2_tf, chains = chains_avx2 / chains_avx2_tf,
         ops = (_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_max_pd,
-               _mm256_setzero_pd)
+               _mm256_setzero_pd, zero_mask_pd256)
     }
 
     x86_lanes! {
@@ -431,7 +489,7 @@ mod x86 {
         Avx512(__m512d, f64, 8), token = Avx512Token, features = "avx512f", tile = (3, 8),
         entry = forward_avx512 / forward_avx512_tf, chains = chains_avx512 / chains_avx512_tf,
         ops = (_mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd, _mm512_fmadd_pd, _mm512_max_pd,
-               _mm512_setzero_pd)
+               _mm512_setzero_pd, zero_mask_pd512)
     }
 
     x86_lanes! {
@@ -440,7 +498,7 @@ mod x86 {
         entry = forward_avx2_f32 / forward_avx2_f32_tf,
         chains = chains_avx2_f32 / chains_avx2_f32_tf,
         ops = (_mm256_set1_ps, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_fmadd_ps, _mm256_max_ps,
-               _mm256_setzero_ps)
+               _mm256_setzero_ps, zero_mask_ps256)
     }
 
     x86_lanes! {
@@ -449,7 +507,7 @@ mod x86 {
         entry = forward_avx512_f32 / forward_avx512_f32_tf,
         chains = chains_avx512_f32 / chains_avx512_f32_tf,
         ops = (_mm512_set1_ps, _mm512_loadu_ps, _mm512_storeu_ps, _mm512_fmadd_ps, _mm512_max_ps,
-               _mm512_setzero_ps)
+               _mm512_setzero_ps, zero_mask_ps512)
     }
 }
 
@@ -523,6 +581,16 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
     let d = layers[0].in_dim();
     let o = layers[layers.len() - 1].out_dim();
     let packed: Vec<Vec<V::E>> = layers.iter().map(pack::<V::E, G>).collect();
+    // Layers whose input may skip the features that are zero on the whole tile: those after a
+    // ReLU layer, with finite weights (see the module docs).
+    let sparse: Vec<bool> = layers
+        .iter()
+        .enumerate()
+        .map(|(li, l)| {
+            li > 0 && act == Activation::Relu && finite_weights::<V::E>(V::E::weights(l))
+        })
+        .collect();
+    let mut live: Vec<u16> = Vec::with_capacity(width_of(layers));
     let width = layers.iter().map(Layer::out_dim).max().unwrap_or(0).max(d);
     let zero = [V::splat(t, V::E::ZERO); C];
     let mut a = vec![zero; width];
@@ -543,14 +611,51 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
         for (li, (l, p)) in layers.iter().zip(&packed).enumerate() {
             let hidden = li < last;
             let (rows, cols) = (l.out_dim(), l.in_dim());
-            layer::<V, C, G>(
-                t,
-                p,
-                V::E::biases(l),
-                &a[..cols],
-                &mut b[..rows],
-                hidden && act == Activation::Relu,
-            );
+            let relu = hidden && act == Activation::Relu;
+            let skip = sparse[li] && {
+                live.clear();
+                live.extend(
+                    (0..cols)
+                        .filter(|&k| !a[k].iter().all(|v| v.zeros(true)))
+                        .map(|k| k as u16),
+                );
+                // Skipping a few features does not pay for the indexed loop.
+                4 * live.len() <= 3 * cols
+            };
+            if skip {
+                layer::<V, C, G>(
+                    t,
+                    p,
+                    V::E::biases(l),
+                    &a[..cols],
+                    Some(&live),
+                    &mut b[..rows],
+                    relu,
+                );
+                // Skipped terms can only change the sign of an exact zero sum, which the ReLU
+                // removes; without one, an output with a zero lane is computed again in full.
+                if !relu && b[..rows].iter().flatten().any(|v| v.zeros(false)) {
+                    layer::<V, C, G>(
+                        t,
+                        p,
+                        V::E::biases(l),
+                        &a[..cols],
+                        None,
+                        &mut b[..rows],
+                        relu,
+                    );
+                }
+            } else {
+                layer::<V, C, G>(
+                    t,
+                    p,
+                    V::E::biases(l),
+                    &a[..cols],
+                    None,
+                    &mut b[..rows],
+                    relu,
+                );
+            }
             if hidden && act == Activation::Tanh {
                 let mut buf = [V::E::ZERO; 16];
                 for reg in &mut b[..rows] {
@@ -582,6 +687,7 @@ fn layer<V: Lanes, const C: usize, const G: usize>(
     packed: &[V::E],
     bias: &[V::E],
     input: &[[V; C]],
+    live: Option<&[u16]>,
     output: &mut [[V; C]],
     relu: bool,
 ) {
@@ -595,10 +701,13 @@ fn layer<V: Lanes, const C: usize, const G: usize>(
             &mut output[j..j + width],
             &bias[j..j + width],
         );
-        match width {
-            2 => block::<V, C, 2>(t, w, b, input, out, relu),
-            1 => block::<V, C, 1>(t, w, b, input, out, relu),
-            _ => block::<V, C, G>(t, w, b, input, out, relu),
+        match (width, live) {
+            (2, None) => block::<V, C, 2>(t, w, b, input, out, relu),
+            (1, None) => block::<V, C, 1>(t, w, b, input, out, relu),
+            (_, None) => block::<V, C, G>(t, w, b, input, out, relu),
+            (2, Some(k)) => block_live::<V, C, 2>(t, w, b, input, k, out, relu),
+            (1, Some(k)) => block_live::<V, C, 1>(t, w, b, input, k, out, relu),
+            (_, Some(k)) => block_live::<V, C, G>(t, w, b, input, k, out, relu),
         }
         j += width;
     }
@@ -629,6 +738,45 @@ fn block<V: Lanes, const C: usize, const W: usize>(
     for (o, row) in out.iter_mut().zip(&acc) {
         *o = row.map(|v| if relu { v.relu() } else { v });
     }
+}
+
+/// [`block`] over the input features `live` only (ascending; the others are zero on the tile).
+#[inline(always)]
+fn block_live<V: Lanes, const C: usize, const W: usize>(
+    t: V::Token,
+    w: &[V::E],
+    bias: &[V::E],
+    input: &[[V; C]],
+    live: &[u16],
+    out: &mut [[V; C]],
+    relu: bool,
+) {
+    let (w, _) = w.as_chunks::<W>();
+    assert!(w.len() == input.len() && bias.len() == W && out.len() == W);
+    let mut acc: [[V; C]; W] = std::array::from_fn(|q| [V::splat(t, bias[q]); C]);
+    for &k in live {
+        let (av, wk) = (&input[k as usize], &w[k as usize]);
+        for (row, wq) in acc.iter_mut().zip(wk) {
+            let wv = V::splat(t, *wq);
+            for (v, a) in row.iter_mut().zip(av) {
+                *v = V::madd(wv, *a, *v);
+            }
+        }
+    }
+    for (o, row) in out.iter_mut().zip(&acc) {
+        *o = row.map(|v| if relu { v.relu() } else { v });
+    }
+}
+
+/// Whether every weight is finite (a zero input times an infinite weight is NaN, so such a
+/// layer never skips).
+fn finite_weights<E: Element>(w: &[E]) -> bool {
+    w.iter().all(|v| v.to_f64().is_finite())
+}
+
+/// The widest layer input.
+fn width_of(layers: &[Layer]) -> usize {
+    layers.iter().map(Layer::in_dim).max().unwrap_or(0)
 }
 
 #[cfg(test)]
@@ -778,6 +926,109 @@ mod tests {
                     n,
                 );
                 assert_eq!(bits(&dispatched), bits(&want), "dispatched f32, n = {n}");
+            }
+        }
+    }
+
+    /// The ordered fused sum of every layer (ReLU hidden), in `f64` or through `f32`: the
+    /// reference of the skipping tests below.
+    fn ordered<E: Element>(layers: &[Layer], row: &[E], fma: impl Fn(E, E, E) -> E) -> Vec<E> {
+        let mut h = row.to_vec();
+        for (li, l) in layers.iter().enumerate() {
+            let (w, b) = (E::weights(l), E::biases(l));
+            h = (0..l.out_dim())
+                .map(|j| {
+                    let mut v = b[j];
+                    for (k, hk) in h.iter().enumerate() {
+                        v = fma(w[j * l.in_dim() + k], *hk, v);
+                    }
+                    if li + 1 < layers.len() && v.to_f64() <= 0.0 {
+                        E::ZERO
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+        }
+        h
+    }
+
+    /// Hidden units that are zero on whole tiles are skipped (see the module docs) without
+    /// changing a bit: a net whose hidden units are dead on every row (a negative bias and
+    /// small weights) or on some rows only, and an output with a `−0` bias fed by dead units
+    /// only (skipping would leave `−0` where the full sum gives `+0`: that output is computed
+    /// again in full), on every path, in both element types, against the ordered sum.
+    #[test]
+    fn skipping_zero_units_changes_no_bit() {
+        let sizes = [6usize, 40, 40, 3];
+        let mut s = 11u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let layers: Vec<Layer> = sizes
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| {
+                let (rows, cols) = (w[1], w[0]);
+                let mut weight: Vec<f64> = (0..rows * cols).map(|_| next()).collect();
+                let mut bias: Vec<f64> = (0..rows).map(|_| next()).collect();
+                for j in 0..rows {
+                    match (i, j % 4) {
+                        // Dead on every row: tiny weights, a bias far below zero.
+                        (0 | 1, 0 | 1) => {
+                            weight[j * cols..(j + 1) * cols]
+                                .iter_mut()
+                                .for_each(|v| *v *= 1e-3);
+                            bias[j] = -5.0;
+                        }
+                        // Dead on some rows (the input's sign decides).
+                        (0, 2) => bias[j] = -0.5,
+                        _ => {}
+                    }
+                }
+                if i == 2 {
+                    // Output 0 sees only units dead on every row, from a `−0` bias (the
+                    // others through `−0` weights: their products keep a `−0` sum).
+                    for (k, v) in weight[..cols].iter_mut().enumerate() {
+                        if k % 4 >= 2 {
+                            *v = -0.0;
+                        }
+                    }
+                    weight[..cols]
+                        .iter_mut()
+                        .step_by(2)
+                        .for_each(|v| *v = -v.abs());
+                    bias[0] = -0.0;
+                }
+                Layer::new(i, weight, [rows, cols], bias).unwrap()
+            })
+            .collect();
+        let o = sizes[sizes.len() - 1];
+        for n in [1usize, 16, 17, 33, 64, 100] {
+            let x: Vec<f64> = (0..n * sizes[0]).map(|_| 2.0 * next()).collect();
+            let want: Vec<f64> = x
+                .chunks_exact(sizes[0])
+                .flat_map(|row| ordered(&layers, row, f64::mul_add))
+                .collect();
+            let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+            let want32: Vec<f32> = x32
+                .chunks_exact(sizes[0])
+                .flat_map(|row| ordered(&layers, row, f32::mul_add))
+                .collect();
+            // The `−0`-bias output is an exact zero, and the full sum makes it `+0`.
+            assert!(want.iter().step_by(o).all(|v| v.to_bits() == 0), "n = {n}");
+            for path in SimdPath::supported() {
+                let mut y = vec![0.0; n * o];
+                forward(kernel(path), &layers, Activation::Relu, &x, &mut y, n);
+                let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&y), bits(&want), "{path}, n = {n}");
+                let mut y32 = vec![0.0f32; n * o];
+                forward(kernel(path), &layers, Activation::Relu, &x32, &mut y32, n);
+                let bits32 = |v: &[f32]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits32(&y32), bits32(&want32), "{path} f32, n = {n}");
             }
         }
     }
