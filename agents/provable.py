@@ -66,9 +66,46 @@ class TubeLeg:
 
     init: str
     prefix: tuple[tuple[str, int], ...]
+    rollouts: int | None = None
+    """This leg's law loops per noise scale (None: ``ProvableConfig.tube_rollouts``)."""
+    noise: tuple[float, ...] | None = None
+    """This leg's noise scales (× V) of the law loops (None: ``ProvableConfig.tube_noise``)."""
+    steps: int | None = None
+    """This leg's steps of the law loops (None: ``ProvableConfig.tube_steps``)."""
+    radii: tuple[float, float] | None = None
+    """This leg's tube ``(inner, outer)`` radii (m; None: ``ProvableConfig.tube_inner`` and
+    ``tube_outer``)."""
+
+    def __post_init__(self) -> None:
+        if self.rollouts is not None and self.rollouts < 1:
+            raise ValueError(
+                f"tube leg {self.init!r}: rollouts must be positive, got {self.rollouts}"
+            )
+        if self.steps is not None and self.steps < 1:
+            raise ValueError(f"tube leg {self.init!r}: steps must be positive, got {self.steps}")
+        if self.radii is not None and not 0 <= self.radii[0] < self.radii[1]:
+            raise ValueError(
+                f"tube leg {self.init!r}: radii must be 0 <= inner < outer, got {self.radii}"
+            )
+        if self.noise is not None and (not self.noise or min(self.noise) < 0):
+            raise ValueError(
+                f"tube leg {self.init!r}: noise must be non-empty scales >= 0, got {self.noise}"
+            )
 
     def summary(self) -> dict[str, Any]:
-        return {"init": self.init, "prefix": [[Path(p).name, k] for p, k in self.prefix]}
+        doc: dict[str, Any] = {
+            "init": self.init,
+            "prefix": [[Path(p).name, k] for p, k in self.prefix],
+        }
+        # The per-leg overrides only where set (the metadata of the skills before them stays).
+        for key in ("rollouts", "steps"):
+            if getattr(self, key) is not None:
+                doc[key] = getattr(self, key)
+        if self.noise is not None:
+            doc["noise"] = list(self.noise)
+        if self.radii is not None:
+            doc["radii"] = list(self.radii)
+        return doc
 
 
 def parse_tube_leg(text: str) -> TubeLeg:
@@ -209,11 +246,19 @@ def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> Teache
                 f"the {Teacher.LAW_IN_TUBES.value} teacher needs ProvableConfig.fallback and "
                 "tube_legs"
             )
+        legs = tube_states_by_leg(scenario, goal, config)
+        default = (config.tube_inner, config.tube_outer)
+        radii = [
+            np.tile(default if leg.radii is None else leg.radii, (len(x), 1))
+            for leg, x in zip(config.tube_legs, legs, strict=True)
+        ]
+        per_leg = any(leg.radii is not None for leg in config.tube_legs)
         extra = {
             "fallback": load_skill(config.fallback, scenario.hash),
-            "tubes": tube_states(scenario, goal, config),
+            "tubes": np.vstack(legs),
             "tube_inner": config.tube_inner,
             "tube_outer": config.tube_outer,
+            "tube_radii": np.vstack(radii) if per_leg else None,
             "heading_scale": config.heading_scale,
             "goal_band": config.goal_band,
             "tube_obstacles": config.tube_obstacles,
@@ -230,11 +275,16 @@ def teacher_law(scenario: Scenario, goal: str, config: ProvableConfig) -> Teache
 
 
 def tube_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
-    """The states of ``LAW_IN_TUBES``' tubes: per :class:`TubeLeg`, ``tube_rollouts`` uniform
+    """All the states of :func:`tube_states_by_leg`, stacked."""
+    return np.vstack(tube_states_by_leg(scenario, goal, config))
+
+
+def tube_states_by_leg(scenario: Scenario, goal: str, config: ProvableConfig) -> list[F64]:
+    """Per :class:`TubeLeg`, the states of its ``LAW_IN_TUBES`` tube: ``tube_rollouts`` uniform
     starts in its initial set taken through its prefix skills (Rust rollouts, noise on; those
     that collide dropped), then the walls-only law (``LAW_OR_TURN`` with the config's gains)
-    for ``tube_steps`` steps under uniform noise of each scale of ``tube_noise``; all the law's
-    states."""
+    for ``tube_steps`` steps under uniform noise of each scale of ``tube_noise`` (the leg's own
+    ``rollouts``, ``steps``, ``noise`` where it sets them); all the law's states."""
     law = TeacherLaw(
         scenario,
         goal,
@@ -246,21 +296,24 @@ def tube_states(scenario: Scenario, goal: str, config: ProvableConfig) -> F64:
     r = scenario.robot
     u_max = np.array([r.u1_max, r.u2_max])
     rng = np.random.default_rng(config.seed + 101)
-    out = []
+    out: list[F64] = []
     for i, leg in enumerate(config.tube_legs):
         if leg.init not in scenario.initial_sets:
             raise ValueError(f"tube leg {i}: {leg.init!r} is not an initial set of the scenario")
-        x = scenario.initial_sets[leg.init].sample(config.tube_rollouts, config.seed + 103 + i)
+        n = config.tube_rollouts if leg.rollouts is None else leg.rollouts
+        x = scenario.initial_sets[leg.init].sample(n, config.seed + 103 + i)
         for j, (path, steps) in enumerate(leg.prefix):
             run = rollout(load_skill(path, scenario.hash), scenario, x, steps, seed=config.seed + j)
             x = np.ascontiguousarray(run.states[-1][~run.collided])
-        for scale in config.tube_noise:
+        seen = []
+        for scale in config.tube_noise if leg.noise is None else leg.noise:
             v = scale * r.noise_bound
             y = x.copy()
-            for _ in range(config.tube_steps):
-                out.append(y)
+            for _ in range(config.tube_steps if leg.steps is None else leg.steps):
+                seen.append(y)
                 y = unicycle_step(y, law.actions(y) * u_max, rng.uniform(-v, v, y.shape), r.tau)
-    return np.vstack(out)
+        out.append(np.vstack(seen))
+    return out
 
 
 def rollout_starts(

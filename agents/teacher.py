@@ -111,6 +111,9 @@ class TeacherLaw:
     """Distance (m) to the nearest tube state within which the law alone teaches."""
     tube_outer: float = 0.5
     """Distance (m) beyond which the fallback alone teaches."""
+    tube_radii: F64 | None = None
+    """(K, 2) per tube state its own ``(tube_inner, tube_outer)`` (None: those two for all; the
+    law's weight is then the largest over the states' groups of equal radii)."""
     heading_scale: float = 0.5
     """Metres per radian of heading in that distance."""
     goal_band: tuple[float, float] | None = (0.3, 0.6)
@@ -125,7 +128,7 @@ class TeacherLaw:
     _field: GeodesicField | None = field(default=None, init=False, repr=False)
     _clear: ClearanceField | None = field(default=None, init=False, repr=False)
     _route: VisibilityRoute | None = field(default=None, init=False, repr=False)
-    _tree: cKDTree | None = field(default=None, init=False, repr=False)
+    _trees: list[tuple[cKDTree, float, float]] = field(default_factory=list, init=False, repr=False)
     _clear_all: ClearanceField | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -138,16 +141,27 @@ class TeacherLaw:
                 raise ValueError(
                     f"fallback skill's goal is {self.fallback.goal!r}, the teacher's {self.goal!r}"
                 )
-            if not 0 <= self.tube_inner < self.tube_outer:
-                raise ValueError(
-                    f"tube_inner {self.tube_inner} must be >= 0 and below "
-                    f"tube_outer {self.tube_outer}"
-                )
-            # The tube states thinned to one per cell of TUBE_CELL m (the distance off by at most
-            # TUBE_CELL): the loops from a small initial set repeat each other closely, and a
-            # tree over near-duplicates is slow to query.
-            cells = np.unique(np.round(self._embed(np.asarray(self.tubes)) / TUBE_CELL), axis=0)
-            self._tree = cKDTree(cells * TUBE_CELL)
+            tubes = np.asarray(self.tubes, dtype=np.float64)
+            if self.tube_radii is None:
+                radii = np.tile([self.tube_inner, self.tube_outer], (len(tubes), 1))
+            else:
+                radii = np.asarray(self.tube_radii, dtype=np.float64)
+                if radii.shape != (len(tubes), 2):
+                    raise ValueError(
+                        f"tube_radii has shape {radii.shape}, expected ({len(tubes)}, 2) "
+                        "(one (inner, outer) per tube state)"
+                    )
+            for inner, outer in np.unique(radii, axis=0):
+                if not 0 <= inner < outer:
+                    raise ValueError(
+                        f"tube_inner {inner} must be >= 0 and below tube_outer {outer}"
+                    )
+                # The group's states thinned to one per cell of TUBE_CELL m (the distance off by
+                # at most TUBE_CELL): the loops from a small initial set repeat each other
+                # closely, and a tree over near-duplicates is slow to query.
+                group = tubes[(radii[:, 0] == inner) & (radii[:, 1] == outer)]
+                cells = np.unique(np.round(self._embed(group) / TUBE_CELL), axis=0)
+                self._trees.append((cKDTree(cells * TUBE_CELL), float(inner), float(outer)))
             if self.tube_obstacles:
                 self._clear_all = ClearanceField(self.scenario)
         if self.teacher in (Teacher.LAW_OR_ROUTE, Teacher.LAW_OR_TURN, Teacher.LAW_IN_TUBES):
@@ -182,7 +196,7 @@ class TeacherLaw:
     def split(self, states: F64) -> tuple[F64, npt.NDArray[np.bool_]]:
         """:meth:`actions` and, per state, whether they are the law's (always, but for
         ``LAW_OR_ROUTE`` where the route follower takes over)."""
-        if self._tree is not None:
+        if self._trees:
             return self._blend(states)
         if self._route is None:
             a = self._law(states)
@@ -206,10 +220,13 @@ class TeacherLaw:
 
     def tube_weight(self, states: F64) -> F64:
         """(N,) the law's weight ``w`` at the (N, 3) states (``LAW_IN_TUBES``; module docs)."""
-        if self._tree is None:
+        if not self._trees:
             raise ValueError(f"tube_weight needs the {Teacher.LAW_IN_TUBES.value} teacher")
-        d, _ = self._tree.query(self._embed(states), k=1, distance_upper_bound=self.tube_outer)
-        w = _smoothstep(d, self.tube_inner, self.tube_outer)
+        e = self._embed(states)
+        w = np.zeros(len(states))
+        for tree, inner, outer in self._trees:
+            d, _ = tree.query(e, k=1, distance_upper_bound=outer)
+            w = np.maximum(w, _smoothstep(d, inner, outer))
         if self.goal_band is not None:
             xy = np.ascontiguousarray(states[:, :2], dtype=np.float64)
             dg = np.maximum(self.scenario.region(self.goal).signed_distances(xy), 0.0)

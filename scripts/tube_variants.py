@@ -47,6 +47,14 @@ BASE = ProvableConfig(
     law_weight=3.0,
     dagger_at=(0.5,),
 )
+HARDWARE_DENSE = (
+    *PAPER_TUBES[:2],
+    TubeLeg("hardware", ((XI2, 15),), rollouts=3000, noise=(1.0, 3.0, 5.0)),
+)
+"""The tubes with the hardware leg's law loops 3,000 per noise scale at 1, 3 and 5 × V (4.5 times
+its states, wider in the noise)."""
+HARDWARE_WIDE = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.6, 1.0)))
+"""The tubes with the hardware leg's radii 0.6 / 1.0 m (the others at the config's)."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -83,6 +91,24 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "law_weight": 1.0,
         "batches": 16000,
         "dagger_at": (0.2, 0.35, 0.5, 0.65, 0.8, 0.9),
+    },
+    "T12": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 10000,
+        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+        "tube_legs": HARDWARE_DENSE,
+    },
+    "T13": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 10000,
+        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+        "tube_legs": HARDWARE_WIDE,
     },
 }
 

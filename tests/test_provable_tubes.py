@@ -5,6 +5,7 @@ law in the tubes; the clip-aware fit; the tube legs as a training option with ty
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -85,6 +86,42 @@ def test_the_tubes_follow_the_prefix_then_the_law(paper):
     assert (first[:, 1] > 1.4).all() and (first[:, 1] < 2.2).all()
     with pytest.raises(ValueError, match="tube leg 0: 'nowhere' is not an initial set"):
         tube_states(paper, "l1", replace(TINY, tube_legs=(TubeLeg("nowhere", SEC5.prefix),)))
+
+
+def test_a_tube_leg_sets_its_own_loops_and_radii(paper):
+    # The leg's own rollouts, noise scales and steps replace the config's for its tube alone.
+    own = replace(SEC5, rollouts=10, noise=(1.0, 3.0, 5.0), steps=4)
+    x = tube_states(paper, "l1", replace(TINY, tube_legs=(own,)))
+    assert x.shape == (3 * 10 * 4, 3)
+    # Radii of its own: the law's weight at a state 0.35 m off a tube state of that leg is 1
+    # with radii 0.4 / 0.7 m, and between 0 and 1 with the config's 0.25 / 0.5 m.
+    narrow = teacher_law(paper, "l1", TINY)
+    wide = teacher_law(paper, "l1", replace(TINY, tube_legs=(replace(SEC5, radii=(0.4, 0.7)),)))
+    assert wide.tube_radii is not None and np.array_equal(wide.tubes, narrow.tubes)
+    off = np.ascontiguousarray(narrow.tubes[:1] + [0.0, 0.35, 0.0])
+    assert wide.tube_weight(off)[0] == 1.0 and 0 < narrow.tube_weight(off)[0] < 1
+    # Two legs with different radii: each state takes the largest weight over the groups.
+    both = teacher_law(
+        paper, "l1", replace(TINY, tube_legs=(SEC5, replace(SEC5, radii=(0.4, 0.7))))
+    )
+    assert both.tube_weight(off)[0] == 1.0
+    for bad, message in [
+        ({"rollouts": 0}, "tube leg 'sec5': rollouts must be positive, got 0"),
+        ({"steps": 0}, "tube leg 'sec5': steps must be positive, got 0"),
+        ({"noise": ()}, "tube leg 'sec5': noise must be non-empty scales >= 0"),
+        ({"radii": (0.5, 0.4)}, "tube leg 'sec5': radii must be 0 <= inner < outer"),
+    ]:
+        with pytest.raises(ValueError, match=re.escape(message)):
+            replace(SEC5, **bad)
+    with pytest.raises(ValueError, match=r"tube_radii has shape \(1, 2\), expected"):
+        TeacherLaw(
+            paper,
+            "l1",
+            Teacher.LAW_IN_TUBES,
+            fallback=narrow.fallback,
+            tubes=narrow.tubes,
+            tube_radii=np.array([[0.25, 0.5]]),
+        )
 
 
 def test_the_teacher_is_the_law_in_the_tubes_and_the_fallback_far_from_them(paper, teacher):
