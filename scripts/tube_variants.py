@@ -55,6 +55,13 @@ HARDWARE_DENSE = (
 its states, wider in the noise)."""
 HARDWARE_WIDE = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.6, 1.0)))
 """The tubes with the hardware leg's radii 0.6 / 1.0 m (the others at the config's)."""
+HARDWARE_MID = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.5, 0.85)))
+"""The tubes with the hardware leg's radii 0.5 / 0.85 m."""
+SEC5_DENSE_HARDWARE_WIDE = (
+    TubeLeg("sec5", ((XI3, 7),), rollouts=3000),
+    *HARDWARE_WIDE[1:],
+)
+"""``HARDWARE_WIDE`` with the Sec. V leg's law loops 3,000 per noise scale (3 times its states)."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -109,6 +116,24 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "batches": 10000,
         "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
         "tube_legs": HARDWARE_WIDE,
+    },
+    "T14": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 10000,
+        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+        "tube_legs": HARDWARE_MID,
+    },
+    "T15": {
+        **FROM_XI1,
+        **PLAIN,
+        **WIDE,
+        "law_weight": 1.0,
+        "batches": 10000,
+        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+        "tube_legs": SEC5_DENSE_HARDWARE_WIDE,
     },
 }
 
