@@ -67,6 +67,16 @@ PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
 WIDE = {"tube_inner": 0.4, "tube_outer": 0.7, "saturation_aware": True}
 
+T10: dict[str, Any] = {
+    **FROM_XI1,
+    **PLAIN,
+    **WIDE,
+    "law_weight": 1.0,
+    "batches": 10000,
+    "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
+}
+"""T10's recipe (T8 with more batches and DAgger rounds), which the later variants change."""
+
 VARIANTS: dict[str, dict[str, Any]] = {
     "T1": {**FROM_XI1, **PLAIN},
     "T3": {**FROM_XI1, **PLAIN, "saturation_aware": True},
@@ -83,58 +93,12 @@ VARIANTS: dict[str, dict[str, Any]] = {
         "dagger_at": (0.3, 0.6, 0.85),
     },
     "T9": {**FROM_XI1, **WIDE, "tube_obstacles": False},
-    "T10": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 10000,
-        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
-    },
-    "T11": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 16000,
-        "dagger_at": (0.2, 0.35, 0.5, 0.65, 0.8, 0.9),
-    },
-    "T12": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 10000,
-        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
-        "tube_legs": HARDWARE_DENSE,
-    },
-    "T13": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 10000,
-        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
-        "tube_legs": HARDWARE_WIDE,
-    },
-    "T14": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 10000,
-        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
-        "tube_legs": HARDWARE_MID,
-    },
-    "T15": {
-        **FROM_XI1,
-        **PLAIN,
-        **WIDE,
-        "law_weight": 1.0,
-        "batches": 10000,
-        "dagger_at": (0.2, 0.4, 0.6, 0.8, 0.9),
-        "tube_legs": SEC5_DENSE_HARDWARE_WIDE,
-    },
+    "T10": T10,
+    "T11": {**T10, "batches": 16000, "dagger_at": (0.2, 0.35, 0.5, 0.65, 0.8, 0.9)},
+    "T12": {**T10, "tube_legs": HARDWARE_DENSE},
+    "T13": {**T10, "tube_legs": HARDWARE_WIDE},
+    "T14": {**T10, "tube_legs": HARDWARE_MID},
+    "T15": {**T10, "tube_legs": SEC5_DENSE_HARDWARE_WIDE},
 }
 
 
