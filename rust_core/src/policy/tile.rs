@@ -788,27 +788,42 @@ mod tests {
         path.supported_kernel().unwrap()
     }
 
+    /// A seeded stream of values in `[−1, 1)` (a 64-bit LCG: the tests' fixed data).
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// Layers of `sizes` with every weight `w_scale · next()` and every bias `b_scale · next()`.
+    fn random_layers(
+        sizes: &[usize],
+        next: &mut impl FnMut() -> f64,
+        w_scale: f64,
+        b_scale: f64,
+    ) -> Vec<Layer> {
+        sizes
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| {
+                let weight = (0..w[0] * w[1]).map(|_| w_scale * next()).collect();
+                let bias = (0..w[1]).map(|_| b_scale * next()).collect();
+                Layer::new(i, weight, [w[1], w[0]], bias).unwrap()
+            })
+            .collect()
+    }
+
     /// The `f64` instantiations equal the ordered sum with `f64::mul_add` bit for bit (scalar,
     /// AVX2 and AVX-512 alike), for tile remainders and output remainders.
     #[test]
     fn every_variant_matches_the_ordered_sum() {
         let sizes = [5usize, 9, 6, 3];
-        let mut s = 1u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let layers: Vec<Layer> = sizes
-            .windows(2)
-            .enumerate()
-            .map(|(i, w)| {
-                let weight = (0..w[0] * w[1]).map(|_| next()).collect();
-                let bias = (0..w[1]).map(|_| next()).collect();
-                Layer::new(i, weight, [w[1], w[0]], bias).unwrap()
-            })
-            .collect();
+        let mut next = uniform(1);
+        let layers = random_layers(&sizes, &mut next, 1.0, 1.0);
         for act in [Activation::Relu, Activation::Tanh] {
             for n in [0usize, 1, 7, 8, 9, 15, 16, 17, 25, 33, 70] {
                 let x: Vec<f64> = (0..n * sizes[0]).map(|_| 3.0 * next()).collect();
@@ -861,22 +876,8 @@ mod tests {
     #[test]
     fn every_f32_variant_is_the_fused_ordered_sum_bit_for_bit() {
         let sizes = [6usize, 40, 17, 40, 2];
-        let mut s = 7u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let layers: Vec<Layer> = sizes
-            .windows(2)
-            .enumerate()
-            .map(|(i, w)| {
-                let weight = (0..w[0] * w[1]).map(|_| next()).collect();
-                let bias = (0..w[1]).map(|_| next()).collect();
-                Layer::new(i, weight, [w[1], w[0]], bias).unwrap()
-            })
-            .collect();
+        let mut next = uniform(7);
+        let layers = random_layers(&sizes, &mut next, 1.0, 1.0);
         let o = sizes[sizes.len() - 1];
         for act in [Activation::Relu, Activation::Tanh] {
             for n in [0usize, 1, 15, 16, 17, 31, 32, 33, 47, 48, 49, 65, 100] {
@@ -961,13 +962,7 @@ mod tests {
     #[test]
     fn skipping_zero_units_changes_no_bit() {
         let sizes = [6usize, 40, 40, 3];
-        let mut s = 11u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform(11);
         let layers: Vec<Layer> = sizes
             .windows(2)
             .enumerate()
@@ -1038,22 +1033,8 @@ mod tests {
     #[test]
     fn f32_is_close_to_f64() {
         let sizes = [6usize, 40, 40, 2];
-        let mut s = 3u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let layers: Vec<Layer> = sizes
-            .windows(2)
-            .enumerate()
-            .map(|(i, w)| {
-                let weight = (0..w[0] * w[1]).map(|_| 0.4 * next()).collect();
-                let bias = (0..w[1]).map(|_| 0.1 * next()).collect();
-                Layer::new(i, weight, [w[1], w[0]], bias).unwrap()
-            })
-            .collect();
+        let mut next = uniform(3);
+        let layers = random_layers(&sizes, &mut next, 0.4, 0.1);
         let n = 200;
         let x: Vec<f64> = (0..n * 6).map(|_| (2.0 * next()) as f32 as f64).collect();
         let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
