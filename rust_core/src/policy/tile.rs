@@ -582,12 +582,15 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
     let o = layers[layers.len() - 1].out_dim();
     let packed: Vec<Vec<V::E>> = layers.iter().map(pack::<V::E, G>).collect();
     // Layers whose input may skip the features that are zero on the whole tile: those after a
-    // ReLU layer, with finite weights (see the module docs).
+    // ReLU layer, with finite weights (see the module docs) and inputs indexable by `u16`.
     let sparse: Vec<bool> = layers
         .iter()
         .enumerate()
         .map(|(li, l)| {
-            li > 0 && act == Activation::Relu && finite_weights::<V::E>(V::E::weights(l))
+            li > 0
+                && act == Activation::Relu
+                && l.in_dim() <= usize::from(u16::MAX)
+                && finite_weights::<V::E>(V::E::weights(l))
         })
         .collect();
     let mut live: Vec<u16> = Vec::with_capacity(width_of(layers));
@@ -622,39 +625,13 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
                 // Skipping a few features does not pay for the indexed loop.
                 4 * live.len() <= 3 * cols
             };
-            if skip {
-                layer::<V, C, G>(
-                    t,
-                    p,
-                    V::E::biases(l),
-                    &a[..cols],
-                    Some(&live),
-                    &mut b[..rows],
-                    relu,
-                );
-                // Skipped terms can only change the sign of an exact zero sum, which the ReLU
-                // removes; without one, an output with a zero lane is computed again in full.
-                if !relu && b[..rows].iter().flatten().any(|v| v.zeros(false)) {
-                    layer::<V, C, G>(
-                        t,
-                        p,
-                        V::E::biases(l),
-                        &a[..cols],
-                        None,
-                        &mut b[..rows],
-                        relu,
-                    );
-                }
-            } else {
-                layer::<V, C, G>(
-                    t,
-                    p,
-                    V::E::biases(l),
-                    &a[..cols],
-                    None,
-                    &mut b[..rows],
-                    relu,
-                );
+            let bias = V::E::biases(l);
+            let used = if skip { Some(&live[..]) } else { None };
+            layer::<V, C, G>(t, p, bias, &a[..cols], used, &mut b[..rows], relu);
+            // Skipped terms can only change the sign of an exact zero sum, which the ReLU
+            // removes; without one, an output with a zero lane is computed again in full.
+            if skip && !relu && b[..rows].iter().flatten().any(|v| v.zeros(false)) {
+                layer::<V, C, G>(t, p, bias, &a[..cols], None, &mut b[..rows], relu);
             }
             if hidden && act == Activation::Tanh {
                 let mut buf = [V::E::ZERO; 16];
