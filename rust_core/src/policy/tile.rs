@@ -266,15 +266,15 @@ trait Lanes: Copy {
     fn relu(self) -> Self;
     /// Bit `i` set where lane `i` is zero (of either sign).
     fn zero_mask(self) -> u32;
-    /// Whether every lane is zero (`all`), or some lane is (`!all`).
+    /// Whether every lane is zero.
     #[inline(always)]
-    fn zeros(self, all: bool) -> bool {
-        let m = self.zero_mask();
-        if all {
-            m == (1u32 << Self::N) - 1
-        } else {
-            m != 0
-        }
+    fn all_zero(self) -> bool {
+        self.zero_mask() == (1u32 << Self::N) - 1
+    }
+    /// Whether some lane is zero.
+    #[inline(always)]
+    fn any_zero(self) -> bool {
+        self.zero_mask() != 0
     }
 }
 
@@ -593,8 +593,8 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
                 && finite_weights::<V::E>(V::E::weights(l))
         })
         .collect();
-    let mut live: Vec<u16> = Vec::with_capacity(width_of(layers));
     let width = layers.iter().map(Layer::out_dim).max().unwrap_or(0).max(d);
+    let mut live: Vec<u16> = Vec::with_capacity(width);
     let zero = [V::splat(t, V::E::ZERO); C];
     let mut a = vec![zero; width];
     let mut b = vec![zero; width];
@@ -619,7 +619,7 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
                 live.clear();
                 live.extend(
                     (0..cols)
-                        .filter(|&k| !a[k].iter().all(|v| v.zeros(true)))
+                        .filter(|&k| !a[k].iter().all(|v| v.all_zero()))
                         .map(|k| k as u16),
                 );
                 // Skipping a few features does not pay for the indexed loop.
@@ -630,7 +630,7 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
             layer::<V, C, G>(t, p, bias, &a[..cols], used, &mut b[..rows], relu);
             // Skipped terms can only change the sign of an exact zero sum, which the ReLU
             // removes; without one, an output with a zero lane is computed again in full.
-            if skip && !relu && b[..rows].iter().flatten().any(|v| v.zeros(false)) {
+            if skip && !relu && b[..rows].iter().flatten().any(|v| v.any_zero()) {
                 layer::<V, C, G>(t, p, bias, &a[..cols], None, &mut b[..rows], relu);
             }
             if hidden && act == Activation::Tanh {
@@ -751,11 +751,6 @@ fn finite_weights<E: Element>(w: &[E]) -> bool {
     w.iter().all(|v| v.to_f64().is_finite())
 }
 
-/// The widest layer input.
-fn width_of(layers: &[Layer]) -> usize {
-    layers.iter().map(Layer::in_dim).max().unwrap_or(0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -763,6 +758,36 @@ mod tests {
 
     fn kernel(path: SimdPath) -> Kernel {
         path.supported_kernel().unwrap()
+    }
+
+    /// The reference: every layer of one row as the ordered fused sum from the bias (`fma`, in
+    /// the element type's weights), then the hidden activation (ReLU `v` for `v > 0`, else
+    /// `+0`; `tanh` as [`Element::tanh`]).
+    fn ordered<E: Element>(
+        layers: &[Layer],
+        act: Activation,
+        row: &[E],
+        fma: impl Fn(E, E, E) -> E,
+    ) -> Vec<E> {
+        let mut h = row.to_vec();
+        for (li, l) in layers.iter().enumerate() {
+            let (w, b) = (E::weights(l), E::biases(l));
+            h = (0..l.out_dim())
+                .map(|j| {
+                    let mut v = b[j];
+                    for (wk, hk) in w[j * l.in_dim()..(j + 1) * l.in_dim()].iter().zip(&h) {
+                        v = fma(*wk, *hk, v);
+                    }
+                    match (li + 1 < layers.len(), act) {
+                        (false, _) => v,
+                        (true, Activation::Relu) if v.to_f64() > 0.0 => v,
+                        (true, Activation::Relu) => E::ZERO,
+                        (true, Activation::Tanh) => v.tanh(),
+                    }
+                })
+                .collect();
+        }
+        h
     }
 
     /// A seeded stream of values in `[−1, 1)` (a 64-bit LCG: the tests' fixed data).
@@ -806,26 +831,7 @@ mod tests {
                 let x: Vec<f64> = (0..n * sizes[0]).map(|_| 3.0 * next()).collect();
                 let want: Vec<f64> = x
                     .chunks_exact(sizes[0])
-                    .flat_map(|row| {
-                        let mut h = row.to_vec();
-                        for (li, l) in layers.iter().enumerate() {
-                            h = (0..l.out_dim())
-                                .map(|j| {
-                                    let mut v = l.bias()[j];
-                                    let row = &l.weight()[j * l.in_dim()..(j + 1) * l.in_dim()];
-                                    for (w, hk) in row.iter().zip(&h) {
-                                        v = w.mul_add(*hk, v);
-                                    }
-                                    match (li + 1 < layers.len(), act) {
-                                        (false, _) => v,
-                                        (true, Activation::Relu) => v.max(0.0),
-                                        (true, Activation::Tanh) => v.tanh(),
-                                    }
-                                })
-                                .collect();
-                        }
-                        h
-                    })
+                    .flat_map(|row| ordered(&layers, act, row, f64::mul_add))
                     .collect();
                 let o = sizes[sizes.len() - 1];
                 for path in SimdPath::supported() {
@@ -861,32 +867,7 @@ mod tests {
                 let x: Vec<f32> = (0..n * sizes[0]).map(|_| (3.0 * next()) as f32).collect();
                 let want: Vec<f32> = x
                     .chunks_exact(sizes[0])
-                    .flat_map(|row| {
-                        let mut h = row.to_vec();
-                        for (li, l) in layers.iter().enumerate() {
-                            h = (0..l.out_dim())
-                                .map(|j| {
-                                    let mut v = l.bias_f32()[j];
-                                    let w = &l.weight_f32()[j * l.in_dim()..(j + 1) * l.in_dim()];
-                                    for (w, hk) in w.iter().zip(&h) {
-                                        v = w.mul_add(*hk, v);
-                                    }
-                                    match (li + 1 < layers.len(), act) {
-                                        (false, _) => v,
-                                        (true, Activation::Relu) => {
-                                            if v > 0.0 {
-                                                v
-                                            } else {
-                                                0.0
-                                            }
-                                        }
-                                        (true, Activation::Tanh) => (v as f64).tanh() as f32,
-                                    }
-                                })
-                                .collect();
-                        }
-                        h
-                    })
+                    .flat_map(|row| ordered(&layers, act, row, f32::mul_add))
                     .collect();
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 for path in SimdPath::supported() {
@@ -906,29 +887,6 @@ mod tests {
                 assert_eq!(bits(&dispatched), bits(&want), "dispatched f32, n = {n}");
             }
         }
-    }
-
-    /// The ordered fused sum of every layer (ReLU hidden), in `f64` or through `f32`: the
-    /// reference of the skipping tests below.
-    fn ordered<E: Element>(layers: &[Layer], row: &[E], fma: impl Fn(E, E, E) -> E) -> Vec<E> {
-        let mut h = row.to_vec();
-        for (li, l) in layers.iter().enumerate() {
-            let (w, b) = (E::weights(l), E::biases(l));
-            h = (0..l.out_dim())
-                .map(|j| {
-                    let mut v = b[j];
-                    for (k, hk) in h.iter().enumerate() {
-                        v = fma(w[j * l.in_dim() + k], *hk, v);
-                    }
-                    if li + 1 < layers.len() && v.to_f64() <= 0.0 {
-                        E::ZERO
-                    } else {
-                        v
-                    }
-                })
-                .collect();
-        }
-        h
     }
 
     /// Hidden units that are zero on whole tiles are skipped (see the module docs) without
@@ -983,12 +941,12 @@ mod tests {
             let x: Vec<f64> = (0..n * sizes[0]).map(|_| 2.0 * next()).collect();
             let want: Vec<f64> = x
                 .chunks_exact(sizes[0])
-                .flat_map(|row| ordered(&layers, row, f64::mul_add))
+                .flat_map(|row| ordered(&layers, Activation::Relu, row, f64::mul_add))
                 .collect();
             let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
             let want32: Vec<f32> = x32
                 .chunks_exact(sizes[0])
-                .flat_map(|row| ordered(&layers, row, f32::mul_add))
+                .flat_map(|row| ordered(&layers, Activation::Relu, row, f32::mul_add))
                 .collect();
             // The `−0`-bias output is an exact zero, and the full sum makes it `+0`.
             assert!(want.iter().step_by(o).all(|v| v.to_bits() == 0), "n = {n}");
