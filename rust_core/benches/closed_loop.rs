@@ -152,7 +152,7 @@ fn bench(c: &mut Criterion<ThreadCpu>) {
     c.bench_function("noisy step, 8192 states", |b| {
         b.iter(|| {
             let mut n = NoiseSource::new(1, 2, robot.noise_bound);
-            step_projected_many(&mut x, &u, || n.sample(), &robot);
+            step_projected_many(&mut x, &u, |block| n.fill(block), &robot);
         })
     });
     let mut x = states.clone();

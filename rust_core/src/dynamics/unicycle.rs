@@ -53,11 +53,17 @@ const SINC_TAYLOR_BELOW: f64 = 0.1;
 #[inline]
 pub fn sinc(z: f64) -> f64 {
     if z.abs() < SINC_TAYLOR_BELOW {
-        let z2 = z * z;
-        1.0 + z2 * (-1.0 / 6.0 + z2 * (1.0 / 120.0 + z2 * (-1.0 / 5040.0 + z2 * (1.0 / 362_880.0))))
+        sinc_taylor(z)
     } else {
         sin_cos(z).0 / z
     }
+}
+
+/// [`sinc`]'s Taylor polynomial (its value for `|z| <` [`SINC_TAYLOR_BELOW`]).
+#[inline(always)]
+fn sinc_taylor(z: f64) -> f64 {
+    let z2 = z * z;
+    1.0 + z2 * (-1.0 / 6.0 + z2 * (1.0 / 120.0 + z2 * (-1.0 / 5040.0 + z2 * (1.0 / 362_880.0))))
 }
 
 /// `d/dz sinc z = (z cos z − sin z)/z²`, with the Taylor polynomial `−z/3 + z³/30` near 0.
@@ -110,13 +116,18 @@ pub fn step_along(
 /// `sin_cos` a block at a time, on the stack).
 const BLOCK: usize = 64;
 
-/// [`step_projected`] of every state with its input and the noise `noise()` draws (called once
-/// per state, in order), the chords' `sin`/`cos` computed a block at a time on the SIMD path:
-/// the same bits as [`step_projected`] state by state.
+/// [`step_projected`] of every state with its input and noise, the chords' `sin`/`cos` computed a
+/// block at a time on the SIMD path: the same bits as [`step_projected`] state by state.
+/// `noise(block)` writes the noise of a block of consecutive states (blocks in order; e.g.
+/// [`super::noise::NoiseSource::fill`]). Each block runs in passes (inputs and chords,
+/// `sin`/`cos`, the noise, the new states), each the same operations per state as
+/// [`step_projected`], so the compiler can vectorise the arithmetic; a block with a chord whose
+/// `|u2·τ/2|` is not below [`SINC_TAYLOR_BELOW`] (none for inputs within the paper robot's
+/// bounds) has its chords computed again by [`chord`].
 pub fn step_projected_many(
     states: &mut [State],
     inputs: &[Input],
-    mut noise: impl FnMut() -> State,
+    mut noise: impl FnMut(&mut [State]),
     params: &RobotParams,
 ) {
     assert_eq!(states.len(), inputs.len(), "step_projected_many: lengths");
@@ -124,16 +135,28 @@ pub fn step_projected_many(
     let mut length = [0.0; BLOCK];
     let mut angle = [0.0; BLOCK];
     let mut projected = [[0.0; 2]; BLOCK];
+    let mut nu = [[0.0; 3]; BLOCK];
     let (mut sin, mut cos) = ([0.0; BLOCK], [0.0; BLOCK]);
     for (xs, us) in states.chunks_mut(BLOCK).zip(inputs.chunks(BLOCK)) {
         let n = xs.len();
+        let mut far = false;
         for (i, (x, u)) in xs.iter().zip(us).enumerate() {
-            projected[i] = project_input(*u, params);
-            (length[i], angle[i]) = chord(x[2], projected[i], tau);
+            let p = project_input(*u, params);
+            let z = 0.5 * p[1] * tau;
+            // `sinc` takes `sin z / z` here (NaN included).
+            far |= z.abs() >= SINC_TAYLOR_BELOW || z.is_nan();
+            projected[i] = p;
+            (length[i], angle[i]) = (p[0] * tau * sinc_taylor(z), x[2] + z);
+        }
+        if far {
+            for (i, x) in xs.iter().enumerate() {
+                (length[i], angle[i]) = chord(x[2], projected[i], tau);
+            }
         }
         sin_cos_slice(&angle[..n], &mut sin[..n], &mut cos[..n]);
+        noise(&mut nu[..n]);
         for (i, x) in xs.iter_mut().enumerate() {
-            *x = step_along(*x, projected[i], noise(), tau, length[i], (sin[i], cos[i]));
+            *x = step_along(*x, projected[i], nu[i], tau, length[i], (sin[i], cos[i]));
         }
     }
 }
@@ -207,30 +230,49 @@ mod tests {
     use crate::dynamics::noise::{seeded_rng, uniform};
 
     /// The engine's block stepper gives the simulator's bits, state by state (SIMD `sin_cos`
-    /// slices against the scalar one, blocks and a remainder, noise drawn in order).
+    /// slices against the scalar one, blocks and a remainder, noise written a block at a time
+    /// in order), with the paper robot's bounds (every chord on the Taylor branch of `sinc`) and
+    /// with a turn rate bound large enough that some chords of a block are not.
     #[test]
     fn many_steps_equal_single_steps_bit_for_bit() {
-        let params = RobotParams::default();
-        let mut rng = seeded_rng(21, 0);
-        let n = 3 * BLOCK + 5;
-        let mut draw = |lo: f64, hi: f64| uniform(&mut rng, lo, hi);
-        let states: Vec<State> = (0..n)
-            .map(|_| [draw(-1.0, 5.0), draw(-1.0, 5.0), draw(-100.0, 100.0)])
-            .collect();
-        let inputs: Vec<Input> = (0..n).map(|_| [draw(-0.5, 0.5), draw(-0.4, 0.4)]).collect();
-        let noise: Vec<State> = (0..n)
-            .map(|_| [draw(-0.01, 0.01), draw(-0.01, 0.01), draw(-0.01, 0.01)])
-            .collect();
-        let mut many = states.clone();
-        let mut next = noise.iter();
-        step_projected_many(&mut many, &inputs, || *next.next().unwrap(), &params);
-        for i in 0..n {
-            let one = step_projected(states[i], inputs[i], noise[i], &params);
+        let wide = RobotParams {
+            u2_max: 2.0,
+            ..RobotParams::default()
+        };
+        for params in [RobotParams::default(), wide] {
+            let mut rng = seeded_rng(21, 0);
+            let n = 3 * BLOCK + 5;
+            let mut draw = |lo: f64, hi: f64| uniform(&mut rng, lo, hi);
+            let states: Vec<State> = (0..n)
+                .map(|_| [draw(-1.0, 5.0), draw(-1.0, 5.0), draw(-100.0, 100.0)])
+                .collect();
+            let inputs: Vec<Input> = (0..n).map(|_| [draw(-0.5, 0.5), draw(-2.5, 2.5)]).collect();
+            let noise: Vec<State> = (0..n)
+                .map(|_| [draw(-0.01, 0.01), draw(-0.01, 0.01), draw(-0.01, 0.01)])
+                .collect();
+            let mut many = states.clone();
+            let mut next = noise.iter();
+            let fill = |block: &mut [State]| block.fill_with(|| *next.next().unwrap());
+            step_projected_many(&mut many, &inputs, fill, &params);
+            assert!(next.next().is_none(), "every noise vector used once");
+            let far = inputs
+                .iter()
+                .filter(|u| (0.5 * project_input(**u, &params)[1] * params.tau).abs() >= 0.1)
+                .count();
             assert_eq!(
-                many[i].map(f64::to_bits),
-                one.map(f64::to_bits),
-                "state {i}"
+                far > 0,
+                params.u2_max > 0.2,
+                "{far} chords off the Taylor branch"
             );
+            for i in 0..n {
+                let one = step_projected(states[i], inputs[i], noise[i], &params);
+                assert_eq!(
+                    many[i].map(f64::to_bits),
+                    one.map(f64::to_bits),
+                    "state {i}, u2_max {}",
+                    params.u2_max
+                );
+            }
         }
     }
 

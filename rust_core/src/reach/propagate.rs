@@ -547,9 +547,9 @@ fn advance(
                     stream_id(NOISE, t as u64, c as u64),
                     robot.noise_bound,
                 );
-                step_projected_many(xs, us, || n.sample(), &robot);
+                step_projected_many(xs, us, |block| n.fill(block), &robot);
             }
-            None => step_projected_many(xs, us, || [0.0; 3], &robot),
+            None => step_projected_many(xs, us, |block| block.fill([0.0; 3]), &robot),
         }
         let diverged = xs
             .iter()
