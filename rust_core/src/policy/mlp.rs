@@ -27,6 +27,9 @@ pub struct Layer {
     bias: Vec<f64>,
     weight_f32: Vec<f32>,
     bias_f32: Vec<f32>,
+    /// Whether every entry of `weight_f32` is finite (`weight` always is; its `f32` copy
+    /// overflows to infinity where `|w| > f32::MAX`).
+    weight_f32_finite: bool,
     rows: usize,
     cols: usize,
 }
@@ -73,8 +76,10 @@ impl Layer {
                 value: bias[i],
             });
         }
+        let weight_f32: Vec<f32> = weight.iter().map(|&v| v as f32).collect();
         Ok(Layer {
-            weight_f32: weight.iter().map(|&v| v as f32).collect(),
+            weight_f32_finite: weight_f32.iter().all(|v| v.is_finite()),
+            weight_f32,
             bias_f32: bias.iter().map(|&v| v as f32).collect(),
             weight,
             bias,
@@ -112,6 +117,11 @@ impl Layer {
     /// The bias rounded to `f32`.
     pub fn bias_f32(&self) -> &[f32] {
         &self.bias_f32
+    }
+
+    /// Whether every entry of [`Layer::weight_f32`] is finite (those of [`Layer::weight`] are).
+    pub fn weight_f32_finite(&self) -> bool {
+        self.weight_f32_finite
     }
 }
 

@@ -54,6 +54,8 @@ pub(crate) trait Element: Copy + Send + Sync + 'static {
     fn weights(l: &Layer) -> &[Self];
     /// The layer's bias in this type.
     fn biases(l: &Layer) -> &[Self];
+    /// Whether every weight of [`Element::weights`] is finite (computed once, by `Layer::new`).
+    fn finite_weights(l: &Layer) -> bool;
     /// The hidden `tanh`.
     fn tanh(self) -> Self;
     /// `v` rounded to this type (to nearest).
@@ -121,6 +123,10 @@ impl Element for f64 {
     fn biases(l: &Layer) -> &[f64] {
         l.bias()
     }
+    fn finite_weights(_: &Layer) -> bool {
+        // `Layer::new` rejects a non-finite weight.
+        true
+    }
     fn tanh(self) -> Self {
         f64::tanh(self)
     }
@@ -165,6 +171,9 @@ impl Element for f32 {
     }
     fn biases(l: &Layer) -> &[f32] {
         l.bias_f32()
+    }
+    fn finite_weights(l: &Layer) -> bool {
+        l.weight_f32_finite()
     }
     /// Through `f64` (deterministic given `f64::tanh`, and within one `f32` rounding of the
     /// exact value).
@@ -590,7 +599,7 @@ fn forward_impl<V: Lanes, I: TileIo<V::E>, const C: usize, const G: usize>(
             li > 0
                 && act == Activation::Relu
                 && l.in_dim() <= usize::from(u16::MAX)
-                && finite_weights::<V::E>(V::E::weights(l))
+                && V::E::finite_weights(l)
         })
         .collect();
     let width = layers.iter().map(Layer::out_dim).max().unwrap_or(0).max(d);
@@ -743,12 +752,6 @@ fn block_live<V: Lanes, const C: usize, const W: usize>(
     for (o, row) in out.iter_mut().zip(&acc) {
         *o = row.map(|v| if relu { v.relu() } else { v });
     }
-}
-
-/// Whether every weight is finite (a zero input times an infinite weight is NaN, so such a
-/// layer never skips).
-fn finite_weights<E: Element>(w: &[E]) -> bool {
-    w.iter().all(|v| v.to_f64().is_finite())
 }
 
 #[cfg(test)]
@@ -960,6 +963,52 @@ mod tests {
                 let bits32 = |v: &[f32]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits32(&y32), bits32(&want32), "{path} f32, n = {n}");
             }
+        }
+    }
+
+    /// A weight finite in `f64` but beyond `f32::MAX` is infinite in the `f32` copy, and
+    /// `inf · 0` is NaN: such a layer is never skipped, so the units dead on the tile still
+    /// make the `f32` outputs they feed NaN, as in the ordered sum (the `f64` pass skips them).
+    #[test]
+    fn a_weight_infinite_in_f32_stops_the_skipping() {
+        let sizes = [6usize, 8, 2];
+        let mut next = uniform(5);
+        let mut layers = random_layers(&sizes, &mut next, 1.0, 0.1);
+        // Hidden units 0–2 dead on every row (enough for the kernel to skip them); output 1
+        // weights unit 0 by 1e39.
+        let (w0, mut b0) = (layers[0].weight().to_vec(), layers[0].bias().to_vec());
+        b0[..3].fill(-100.0);
+        layers[0] = Layer::new(0, w0, [8, 6], b0).unwrap();
+        let (mut w1, b1) = (layers[1].weight().to_vec(), layers[1].bias().to_vec());
+        w1[8] = 1e39;
+        layers[1] = Layer::new(1, w1, [2, 8], b1).unwrap();
+        assert!(!layers[1].weight_f32_finite() && layers[0].weight_f32_finite());
+        let n = 40;
+        let x: Vec<f64> = (0..n * 6).map(|_| next()).collect();
+        let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+        let want32: Vec<f32> = x32
+            .chunks_exact(6)
+            .flat_map(|row| ordered(&layers, Activation::Relu, row, f32::mul_add))
+            .collect();
+        assert!(want32.iter().skip(1).step_by(2).all(|v| v.is_nan()));
+        let want: Vec<f64> = x
+            .chunks_exact(6)
+            .flat_map(|row| ordered(&layers, Activation::Relu, row, f64::mul_add))
+            .collect();
+        assert!(want.iter().all(|v| v.is_finite()));
+        for path in SimdPath::supported() {
+            let mut y32 = vec![0.0f32; n * 2];
+            forward(kernel(path), &layers, Activation::Relu, &x32, &mut y32, n);
+            // The same bits, and NaN where the ordered sum is NaN (of any payload).
+            let bits32 = |v: &[f32]| {
+                v.iter()
+                    .map(|e| if e.is_nan() { None } else { Some(e.to_bits()) })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits32(&y32), bits32(&want32), "{path} f32");
+            let mut y = vec![0.0; n * 2];
+            forward(kernel(path), &layers, Activation::Relu, &x, &mut y, n);
+            assert_eq!(y, want, "{path} f64");
         }
     }
 
