@@ -527,9 +527,7 @@ fn advance(
     let chunk = |(c, (xs, us)): (usize, (&mut [State], &mut [Input]))| {
         let t_law = Instant::now();
         system.law.inputs(xs, us);
-        let bad = us
-            .iter()
-            .position(|v| !(v[0].is_finite() && v[1].is_finite()));
+        let bad = first_non_finite(us);
         let law = t_law.elapsed().as_secs_f64();
         if let Some(i) = bad {
             return Outcome {
@@ -551,10 +549,7 @@ fn advance(
             }
             None => step_projected_many(xs, us, |block| block.fill([0.0; 3]), &robot),
         }
-        let diverged = xs
-            .iter()
-            .position(|v| !(v[0].is_finite() && v[1].is_finite() && v[2].is_finite()))
-            .map(|i| c * CHUNK + i);
+        let diverged = first_non_finite(xs).map(|i| c * CHUNK + i);
         Outcome {
             bad_input: None,
             diverged,
@@ -592,6 +587,16 @@ fn advance(
     Ok(())
 }
 
+/// The index of the first row with a non-finite entry: one pass without an early exit (which
+/// vectorises), then the search only where there is one.
+fn first_non_finite<const N: usize>(rows: &[[f64; N]]) -> Option<usize> {
+    let finite = rows.iter().flatten().fold(true, |ok, v| ok & v.is_finite());
+    if finite {
+        return None;
+    }
+    rows.iter().position(|r| !r.iter().all(|v| v.is_finite()))
+}
+
 /// What the chunks of [`advance`] report: the first particle with a non-finite input and the
 /// first with a non-finite new state, and the seconds spent in the law and the dynamics.
 #[derive(Default)]
@@ -614,5 +619,24 @@ impl Outcome {
             law: a.law + b.law,
             dynamics: a.dynamics + b.dynamics,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_non_finite;
+
+    #[test]
+    fn the_first_non_finite_row_is_found_in_any_component() {
+        let mut rows = vec![[1.0, -2.0, 3.0]; 100];
+        assert_eq!(first_non_finite(&rows), None);
+        assert_eq!(first_non_finite::<3>(&[]), None);
+        rows[70][1] = f64::NEG_INFINITY;
+        assert_eq!(first_non_finite(&rows), Some(70));
+        rows[41][2] = f64::NAN;
+        assert_eq!(first_non_finite(&rows), Some(41));
+        rows[3][0] = f64::INFINITY;
+        assert_eq!(first_non_finite(&rows), Some(3));
+        assert_eq!(first_non_finite(&[[0.0, f64::NAN]]), Some(0));
     }
 }
