@@ -62,6 +62,13 @@ SEC5_DENSE_HARDWARE_WIDE = (
     *HARDWARE_WIDE[1:],
 )
 """``HARDWARE_WIDE`` with the Sec. V leg's law loops 3,000 per noise scale (3 times its states)."""
+HARDWARE_WIDE_START = (
+    *PAPER_TUBES,
+    TubeLeg("hardware", ((XI2, 15),), steps=15, radii=(0.6, 1.0)),
+)
+"""The tubes of T10 plus the hardware leg a second time with its law loops 15 steps long and radii
+0.6 / 1.0 m: wide only where that leg turns and starts, not on the approach it shares with
+Sec. V."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -99,6 +106,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T13": {**T10, "tube_legs": HARDWARE_WIDE},
     "T14": {**T10, "tube_legs": HARDWARE_MID},
     "T15": {**T10, "tube_legs": SEC5_DENSE_HARDWARE_WIDE},
+    "T16": {**T10, "tube_legs": HARDWARE_WIDE_START},
 }
 
 
