@@ -174,6 +174,10 @@ class ProvableConfig:
     added, labelled by the teacher (DAgger; empty: off)."""
     dagger_steps: int = 100
     """Steps of each of those rollouts."""
+    dagger_legs: tuple[str, ...] = ()
+    """``LAW_IN_TUBES``: the tube legs (by ``TubeLeg.init``) whose starts also seed each DAgger
+    round: the net's own noisy loop from the leg's starts (the ends of its prefix, as its tube's)
+    for the leg's steps at each of its noise scales, labelled by the teacher (empty: off)."""
     fallback: str | None = None
     """``LAW_IN_TUBES``: the skill file taught outside the tubes (e.g. the paper's l1)."""
     tube_legs: tuple[TubeLeg, ...] = ()
@@ -209,6 +213,7 @@ class ProvableConfig:
         doc["net"] = list(self.net)
         doc["noise_scales"] = list(self.noise_scales)
         doc["dagger_at"] = list(self.dagger_at)
+        doc["dagger_legs"] = list(self.dagger_legs)
         doc["teacher"] = self.teacher.value
         return doc
 
@@ -298,13 +303,7 @@ def tube_states_by_leg(scenario: Scenario, goal: str, config: ProvableConfig) ->
     rng = np.random.default_rng(config.seed + 101)
     out: list[F64] = []
     for i, leg in enumerate(config.tube_legs):
-        if leg.init not in scenario.initial_sets:
-            raise ValueError(f"tube leg {i}: {leg.init!r} is not an initial set of the scenario")
-        n = config.tube_rollouts if leg.rollouts is None else leg.rollouts
-        x = scenario.initial_sets[leg.init].sample(n, config.seed + 103 + i)
-        for j, (path, steps) in enumerate(leg.prefix):
-            run = rollout(load_skill(path, scenario.hash), scenario, x, steps, seed=config.seed + j)
-            x = np.ascontiguousarray(run.states[-1][~run.collided])
+        x = leg_starts(scenario, config, i, config.seed + 103 + i)
         seen = []
         for scale in config.tube_noise if leg.noise is None else leg.noise:
             v = scale * r.noise_bound
@@ -314,6 +313,21 @@ def tube_states_by_leg(scenario: Scenario, goal: str, config: ProvableConfig) ->
                 y = unicycle_step(y, law.actions(y) * u_max, rng.uniform(-v, v, y.shape), r.tau)
         out.append(np.vstack(seen))
     return out
+
+
+def leg_starts(scenario: Scenario, config: ProvableConfig, i: int, seed: int) -> F64:
+    """The starts of tube leg ``i``'s law loops: its rollouts (the leg's or the config's) uniform
+    in its initial set (drawn with ``seed``), taken through its prefix skills (Rust rollouts,
+    noise on; those that collide dropped)."""
+    leg = config.tube_legs[i]
+    if leg.init not in scenario.initial_sets:
+        raise ValueError(f"tube leg {i}: {leg.init!r} is not an initial set of the scenario")
+    n = config.tube_rollouts if leg.rollouts is None else leg.rollouts
+    x = scenario.initial_sets[leg.init].sample(n, seed)
+    for j, (path, steps) in enumerate(leg.prefix):
+        run = rollout(load_skill(path, scenario.hash), scenario, x, steps, seed=config.seed + j)
+        x = np.ascontiguousarray(run.states[-1][~run.collided])
+    return x
 
 
 def rollout_starts(
@@ -483,6 +497,12 @@ def train_provable_skill(
     torch.set_num_threads(config.threads)
     cx, cy = scenario.region(goal).centroid
     g = (float(cx), float(cy))
+    names = [leg.init for leg in config.tube_legs]
+    for name in config.dagger_legs:
+        if name not in names:
+            raise ValueError(f"dagger_legs: {name!r} is not a tube leg (the legs: {names})")
+    # The legs of that name (a leg given twice seeds DAgger once, from its first).
+    dagger_legs = sorted({names.index(name) for name in config.dagger_legs})
     law = teacher_law(scenario, goal, config)
     states = training_states(scenario, goal, config, law)
     obs = observe(states, g)
@@ -520,21 +540,32 @@ def train_provable_skill(
         o, j, y, d = (torch.from_numpy(np.asarray(v, dtype=np.float32)) for v in arrays)
         return o, j, y, torch.from_numpy(pick), d
 
-    def own_loop(seed: int) -> F64:
-        """States of the net's own noisy closed loop from fresh starts (DAgger)."""
-        r = scenario.robot
-        u_max = np.array([r.u1_max, r.u2_max])
-        rng = np.random.default_rng(seed)
-        x = rollout_starts(scenario, goal, config.rollouts, seed, rng)
+    def net_loop(x: F64, steps: int, v: float, rng: np.random.Generator) -> list[F64]:
+        """States of the net's own closed loop from ``x`` under uniform noise of bound ``v``
+        (those that collide dropped)."""
+        u_max = np.array([scenario.robot.u1_max, scenario.robot.u2_max])
         seen = []
-        for _ in range(config.dagger_steps):
+        for _ in range(steps):
             seen.append(x)
             with torch.no_grad():
                 a = forward(torch.from_numpy(normalised(x).astype(np.float32))).clamp(-1, 1)
             u = a.numpy().astype(np.float64) * u_max
-            v = r.noise_bound
-            x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), r.tau)
+            x = unicycle_step(x, u, rng.uniform(-v, v, x.shape), scenario.robot.tau)
             x = x[~scenario.in_collision(np.ascontiguousarray(x[:, :2]))]
+        return seen
+
+    def own_loop(seed: int) -> F64:
+        """States of the net's own noisy closed loop from fresh starts (DAgger) and, per leg of
+        ``dagger_legs``, from that leg's starts at its noise scales."""
+        rng = np.random.default_rng(seed)
+        x = rollout_starts(scenario, goal, config.rollouts, seed, rng)
+        seen = net_loop(x, config.dagger_steps, scenario.robot.noise_bound, rng)
+        for i in dagger_legs:
+            leg = config.tube_legs[i]
+            starts = leg_starts(scenario, config, i, seed + 1000 + i)
+            for scale in config.tube_noise if leg.noise is None else leg.noise:
+                steps = config.tube_steps if leg.steps is None else leg.steps
+                seen += net_loop(starts, steps, scale * scenario.robot.noise_bound, rng)
         return np.vstack(seen)
 
     o_t, j_t, y_t, w_t, d_t = tensors(states)

@@ -107,6 +107,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T14": {**T10, "tube_legs": HARDWARE_MID},
     "T15": {**T10, "tube_legs": SEC5_DENSE_HARDWARE_WIDE},
     "T16": {**T10, "tube_legs": HARDWARE_WIDE_START},
+    "T17": {**T10, "dagger_legs": ("hardware",)},
 }
 
 

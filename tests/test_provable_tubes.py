@@ -226,6 +226,25 @@ def test_a_net_started_from_the_fallback_keeps_it_and_moves_to_the_law_in_the_tu
     assert rec["tube_legs"] == [{"init": "sec5", "prefix": [["l3.safetensors", 7]]}]
 
 
+def test_a_dagger_round_can_also_start_from_a_tube_legs_starts(paper, tmp_path):
+    # The same fit with the Sec. V leg named in dagger_legs: its round adds the net's own loop
+    # from that leg's starts (24 through xi3's 7 steps, 12 steps at noise 1 and 3 x V), on top of
+    # the round's loop from fresh starts, which is the same in both (the same seed, the same net).
+    base = replace(TINY, batches=4, dagger_at=(0.5,))
+    plain = train_provable_skill(paper, "l1", tmp_path / "a.safetensors", base)
+    out = tmp_path / "b.safetensors"
+    legs = train_provable_skill(paper, "l1", out, replace(base, dagger_legs=("sec5",)))
+    extra = legs["states"] - plain["states"]
+    assert 0.9 * 2 * 24 * 12 <= extra <= 2 * 24 * 12, extra
+    rec = skillweave.load_skill(out, paper.hash).metadata["training"]["provable"]
+    assert rec["dagger_legs"] == ["sec5"]
+    with pytest.raises(ValueError, match=re.escape("dagger_legs: 'hardware' is not a tube leg")):
+        train_provable_skill(
+            paper, "l1", tmp_path / "c.safetensors", replace(base, dagger_legs=("hardware",))
+        )
+    assert not (tmp_path / "c.safetensors").exists()
+
+
 def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
     base = ["--scenario", "paper", "--out", str(tmp_path / "set"), "--skills", "l1", "--provable"]
     base += ["--provable-teacher", "law_in_tubes", "--no-progress"]
