@@ -75,6 +75,9 @@ class TubeLeg:
     radii: tuple[float, float] | None = None
     """This leg's tube ``(inner, outer)`` radii (m; None: ``ProvableConfig.tube_inner`` and
     ``tube_outer``)."""
+    skip: int = 0
+    """The law loops' first steps run but not kept as tube states (0: all kept; fewer than the
+    loops' steps)."""
 
     def __post_init__(self) -> None:
         if self.rollouts is not None and self.rollouts < 1:
@@ -83,6 +86,10 @@ class TubeLeg:
             )
         if self.steps is not None and self.steps < 1:
             raise ValueError(f"tube leg {self.init!r}: steps must be positive, got {self.steps}")
+        if self.skip < 0 or (self.steps is not None and self.skip >= self.steps):
+            raise ValueError(
+                f"tube leg {self.init!r}: skip must be 0 <= skip < steps, got {self.skip}"
+            )
         if self.radii is not None and not 0 <= self.radii[0] < self.radii[1]:
             raise ValueError(
                 f"tube leg {self.init!r}: radii must be 0 <= inner < outer, got {self.radii}"
@@ -105,6 +112,8 @@ class TubeLeg:
             doc["noise"] = list(self.noise)
         if self.radii is not None:
             doc["radii"] = list(self.radii)
+        if self.skip:
+            doc["skip"] = self.skip
         return doc
 
 
@@ -304,12 +313,16 @@ def tube_states_by_leg(scenario: Scenario, goal: str, config: ProvableConfig) ->
     out: list[F64] = []
     for i, leg in enumerate(config.tube_legs):
         x = leg_starts(scenario, config, i, config.seed + 103 + i)
+        steps = config.tube_steps if leg.steps is None else leg.steps
+        if leg.skip >= steps:
+            raise ValueError(f"tube leg {i}: skip {leg.skip} is not below its {steps} steps")
         seen = []
         for scale in config.tube_noise if leg.noise is None else leg.noise:
             v = scale * r.noise_bound
             y = x.copy()
-            for _ in range(config.tube_steps if leg.steps is None else leg.steps):
-                seen.append(y)
+            for k in range(steps):
+                if k >= leg.skip:
+                    seen.append(y)
                 y = unicycle_step(y, law.actions(y) * u_max, rng.uniform(-v, v, y.shape), r.tau)
         out.append(np.vstack(seen))
     return out

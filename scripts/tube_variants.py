@@ -69,6 +69,18 @@ HARDWARE_WIDE_START = (
 """The tubes of T10 plus the hardware leg a second time with its law loops 15 steps long and radii
 0.6 / 1.0 m: wide only where that leg turns and starts, not on the approach it shares with
 Sec. V."""
+HARDWARE_WIDE_APPROACH = (
+    *PAPER_TUBES,
+    TubeLeg("hardware", ((XI2, 15),), radii=(0.6, 1.0), skip=15),
+)
+"""The tubes of T10 plus the hardware leg's law loops from their step 15 on (to 35) with radii
+0.6 / 1.0 m: wide only on that leg's approach, the complement of ``HARDWARE_WIDE_START``."""
+HARDWARE_WIDE_MIDDLE = (
+    *PAPER_TUBES,
+    TubeLeg("hardware", ((XI2, 15),), steps=22, radii=(0.6, 1.0), skip=8),
+)
+"""The tubes of T10 plus the hardware leg's law loops over their steps 8-21 with radii 0.6 /
+1.0 m: wide from the speed ramp to before the goal, where the Sec. V leg's approach is."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -108,6 +120,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T15": {**T10, "tube_legs": SEC5_DENSE_HARDWARE_WIDE},
     "T16": {**T10, "tube_legs": HARDWARE_WIDE_START},
     "T17": {**T10, "dagger_legs": ("hardware",)},
+    "T18": {**T10, "tube_legs": HARDWARE_WIDE_APPROACH},
+    "T19": {**T10, "tube_legs": HARDWARE_WIDE_MIDDLE},
 }
 
 

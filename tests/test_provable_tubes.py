@@ -93,6 +93,9 @@ def test_a_tube_leg_sets_its_own_loops_and_radii(paper):
     own = replace(SEC5, rollouts=10, noise=(1.0, 3.0, 5.0), steps=4)
     x = tube_states(paper, "l1", replace(TINY, tube_legs=(own,)))
     assert x.shape == (3 * 10 * 4, 3)
+    # Skipped law steps are run, not kept: the last 3 of each loop's 4 steps, the same states.
+    later = tube_states(paper, "l1", replace(TINY, tube_legs=(replace(own, skip=1),)))
+    assert np.array_equal(later, x.reshape(3, 4, 10, 3)[:, 1:].reshape(-1, 3))
     # Radii of its own: the law's weight at a state 0.35 m off a tube state of that leg is 1
     # with radii 0.4 / 0.7 m, and between 0 and 1 with the config's 0.25 / 0.5 m.
     narrow = teacher_law(paper, "l1", TINY)
@@ -110,9 +113,15 @@ def test_a_tube_leg_sets_its_own_loops_and_radii(paper):
         ({"steps": 0}, "tube leg 'sec5': steps must be positive, got 0"),
         ({"noise": ()}, "tube leg 'sec5': noise must be non-empty scales >= 0"),
         ({"radii": (0.5, 0.4)}, "tube leg 'sec5': radii must be 0 <= inner < outer"),
+        ({"steps": 4, "skip": 4}, "tube leg 'sec5': skip must be 0 <= skip < steps, got 4"),
+        ({"skip": -1}, "tube leg 'sec5': skip must be 0 <= skip < steps, got -1"),
     ]:
         with pytest.raises(ValueError, match=re.escape(message)):
             replace(SEC5, **bad)
+    with pytest.raises(
+        ValueError, match=re.escape("tube leg 0: skip 12 is not below its 12 steps")
+    ):
+        tube_states(paper, "l1", replace(TINY, tube_legs=(replace(SEC5, skip=12),)))
     with pytest.raises(ValueError, match=r"tube_radii has shape \(1, 2\), expected"):
         TeacherLaw(
             paper,
