@@ -81,6 +81,10 @@ HARDWARE_WIDE_MIDDLE = (
 )
 """The tubes of T10 plus the hardware leg's law loops over their steps 8-21 with radii 0.6 /
 1.0 m: wide from the speed ramp to before the goal, where the Sec. V leg's approach is."""
+HARDWARE_INNER = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.6, 0.75)))
+"""The tubes with the hardware leg's radii 0.6 / 0.75 m (T13's inner radius, a narrow blend)."""
+HARDWARE_OUTER = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.45, 1.0)))
+"""The tubes with the hardware leg's radii 0.45 / 1.0 m (T13's outer radius, a wide blend)."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -122,6 +126,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T17": {**T10, "dagger_legs": ("hardware",)},
     "T18": {**T10, "tube_legs": HARDWARE_WIDE_APPROACH},
     "T19": {**T10, "tube_legs": HARDWARE_WIDE_MIDDLE},
+    "T20": {**T10, "tube_legs": HARDWARE_INNER},
+    "T21": {**T10, "tube_legs": HARDWARE_OUTER},
 }
 
 
