@@ -85,6 +85,9 @@ HARDWARE_INNER = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.6
 """The tubes with the hardware leg's radii 0.6 / 0.75 m (T13's inner radius, a narrow blend)."""
 HARDWARE_OUTER = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.45, 1.0)))
 """The tubes with the hardware leg's radii 0.45 / 1.0 m (T13's outer radius, a wide blend)."""
+HARDWARE_OUTER_MID = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.45, 0.9)))
+"""The tubes with the hardware leg's radii 0.45 / 0.9 m (T21's with less of the fallback's
+region given up)."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -128,6 +131,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T19": {**T10, "tube_legs": HARDWARE_WIDE_MIDDLE},
     "T20": {**T10, "tube_legs": HARDWARE_INNER},
     "T21": {**T10, "tube_legs": HARDWARE_OUTER},
+    "T22": {**T10, "tube_legs": HARDWARE_OUTER_MID},
+    "T23": {**T10, "tube_legs": HARDWARE_OUTER, "dagger_legs": ("hardware",)},
 }
 
 
