@@ -93,6 +93,9 @@ def test_a_tube_leg_sets_its_own_loops_and_radii(paper):
     own = replace(SEC5, rollouts=10, noise=(1.0, 3.0, 5.0), steps=4)
     x = tube_states(paper, "l1", replace(TINY, tube_legs=(own,)))
     assert x.shape == (3 * 10 * 4, 3)
+    # Skipped law steps are run, not kept: the last 3 of each loop's 4 steps, the same states.
+    later = tube_states(paper, "l1", replace(TINY, tube_legs=(replace(own, skip=1),)))
+    assert np.array_equal(later, x.reshape(3, 4, 10, 3)[:, 1:].reshape(-1, 3))
     # Radii of its own: the law's weight at a state 0.35 m off a tube state of that leg is 1
     # with radii 0.4 / 0.7 m, and between 0 and 1 with the config's 0.25 / 0.5 m.
     narrow = teacher_law(paper, "l1", TINY)
@@ -110,9 +113,15 @@ def test_a_tube_leg_sets_its_own_loops_and_radii(paper):
         ({"steps": 0}, "tube leg 'sec5': steps must be positive, got 0"),
         ({"noise": ()}, "tube leg 'sec5': noise must be non-empty scales >= 0"),
         ({"radii": (0.5, 0.4)}, "tube leg 'sec5': radii must be 0 <= inner < outer"),
+        ({"steps": 4, "skip": 4}, "tube leg 'sec5': skip must be 0 <= skip < steps, got 4"),
+        ({"skip": -1}, "tube leg 'sec5': skip must be 0 <= skip < steps, got -1"),
     ]:
         with pytest.raises(ValueError, match=re.escape(message)):
             replace(SEC5, **bad)
+    with pytest.raises(
+        ValueError, match=re.escape("tube leg 0: skip 12 is not below its 12 steps")
+    ):
+        tube_states(paper, "l1", replace(TINY, tube_legs=(replace(SEC5, skip=12),)))
     with pytest.raises(ValueError, match=r"tube_radii has shape \(1, 2\), expected"):
         TeacherLaw(
             paper,
@@ -224,6 +233,25 @@ def test_a_net_started_from_the_fallback_keeps_it_and_moves_to_the_law_in_the_tu
     rec = s1.metadata["training"]["provable"]
     assert rec["teacher"] == "law_in_tubes" and rec["fallback"] == "l1.safetensors"
     assert rec["tube_legs"] == [{"init": "sec5", "prefix": [["l3.safetensors", 7]]}]
+
+
+def test_a_dagger_round_can_also_start_from_a_tube_legs_starts(paper, tmp_path):
+    # The same fit with the Sec. V leg named in dagger_legs: its round adds the net's own loop
+    # from that leg's starts (24 through xi3's 7 steps, 12 steps at noise 1 and 3 x V), on top of
+    # the round's loop from fresh starts, which is the same in both (the same seed, the same net).
+    base = replace(TINY, batches=4, dagger_at=(0.5,))
+    plain = train_provable_skill(paper, "l1", tmp_path / "a.safetensors", base)
+    out = tmp_path / "b.safetensors"
+    legs = train_provable_skill(paper, "l1", out, replace(base, dagger_legs=("sec5",)))
+    extra = legs["states"] - plain["states"]
+    assert 0.9 * 2 * 24 * 12 <= extra <= 2 * 24 * 12, extra
+    rec = skillweave.load_skill(out, paper.hash).metadata["training"]["provable"]
+    assert rec["dagger_legs"] == ["sec5"]
+    with pytest.raises(ValueError, match=re.escape("dagger_legs: 'hardware' is not a tube leg")):
+        train_provable_skill(
+            paper, "l1", tmp_path / "c.safetensors", replace(base, dagger_legs=("hardware",))
+        )
+    assert not (tmp_path / "c.safetensors").exists()
 
 
 def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
