@@ -220,14 +220,13 @@ def test_segment_polygon_distance_and_inflation():
     a = rng.uniform(-2, 3, (200, 2))
     b = rng.uniform(-2, 3, (200, 2))
     d = segment_polygon_distance(a, b, square)
-    # Against dense points on the segments and the square's outline (and 0 inside it).
+    # Against dense points on the segments, each at its exact distance from the unit square
+    # (0 inside it): per axis, how far the point lies outside [0, 1].
     t = np.linspace(0, 1, 801)
     pts = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]
     inside = np.all((pts >= 0) & (pts <= 1), axis=-1).any(axis=1)
-    edge = np.concatenate([np.column_stack([t, 0 * t]), np.column_stack([t, 0 * t + 1])])
-    edge = np.concatenate([edge, edge[:, ::-1]])
-    dense = np.hypot(*(pts[:, :, None, :] - edge[None, None, :, :]).transpose(3, 0, 1, 2))
-    ref = np.where(inside, 0.0, dense.min(axis=(1, 2)))
+    out = np.maximum(np.maximum(-pts, pts - 1.0), 0.0)
+    ref = np.where(inside, 0.0, np.hypot(out[..., 0], out[..., 1]).min(axis=1))
     assert np.all(d <= ref + 1e-12) and np.allclose(d, ref, atol=2e-3)
     # Inflating moves every edge out by the offset (either vertex order).
     for poly in (square, square[::-1]):
