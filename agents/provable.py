@@ -99,6 +99,18 @@ class TubeLeg:
                 f"tube leg {self.init!r}: noise must be non-empty scales >= 0, got {self.noise}"
             )
 
+    def loop_rollouts(self, config: ProvableConfig) -> int:
+        """This leg's law loops per noise scale: its own, else the config's."""
+        return config.tube_rollouts if self.rollouts is None else self.rollouts
+
+    def loop_steps(self, config: ProvableConfig) -> int:
+        """This leg's steps of the law loops: its own, else the config's."""
+        return config.tube_steps if self.steps is None else self.steps
+
+    def loop_noise(self, config: ProvableConfig) -> tuple[float, ...]:
+        """This leg's noise scales (× V) of the law loops: its own, else the config's."""
+        return config.tube_noise if self.noise is None else self.noise
+
     def summary(self) -> dict[str, Any]:
         doc: dict[str, Any] = {
             "init": self.init,
@@ -313,11 +325,11 @@ def tube_states_by_leg(scenario: Scenario, goal: str, config: ProvableConfig) ->
     out: list[F64] = []
     for i, leg in enumerate(config.tube_legs):
         x = leg_starts(scenario, config, i, config.seed + 103 + i)
-        steps = config.tube_steps if leg.steps is None else leg.steps
+        steps = leg.loop_steps(config)
         if leg.skip >= steps:
             raise ValueError(f"tube leg {i}: skip {leg.skip} is not below its {steps} steps")
         seen = []
-        for scale in config.tube_noise if leg.noise is None else leg.noise:
+        for scale in leg.loop_noise(config):
             v = scale * r.noise_bound
             y = x.copy()
             for k in range(steps):
@@ -335,8 +347,7 @@ def leg_starts(scenario: Scenario, config: ProvableConfig, i: int, seed: int) ->
     leg = config.tube_legs[i]
     if leg.init not in scenario.initial_sets:
         raise ValueError(f"tube leg {i}: {leg.init!r} is not an initial set of the scenario")
-    n = config.tube_rollouts if leg.rollouts is None else leg.rollouts
-    x = scenario.initial_sets[leg.init].sample(n, seed)
+    x = scenario.initial_sets[leg.init].sample(leg.loop_rollouts(config), seed)
     for j, (path, steps) in enumerate(leg.prefix):
         run = rollout(load_skill(path, scenario.hash), scenario, x, steps, seed=config.seed + j)
         x = np.ascontiguousarray(run.states[-1][~run.collided])
@@ -576,8 +587,8 @@ def train_provable_skill(
         for i in dagger_legs:
             leg = config.tube_legs[i]
             starts = leg_starts(scenario, config, i, seed + 1000 + i)
-            for scale in config.tube_noise if leg.noise is None else leg.noise:
-                steps = config.tube_steps if leg.steps is None else leg.steps
+            steps = leg.loop_steps(config)
+            for scale in leg.loop_noise(config):
                 seen += net_loop(starts, steps, scale * scenario.robot.noise_bound, rng)
         return np.vstack(seen)
 
