@@ -1,17 +1,18 @@
 """The law-in-tubes variants of the provable l1 skill measured in docs/proven.md ("The law in the
 tubes"): one named variant distilled into one skill file.
 
-    python scripts/tube_variants.py VARIANT OUT [--fallback FILE] [--as-controller]
+    python scripts/tube_variants.py VARIANT OUT [--fallback FILE] [--as-controller] [--seed N]
     python scripts/tube_variants.py T5 /tmp/T5.safetensors
 
 Each variant is :class:`agents.provable.ProvableConfig` with the teacher ``law_in_tubes`` (the
-walls-only law in the tubes of the three paper tasks' legs into l1, the paper's ξ1 elsewhere;
-seed 0, one torch thread) and the overrides of :data:`VARIANTS`; measure the file with
-``python scripts/bench_finetune.py FILE --starts 1200 --tasks sec5,appendix_b,hardware --alone``.
-``--fallback FILE`` replaces the variant's fallback (and, with ``init_from_fallback``, the net's
-start) by another l1 skill file; ``--as-controller`` writes nothing and measures the variant's
-teacher itself, and its fallback alone, as controllers in one NumPy loop (the 1,200 Table-1
-starts, noise on, 200 steps).
+walls-only law in the tubes of the paper tasks' legs into l1 that the variant names, the paper's
+ξ1 elsewhere; seed 0, one torch thread) and the overrides of :data:`VARIANTS`; measure the file
+with ``python scripts/bench_finetune.py FILE --starts 1200 --tasks sec5,appendix_b,hardware
+--alone`` (``--second`` for a second l1 after the set's, as T24-T31: the hardware leg's own).
+``--seed N`` refits with another seed (0 by default). ``--fallback FILE`` replaces the variant's
+fallback (and, with ``init_from_fallback``, the net's start) by another l1 skill file;
+``--as-controller`` writes nothing and measures the variant's teacher itself, and its fallback
+alone, as controllers in one NumPy loop (the 1,200 Table-1 starts, noise on, 200 steps).
 """
 
 from __future__ import annotations
@@ -88,6 +89,31 @@ HARDWARE_OUTER = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.4
 HARDWARE_OUTER_MID = (*PAPER_TUBES[:2], TubeLeg("hardware", ((XI2, 15),), radii=(0.45, 0.9)))
 """The tubes with the hardware leg's radii 0.45 / 0.9 m (T21's with less of the fallback's
 region given up)."""
+HARDWARE_ALONE_OUTER = (TubeLeg("hardware", ((XI2, 15),), radii=(0.45, 1.0)),)
+"""The hardware leg's tube alone, T21's radii 0.45 / 1.0 m: a second l1 for that leg only (the
+first l1 keeps the Sec. V and Appendix B proofs), F2 wherever else Table 1 starts."""
+HARDWARE_ALONE_WIDE = (TubeLeg("hardware", ((XI2, 15),), radii=(0.6, 1.0)),)
+"""The hardware leg's tube alone, T13's radii 0.6 / 1.0 m."""
+APPENDIX_B_HARDWARE_OUTER = HARDWARE_OUTER[1:]
+"""T21's tubes without the Sec. V leg's."""
+SEC5_HARDWARE_OUTER = (HARDWARE_OUTER[0], HARDWARE_OUTER[2])
+"""T21's tubes without the Appendix B leg's."""
+SEC5_APPROACH_13 = (
+    TubeLeg("sec5", ((XI3, 7),), skip=13),
+    *HARDWARE_OUTER[1:],
+)
+"""T21's tubes with the Sec. V leg's law states from its step 13 on only (west of l4, heading
+north to l1: the approach it shares with the hardware leg)."""
+SEC5_APPROACH_16 = (TubeLeg("sec5", ((XI3, 7),), skip=16), *HARDWARE_OUTER[1:])
+"""The same from the Sec. V leg's law step 16 on."""
+SEC5_APPROACH_14 = (TubeLeg("sec5", ((XI3, 7),), skip=14), *HARDWARE_OUTER[1:])
+"""The same from the Sec. V leg's law step 14 on."""
+SEC5_APPROACH_15 = (TubeLeg("sec5", ((XI3, 7),), skip=15), *HARDWARE_OUTER[1:])
+"""The same from the Sec. V leg's law step 15 on."""
+SEC5_NARROW = (TubeLeg("sec5", ((XI3, 7),), radii=(0.35, 0.6)), *PAPER_TUBES[1:])
+"""T10's tubes with the Sec. V leg's radii 0.35 / 0.6 m (less of F2's region near l4 given up)."""
+FIRST_TWO = PAPER_TUBES[:2]
+"""The Sec. V and Appendix B legs' tubes (T10's) without the hardware leg's."""
 FROM_XI1 = {"init_from_fallback": True, "learning_rate": 1e-3}
 PLAIN = {"goal_band": None, "tube_obstacles": False}
 """The teacher as first measured: the tubes alone, the law's loop not checked for obstacles."""
@@ -133,6 +159,16 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T21": {**T10, "tube_legs": HARDWARE_OUTER},
     "T22": {**T10, "tube_legs": HARDWARE_OUTER_MID},
     "T23": {**T10, "tube_legs": HARDWARE_OUTER, "dagger_legs": ("hardware",)},
+    "T24": {**T10, "tube_legs": HARDWARE_ALONE_OUTER},
+    "T25": {**T10, "tube_legs": HARDWARE_ALONE_WIDE},
+    "T26": {**T10, "tube_legs": APPENDIX_B_HARDWARE_OUTER},
+    "T27": {**T10, "tube_legs": SEC5_HARDWARE_OUTER},
+    "T28": {**T10, "tube_legs": SEC5_APPROACH_13},
+    "T29": {**T10, "tube_legs": SEC5_APPROACH_16},
+    "T30": {**T10, "tube_legs": SEC5_APPROACH_14},
+    "T31": {**T10, "tube_legs": SEC5_APPROACH_15},
+    "T32": {**T10, "tube_legs": FIRST_TWO},
+    "T33": {**T10, "tube_legs": SEC5_NARROW},
 }
 
 
@@ -169,8 +205,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out", type=Path)
     ap.add_argument("--fallback", type=Path, help="another l1 skill file as the fallback")
     ap.add_argument("--as-controller", action="store_true", help="measure the teacher, no fit")
+    ap.add_argument("--seed", type=int, default=0, help="the fit's seed (its states, batches)")
     a = ap.parse_args(argv)
-    config = replace(BASE, **VARIANTS[a.variant])
+    config = replace(BASE, **VARIANTS[a.variant], seed=a.seed)
     if a.fallback is not None:
         if not a.fallback.is_file():
             ap.error(f"--fallback {a.fallback}: no such file")

@@ -250,17 +250,18 @@ def test_appendix_b_is_proven_with_the_provable_set(paper: Scenario) -> None:
 
 def test_hardware_is_proven_with_the_provable_set(paper: Scenario) -> None:
     """The hardware task (ℓ2, then ℓ1, avoiding ℓ4-ℓ6) with the provable set and the default
-    256 error symbols per piece: ξ2 into ℓ2 (the paper's), then the walls-only `l1_turn` from ℓ2.
-    The set's first l1 is tried first with the search's 200-piece first try, which it exhausts
-    (its proof needs more splits than that, and fails with the full budget too: docs/proven.md),
-    so `l1_turn`'s proof, which needs no split, is found without the first skill's full
+    256 error symbols per piece: ξ2 into ℓ2 (the paper's), then the set's second l1,
+    `l1_hardware` (the law in tubes widened on this leg), from ℓ2. The set's first l1 is tried
+    first with the search's 200-piece first try, which it exhausts (its proof needs more splits
+    than that, and fails with the full budget too: docs/proven.md), so `l1_hardware`'s proof,
+    which needs no split, is found without the first skill's full
     20,000-piece run. The certificate records the budget, logs the deferred try, checks, and
     adversarial robots leave no set."""
     skills = Path(__file__).resolve().parents[1] / "agents/skills/provable"
     doc = verify(paper, "hardware", mode="proven", skills=str(skills), progress=False)
     assert isinstance(doc, Certificate), doc.summary()
     assert (doc.bound.kind, doc.bound.value) == (BoundKind.PROVEN, 1.0)
-    assert [leg.skill for leg in doc.strategy] == ["l2", "l1_turn"]
+    assert [leg.skill for leg in doc.strategy] == ["l2", "l1_hardware"]
     assert all(leg.probability["kind"] == "proven" and leg.steps for leg in doc.strategy)
     assert doc.parameters.proof is not None and doc.parameters.proof["max_errors"] == 256
     first = [a for a in doc.attempts if doc.skills[a.skill].name == "l1"]
