@@ -129,12 +129,19 @@ class TubeLeg:
         return doc
 
 
+TUBE_LEG_KEYS = ("radii", "skip", "rollouts", "steps", "noise")
+"""The per-leg options of :func:`parse_tube_leg`, the :class:`TubeLeg` fields of the same names."""
+
+
 def parse_tube_leg(text: str) -> TubeLeg:
-    """``INIT:FILE@STEPS[+FILE@STEPS...]`` as a :class:`TubeLeg` (a ValueError quoting the text
-    and naming the part that is wrong)."""
-    init, sep, rest = text.partition(":")
+    """``INIT:FILE@STEPS[+FILE@STEPS...][,KEY=VALUE...]`` as a :class:`TubeLeg` (a ValueError
+    quoting the text and naming the part that is wrong). The keys are the leg's own options:
+    ``radii=INNER/OUTER`` (m), ``skip=K``, ``rollouts=N``, ``steps=N`` and ``noise=S[/S...]``
+    (scales of V), e.g. ``hardware:l2.safetensors@15,radii=0.45/1.0``."""
+    head, *options = text.split(",")
+    init, sep, rest = head.partition(":")
     if not sep or not init.strip() or not rest.strip():
-        raise ValueError(f"{text!r}: expected INIT:FILE@STEPS[+FILE@STEPS...]")
+        raise ValueError(f"{text!r}: expected INIT:FILE@STEPS[+FILE@STEPS...][,KEY=VALUE...]")
     prefix = []
     for k, part in enumerate(rest.split("+")):
         path, at, steps = part.rpartition("@")
@@ -149,7 +156,31 @@ def parse_tube_leg(text: str) -> TubeLeg:
         if n < 1:
             raise ValueError(f"{text!r}: prefix {k + 1}: steps must be positive, got {n}")
         prefix.append((path.strip(), n))
-    return TubeLeg(init.strip(), tuple(prefix))
+    fields: dict[str, Any] = {}
+    for option in options:
+        key, eq, value = (w.strip() for w in option.partition("="))
+        if not eq or key not in TUBE_LEG_KEYS:
+            raise ValueError(
+                f"{text!r}: option {option!r} is not KEY=VALUE with KEY one of "
+                f"{', '.join(TUBE_LEG_KEYS)}"
+            )
+        if key in fields:
+            raise ValueError(f"{text!r}: option {key!r} given twice")
+        try:
+            if key in ("radii", "noise"):
+                numbers = tuple(float(v) for v in value.split("/"))
+                if key == "radii" and len(numbers) != 2:
+                    raise ValueError
+                fields[key] = numbers
+            else:
+                fields[key] = int(value)
+        except ValueError:
+            want = {"radii": "INNER/OUTER", "noise": "S[/S...]"}.get(key, "an integer")
+            raise ValueError(f"{text!r}: option {key}: {value!r} is not {want}") from None
+    try:
+        return TubeLeg(init.strip(), tuple(prefix), **fields)
+    except ValueError as exc:
+        raise ValueError(f"{text!r}: {exc}") from None
 
 
 @dataclass(frozen=True)

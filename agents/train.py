@@ -61,7 +61,7 @@ from agents.export import TrainingInfo, export_skill
 from agents.geodesic import GeodesicField
 from agents.manifest import merge_manifest
 from agents.progress import PhaseBar
-from agents.provable import TubeLeg, parse_tube_leg
+from agents.provable import ProvableConfig, TubeLeg, parse_tube_leg
 from agents.starts import FailureRefresh, FailureStarts, NearStarts, StartMix
 from agents.teacher import Teacher
 from envs.sb3 import ReachVecEnv
@@ -192,6 +192,12 @@ class TrainConfig:
     """The DeepZ term's weight off the law's states, relative (None: ``ProvableConfig``'s)."""
     provable_dagger: tuple[float, ...] = ()
     """Fractions of the batches after which DAgger rounds run (``ProvableConfig.dagger_at``)."""
+    provable_goal_band: tuple[float, float] | None = (0.3, 0.6)
+    """``law_in_tubes``: the law also teaches within the first distance (m) of the goal, blended
+    out by the second; None: the tubes only (``ProvableConfig.goal_band``)."""
+    provable_tube_obstacles: bool = True
+    """``law_in_tubes``: the law teaches in the tubes only where its own loop keeps clear of the
+    obstacles (``ProvableConfig.tube_obstacles``)."""
     warmup_steps: int = 0
     """Steps of a first phase with ``warmup_reward`` (of the ``steps`` in all; 0: none)."""
     lr_final: float | None = None
@@ -809,9 +815,24 @@ def parser() -> argparse.ArgumentParser:
         "--provable-tube",
         action="append",
         default=[],
-        metavar="INIT:FILE@STEPS[+FILE@STEPS...]",
+        metavar="INIT:FILE@STEPS[+FILE@STEPS...][,KEY=VALUE...]",
         help="law_in_tubes: a leg whose tube the law teaches in: from the initial set INIT, the "
-        "skill files for their steps in turn, then the law (repeat for several legs)",
+        "skill files for their steps in turn, then the law (repeat for several legs); the leg's "
+        "own options: radii=INNER/OUTER, skip=K, rollouts=N, steps=N, noise=S[/S...]",
+    )
+    p.add_argument(
+        "--provable-goal-band",
+        default=None,
+        metavar="INNER,OUTER|none",
+        help="law_in_tubes: the law also teaches within INNER (m) of the goal, blended out by "
+        "OUTER (default 0.3,0.6); none: the tubes only",
+    )
+    p.add_argument(
+        "--provable-tube-obstacles",
+        action=argparse.BooleanOptionalAction,
+        default=TrainConfig.provable_tube_obstacles,
+        help="law_in_tubes: teach the law in a tube only where its own loop keeps clear of the "
+        "obstacles (--no-provable-tube-obstacles: wherever the tube is)",
     )
     p.add_argument(
         "--provable-init-from-fallback",
@@ -900,6 +921,36 @@ def finetune_config(
     )
 
 
+def provable_config(config: TrainConfig) -> ProvableConfig:
+    """The :class:`agents.provable.ProvableConfig` of ``config``'s seed, net, threads and
+    ``provable_*`` options (the others at ``ProvableConfig``'s defaults)."""
+    pc = ProvableConfig(
+        seed=config.seed,
+        net=tuple(config.net),
+        batches=config.provable_batches,
+        deepz_weight=config.provable_weight,
+        box_half_width=config.provable_box,
+        teacher=config.provable_teacher,
+        law_weight=config.provable_law_weight,
+        fallback=config.provable_fallback,
+        tube_legs=config.provable_tubes,
+        init_from_fallback=config.provable_init_from_fallback,
+        saturation_aware=config.provable_clip_aware,
+        dagger_at=config.provable_dagger,
+        goal_band=config.provable_goal_band,
+        tube_obstacles=config.provable_tube_obstacles,
+        threads=config.threads,
+    )
+    if config.provable_tube_radii is not None:
+        inner, outer = config.provable_tube_radii
+        pc = replace(pc, tube_inner=inner, tube_outer=outer)
+    if config.provable_learning_rate is not None:
+        pc = replace(pc, learning_rate=config.provable_learning_rate)
+    if config.provable_route_deepz is not None:
+        pc = replace(pc, route_deepz_factor=config.provable_route_deepz)
+    return pc
+
+
 def train_provable_all(
     scenario: ScenarioLike,
     out_dir: str | Path,
@@ -918,7 +969,7 @@ def train_provable_all(
     (kept as ``<goal>.distilled.safetensors``) is then fine-tuned by PPO into
     ``<goal>.safetensors``; with ``start`` (a skill file) that file is fine-tuned instead of
     distilling first (its goal is the one trained)."""
-    from agents.provable import ProvableConfig, train_provable_skill
+    from agents.provable import train_provable_skill
     from agents.provable_finetune import finetune_provable_skill, read_starting_net
 
     scen = resolve_scenario(scenario)
@@ -931,28 +982,7 @@ def train_provable_all(
             raise ValueError(f"{start} reaches {goal!r}; the goals asked for are {list(goals)}")
         read_starting_net(start, scen, goal)
         targets = [goal]
-    pc = ProvableConfig(
-        seed=config.seed,
-        net=tuple(config.net),
-        batches=config.provable_batches,
-        deepz_weight=config.provable_weight,
-        box_half_width=config.provable_box,
-        teacher=config.provable_teacher,
-        law_weight=config.provable_law_weight,
-        fallback=config.provable_fallback,
-        tube_legs=config.provable_tubes,
-        init_from_fallback=config.provable_init_from_fallback,
-        saturation_aware=config.provable_clip_aware,
-        dagger_at=config.provable_dagger,
-        threads=config.threads,
-    )
-    if config.provable_tube_radii is not None:
-        inner, outer = config.provable_tube_radii
-        pc = replace(pc, tube_inner=inner, tube_outer=outer)
-    if config.provable_learning_rate is not None:
-        pc = replace(pc, learning_rate=config.provable_learning_rate)
-    if config.provable_route_deepz is not None:
-        pc = replace(pc, route_deepz_factor=config.provable_route_deepz)
+    pc = provable_config(config)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
@@ -1104,6 +1134,27 @@ def main(
             radii = (inner, outer)
         if any(not 0 < f < 1 for f in dagger):
             p.error(f"--provable-dagger {args.provable_dagger!r}: fractions must lie in (0, 1)")
+        band = TrainConfig.provable_goal_band
+        if args.provable_goal_band is not None:
+            text = args.provable_goal_band.strip()
+            if text.lower() == "none":
+                band = None
+            else:
+                try:
+                    lo, hi = (float(v) for v in text.split(","))
+                except ValueError:
+                    p.error(f"--provable-goal-band {text!r}: expected INNER,OUTER or none")
+                if not (np.isfinite(hi) and 0 <= lo < hi):
+                    p.error(f"--provable-goal-band {text!r}: need 0 <= INNER < OUTER")
+                band = (lo, hi)
+        if not in_tubes and (
+            args.provable_goal_band is not None
+            or args.provable_tube_obstacles != TrainConfig.provable_tube_obstacles
+        ):
+            p.error(
+                "--provable-goal-band and --no-provable-tube-obstacles need --provable-teacher "
+                "law_in_tubes"
+            )
         config = replace(
             config,
             provable=True,
@@ -1120,6 +1171,8 @@ def main(
             provable_clip_aware=args.provable_clip_aware,
             provable_route_deepz=args.provable_route_deepz,
             provable_dagger=dagger,
+            provable_goal_band=band,
+            provable_tube_obstacles=args.provable_tube_obstacles,
         )
         fits = train_provable_all(
             args.scenario,

@@ -5,7 +5,10 @@ law in the tubes; the clip-aware fit; the tube legs as a training option with ty
 
 from __future__ import annotations
 
+import importlib.util
 import re
+import shutil
+import types
 from dataclasses import replace
 from pathlib import Path
 
@@ -13,6 +16,7 @@ import numpy as np
 import pytest
 import torch
 
+import agents.provable
 import skillweave
 from agents.clearance import ClearanceField
 from agents.provable import (
@@ -50,6 +54,31 @@ TINY = ProvableConfig(
     init_from_fallback=True,
 )
 U_MAX = (0.22, 0.15)
+
+
+def tube_variants() -> types.ModuleType:
+    """scripts/tube_variants.py as a module (the measured variants of docs/proven.md)."""
+    spec = importlib.util.spec_from_file_location(
+        "tube_variants", REPO / "scripts/tube_variants.py"
+    )
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def capture_distillation(monkeypatch) -> list[ProvableConfig]:
+    """Replaces the distillation by a copy of the paper's l1 and returns the list that collects
+    the configuration of every call."""
+    seen: list[ProvableConfig] = []
+
+    def fake(scenario, goal, out, config, *, progress=False):
+        seen.append(config)
+        shutil.copy(PAPER / "l1.safetensors", out)
+        return {}
+
+    monkeypatch.setattr(agents.provable, "train_provable_skill", fake)
+    return seen
 
 
 @pytest.fixture(scope="module")
@@ -267,6 +296,18 @@ def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
             "missing.safetensors: no such",
         ),
         ([*fallback, "--provable-tube", tube, "--provable-dagger", "0.5,2"], "must lie in (0, 1)"),
+        (
+            [*fallback, "--provable-tube", tube, "--provable-goal-band", "0.6"],
+            "--provable-goal-band '0.6': expected INNER,OUTER or none",
+        ),
+        (
+            [*fallback, "--provable-tube", tube, "--provable-goal-band", "0.6,0.3"],
+            "--provable-goal-band '0.6,0.3': need 0 <= INNER < OUTER",
+        ),
+        (
+            [*fallback, "--provable-tube", f"{tube},radii=1/0.5"],
+            "radii must be 0 <= inner < outer",
+        ),
     ]:
         with pytest.raises(SystemExit) as exc:
             train_main([*base, *extra])
@@ -275,21 +316,14 @@ def test_law_in_tubes_is_a_training_option_with_typed_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
         train_main([*base[:-3], "--no-progress", *fallback])
     assert "need --provable-teacher law_in_tubes" in capsys.readouterr().err
+    for extra in (["--provable-goal-band", "none"], ["--no-provable-tube-obstacles"]):
+        with pytest.raises(SystemExit):
+            train_main([*base[:-3], "--no-progress", *extra])
+        assert "need --provable-teacher law_in_tubes" in capsys.readouterr().err
 
 
 def test_the_training_options_reach_the_distillation(tmp_path, monkeypatch, capsys):
-    import shutil
-
-    import agents.provable
-
-    seen = []
-
-    def fake(scenario, goal, out, config, *, progress=False):
-        seen.append(config)
-        shutil.copy(PAPER / "l1.safetensors", out)
-        return {}
-
-    monkeypatch.setattr(agents.provable, "train_provable_skill", fake)
+    seen = capture_distillation(monkeypatch)
     l3, l2 = PAPER / "l3.safetensors", PAPER / "l2.safetensors"
     args = ["--scenario", "paper", "--out", str(tmp_path / "set"), "--skills", "l1", "--provable"]
     args += ["--provable-teacher", "law_in_tubes", "--no-progress", "--seed", "4"]
@@ -317,14 +351,7 @@ def test_the_training_options_reach_the_distillation(tmp_path, monkeypatch, caps
 
 
 def test_the_measured_variants_are_valid_configurations(capsys):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location(
-        "tube_variants", REPO / "scripts/tube_variants.py"
-    )
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = tube_variants()
     assert [leg.init for leg in mod.PAPER_TUBES] == ["sec5", "appendix_b", "hardware"]
     for leg in mod.PAPER_TUBES:
         assert all(Path(f).is_file() and k > 0 for f, k in leg.prefix)
@@ -337,3 +364,71 @@ def test_the_measured_variants_are_valid_configurations(capsys):
     with pytest.raises(SystemExit):
         mod.main(["T10", "out.safetensors", "--fallback", "no_such_l1.safetensors"])
     assert "--fallback no_such_l1.safetensors: no such file" in capsys.readouterr().err
+
+
+def test_tube_leg_options_parse_and_bad_ones_name_the_key():
+    leg = parse_tube_leg("hardware:l2.safetensors@15,radii=0.45/1.0,skip=2,noise=1/3,steps=30")
+    assert leg == TubeLeg(
+        "hardware", (("l2.safetensors", 15),), radii=(0.45, 1.0), skip=2, noise=(1.0, 3.0), steps=30
+    )
+    assert parse_tube_leg("sec5:l3@7, rollouts = 50").rollouts == 50
+    for text, part in [
+        ("sec5:l3@7,radius=0.4/0.7", "option 'radius=0.4/0.7' is not KEY=VALUE with KEY one of"),
+        ("sec5:l3@7,skip", "option 'skip' is not KEY=VALUE"),
+        ("sec5:l3@7,radii=0.4", "option radii: '0.4' is not INNER/OUTER"),
+        ("sec5:l3@7,skip=x", "option skip: 'x' is not an integer"),
+        ("sec5:l3@7,noise=1/a", "option noise: '1/a' is not S[/S...]"),
+        ("sec5:l3@7,skip=1,skip=2", "option 'skip' given twice"),
+        ("sec5:l3@7,radii=0.7/0.4", "radii must be 0 <= inner < outer, got (0.7, 0.4)"),
+        ("sec5:l3@7,steps=5,skip=5", "skip must be 0 <= skip < steps"),
+    ]:
+        with pytest.raises(ValueError, match="^" + re.escape(repr(text))) as err:
+            parse_tube_leg(text)
+        assert part in str(err.value), (text, str(err.value))
+
+
+@pytest.mark.parametrize(
+    ("variant", "seed", "tubes"),
+    [
+        ("T10", 0, ["sec5:{l3}@7", "appendix_b:{l3}@9+{l2}@10", "hardware:{l2}@15"]),
+        (
+            "T28",
+            1,
+            [
+                "sec5:{l3}@7,skip=13",
+                "appendix_b:{l3}@9+{l2}@10",
+                "hardware:{l2}@15,radii=0.45/1.0",
+            ],
+        ),
+    ],
+)
+def test_the_training_cli_gives_the_shipped_skills_recipes(
+    variant, seed, tubes, tmp_path, monkeypatch
+):
+    """`python -m agents.train --provable ...` with the options of
+    agents/skills/provable/README.md builds exactly the configuration that
+    scripts/tube_variants.py fits for the set's two l1 skills (T10 and T28 with the fallback F2),
+    so either command trains them."""
+    mod = tube_variants()
+    fallback = tmp_path / "F2.safetensors"
+    shutil.copy(PAPER / "l1.safetensors", fallback)
+    seen = capture_distillation(monkeypatch)
+    files = {"l3": mod.XI3, "l2": mod.XI2}
+    args = ["--scenario", "paper", "--out", str(tmp_path / "set"), "--skills", "l1", "--provable"]
+    args += ["--seed", str(seed), "--threads", "1", "--no-progress"]
+    args += ["--provable-teacher", "law_in_tubes", "--provable-fallback", str(fallback)]
+    args += ["--provable-init-from-fallback", "--provable-lr", "0.001"]
+    for t in tubes:
+        args += ["--provable-tube", t.format(**files)]
+    args += ["--provable-tube-radii", "0.4,0.7", "--provable-clip-aware"]
+    args += ["--provable-law-weight", "1.0", "--provable-batches", "10000"]
+    args += ["--provable-dagger", "0.2,0.4,0.6,0.8,0.9", "--provable-route-deepz", "0.05"]
+    args += ["--provable-goal-band", "none", "--no-provable-tube-obstacles"]
+    assert train_main(args) == 0
+    (c,) = seen
+    want = replace(mod.BASE, **mod.VARIANTS[variant], seed=seed, fallback=str(fallback))
+    assert c == want
+    # One option off gives another configuration (the comparison sees every field).
+    seen.clear()
+    assert train_main([a for a in args if a != "--no-provable-tube-obstacles"]) == 0
+    assert seen[0] != want and replace(seen[0], tube_obstacles=False) == want
