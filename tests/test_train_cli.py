@@ -62,6 +62,8 @@ def test_the_defaults_are_the_shipped_skills_recipe() -> None:
             "provable_dagger",
             "provable_tube_radii",
             "provable_clip_aware",
+            "provable_goal_band",
+            "provable_tube_obstacles",
         }
         assert summary["provable"] is False
     # A scenario with the same name but other content gets no per-goal band.
