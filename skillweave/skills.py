@@ -125,7 +125,8 @@ def from_folder(
     return SkillSet(
         [
             ComposeSkill.from_file(f, scenario, key if key in names else None)
-            for f, key in sorted(files)
+            # File order: a search tries a goal's skills in the order the manifest lists them.
+            for f, key in files
         ],
         where.resolve(),
     )

@@ -153,3 +153,30 @@ def test_every_tracked_trajectory_lies_in_its_own_piece(task: str, paper: Scenar
             assert owned.all(), (task, t_global, int((~owned).sum()))
     assert t_global == sum(horizons) and checks >= n * t_global
     assert slack > 1e-6, slack
+
+
+def test_a_goals_skills_are_tried_in_the_manifests_order(paper: Scenario, tmp_path: Path) -> None:
+    """The folder's skills come in the order its skills.toml lists them (not sorted by file), and
+    a search tries a goal's skills in that order: with `l1_hardware` listed before `l1` the
+    hardware task is proven by it without `l1`'s deferred first try, which the shipped order
+    runs first (tests/test_proven_mode.py)."""
+    from skillweave import Certificate, verify
+    from skillweave.skills import from_folder
+
+    shipped = from_folder(SET, paper).skills
+    assert [s.name for s in shipped] == ["l1", "l1_hardware", "l2", "l3"]
+    text = (SET / "skills.toml").read_text()
+    head = text.split("\n[skills.", 1)[0]
+    rows = [("l1_hardware", "l1"), ("l1", "l1"), ("l2", "l2"), ("l3", "l3")]
+    paths = {"l1": SET, "l1_hardware": SET, "l2": SET.parent / "paper", "l3": SET.parent / "paper"}
+    body = "".join(
+        f'\n[skills.reach_{name}]\npath = "{paths[name] / name}.safetensors"\ngoal = "{goal}"\n'
+        for name, goal in rows
+    )
+    (tmp_path / "skills.toml").write_text(head + body)
+    assert [s.name for s in from_folder(tmp_path, paper).skills] == [n for n, _ in rows]
+    doc = verify(paper, "hardware", mode="proven", skills=str(tmp_path), progress=False)
+    assert isinstance(doc, Certificate), doc.summary()
+    assert [leg.skill for leg in doc.strategy] == ["l2", "l1_hardware"]
+    tried = [doc.skills[a.skill].name for a in doc.attempts]
+    assert "l1" not in tried, tried
