@@ -7,6 +7,8 @@ tasks; `rust_core/tests/proof_tubes.rs` does the same for Sec. V's first leg in 
 
 from __future__ import annotations
 
+import importlib.util
+import types
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +20,8 @@ from agents.manifest import read_manifest
 from skillweave import _core
 from skillweave._core import Scenario
 
-SET = Path(__file__).resolve().parents[1] / "agents" / "skills" / "provable"
+REPO = Path(__file__).resolve().parents[1]
+SET = REPO / "agents" / "skills" / "provable"
 SUCCESS_FLOOR = 0.95
 OWN = ["l1", "l1_hardware"]
 """The skills trained for the set (the others are the paper's l2 and l3)."""
@@ -54,16 +57,17 @@ def test_every_own_skill_keeps_the_table_1_floor(name: str, paper: Scenario) -> 
     assert not (r.success & r.collided).any()
 
 
-TASK_LEGS = {
-    "sec5": [("l3", ["l1", "l4", "l5"]), ("l1", ["l4", "l5"])],
-    "appendix_b": [
-        ("l3", ["l1", "l2", "l4", "l5"]),
-        ("l2", ["l1", "l4", "l5"]),
-        ("l1", ["l4", "l5"]),
-    ],
-    "hardware": [("l2", ["l1", "l4", "l5", "l6"]), ("l1", ["l4", "l5", "l6"])],
-}
-"""Per task (also its initial set's name), its legs as (goal, regions the leg must not touch)."""
+def _bench_proven() -> types.ModuleType:
+    """scripts/bench_proven.py as a module: its ``TASK_LEGS`` and ``legs`` are the paper tasks'
+    strategies that docs/proven.md's tables prove."""
+    spec = importlib.util.spec_from_file_location("bench_proven", REPO / "scripts/bench_proven.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+BENCH = _bench_proven()
 LEG_SKILL = {"sec5": "l1", "appendix_b": "l1", "hardware": "l1_hardware"}
 """The set's l1 skill that proves the task's leg into l1 (docs/proven.md)."""
 
@@ -101,7 +105,7 @@ def substituted(
     return np.asarray(piece["centre"]) + eps @ gens, free
 
 
-@pytest.mark.parametrize("task", list(TASK_LEGS))
+@pytest.mark.parametrize("task", list(BENCH.TASK_LEGS))
 def test_every_tracked_trajectory_lies_in_its_own_piece(task: str, paper: Scenario) -> None:
     """The proven strategy of each paper task with the set (the engine's defaults): 300 tracked
     trajectories from X0 (uniform and corner starts; i.i.d., fixed-corner and switching-corner
@@ -110,16 +114,14 @@ def test_every_tracked_trajectory_lies_in_its_own_piece(task: str, paper: Scenar
     piece's affine form and only the error terms free. Hull containment alone would not see a
     dropped error term; this check does (the same trajectories against the forms without their
     error terms leave them)."""
-    names = [goal for goal, _ in TASK_LEGS[task]]
+    names = [goal for goal, _ in BENCH.TASK_LEGS[task]]
     skills = [
         skillweave.load_skill(SET / f"{LEG_SKILL[task]}.safetensors", paper.hash)
         if goal == "l1"
         else skillweave.load_skill(SET.parent / "paper" / f"{goal}.safetensors", paper.hash)
         for goal in names
     ]
-    legs = [
-        (k, [([goal], avoid)], [([], avoid)], 40) for k, (goal, avoid) in enumerate(TASK_LEGS[task])
-    ]
+    legs = BENCH.legs(task, 40, 40)
     init = paper.initial_sets[task]
     lo, hi = np.asarray(init.lower), np.asarray(init.upper)
     rep = _core.prove_strategy(paper, skills, (tuple(lo), tuple(hi)), legs, record=True)
