@@ -1121,32 +1121,30 @@ def main(
             dagger = tuple(float(f) for f in args.provable_dagger.split(",") if f.strip())
         except ValueError:
             p.error(f"--provable-dagger {args.provable_dagger!r}: not a list of fractions")
+
+        def distances(flag: str, text: str, expected: str) -> tuple[float, float]:
+            """``INNER,OUTER`` (m) with ``0 <= INNER < OUTER``, else a usage error naming it."""
+            try:
+                inner, outer = (float(v) for v in text.split(","))
+            except ValueError:
+                p.error(f"{flag} {text!r}: expected {expected}")
+            if not (np.isfinite(outer) and 0 <= inner < outer):
+                p.error(f"{flag} {text!r}: need 0 <= INNER < OUTER")
+            return inner, outer
+
         radii = None
         if args.provable_tube_radii is not None:
-            try:
-                inner, outer = (float(v) for v in args.provable_tube_radii.split(","))
-            except ValueError:
-                p.error(f"--provable-tube-radii {args.provable_tube_radii!r}: expected INNER,OUTER")
-            if not (np.isfinite(outer) and 0 <= inner < outer):
-                p.error(
-                    f"--provable-tube-radii {args.provable_tube_radii!r}: need 0 <= INNER < OUTER"
-                )
-            radii = (inner, outer)
+            radii = distances("--provable-tube-radii", args.provable_tube_radii, "INNER,OUTER")
         if any(not 0 < f < 1 for f in dagger):
             p.error(f"--provable-dagger {args.provable_dagger!r}: fractions must lie in (0, 1)")
         band = TrainConfig.provable_goal_band
         if args.provable_goal_band is not None:
             text = args.provable_goal_band.strip()
-            if text.lower() == "none":
-                band = None
-            else:
-                try:
-                    lo, hi = (float(v) for v in text.split(","))
-                except ValueError:
-                    p.error(f"--provable-goal-band {text!r}: expected INNER,OUTER or none")
-                if not (np.isfinite(hi) and 0 <= lo < hi):
-                    p.error(f"--provable-goal-band {text!r}: need 0 <= INNER < OUTER")
-                band = (lo, hi)
+            band = (
+                None
+                if text.lower() == "none"
+                else distances("--provable-goal-band", text, "INNER,OUTER or none")
+            )
         if not in_tubes and (
             args.provable_goal_band is not None
             or args.provable_tube_obstacles != TrainConfig.provable_tube_obstacles
