@@ -98,18 +98,14 @@ APPENDIX_B_HARDWARE_OUTER = HARDWARE_OUTER[1:]
 """T21's tubes without the Sec. V leg's."""
 SEC5_HARDWARE_OUTER = (HARDWARE_OUTER[0], HARDWARE_OUTER[2])
 """T21's tubes without the Appendix B leg's."""
-SEC5_APPROACH_13 = (
-    TubeLeg("sec5", ((XI3, 7),), skip=13),
-    *HARDWARE_OUTER[1:],
-)
-"""T21's tubes with the Sec. V leg's law states from its step 13 on only (west of l4, heading
-north to l1: the approach it shares with the hardware leg)."""
-SEC5_APPROACH_16 = (TubeLeg("sec5", ((XI3, 7),), skip=16), *HARDWARE_OUTER[1:])
-"""The same from the Sec. V leg's law step 16 on."""
-SEC5_APPROACH_14 = (TubeLeg("sec5", ((XI3, 7),), skip=14), *HARDWARE_OUTER[1:])
-"""The same from the Sec. V leg's law step 14 on."""
-SEC5_APPROACH_15 = (TubeLeg("sec5", ((XI3, 7),), skip=15), *HARDWARE_OUTER[1:])
-"""The same from the Sec. V leg's law step 15 on."""
+
+
+def sec5_approach(skip: int) -> tuple[TubeLeg, ...]:
+    """T21's tubes with the Sec. V leg's law states from its step ``skip`` on only (from 13:
+    west of l4, heading north to l1, the approach it shares with the hardware leg)."""
+    return (TubeLeg("sec5", ((XI3, 7),), skip=skip), *HARDWARE_OUTER[1:])
+
+
 SEC5_NARROW = (TubeLeg("sec5", ((XI3, 7),), radii=(0.35, 0.6)), *PAPER_TUBES[1:])
 """T10's tubes with the Sec. V leg's radii 0.35 / 0.6 m (less of F2's region near l4 given up)."""
 FIRST_TWO = PAPER_TUBES[:2]
@@ -163,10 +159,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "T25": {**T10, "tube_legs": HARDWARE_ALONE_WIDE},
     "T26": {**T10, "tube_legs": APPENDIX_B_HARDWARE_OUTER},
     "T27": {**T10, "tube_legs": SEC5_HARDWARE_OUTER},
-    "T28": {**T10, "tube_legs": SEC5_APPROACH_13},
-    "T29": {**T10, "tube_legs": SEC5_APPROACH_16},
-    "T30": {**T10, "tube_legs": SEC5_APPROACH_14},
-    "T31": {**T10, "tube_legs": SEC5_APPROACH_15},
+    "T28": {**T10, "tube_legs": sec5_approach(13)},
+    "T29": {**T10, "tube_legs": sec5_approach(16)},
+    "T30": {**T10, "tube_legs": sec5_approach(14)},
+    "T31": {**T10, "tube_legs": sec5_approach(15)},
     "T32": {**T10, "tube_legs": FIRST_TWO},
     "T33": {**T10, "tube_legs": SEC5_NARROW},
 }
